@@ -1,0 +1,29 @@
+//! The no_std half of the CyberOctopus stack: the discrete arm model shared with the plant
+//! simulator (geometry, strains, muscles and the one stress → generalised-force operator).
+//!
+//! Everything here runs without `std` and without an allocator. Sizes that the controller
+//! carries are const generics; the physics kernels take slices, so that the host plant (with a
+//! run-time element count) and the firmware (with a compile-time one) run the same code.
+//!
+//! # Index spaces
+//! A rod of `n` elements of rest length `Δs = L0 / n` has
+//! - `n` **free nodes**: free node `i` is node `i + 1`, at rest arclength `s = (i + 1)Δs`; node 0
+//!   is clamped at the origin and carries no state;
+//! - `n` **elements**: element `j` joins node `j` and node `j + 1`, centred at `s = (j + ½)Δs`;
+//! - `n` **Voronoi points**: point `k ≥ 1` sits at node `k` between elements `k − 1` and `k`
+//!   (domain length `Δs`); point `0` is the clamp, between the base frame (θ = 0) and element 0
+//!   (domain length `Δs / 2`).
+//!
+//! Generalised forces live on `n` **segments**: segment `j` pairs free node `j` (node `j + 1`,
+//! force in N along lab x and y) with element `j` (torque in N·m, counter-clockwise positive).
+//!
+//! Units are SI throughout (m, kg, s, N, Pa).
+#![no_std]
+#![deny(missing_docs)]
+
+pub mod model;
+pub mod params;
+pub mod real;
+
+pub use params::{ArmParams, HillParams, MuscleParams, ParamError};
+pub use real::Real;

@@ -1,0 +1,172 @@
+//! Sections, stiffnesses, masses and inertias of the discrete tapered rod (MODEL.md §1–2).
+//!
+//! Each quantity is evaluated pointwise at its own index space's rest arclength, so that the
+//! plant (run-time element count) and the controller (compile-time count) agree exactly.
+
+use core::f64::consts::PI;
+
+use crate::{ArmParams, ParamError, Real};
+
+/// Per-element properties. Element `j` is centred at `s = (j + ½)Δs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementProps<T> {
+    /// Rest arclength of the centre, m.
+    pub s: T,
+    /// Radius `φ(s)`, m.
+    pub radius: T,
+    /// Axial stiffness `EA`, N.
+    pub axial_stiffness: T,
+    /// Shear stiffness `GA`, N (no shear correction factor).
+    pub shear_stiffness: T,
+    /// Rotational inertia `ρIΔs`, kg·m².
+    pub inertia: T,
+    /// Lever arm of the longitudinal muscles `φ_LM(s)`, m.
+    pub muscle_lever: T,
+}
+
+/// Per-Voronoi-point properties. Point `k` sits at `s = kΔs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoronoiProps<T> {
+    /// Rest arclength, m.
+    pub s: T,
+    /// Domain (rest) length `D_k`: `Δs` inside, `Δs/2` at the clamp, m.
+    pub length: T,
+    /// Bending stiffness `EI`, N·m².
+    pub bend_stiffness: T,
+    /// Lever arm of the longitudinal muscles `φ_LM(s)`, m.
+    pub muscle_lever: T,
+}
+
+/// Per-free-node properties. Free node `i` is node `i + 1`, at `s = (i + 1)Δs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeProps<T> {
+    /// Rest arclength, m.
+    pub s: T,
+    /// Radius `φ(s)`, m (the contact radius).
+    pub radius: T,
+    /// Lumped mass `ρAΔs/2` from each neighbouring element, kg.
+    pub mass: T,
+    /// Length of arm the node stands for (`Δs` inside, `Δs/2` at the tip), m; densities of
+    /// force on the node are its force divided by this length.
+    pub length: T,
+}
+
+/// Checks that a rod of `n` elements can be built.
+pub fn check_elements(n: usize) -> Result<(), ParamError> {
+    if n < 2 {
+        Err(ParamError::TooFewElements(n))
+    } else {
+        Ok(())
+    }
+}
+
+/// Element rest length `Δs = L0 / n`, m.
+pub fn rest_length(p: &ArmParams, n: usize) -> f64 {
+    p.rest_length / n as f64
+}
+
+/// Rest arclength of element `j`'s centre, m.
+pub fn element_s(p: &ArmParams, n: usize, j: usize) -> f64 {
+    (j as f64 + 0.5) * rest_length(p, n)
+}
+
+/// Rest arclength of Voronoi point `k`, m.
+pub fn voronoi_s(p: &ArmParams, n: usize, k: usize) -> f64 {
+    k as f64 * rest_length(p, n)
+}
+
+/// Rest arclength of free node `i` (node `i + 1`), m.
+pub fn node_s(p: &ArmParams, n: usize, i: usize) -> f64 {
+    (i + 1) as f64 * rest_length(p, n)
+}
+
+/// Cross-section area `A = πφ²` at `s`, m².
+fn area_at(p: &ArmParams, s: f64) -> f64 {
+    let r = p.radius_at(s);
+    PI * r * r
+}
+
+/// Second moment `I = πφ⁴/4` at `s`, m⁴.
+fn second_moment_at(p: &ArmParams, s: f64) -> f64 {
+    let r = p.radius_at(s);
+    PI * r * r * r * r / 4.0
+}
+
+/// Properties of element `j` of an `n`-element rod.
+pub fn element_props<T: Real>(p: &ArmParams, n: usize, j: usize) -> ElementProps<T> {
+    let s = element_s(p, n, j);
+    let area = area_at(p, s);
+    ElementProps {
+        s: T::lit(s),
+        radius: T::lit(p.radius_at(s)),
+        axial_stiffness: T::lit(p.youngs_modulus * area),
+        shear_stiffness: T::lit(p.shear_modulus * area),
+        inertia: T::lit(p.density * second_moment_at(p, s) * rest_length(p, n)),
+        muscle_lever: T::lit(p.muscles.lever_ratio * p.radius_at(s)),
+    }
+}
+
+/// Properties of Voronoi point `k` of an `n`-element rod.
+pub fn voronoi_props<T: Real>(p: &ArmParams, n: usize, k: usize) -> VoronoiProps<T> {
+    let s = voronoi_s(p, n, k);
+    let ds = rest_length(p, n);
+    VoronoiProps {
+        s: T::lit(s),
+        length: T::lit(if k == 0 { 0.5 * ds } else { ds }),
+        bend_stiffness: T::lit(p.youngs_modulus * second_moment_at(p, s)),
+        muscle_lever: T::lit(p.muscles.lever_ratio * p.radius_at(s)),
+    }
+}
+
+/// Properties of free node `i` of an `n`-element rod.
+pub fn node_props<T: Real>(p: &ArmParams, n: usize, i: usize) -> NodeProps<T> {
+    let ds = rest_length(p, n);
+    let s = node_s(p, n, i);
+    // Node i + 1 touches element i and, unless it is the tip, element i + 1.
+    let mut mass = 0.5 * p.density * area_at(p, element_s(p, n, i)) * ds;
+    let mut length = 0.5 * ds;
+    if i + 1 < n {
+        mass += 0.5 * p.density * area_at(p, element_s(p, n, i + 1)) * ds;
+        length += 0.5 * ds;
+    }
+    NodeProps {
+        s: T::lit(s),
+        radius: T::lit(p.radius_at(s)),
+        mass: T::lit(mass),
+        length: T::lit(length),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn masses_add_up_to_the_rod_less_the_clamped_half_element() {
+        let p = ArmParams::default();
+        let n = 100;
+        let total: f64 = (0..n).map(|i| node_props::<f64>(&p, n, i).mass).sum();
+        let elements: f64 = (0..n)
+            .map(|j| p.density * area_at(&p, element_s(&p, n, j)) * rest_length(&p, n))
+            .sum();
+        let clamped = 0.5 * p.density * area_at(&p, element_s(&p, n, 0)) * rest_length(&p, n);
+        assert!((total - (elements - clamped)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn voronoi_domains_cover_the_arm_less_half_a_tip_element() {
+        let p = ArmParams::default();
+        let n = 50;
+        let cover: f64 = (0..n).map(|k| voronoi_props::<f64>(&p, n, k).length).sum();
+        assert!((cover - (p.rest_length - 0.5 * rest_length(&p, n))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn taper_is_linear_from_base_to_tip() {
+        let p = ArmParams::default();
+        assert_eq!(p.radius_at(0.0), p.base_radius);
+        assert!((p.radius_at(p.rest_length) - p.tip_radius).abs() < 1e-15);
+        let e: ElementProps<f64> = element_props(&p, 10, 9);
+        assert!((e.radius - p.radius_at(0.19)).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,63 @@
+//! The discrete planar Cosserat arm (MODEL.md §2–3), shared by the plant and the controller.
+//!
+//! - [`geometry`]: tapered sections, stiffnesses, masses and inertias on each index space;
+//! - [`strain`]: strains and strain rates of a state, the elastic stress and energy;
+//! - [`muscle`]: the twelve muscles, their profiles and Hill's law;
+//! - [`operator`]: the one operator that turns a material-frame stress field into generalised
+//!   forces.
+//!
+//! The kernels take slices (one entry per point of an index space, see the crate docs); the
+//! const-generic [`Model`] holds the precomputed fields for a compile-time element count.
+
+pub mod geometry;
+pub mod muscle;
+pub mod operator;
+pub mod strain;
+
+pub use geometry::{ElementProps, NodeProps, VoronoiProps};
+pub use muscle::{Group, Hill, MUSCLES};
+
+use crate::{ArmParams, ParamError, Real};
+
+/// The precomputed arm of `N` elements in precision `T`: every field that does not depend on
+/// the state (sections, stiffnesses, masses, muscle profiles).
+#[derive(Clone, Debug)]
+pub struct Model<T, const N: usize> {
+    /// Element rest length `Δs = L0 / N`, m.
+    pub rest_length: T,
+    /// Properties of the free nodes (free node `i` is node `i + 1`).
+    pub nodes: [NodeProps<T>; N],
+    /// Properties of the elements.
+    pub elements: [ElementProps<T>; N],
+    /// Properties of the Voronoi points (point 0 is the clamp).
+    pub voronoi: [VoronoiProps<T>; N],
+    /// Muscle force magnitude at unit activation without Hill's factors, `A_m n_max g_i(s)`
+    /// (N), at each element centre, muscle order LMt 0–3, LMb 0–3, TM 0–3.
+    pub element_profiles: [[T; MUSCLES]; N],
+    /// The same at each Voronoi point.
+    pub voronoi_profiles: [[T; MUSCLES]; N],
+    /// Hill's law in working precision.
+    pub hill: Hill<T>,
+}
+
+impl<T: Real, const N: usize> Model<T, N> {
+    /// Validates the parameters and precomputes the model.
+    pub fn new(params: &ArmParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        geometry::check_elements(N)?;
+        let ds = geometry::rest_length(params, N);
+        Ok(Self {
+            rest_length: T::lit(ds),
+            nodes: core::array::from_fn(|i| geometry::node_props(params, N, i)),
+            elements: core::array::from_fn(|j| geometry::element_props(params, N, j)),
+            voronoi: core::array::from_fn(|k| geometry::voronoi_props(params, N, k)),
+            element_profiles: core::array::from_fn(|j| {
+                muscle::profile(params, geometry::element_s(params, N, j))
+            }),
+            voronoi_profiles: core::array::from_fn(|k| {
+                muscle::profile(params, geometry::voronoi_s(params, N, k))
+            }),
+            hill: Hill::new(&params.muscles.hill),
+        })
+    }
+}

@@ -1,0 +1,231 @@
+//! The twelve muscles (MODEL.md §3): profiles, stretches and Hill's law.
+//!
+//! Order: LMt (top longitudinal, at `+φ_LM b`) at the four centres, then LMb (bottom, at
+//! `−φ_LM b`), then TM (transverse, on the centre line). At unit activation muscle `i` adds the
+//! material-frame stress
+//!
+//! | group | n1 (N)        | n2 | m (N·m)              |
+//! |-------|---------------|----|----------------------|
+//! | LMt   | `+n_mag`      | 0  | `−φ_LM n_mag`        |
+//! | LMb   | `+n_mag`      | 0  | `+φ_LM n_mag`        |
+//! | TM    | `−n_mag`      | 0  | 0                    |
+//!
+//! with `n_mag = A_m n_max Fl(ν_m) Fv(ν̇_m) exp(−½((s − s0)/σa)²)`. A positive `n1` is a
+//! tension: it shortens the arm; LMt bends it counter-clockwise (κ > 0).
+//!
+//! All muscles of one group share their stretch `ν_m` at a point, hence their Hill factor: the
+//! kernels compute three factors per point, not twelve.
+
+use crate::{ArmParams, HillParams, Real};
+
+/// Number of muscles.
+pub const MUSCLES: usize = 12;
+
+/// A muscle group.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// Longitudinal, top (`+φ_LM b`): contracts and bends counter-clockwise.
+    Top = 0,
+    /// Longitudinal, bottom (`−φ_LM b`): contracts and bends clockwise.
+    Bottom = 1,
+    /// Transverse: squeezes the section and so extends the arm.
+    Transverse = 2,
+}
+
+impl Group {
+    /// The group of muscle `i` (0–3 top, 4–7 bottom, 8–11 transverse).
+    pub const fn of(i: usize) -> Self {
+        match i / 4 {
+            0 => Self::Top,
+            1 => Self::Bottom,
+            _ => Self::Transverse,
+        }
+    }
+}
+
+/// Hill's law in working precision (see [`HillParams`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hill<T> {
+    /// Whether `Fl·Fv` scales the force (otherwise it is 1).
+    pub enabled: bool,
+    /// `ν_rest`.
+    pub rest_stretch: T,
+    /// `1/σ`.
+    pub inv_width: T,
+    /// `1/ν̇_max`, s.
+    pub inv_max_rate: T,
+}
+
+impl<T: Real> Hill<T> {
+    /// Converts validated parameters.
+    pub fn new(p: &HillParams) -> Self {
+        Self {
+            enabled: p.enabled,
+            rest_stretch: T::lit(p.rest_stretch),
+            inv_width: T::lit(1.0 / p.width),
+            inv_max_rate: T::lit(1.0 / p.max_rate),
+        }
+    }
+
+    /// Force–length factor `Fl(ν)`.
+    #[inline]
+    pub fn length_factor(&self, stretch: T) -> T {
+        let x = (stretch - self.rest_stretch) * self.inv_width;
+        (-T::lit(0.5) * x * x).exp()
+    }
+
+    /// Force–velocity factor `Fv(ν̇)`, `ν̇` in s⁻¹.
+    #[inline]
+    pub fn velocity_factor(&self, rate: T) -> T {
+        T::one() + (rate * self.inv_max_rate).tanh()
+    }
+
+    /// `Fl(ν)·Fv(ν̇)`, or 1 with Hill off.
+    #[inline]
+    pub fn factor(&self, stretch: T, rate: T) -> T {
+        if self.enabled {
+            self.length_factor(stretch) * self.velocity_factor(rate)
+        } else {
+            T::one()
+        }
+    }
+
+    /// `Fl(ν)` alone (the static factor, `Fv = 1`), or 1 with Hill off.
+    #[inline]
+    pub fn static_factor(&self, stretch: T) -> T {
+        if self.enabled {
+            self.length_factor(stretch)
+        } else {
+            T::one()
+        }
+    }
+}
+
+/// Force magnitudes at unit activation without Hill's factors, `A_m n_max g_i(s)` in N, of all
+/// twelve muscles at rest arclength `s` (m).
+pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
+    let m = &p.muscles;
+    let r = p.radius_at(s);
+    let area = m.area_fraction * core::f64::consts::PI * r * r;
+    core::array::from_fn(|i| {
+        let (max_stress, width) = match Group::of(i) {
+            Group::Top | Group::Bottom => (m.longitudinal_max_stress, m.longitudinal_width),
+            Group::Transverse => (m.transverse_max_stress, m.transverse_width),
+        };
+        let z = (s / p.rest_length - m.centres[i % 4]) / width;
+        T::lit(area * max_stress * libm::exp(-0.5 * z * z))
+    })
+}
+
+/// Activation-weighted magnitudes of each group, `Σ_{i ∈ g} u_i P_i` (N), from a point's
+/// [`profile`] and the activations `u`.
+#[inline]
+pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3] {
+    let mut w = [T::zero(); 3];
+    for (i, (&p, &a)) in profile.iter().zip(u).enumerate() {
+        w[i / 4] += p * a;
+    }
+    w
+}
+
+/// Stretches `ν_m` of the three groups at an element, from its strains `ν = (ν1, ν2)`, the
+/// curvature carried to it `κ̄` (m⁻¹) and the lever arm `φ_LM` (m).
+#[inline]
+pub fn element_stretches<T: Real>(lever: T, nu: [T; 2], kappa: T) -> [T; 3] {
+    let norm = (nu[0] * nu[0] + nu[1] * nu[1]).sqrt();
+    [
+        nu[0] - lever * kappa,
+        nu[0] + lever * kappa,
+        T::one() / norm,
+    ]
+}
+
+/// Stretch rates `ν̇_m` (s⁻¹) of the three groups at an element; arguments as
+/// [`element_stretches`] plus their rates.
+#[inline]
+pub fn element_stretch_rates<T: Real>(
+    lever: T,
+    nu: [T; 2],
+    nu_rate: [T; 2],
+    kappa_rate: T,
+) -> [T; 3] {
+    let sq = nu[0] * nu[0] + nu[1] * nu[1];
+    let transverse = -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.sqrt());
+    [
+        nu_rate[0] - lever * kappa_rate,
+        nu_rate[0] + lever * kappa_rate,
+        transverse,
+    ]
+}
+
+/// Stretches of the two longitudinal groups at a Voronoi point, from the axial strain carried
+/// to it `ν̄1`, its curvature `κ` and the lever arm `φ_LM`.
+#[inline]
+pub fn voronoi_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
+    [nu1 - lever * kappa, nu1 + lever * kappa]
+}
+
+/// The muscles' axial stress `n1` (N) at an element from group weights and Hill factors.
+#[inline]
+pub fn tension<T: Real>(weights: [T; 3], factors: [T; 3]) -> T {
+    weights[0] * factors[0] + weights[1] * factors[1] - weights[2] * factors[2]
+}
+
+/// The muscles' couple `m` (N·m) at a Voronoi point from the lever arm, the longitudinal group
+/// weights and their Hill factors.
+#[inline]
+pub fn couple<T: Real>(lever: T, weights: [T; 3], factors: [T; 2]) -> T {
+    lever * (weights[1] * factors[1] - weights[0] * factors[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_follow_the_documented_order() {
+        assert_eq!(Group::of(0), Group::Top);
+        assert_eq!(Group::of(7), Group::Bottom);
+        assert_eq!(Group::of(8), Group::Transverse);
+        assert_eq!(Group::of(11), Group::Transverse);
+    }
+
+    #[test]
+    fn profile_peaks_at_the_centre_with_the_section_force() {
+        let p = ArmParams::default();
+        let s = 0.4 * p.rest_length;
+        let prof: [f64; MUSCLES] = profile(&p, s);
+        let r = p.radius_at(s);
+        let full = core::f64::consts::PI * r * r * 1e3;
+        assert!((prof[1] - full).abs() < 1e-15);
+        assert!((prof[9] - 1.5 * full).abs() < 1e-15);
+        // One σ away: e^{-1/2}.
+        let prof: [f64; MUSCLES] = profile(&p, s + 0.05 * p.rest_length);
+        let r = p.radius_at(s + 0.05 * p.rest_length);
+        let expect = core::f64::consts::PI * r * r * 1e3 * libm::exp(-0.5);
+        assert!((prof[1] - expect).abs() < 1e-15);
+    }
+
+    #[test]
+    fn hill_is_one_at_rest_and_off() {
+        let h: Hill<f64> = Hill::new(&HillParams::default());
+        assert!((h.factor(1.0, 0.0) - 1.0).abs() < 1e-15);
+        // One width off rest: e^{-1/2}; shortening at ν̇_max: 1 − tanh 1.
+        assert!((h.length_factor(1.2) - libm::exp(-0.5)).abs() < 1e-15);
+        assert!((h.velocity_factor(-300.0) - (1.0 - libm::tanh(1.0))).abs() < 1e-15);
+        let off: Hill<f64> = Hill::new(&HillParams {
+            enabled: false,
+            ..HillParams::default()
+        });
+        assert_eq!(off.factor(0.5, -100.0), 1.0);
+    }
+
+    #[test]
+    fn top_muscle_bends_counter_clockwise() {
+        // Couple of LMt alone is negative, so the elastic equilibrium EI κ = −m has κ > 0.
+        let m = couple(0.01, [1.0, 0.0, 0.0], [1.0, 1.0]);
+        assert!(m < 0.0);
+        assert!(tension([1.0, 0.0, 0.0], [1.0; 3]) > 0.0);
+        assert!(tension([0.0, 0.0, 1.0], [1.0; 3]) < 0.0);
+    }
+}

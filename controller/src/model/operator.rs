@@ -1,0 +1,132 @@
+//! The one discrete operator from a material-frame stress field to generalised forces.
+//!
+//! For stresses `(n1_j, n2_j)` (N) on the elements and couples `m_k` (N·m) on the Voronoi
+//! points, the generalised force is minus the derivative of the virtual work
+//! `Σ_j Δs (n1_j ν1_j + n2_j ν2_j) + Σ_k D_k m_k κ_k` with the stresses held fixed:
+//!
+//! - on free node `i` (node `i + 1`): `n_{i+1} − n_i` with `n_j = n1_j a_j + n2_j b_j` the
+//!   lab-frame force and `n_n = 0` past the tip (the discrete `∂s n`);
+//! - on element `j`: `m_{j+1} − m_j + Δs(ν1_j n2_j − ν2_j n1_j)`, `m_n = 0` (the discrete
+//!   `∂s m + ν1 n2 − ν2 n1`).
+//!
+//! Applied to the elastic stress this is exactly `−∂V/∂q` of the discrete energy
+//! ([`super::strain::elastic_energy`]); the plant's elastic forces, the muscles' forces `G_i`
+//! and the controller's `δV/δq − δV^d/δq` all go through it, so the discrete matching condition
+//! holds exactly.
+
+use crate::Real;
+
+/// Writes the generalised force of the stress field into `out`, one `[Fx, Fy, τ]` per segment
+/// (N, N, N·m; see the crate docs). `directors`, `nu` and `stress` are per element, `couple` per
+/// Voronoi point; all slices have the rod's element count.
+pub fn generalised_force<T: Real>(
+    rest_length: T,
+    directors: &[[T; 2]],
+    nu: &[[T; 2]],
+    stress: &[[T; 2]],
+    couple: &[T],
+    out: &mut [[T; 3]],
+) {
+    let n = out
+        .len()
+        .min(directors.len())
+        .min(nu.len())
+        .min(stress.len())
+        .min(couple.len());
+    for j in 0..n {
+        let [c, s] = directors[j];
+        let [n1, n2] = stress[j];
+        let [nu1, nu2] = nu[j];
+        let fx = n1 * c - n2 * s;
+        let fy = n1 * s + n2 * c;
+        let next = if j + 1 < n { couple[j + 1] } else { T::zero() };
+        out[j] = [
+            -fx,
+            -fy,
+            next - couple[j] + rest_length * (nu1 * n2 - nu2 * n1),
+        ];
+        if j > 0 {
+            out[j - 1][0] += fx;
+            out[j - 1][1] += fy;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::geometry::{element_props, voronoi_props};
+    use super::super::strain::{directors, elastic_energy, elastic_stress, strains};
+    use super::*;
+    use crate::ArmParams;
+
+    const N: usize = 8;
+
+    /// A bent, stretched and sheared state.
+    fn state(h: f64, which: Option<usize>) -> ([[f64; 2]; N], [f64; N]) {
+        let mut pos = [[0.0; 2]; N];
+        let mut th = [0.0; N];
+        for i in 0..N {
+            let s = (i + 1) as f64 * 0.025;
+            pos[i] = [s * (1.0 + 0.01 * s), 0.3 * s * s + 0.01 * s];
+            th[i] = 2.0 * s + 0.05;
+        }
+        match which {
+            Some(w) if w < 2 * N => pos[w / 2][w % 2] += h,
+            Some(w) => th[w - 2 * N] += h,
+            None => {}
+        }
+        (pos, th)
+    }
+
+    fn energy(h: f64, which: usize) -> f64 {
+        let p = ArmParams::default();
+        let el: [_; N] = core::array::from_fn(|j| element_props::<f64>(&p, N, j));
+        let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
+        let (pos, th) = state(h, Some(which));
+        let mut d = [[0.0; 2]; N];
+        directors(&th, &mut d);
+        let (mut nu, mut kappa) = ([[0.0; 2]; N], [0.0; N]);
+        strains(
+            p.rest_length / N as f64,
+            &vo,
+            &pos,
+            &d,
+            &th,
+            &mut nu,
+            &mut kappa,
+        );
+        elastic_energy(p.rest_length / N as f64, &el, &vo, &nu, &kappa)
+    }
+
+    /// The operator applied to the elastic stress is −∂V/∂q (central differences, 1e-6 rel).
+    #[test]
+    fn elastic_force_is_minus_the_energy_gradient() {
+        let p = ArmParams::default();
+        let ds = p.rest_length / N as f64;
+        let el: [_; N] = core::array::from_fn(|j| element_props::<f64>(&p, N, j));
+        let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
+        let (pos, th) = state(0.0, None);
+        let mut d = [[0.0; 2]; N];
+        directors(&th, &mut d);
+        let (mut nu, mut kappa) = ([[0.0; 2]; N], [0.0; N]);
+        strains(ds, &vo, &pos, &d, &th, &mut nu, &mut kappa);
+        let (mut n, mut m) = ([[0.0; 2]; N], [0.0; N]);
+        elastic_stress(&el, &vo, &nu, &kappa, &mut n, &mut m);
+        let mut f = [[0.0; 3]; N];
+        generalised_force(ds, &d, &nu, &n, &m, &mut f);
+        let h = 1e-7;
+        for which in 0..3 * N {
+            let grad = (energy(h, which) - energy(-h, which)) / (2.0 * h);
+            let got = if which < 2 * N {
+                f[which / 2][which % 2]
+            } else {
+                f[which - 2 * N][2]
+            };
+            assert!(
+                (got + grad).abs() <= 1e-6 * grad.abs().max(1e-6),
+                "dof {which}: force {got}, -dV/dq {}",
+                -grad
+            );
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! Physical parameters of the arm and its muscles, with the paper's defaults
+//! (Chang et al. 2020, Table I; MODEL.md §1 and §3), and their validation.
+//!
+//! Parameters are plain `f64` data: they are read once, validated by [`ArmParams::validate`],
+//! and turned into the working precision by the model's constructors.
+
+use core::fmt;
+
+/// Geometry and material of the arm (MODEL.md §1). SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmParams {
+    /// Rest length `L0`, m. Default 0.20.
+    pub rest_length: f64,
+    /// Radius at the base `φ_base`, m. Default 0.012.
+    pub base_radius: f64,
+    /// Radius at the tip `φ_tip`, m; the radius tapers linearly from base to tip and may not
+    /// exceed the base's. Default 0.001.
+    pub tip_radius: f64,
+    /// Young's modulus `E`, Pa. Default 1.0e4.
+    pub youngs_modulus: f64,
+    /// Shear modulus `G`, Pa (no shear correction factor). Default 20/3 · 1e3.
+    pub shear_modulus: f64,
+    /// Density `ρ`, kg/m³. Default 700.
+    pub density: f64,
+    /// The twelve muscles.
+    pub muscles: MuscleParams,
+}
+
+/// The muscle model (MODEL.md §3): four top longitudinal (LMt), four bottom longitudinal (LMb)
+/// and four transverse (TM) muscles with Gaussian profiles centred at the same points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MuscleParams {
+    /// Centres `s0 / L0` of the four muscles of each group, in (0, 1). Default 0.2, 0.4, 0.6, 0.8.
+    pub centres: [f64; 4],
+    /// Maximum stress `n_max` of a longitudinal muscle, Pa. Default 1e3 (1 kPa).
+    pub longitudinal_max_stress: f64,
+    /// Maximum stress `n_max` of a transverse muscle, Pa. Default 1.5e3.
+    pub transverse_max_stress: f64,
+    /// Width `σa / L0` of a longitudinal muscle's Gaussian profile. Default 0.05.
+    pub longitudinal_width: f64,
+    /// Width `σa / L0` of a transverse muscle's Gaussian profile. Default 0.025.
+    pub transverse_width: f64,
+    /// Lever arm of the longitudinal muscles as a fraction of the local radius, `φ_LM / φ`.
+    /// Default 2/3.
+    pub lever_ratio: f64,
+    /// Muscle area as a fraction of the local cross-section, `A_m / A`. Default 1.
+    pub area_fraction: f64,
+    /// Hill's force–length–velocity law.
+    pub hill: HillParams,
+}
+
+/// Hill's law `Fl(ν) = exp(−½((ν − ν_rest)/σ)²)`, `Fv(ν̇) = 1 + tanh(ν̇ / ν̇_max)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HillParams {
+    /// On: the muscle force is scaled by `Fl·Fv`. Off: `Fl ≡ Fv ≡ 1`. Default on.
+    pub enabled: bool,
+    /// Rest stretch `ν_rest` (dimensionless). Default 1.
+    pub rest_stretch: f64,
+    /// Width `σ` of the force–length curve (dimensionless). Default 0.2.
+    pub width: f64,
+    /// Stretch rate `ν̇_max` of the force–velocity curve, s⁻¹. Default 300.
+    pub max_rate: f64,
+}
+
+impl Default for ArmParams {
+    fn default() -> Self {
+        Self {
+            rest_length: 0.20,
+            base_radius: 0.012,
+            tip_radius: 0.001,
+            youngs_modulus: 1.0e4,
+            shear_modulus: 20.0e3 / 3.0,
+            density: 700.0,
+            muscles: MuscleParams::default(),
+        }
+    }
+}
+
+impl Default for MuscleParams {
+    fn default() -> Self {
+        Self {
+            centres: [0.2, 0.4, 0.6, 0.8],
+            longitudinal_max_stress: 1.0e3,
+            transverse_max_stress: 1.5e3,
+            longitudinal_width: 0.05,
+            transverse_width: 0.025,
+            lever_ratio: 2.0 / 3.0,
+            area_fraction: 1.0,
+            hill: HillParams::default(),
+        }
+    }
+}
+
+impl Default for HillParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            rest_stretch: 1.0,
+            width: 0.2,
+            max_rate: 300.0,
+        }
+    }
+}
+
+/// Why a parameter set was rejected. Names the offending field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// The field is NaN or infinite.
+    NotFinite(&'static str),
+    /// The field must be strictly positive.
+    NotPositive(&'static str),
+    /// The tip radius (first value, m) exceeds the base radius (second value, m).
+    TipWiderThanBase(f64, f64),
+    /// The field lies outside its admissible range (for example a muscle centre outside (0, 1)).
+    OutOfRange(&'static str),
+    /// The element count must be at least 2.
+    TooFewElements(usize),
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotFinite(name) => write!(f, "parameter `{name}` is not finite"),
+            Self::NotPositive(name) => write!(f, "parameter `{name}` must be positive"),
+            Self::TipWiderThanBase(tip, base) => write!(
+                f,
+                "tip radius {tip} m is larger than the base radius {base} m (the arm tapers)"
+            ),
+            Self::OutOfRange(name) => write!(f, "parameter `{name}` is out of range"),
+            Self::TooFewElements(n) => write!(f, "{n} elements: the rod needs at least 2"),
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}
+
+fn positive(name: &'static str, x: f64) -> Result<(), ParamError> {
+    if !x.is_finite() {
+        Err(ParamError::NotFinite(name))
+    } else if x <= 0.0 {
+        Err(ParamError::NotPositive(name))
+    } else {
+        Ok(())
+    }
+}
+
+fn non_negative(name: &'static str, x: f64) -> Result<(), ParamError> {
+    if !x.is_finite() {
+        Err(ParamError::NotFinite(name))
+    } else if x < 0.0 {
+        Err(ParamError::OutOfRange(name))
+    } else {
+        Ok(())
+    }
+}
+
+impl ArmParams {
+    /// Checks every field: lengths and moduli positive and finite, a tapering (or uniform)
+    /// radius, muscle centres inside the arm.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("rest_length", self.rest_length)?;
+        positive("base_radius", self.base_radius)?;
+        positive("tip_radius", self.tip_radius)?;
+        positive("youngs_modulus", self.youngs_modulus)?;
+        positive("shear_modulus", self.shear_modulus)?;
+        positive("density", self.density)?;
+        if self.tip_radius > self.base_radius {
+            return Err(ParamError::TipWiderThanBase(
+                self.tip_radius,
+                self.base_radius,
+            ));
+        }
+        self.muscles.validate()
+    }
+
+    /// Radius `φ(s) = φ_base + (φ_tip − φ_base)·s/L0` at rest arclength `s` (m), in m.
+    pub fn radius_at(&self, s: f64) -> f64 {
+        self.base_radius + (self.tip_radius - self.base_radius) * s / self.rest_length
+    }
+}
+
+impl MuscleParams {
+    /// Checks every field (see [`ArmParams::validate`]).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for &c in &self.centres {
+            if !c.is_finite() {
+                return Err(ParamError::NotFinite("muscles.centres"));
+            }
+            if c <= 0.0 || c >= 1.0 {
+                return Err(ParamError::OutOfRange("muscles.centres"));
+            }
+        }
+        non_negative(
+            "muscles.longitudinal_max_stress",
+            self.longitudinal_max_stress,
+        )?;
+        non_negative("muscles.transverse_max_stress", self.transverse_max_stress)?;
+        positive("muscles.longitudinal_width", self.longitudinal_width)?;
+        positive("muscles.transverse_width", self.transverse_width)?;
+        non_negative("muscles.lever_ratio", self.lever_ratio)?;
+        if self.lever_ratio > 1.0 {
+            return Err(ParamError::OutOfRange("muscles.lever_ratio"));
+        }
+        positive("muscles.area_fraction", self.area_fraction)?;
+        if self.area_fraction > 1.0 {
+            return Err(ParamError::OutOfRange("muscles.area_fraction"));
+        }
+        self.hill.validate()
+    }
+}
+
+impl HillParams {
+    /// Checks every field (see [`ArmParams::validate`]).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("muscles.hill.rest_stretch", self.rest_stretch)?;
+        positive("muscles.hill.width", self.width)?;
+        positive("muscles.hill.max_rate", self.max_rate)
+    }
+}

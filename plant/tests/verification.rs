@@ -1,0 +1,331 @@
+//! The plant against closed forms and invariants (issue: "a verified planar Cosserat plant").
+//!
+//! Each test states its analytic formula and tolerance. Statics are reached by running the
+//! plant itself with damping until it settles; the equilibrium does not depend on the damping.
+
+use std::f64::consts::PI;
+
+use controller::ArmParams;
+use plant::{Damping, PlantConfig, Rod, RodState};
+
+/// The arm's material with a uniform radius `r` (m).
+fn uniform_arm(r: f64) -> ArmParams {
+    ArmParams {
+        base_radius: r,
+        tip_radius: r,
+        ..ArmParams::default()
+    }
+}
+
+fn second_moment(r: f64) -> f64 {
+    PI * r.powi(4) / 4.0
+}
+
+/// Runs `config` for `duration` seconds and returns the settled rod.
+fn settle(config: PlantConfig, duration: f64) -> Rod {
+    let steps = (duration / config.dt).round() as u64;
+    let mut rod = Rod::new(config).expect("valid configuration");
+    rod.advance(steps).expect("stable run");
+    rod
+}
+
+/// Uniform cantilever (r = 12 mm) under a small transverse tip load: tip deflection over the
+/// Timoshenko-type closed form `δ = PL³/(3EI) + PL/(GA)` (our rod's shear has no correction
+/// factor), minus one. The load keeps `δ/L ≈ 1e-4`, so geometric nonlinearity (O((δ/L)²)) is
+/// far below the discretisation error.
+fn cantilever_relative_error(n: usize) -> f64 {
+    let r = 0.012;
+    let arm = uniform_arm(r);
+    let (l, ei, ga) = (
+        arm.rest_length,
+        arm.youngs_modulus * second_moment(r),
+        arm.shear_modulus * PI * r * r,
+    );
+    let p = 1e-4 * l / (l.powi(3) / (3.0 * ei));
+    let exact = p * l.powi(3) / (3.0 * ei) + p * l / ga;
+    // First bending mode ω1 ≈ 2 rad/s: γ = 3 s⁻¹ decays every mode at ≥ 1.5 s⁻¹, so 15 s
+    // leaves e^{-22} of the initial error.
+    let rod = settle(
+        PlantConfig {
+            arm,
+            elements: n,
+            dt: 1e-4,
+            damping: Damping::Uniform { rate: 3.0 },
+            tip_force: [0.0, p],
+            ..PlantConfig::default()
+        },
+        15.0,
+    );
+    let tip = rod.tip()[1];
+    println!("N = {n:3}: tip deflection {tip:.6e} m, closed form {exact:.6e} m");
+    tip / exact - 1.0
+}
+
+#[test]
+fn cantilever_tip_load_matches_beam_theory_within_2_percent() {
+    let err = cantilever_relative_error(100);
+    println!("relative error at N = 100: {err:.3e}");
+    assert!(err.abs() < 0.02, "relative error {err}");
+}
+
+/// The clamp carries a half-length bending spring between the base frame and element 0, so
+/// the bending domains cover [0, L − Δs/2] with midpoint quadrature: second order in Δs.
+#[test]
+fn cantilever_error_converges_at_second_order_in_n() {
+    let ns = [25, 50, 100, 200];
+    let errors: Vec<f64> = ns.iter().map(|&n| cantilever_relative_error(n)).collect();
+    for (w, e) in ns.windows(2).zip(errors.windows(2)) {
+        let order = (e[0].abs() / e[1].abs()).log2();
+        println!(
+            "N {} → {}: error {:.3e} → {:.3e}, observed order {order:.2}",
+            w[0], w[1], e[0], e[1]
+        );
+        assert!(
+            order > 1.8,
+            "observed order {order} between N = {} and {}",
+            w[0],
+            w[1]
+        );
+    }
+}
+
+/// End couple M on a uniform cantilever: a circular arc of curvature κ = M/EI (exact in the
+/// nonlinear theory, since n ≡ 0 and so ν = (1, 0)); tip at (sin κL, 1 − cos κL)/κ. κL = 1.
+#[test]
+fn end_couple_bends_into_the_circular_arc() {
+    let r = 0.012;
+    let arm = uniform_arm(r);
+    let l = arm.rest_length;
+    let ei = arm.youngs_modulus * second_moment(r);
+    let kappa = 1.0 / l;
+    let rod = settle(
+        PlantConfig {
+            arm,
+            dt: 1e-4,
+            damping: Damping::Uniform { rate: 3.0 },
+            tip_couple: ei * kappa,
+            ..PlantConfig::default()
+        },
+        15.0,
+    );
+    let exact = [(kappa * l).sin() / kappa, (1.0 - (kappa * l).cos()) / kappa];
+    let tip = rod.tip();
+    let miss = ((tip[0] - exact[0]).powi(2) + (tip[1] - exact[1]).powi(2)).sqrt();
+    let rel = miss / exact[0].hypot(exact[1]);
+    println!("tip {tip:?} m, arc tip {exact:?} m, relative miss {rel:.3e}");
+    assert!(rel < 0.01, "relative miss {rel}");
+}
+
+/// Axial tip force P on a uniform rod: every element has ν1 − 1 = P/EA (and ν2 = 0).
+#[test]
+fn axial_load_stretches_by_p_over_ea() {
+    let r = 0.012;
+    let arm = uniform_arm(r);
+    let ea = arm.youngs_modulus * PI * r * r;
+    let p = 1e-3 * ea;
+    // Axial fundamental ≈ (π/2)√(E/ρ)/L ≈ 30 rad/s; γ = 20 s⁻¹ decays it at 10 s⁻¹.
+    let rod = settle(
+        PlantConfig {
+            arm,
+            dt: 1e-4,
+            damping: Damping::Uniform { rate: 20.0 },
+            tip_force: [p, 0.0],
+            ..PlantConfig::default()
+        },
+        3.0,
+    );
+    let (nu, _) = rod.strains();
+    let exact = p / ea;
+    let worst = nu
+        .iter()
+        .map(|n| ((n[0] - 1.0) / exact - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "ν1 − 1 = {:.9e} (tip element), P/EA = {exact:.9e}, worst rel {worst:.2e}",
+        nu[99][0] - 1.0
+    );
+    assert!(worst < 1e-3, "worst relative strain error {worst}");
+    assert!(nu.iter().all(|n| n[1].abs() < 1e-9));
+}
+
+/// First bending frequency of a uniform clamped–free rod, damping off:
+/// `ω1 = 1.8751² √(EI/(ρA L⁴))`. Slender (r = 4 mm, L/r = 50) so shear and rotary inertia
+/// shift it by ≪ 1 %. Started from the static tip-load shape, released at rest; the period is
+/// read from the zero crossings of the tip's y.
+#[test]
+fn first_bending_frequency_matches_euler_bernoulli() {
+    let r = 0.004;
+    let arm = uniform_arm(r);
+    let n = 100;
+    let l = arm.rest_length;
+    let (ei, rho_a) = (
+        arm.youngs_modulus * second_moment(r),
+        arm.density * PI * r * r,
+    );
+    let omega = 1.8751f64.powi(2) * (ei / (rho_a * l.powi(4))).sqrt();
+    let config = PlantConfig {
+        arm,
+        elements: n,
+        dt: 1e-4,
+        damping: Damping::Uniform { rate: 0.0 },
+        ..PlantConfig::default()
+    };
+    let mut rod = Rod::new(config.clone()).unwrap();
+    // y(s) = a s²(3L − s)/(2L³), tip amplitude a.
+    let a = 1e-3;
+    let y = |s: f64| a * s * s * (3.0 * l - s) / (2.0 * l.powi(3));
+    let dy = |s: f64| a * 3.0 * s * (2.0 * l - s) / (2.0 * l.powi(3));
+    let mut state = RodState::straight(&config.arm, n);
+    let ds = l / n as f64;
+    for i in 0..n {
+        let s = (i + 1) as f64 * ds;
+        state.positions[i] = [s, y(s)];
+        state.thetas[i] = dy((i as f64 + 0.5) * ds).atan();
+    }
+    rod.set_state(state).unwrap();
+    let period = 2.0 * PI / omega;
+    let mut crossings = Vec::new();
+    let mut prev = rod.tip()[1];
+    while rod.time() < 2.6 * period {
+        rod.step().unwrap();
+        let y = rod.tip()[1];
+        if prev.signum() != y.signum() {
+            // Linear interpolation between the two samples.
+            crossings.push(rod.time() - config.dt * y / (y - prev));
+        }
+        prev = y;
+    }
+    assert!(crossings.len() >= 5, "{} crossings", crossings.len());
+    let half_periods = (crossings.len() - 1) as f64;
+    let measured = half_periods * PI / (crossings[crossings.len() - 1] - crossings[0]);
+    let rel = measured / omega - 1.0;
+    println!("ω1 measured {measured:.6} rad/s, Euler–Bernoulli {omega:.6} rad/s, rel {rel:.3e}");
+    assert!(rel.abs() < 0.02, "relative frequency error {rel}");
+}
+
+/// Damping off, no load, a smooth initial velocity field on the tapered arm: position Verlet
+/// with forces that are exactly −∂V/∂q keeps the total energy within 1e-3 over 1e5 steps.
+#[test]
+fn energy_is_conserved_without_damping() {
+    let config = PlantConfig {
+        damping: Damping::Uniform { rate: 0.0 },
+        ..PlantConfig::default()
+    };
+    let n = config.elements;
+    let l = config.arm.rest_length;
+    let mut rod = Rod::new(config.clone()).unwrap();
+    let mut state = RodState::straight(&config.arm, n);
+    let ds = l / n as f64;
+    for i in 0..n {
+        let s = (i + 1) as f64 * ds;
+        state.velocities[i] = [0.01 * s / l, 0.05 * (s / l).powi(2)];
+        let sc = (i as f64 + 0.5) * ds;
+        state.omegas[i] = 0.1 * sc / (l * l);
+    }
+    rod.set_state(state).unwrap();
+    let e0 = rod.energy().total();
+    let mut worst = 0.0f64;
+    for _ in 0..1000 {
+        rod.advance(100).unwrap();
+        worst = worst.max((rod.energy().total() / e0 - 1.0).abs());
+    }
+    let e = rod.energy();
+    println!(
+        "E0 = {e0:.6e} J; after 1e5 steps kinetic {:.3e} J, elastic {:.3e} J; max drift {worst:.2e}",
+        e.kinetic, e.elastic
+    );
+    assert!(e.elastic > 0.1 * e0, "the field must deform the rod");
+    assert!(worst <= 1e-3, "relative energy drift {worst}");
+}
+
+/// Hill off, constant activations held until the arm settles: the rest shape is eq. (1)
+/// integrated from the clamp with the explicit strains of eq. (18),
+/// `ν1 = 1 − Σ α_i n1_i/EA`, `ν2 = 0`, `κ = −Σ α_i m_i/EI`, written here from MODEL.md §3
+/// independently of the model code and integrated with RK4 on 20 000 steps.
+#[test]
+fn activated_rest_shape_matches_the_matching_condition() {
+    let mut arm = ArmParams::default();
+    arm.muscles.hill.enabled = false;
+    let alpha = [0.0, 0.6, 0.3, 0.0, 0.0, 0.0, 0.0, 0.2, 0.3, 0.0, 0.0, 0.5];
+
+    let strains = |s: f64| -> (f64, f64) {
+        let r = arm.radius_at(s);
+        let area = PI * r * r;
+        let lever = 2.0 * r / 3.0;
+        let (mut n1, mut m) = (0.0, 0.0);
+        for (i, &a) in alpha.iter().enumerate() {
+            let c = [0.2, 0.4, 0.6, 0.8][i % 4] * arm.rest_length;
+            let (nmax, sigma) = if i < 8 { (1e3, 0.05) } else { (1.5e3, 0.025) };
+            let g = (-0.5 * ((s - c) / (sigma * arm.rest_length)).powi(2)).exp();
+            let mag = a * area * nmax * g;
+            match i / 4 {
+                0 => {
+                    n1 += mag;
+                    m -= lever * mag;
+                }
+                1 => {
+                    n1 += mag;
+                    m += lever * mag;
+                }
+                _ => n1 -= mag,
+            }
+        }
+        let ea = arm.youngs_modulus * area;
+        let ei = arm.youngs_modulus * PI * r.powi(4) / 4.0;
+        (1.0 - n1 / ea, -m / ei)
+    };
+    // y = (x, y, θ); y' = (ν1 cos θ, ν1 sin θ, κ).
+    let rhs = |s: f64, y: [f64; 3]| {
+        let (nu1, kappa) = strains(s);
+        [nu1 * y[2].cos(), nu1 * y[2].sin(), kappa]
+    };
+    let steps = 20_000;
+    let h = arm.rest_length / steps as f64;
+    let mut y = [0.0; 3];
+    for i in 0..steps {
+        let s = i as f64 * h;
+        let add = |y: [f64; 3], k: [f64; 3], f: f64| core::array::from_fn(|c| y[c] + f * k[c]);
+        let k1 = rhs(s, y);
+        let k2 = rhs(s + 0.5 * h, add(y, k1, 0.5 * h));
+        let k3 = rhs(s + 0.5 * h, add(y, k2, 0.5 * h));
+        let k4 = rhs(s + h, add(y, k3, h));
+        y = core::array::from_fn(|c| y[c] + h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]));
+    }
+
+    let config = PlantConfig {
+        arm,
+        dt: 1e-4,
+        damping: Damping::Uniform { rate: 6.0 },
+        ..PlantConfig::default()
+    };
+    let mut rod = Rod::new(config).unwrap();
+    rod.set_activations(alpha).unwrap();
+    rod.advance(100_000).unwrap();
+    let tip = rod.tip();
+    let miss = (tip[0] - y[0]).hypot(tip[1] - y[1]);
+    println!(
+        "settled tip {tip:?} m, eq. (1)+(18) tip [{:.6}, {:.6}] m, miss {:.3e} m",
+        y[0], y[1], miss
+    );
+    assert!(y[1] > 0.02, "the activation should bend the arm visibly");
+    assert!(miss < 1e-3, "tip {miss} m from the integrated rest shape");
+}
+
+/// Too large a step: the plant stops with a blow-up error that names Δt, not NaNs.
+#[test]
+fn too_large_a_time_step_is_reported_as_a_blow_up() {
+    let config = PlantConfig {
+        dt: 2e-3,
+        ..PlantConfig::default()
+    };
+    let mut rod = Rod::new(config).unwrap();
+    let mut u = [0.0; 12];
+    u[0] = 1.0;
+    rod.set_activations(u).unwrap();
+    let err = rod.advance(100_000).unwrap_err();
+    let msg = err.to_string();
+    println!("{msg}");
+    assert!(matches!(err, plant::PlantError::BlowUp { .. }));
+    assert!(msg.contains("time step") && msg.contains("too large"));
+    assert!(rod.stable_dt() < 2e-3 && rod.stable_dt() > 1e-5);
+}
