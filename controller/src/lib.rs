@@ -20,6 +20,7 @@
 //! Units are SI throughout (m, kg, s, N, Pa).
 #![no_std]
 #![deny(missing_docs)]
+#![warn(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
 
 pub mod model;
 pub mod params;

@@ -218,3 +218,111 @@ impl HillParams {
         positive("muscles.hill.max_rate", self.max_rate)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let p = ArmParams::default();
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(
+            (p.rest_length, p.base_radius, p.tip_radius),
+            (0.2, 0.012, 0.001)
+        );
+        assert_eq!(p.muscles.longitudinal_max_stress, 1e3);
+        assert!(p.muscles.hill.enabled);
+    }
+
+    #[test]
+    fn each_bad_field_is_rejected_by_name() {
+        let base = ArmParams::default();
+        let cases: [(ArmParams, ParamError); 9] = [
+            (
+                ArmParams {
+                    rest_length: 0.0,
+                    ..base
+                },
+                ParamError::NotPositive("rest_length"),
+            ),
+            (
+                ArmParams {
+                    base_radius: f64::NAN,
+                    ..base
+                },
+                ParamError::NotFinite("base_radius"),
+            ),
+            (
+                ArmParams {
+                    tip_radius: -1e-3,
+                    ..base
+                },
+                ParamError::NotPositive("tip_radius"),
+            ),
+            (
+                ArmParams {
+                    youngs_modulus: f64::INFINITY,
+                    ..base
+                },
+                ParamError::NotFinite("youngs_modulus"),
+            ),
+            (
+                ArmParams {
+                    shear_modulus: -1.0,
+                    ..base
+                },
+                ParamError::NotPositive("shear_modulus"),
+            ),
+            (
+                ArmParams {
+                    density: 0.0,
+                    ..base
+                },
+                ParamError::NotPositive("density"),
+            ),
+            (
+                ArmParams {
+                    tip_radius: 0.02,
+                    ..base
+                },
+                ParamError::TipWiderThanBase(0.02, 0.012),
+            ),
+            (
+                ArmParams {
+                    muscles: MuscleParams {
+                        centres: [0.2, 0.4, 0.6, 1.2],
+                        ..base.muscles
+                    },
+                    ..base
+                },
+                ParamError::OutOfRange("muscles.centres"),
+            ),
+            (
+                ArmParams {
+                    muscles: MuscleParams {
+                        hill: HillParams {
+                            width: 0.0,
+                            ..base.muscles.hill
+                        },
+                        ..base.muscles
+                    },
+                    ..base
+                },
+                ParamError::NotPositive("muscles.hill.width"),
+            ),
+        ];
+        for (params, expected) in cases {
+            assert_eq!(params.validate(), Err(expected));
+        }
+    }
+
+    #[test]
+    fn a_uniform_rod_is_allowed() {
+        let p = ArmParams {
+            tip_radius: 0.012,
+            ..ArmParams::default()
+        };
+        assert_eq!(p.validate(), Ok(()));
+    }
+}

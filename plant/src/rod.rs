@@ -12,7 +12,7 @@ use crate::{Damping, Disc, PlantError};
 /// blow-up: the arm cannot reach beyond `L0` plus its stretch.
 const RUNAWAY_REACH: f64 = 10.0;
 /// Steps between re-deriving the directors from the angles with `sin_cos`, which bounds the
-/// round-off drift of the incremental rotations.
+/// round-off drift of the incremental rotations (see [`Rod::step`]).
 const RESYNC_EVERY: u64 = 4096;
 
 /// Settings of a simulation. SI units.
@@ -111,7 +111,11 @@ pub struct Rod {
     stable_dt: f64,
 
     state: RodState,
+    /// Directors at the last force evaluation (half step); see [`Rod::step`].
     directors: Vec<[f64; 2]>,
+    /// Whether `directors` hold the previous half step's angles, so that the next one is a
+    /// rotation by `Δt ω` away; false after construction or a new state.
+    directors_valid: bool,
     time: f64,
     steps: u64,
     activations: [f64; MUSCLES],
@@ -172,7 +176,7 @@ impl Rod {
             .collect();
         let stable_dt = stable_dt(ds, &nodes, &elements, &voronoi, config.disc.as_ref());
         let state = RodState::straight(arm, n);
-        let mut rod = Self {
+        Ok(Self {
             ds,
             node_kick: nodes.iter().map(|p| dt / p.mass).collect(),
             element_kick: elements.iter().map(|e| dt / e.inertia).collect(),
@@ -190,6 +194,7 @@ impl Rod {
             elements,
             voronoi,
             directors: vec![[1.0, 0.0]; n],
+            directors_valid: false,
             time: 0.0,
             steps: 0,
             activations: [0.0; MUSCLES],
@@ -206,9 +211,7 @@ impl Rod {
             force: vec![[0.0; 3]; n],
             state,
             config,
-        };
-        rod.resync_directors();
-        Ok(rod)
+        })
     }
 
     /// The configuration the rod was built with.
@@ -284,7 +287,7 @@ impl Rod {
             return Err(PlantError::State("a non-finite entry".into()));
         }
         self.state = state;
-        self.resync_directors();
+        self.directors_valid = false;
         Ok(())
     }
 
@@ -332,11 +335,13 @@ impl Rod {
     pub fn strains(&self) -> (Vec<[f64; 2]>, Vec<f64>) {
         let n = self.config.elements;
         let (mut nu, mut kappa) = (vec![[0.0; 2]; n], vec![0.0; n]);
+        let mut directors = vec![[0.0; 2]; n];
+        strain::directors(&self.state.thetas, &mut directors);
         strain::strains(
             self.ds,
             &self.voronoi,
             &self.state.positions,
-            &self.directors,
+            &directors,
             &self.state.thetas,
             &mut nu,
             &mut kappa,
@@ -355,30 +360,38 @@ impl Rod {
     /// One position-Verlet step (drift ½Δt, kick Δt with exact damping, drift ½Δt). Returns
     /// an error, and leaves the time at the failed step, if the state became non-finite or
     /// ran away.
+    ///
+    /// The directors are only needed at the half step, where the forces are evaluated, and
+    /// consecutive half steps are `Δt ω` apart (ω does not change between the second drift of
+    /// one step and the first drift of the next), so each step rotates them once by that angle
+    /// instead of evaluating `sin_cos` per element.
     pub fn step(&mut self) -> Result<(), PlantError> {
-        let half = 0.5 * self.config.dt;
-        self.drift(half);
+        let dt = self.config.dt;
+        let half = 0.5 * dt;
+        if self.directors_valid && self.steps % RESYNC_EVERY != 0 {
+            for (d, &w) in self.directors.iter_mut().zip(&self.state.omegas) {
+                *d = rotate(*d, dt * w);
+            }
+            self.drift(half);
+        } else {
+            self.drift(half);
+            strain::directors(&self.state.thetas, &mut self.directors);
+            self.directors_valid = true;
+        }
         self.compute_forces();
         self.kick();
         let ok = self.drift(half);
         self.steps += 1;
-        self.time = self.steps as f64 * self.config.dt;
-        if self.steps % RESYNC_EVERY == 0 {
-            self.resync_directors();
-        }
+        self.time = self.steps as f64 * dt;
         if ok {
             Ok(())
         } else {
             Err(PlantError::BlowUp {
                 time: self.time,
-                dt: self.config.dt,
+                dt,
                 stable_dt: self.stable_dt,
             })
         }
-    }
-
-    fn resync_directors(&mut self) {
-        strain::directors(&self.state.thetas, &mut self.directors);
     }
 
     /// Moves positions and angles by `h` times their rates; returns whether the state stays
@@ -392,10 +405,8 @@ impl Rod {
             reach2 = reach2.max(r[0] * r[0] + r[1] * r[1]);
         }
         let mut angles = 0.0;
-        for ((theta, d), &w) in s.thetas.iter_mut().zip(&mut self.directors).zip(&s.omegas) {
-            let delta = h * w;
-            *theta += delta;
-            *d = rotate(*d, delta);
+        for (theta, &w) in s.thetas.iter_mut().zip(&s.omegas) {
+            *theta += h * w;
             angles += *theta;
         }
         let limit = RUNAWAY_REACH * self.config.arm.rest_length;

@@ -329,3 +329,56 @@ fn too_large_a_time_step_is_reported_as_a_blow_up() {
     assert!(msg.contains("time step") && msg.contains("too large"));
     assert!(rod.stable_dt() < 2e-3 && rod.stable_dt() > 1e-5);
 }
+
+/// A tip load presses the arm onto a disc below it: the disc stops the arm, and the penalty
+/// contact keeps the overlap small: settled, `δ ≈ f/k` (a few µm here, asserted < 0.01 mm);
+/// at the impact, while the arm swings onto the disc, below 0.1 mm.
+#[test]
+fn disc_contact_stops_the_arm_with_small_penetration() {
+    let arm = ArmParams::default();
+    let s = 0.15;
+    let radius = 0.02;
+    let gap = 0.002;
+    let centre = [s, -(radius + arm.radius_at(s) + gap)];
+    let run = |disc: Option<plant::Disc>| {
+        let config = PlantConfig {
+            dt: 5e-5,
+            tip_force: [0.0, -0.01],
+            disc,
+            ..PlantConfig::default()
+        };
+        settle(config, 1.0)
+    };
+    let free = run(None);
+    let held = run(Some(plant::Disc::new(centre, radius)));
+    let disc = plant::Disc::new(centre, radius);
+    let worst_now = held
+        .state()
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| disc.penetration(r, arm.radius_at((i + 1) as f64 * 0.002)).0)
+        .fold(f64::MIN, f64::max);
+    println!(
+        "tip y: free {:.4} m, on the disc {:.4} m; max penetration {:.3e} m (now {:.3e} m)",
+        free.tip()[1],
+        held.tip()[1],
+        held.max_penetration(),
+        worst_now
+    );
+    assert!(
+        free.tip()[1] < -0.05,
+        "without the disc the load bends the arm far down"
+    );
+    assert!(
+        held.tip()[1] > free.tip()[1] + 0.02,
+        "the disc holds the arm up"
+    );
+    assert!(held.max_penetration() > 0.0, "the arm touched the disc");
+    assert!(
+        held.max_penetration() < 1e-4,
+        "penetration {}",
+        held.max_penetration()
+    );
+    assert!(worst_now < 1e-5, "settled penetration {worst_now}");
+}

@@ -31,6 +31,8 @@ pub struct VoronoiProps<T> {
     pub s: T,
     /// Domain (rest) length `D_k`: `Δs` inside, `Δs/2` at the clamp, m.
     pub length: T,
+    /// `1/D_k`, m⁻¹.
+    pub inv_length: T,
     /// Bending stiffness `EI`, N·m².
     pub bend_stiffness: T,
     /// Lever arm of the longitudinal muscles `φ_LM(s)`, m.
@@ -110,9 +112,11 @@ pub fn element_props<T: Real>(p: &ArmParams, n: usize, j: usize) -> ElementProps
 pub fn voronoi_props<T: Real>(p: &ArmParams, n: usize, k: usize) -> VoronoiProps<T> {
     let s = voronoi_s(p, n, k);
     let ds = rest_length(p, n);
+    let length = if k == 0 { 0.5 * ds } else { ds };
     VoronoiProps {
         s: T::lit(s),
-        length: T::lit(if k == 0 { 0.5 * ds } else { ds }),
+        length: T::lit(length),
+        inv_length: T::lit(1.0 / length),
         bend_stiffness: T::lit(p.youngs_modulus * second_moment_at(p, s)),
         muscle_lever: T::lit(p.muscles.lever_ratio * p.radius_at(s)),
     }

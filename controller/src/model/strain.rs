@@ -43,7 +43,7 @@ pub fn strains<T: Real>(
             (c * e[0] + s * e[1]) * inv_ds,
             (c * e[1] - s * e[0]) * inv_ds,
         ];
-        *kappa = (theta - prev_theta) / v.length;
+        *kappa = (theta - prev_theta) * v.inv_length;
         prev = r;
         prev_theta = theta;
     }
@@ -80,7 +80,7 @@ pub fn strain_rates<T: Real>(
             (c * de[0] + s * de[1]) * inv_ds + omega * nu2,
             (c * de[1] - s * de[0]) * inv_ds - omega * nu1,
         ];
-        *krate = (omega - prev_omega) / vor.length;
+        *krate = (omega - prev_omega) * vor.inv_length;
         prev = v;
         prev_omega = omega;
     }
