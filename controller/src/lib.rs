@@ -24,6 +24,7 @@
 
 pub mod model;
 pub mod params;
+pub mod qp;
 pub mod real;
 
 pub use params::{ArmParams, HillParams, MuscleParams, ParamError};

@@ -1,4 +1,9 @@
 //! The one scalar trait: `f32` on the microcontroller, `f64` on the host.
+//!
+//! The hot path of the control law needs `exp`, `tanh` and `sin_cos`. On a Cortex-M4F `libm`'s
+//! `f32` versions cost about 1,500 instructions each (they compute in software `f64`), so the
+//! `f32` implementation uses the approximations of [`fast`] instead, whose error bounds a test
+//! checks against `libm`. The `f64` implementation calls `libm` (the host has the time).
 
 use nalgebra::RealField;
 
@@ -11,6 +16,12 @@ pub trait Real: RealField + Copy {
     fn lit(x: f64) -> Self;
     /// Widens to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
+    /// `e^x` for the hot path (see [`fast::exp`] for the `f32` error bound).
+    fn fast_exp(self) -> Self;
+    /// `tanh x` for the hot path (see [`fast::tanh`]).
+    fn fast_tanh(self) -> Self;
+    /// `(sin x, cos x)` for the hot path (see [`fast::sin_cos`]).
+    fn fast_sin_cos(self) -> (Self, Self);
 }
 
 impl Real for f32 {
@@ -22,6 +33,18 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
+    #[inline(always)]
+    fn fast_exp(self) -> Self {
+        fast::exp(self)
+    }
+    #[inline(always)]
+    fn fast_tanh(self) -> Self {
+        fast::tanh(self)
+    }
+    #[inline(always)]
+    fn fast_sin_cos(self) -> (Self, Self) {
+        fast::sin_cos(self)
+    }
 }
 
 impl Real for f64 {
@@ -32,5 +55,160 @@ impl Real for f64 {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn fast_exp(self) -> Self {
+        libm::exp(self)
+    }
+    #[inline(always)]
+    fn fast_tanh(self) -> Self {
+        libm::tanh(self)
+    }
+    #[inline(always)]
+    fn fast_sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
+    }
+}
+
+/// `f32` approximations for a single-precision FPU: no `f64`, no tables, one division at most.
+pub mod fast {
+    /// `e^x`, relative error ≤ 4e-7 (about 3 ulp) for `x ∈ [−87, 88]`; 0 below, `f32::MAX`
+    /// above, NaN for NaN.
+    ///
+    /// `x = k ln 2 + r` with `|r| ≤ ln2/2` (two-part Cody–Waite `ln 2`), a degree-6 Taylor
+    /// polynomial for `e^r` (truncation `(ln2/2)⁷/7! ≈ 1.2e-7`), and `2^k` from the exponent bits.
+    #[inline]
+    pub fn exp(x: f32) -> f32 {
+        if x.is_nan() {
+            return x;
+        }
+        if x < -87.0 {
+            return 0.0;
+        }
+        if x > 88.0 {
+            return f32::MAX;
+        }
+        const LOG2E: f32 = core::f32::consts::LOG2_E;
+        const LN2_HI: f32 = 0.693_145_75;
+        const LN2_LO: f32 = 1.428_606_8e-6;
+        let k = round(x * LOG2E);
+        let r = (x - k * LN2_HI) - k * LN2_LO;
+        let p = 1.0
+            + r * (1.0
+                + r * (0.5
+                    + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+        // k ∈ [−126, 127] here, so the biased exponent is a normal number's.
+        let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
+        p * scale
+    }
+
+    /// `tanh x`, absolute error ≤ 3e-7 everywhere (relative ≤ 1e-6 for `|x| < 0.5`).
+    ///
+    /// `|x| < 0.125`: the Taylor series through `x⁷` (truncation `62/2835·x⁹ < 3e-10·|x|`);
+    /// otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp`], sign restored; ±1 past `|x| = 9`.
+    #[inline]
+    pub fn tanh(x: f32) -> f32 {
+        let a = x.abs();
+        if a < 0.125 {
+            let x2 = x * x;
+            return x * (1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0))));
+        }
+        let t = if a > 9.0 {
+            1.0
+        } else {
+            1.0 - 2.0 / (exp(2.0 * a) + 1.0)
+        };
+        if x < 0.0 { -t } else { t }
+    }
+
+    /// `(sin x, cos x)`, absolute error ≤ 2e-7 for `|x| ≤ 1e3` rad (the reduction loses
+    /// accuracy beyond, as any single-precision one does); NaN for non-finite `x`.
+    ///
+    /// `x = k π/2 + r` with `|r| ≤ π/4` (three-part Cody–Waite `π/2`), Taylor polynomials for
+    /// `sin r` through `r⁹` and `cos r` through `r⁸` (truncation ≤ 2.5e-8), quadrant from `k`.
+    #[inline]
+    pub fn sin_cos(x: f32) -> (f32, f32) {
+        if !x.is_finite() {
+            return (f32::NAN, f32::NAN);
+        }
+        const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
+        const P1: f32 = 1.570_312_5;
+        const P2: f32 = 4.837_513e-4;
+        const P3: f32 = 7.549_790e-8;
+        let k = round(x * TWO_OVER_PI);
+        let r = ((x - k * P1) - k * P2) - k * P3;
+        let r2 = r * r;
+        let s = r
+            * (1.0
+                + r2 * (-1.0 / 6.0
+                    + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0)))));
+        let c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0))));
+        match (k as i32) & 3 {
+            0 => (s, c),
+            1 => (c, -s),
+            2 => (-s, -c),
+            _ => (-c, s),
+        }
+    }
+
+    /// Round half away from zero without `libm` (exact for `|x| < 2²³`, which the callers'
+    /// ranges guarantee).
+    #[inline(always)]
+    fn round(x: f32) -> f32 {
+        let t = x + if x < 0.0 { -0.5 } else { 0.5 };
+        t as i32 as f32
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn exp_is_within_its_bound_of_libm() {
+            let mut worst = 0.0f64;
+            for i in 0..=200_000 {
+                let x = -87.0 + 175.0 * i as f32 / 200_000.0;
+                let exact = libm::exp(f64::from(x));
+                let rel = ((f64::from(exp(x)) - exact) / exact).abs();
+                worst = worst.max(rel);
+            }
+            assert!(worst <= 4e-7, "worst relative error {worst:e}");
+            assert_eq!(exp(-100.0), 0.0);
+            assert_eq!(exp(100.0), f32::MAX);
+            assert!(exp(f32::NAN).is_nan());
+        }
+
+        #[test]
+        fn tanh_is_within_its_bound_of_libm() {
+            let (mut abs, mut rel) = (0.0f64, 0.0f64);
+            for i in -200_000..=200_000 {
+                let x = i as f32 * 1e-4;
+                let exact = libm::tanh(f64::from(x));
+                let err = (f64::from(tanh(x)) - exact).abs();
+                abs = abs.max(err);
+                if x.abs() < 0.5 && x != 0.0 {
+                    rel = rel.max(err / exact.abs());
+                }
+            }
+            assert!(abs <= 3e-7, "worst absolute error {abs:e}");
+            assert!(rel <= 1e-6, "worst relative error below 0.5: {rel:e}");
+            assert_eq!(tanh(50.0), 1.0);
+            assert_eq!(tanh(-50.0), -1.0);
+        }
+
+        #[test]
+        fn sin_cos_is_within_its_bound_of_libm() {
+            let mut worst = 0.0f64;
+            for i in -200_000..=200_000 {
+                let x = i as f32 * 5e-3;
+                let (s, c) = sin_cos(x);
+                let (es, ec) = libm::sincos(f64::from(x));
+                worst = worst
+                    .max((f64::from(s) - es).abs())
+                    .max((f64::from(c) - ec).abs());
+            }
+            assert!(worst <= 2e-7, "worst absolute error {worst:e}");
+            assert!(sin_cos(f32::INFINITY).0.is_nan());
+        }
     }
 }

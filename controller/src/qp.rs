@@ -1,0 +1,345 @@
+//! Our box-constrained QP solver: `min ½ xᵀHx − zᵀx` over `lo ≤ x ≤ hi`, for small dense `H`
+//! (the control law's 12×12 Gram matrix), built for a bounded worst case on a microcontroller.
+//!
+//! 1. **Jacobi scaling** `x = D y`, `D = diag(H)^{-½}`, so that the scaled Hessian has a unit
+//!    diagonal (the arm's Gram matrices span five decades on the diagonal).
+//! 2. **FISTA with adaptive (gradient) restart** (O'Donoghue & Candès 2015) on the scaled
+//!    problem, with the step `1/L` from the Gershgorin bound `L = max_i Σ_j |H'_ij| ≥ λmax`:
+//!    safe, no power iteration needed. Warm start from the caller's point.
+//! 3. **Stopping** on the scaled projected-gradient step `‖x − P(x − D²∇f)‖∞ ≤ tol` (in the
+//!    units of `x`, activations here), checked every iteration; a hard iteration cap.
+//! 4. **Active-set polish**: fix the variables at their bounds, solve the free set by Cholesky,
+//!    then free or fix variables whose multiplier or bound is violated, at most `M + 2` times;
+//!    the polished point is kept only if it is feasible and no worse. This makes the answer
+//!    exact to round-off whenever the active set was identified.
+//!
+//! The result is always finite and inside the box, never worse than the (projected) start, and
+//! carries a [`QpStatus`] instead of panicking.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::Real;
+
+/// Accelerated iterations between attempts at the active-set polish.
+const POLISH_EVERY: u32 = 8;
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum QpStatus {
+    /// The scaled projected-gradient step is below the tolerance.
+    Converged,
+    /// The iteration cap was reached first; the best point found is returned.
+    IterationCap,
+    /// `H`, `z` or the bounds held a non-finite value (or the bounds cross); the projected
+    /// start (or `lo` clamped to the box if the start is not finite) is returned.
+    NonFiniteInput,
+}
+
+/// Settings of [`BoxQp::solve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QpSettings<T> {
+    /// Iteration cap of the accelerated phase. Default 500.
+    pub max_iterations: u32,
+    /// Tolerance on the scaled projected-gradient step, in the units of `x`. Default `1e-12`
+    /// for `f64`, `1e-6` for `f32` (see [`QpSettings::for_precision`]).
+    pub tolerance: T,
+    /// Run the active-set polish. Default on.
+    pub polish: bool,
+}
+
+impl<T: Real> QpSettings<T> {
+    /// Defaults for the precision `T`: a tolerance of about 1e4 machine epsilons.
+    pub fn for_precision() -> Self {
+        Self {
+            max_iterations: 500,
+            tolerance: T::default_epsilon() * T::lit(1e4),
+            polish: true,
+        }
+    }
+}
+
+impl<T: Real> Default for QpSettings<T> {
+    fn default() -> Self {
+        Self::for_precision()
+    }
+}
+
+/// The result of a solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QpSolution<T, const M: usize> {
+    /// The minimiser found, inside the box.
+    pub x: [T; M],
+    /// How the solve ended.
+    pub status: QpStatus,
+    /// Accelerated iterations taken (the polish's Cholesky solves are not counted).
+    pub iterations: u32,
+    /// The KKT residual of a box QP, `‖x − P(x − ∇f(x))‖∞` (units of `x`).
+    pub kkt_residual: T,
+    /// The objective `½ xᵀHx − zᵀx` at `x`.
+    pub cost: T,
+}
+
+/// A box-QP problem of `M` variables: `min ½ xᵀHx − zᵀx`, `lo ≤ x ≤ hi`. `H` must be symmetric
+/// positive semi-definite (a Gram matrix); only finiteness is checked.
+#[derive(Clone, Debug)]
+pub struct BoxQp<T: Real, const M: usize> {
+    /// The Hessian `H`.
+    pub h: SMatrix<T, M, M>,
+    /// The linear term `z`.
+    pub z: SVector<T, M>,
+    /// Lower bounds.
+    pub lo: SVector<T, M>,
+    /// Upper bounds.
+    pub hi: SVector<T, M>,
+}
+
+fn project<T: Real, const M: usize>(x: &mut SVector<T, M>, lo: &SVector<T, M>, hi: &SVector<T, M>) {
+    for ((xi, &l), &h) in x.iter_mut().zip(lo.iter()).zip(hi.iter()) {
+        // `max`/`min` written out so that a NaN lands on a bound.
+        *xi = if *xi > l { *xi } else { l };
+        *xi = if *xi < h { *xi } else { h };
+    }
+}
+
+impl<T: Real, const M: usize> BoxQp<T, M> {
+    /// The objective at `x`.
+    pub fn cost(&self, x: &SVector<T, M>) -> T {
+        let mut hx = SVector::<T, M>::zeros();
+        self.h.mul_to(x, &mut hx);
+        T::lit(0.5) * x.dot(&hx) - self.z.dot(x)
+    }
+
+    /// `‖x − P(x − ∇f(x))‖∞`.
+    pub fn kkt_residual(&self, x: &SVector<T, M>) -> T {
+        let mut g = SVector::<T, M>::zeros();
+        self.h.mul_to(x, &mut g);
+        g -= &self.z;
+        let mut step = x - g;
+        project(&mut step, &self.lo, &self.hi);
+        (x - step).amax()
+    }
+
+    fn finite(&self) -> bool {
+        self.h.iter().all(|v| v.is_finite())
+            && self.z.iter().all(|v| v.is_finite())
+            && self
+                .lo
+                .iter()
+                .zip(self.hi.iter())
+                .all(|(l, h)| l.is_finite() && h.is_finite() && l <= h)
+    }
+
+    /// Solves from `start` (a warm start; projected onto the box first).
+    pub fn solve(&self, start: &[T; M], settings: &QpSettings<T>) -> QpSolution<T, M> {
+        let mut x0 = SVector::<T, M>::from_column_slice(start);
+        if !x0.iter().all(|v| v.is_finite()) {
+            x0 = self.lo;
+        }
+        project(&mut x0, &self.lo, &self.hi);
+        if !self.finite() {
+            return QpSolution {
+                x: x0.into(),
+                status: QpStatus::NonFiniteInput,
+                iterations: 0,
+                kkt_residual: T::zero(),
+                cost: T::zero(),
+            };
+        }
+
+        // Jacobi scaling: H' = D H D with unit diagonal where H_ii > 0.
+        let d = SVector::<T, M>::from_fn(|i, _| {
+            let hii = self.h[(i, i)];
+            if hii > T::zero() {
+                T::one() / hii.sqrt()
+            } else {
+                T::one()
+            }
+        });
+        let hs = SMatrix::<T, M, M>::from_fn(|i, j| d[i] * self.h[(i, j)] * d[j]);
+        let zs = self.z.component_mul(&d);
+        let lo = self.lo.component_div(&d);
+        let hi = self.hi.component_div(&d);
+        let mut lipschitz = T::zero();
+        for row in hs.row_iter() {
+            let sum = row.iter().fold(T::zero(), |acc, v| acc + v.abs());
+            lipschitz = if sum > lipschitz { sum } else { lipschitz };
+        }
+        let step = if lipschitz > T::zero() {
+            T::one() / lipschitz
+        } else {
+            T::one()
+        };
+
+        let mut x = x0.component_div(&d);
+        let mut y = x;
+        let mut t = T::one();
+        let mut g = SVector::<T, M>::zeros();
+        let mut next;
+        let mut iterations = 0;
+        let mut converged = false;
+        let mut polished = None;
+        while iterations < settings.max_iterations {
+            // Stop on the projected-gradient step at x.
+            hs.mul_to(&x, &mut g);
+            g -= &zs;
+            let mut probe = x - g;
+            project(&mut probe, &lo, &hi);
+            if (x - probe).component_mul(&d).amax() <= settings.tolerance {
+                converged = true;
+                break;
+            }
+            // Once the iterates have settled on an active set, the polish finishes exactly.
+            if settings.polish && iterations > 0 && iterations % POLISH_EVERY == 0 {
+                let at = x.component_mul(&d);
+                if let Some(p) = self.polish(&at) {
+                    if self.scaled_step(&p, &d) <= settings.tolerance
+                        && self.cost(&p) <= self.cost(&at)
+                    {
+                        polished = Some(p);
+                        converged = true;
+                        break;
+                    }
+                }
+            }
+            iterations += 1;
+            hs.mul_to(&y, &mut g);
+            g -= &zs;
+            next = y - g * step;
+            project(&mut next, &lo, &hi);
+            if (y - next).dot(&(next - x)) > T::zero() {
+                // Gradient restart: momentum points uphill.
+                t = T::one();
+                y = next;
+            } else {
+                let t_next = (T::one() + (T::one() + T::lit(4.0) * t * t).sqrt()) * T::lit(0.5);
+                y = next + (next - x) * ((t - T::one()) / t_next);
+                t = t_next;
+            }
+            x = next;
+        }
+        let mut best = x.component_mul(&d);
+        project(&mut best, &self.lo, &self.hi);
+        if let Some(p) = polished {
+            best = p;
+        } else if settings.polish {
+            if let Some(p) = self.polish(&best) {
+                if self.cost(&p) <= self.cost(&best) {
+                    converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
+                    best = p;
+                }
+            }
+        }
+        if !best.iter().all(|v| v.is_finite()) || self.cost(&best) > self.cost(&x0) {
+            best = x0;
+            converged = self.scaled_step(&best, &d) <= settings.tolerance;
+        }
+        QpSolution {
+            x: best.into(),
+            status: if converged {
+                QpStatus::Converged
+            } else {
+                QpStatus::IterationCap
+            },
+            iterations,
+            kkt_residual: self.kkt_residual(&best),
+            cost: self.cost(&best),
+        }
+    }
+
+    fn scaled_step(&self, x: &SVector<T, M>, d: &SVector<T, M>) -> T {
+        let mut g = SVector::<T, M>::zeros();
+        self.h.mul_to(x, &mut g);
+        g -= &self.z;
+        let mut probe = x - g.component_mul(&d.component_mul(d));
+        project(&mut probe, &self.lo, &self.hi);
+        (x - probe).amax()
+    }
+
+    /// Primal active-set iterations from `x`: returns a feasible point whose free variables
+    /// solve their Newton system exactly, or `None` if a free-set system is singular.
+    fn polish(&self, x: &SVector<T, M>) -> Option<SVector<T, M>> {
+        let mut g = SVector::<T, M>::zeros();
+        self.h.mul_to(x, &mut g);
+        g -= &self.z;
+        // Which variables sit at a bound, from x and the sign of the gradient.
+        let tiny = T::default_epsilon() * T::lit(64.0);
+        let mut at: [Option<T>; M] = [None; M];
+        for i in 0..M {
+            let span = (self.hi[i] - self.lo[i]).max(T::one());
+            if x[i] - self.lo[i] <= tiny * span && g[i] >= T::zero() {
+                at[i] = Some(self.lo[i]);
+            } else if self.hi[i] - x[i] <= tiny * span && g[i] <= T::zero() {
+                at[i] = Some(self.hi[i]);
+            }
+        }
+        let mut current = *x;
+        for _ in 0..M + 2 {
+            // K x = r with identity rows for the fixed variables.
+            let mut k = self.h;
+            let mut r = self.z;
+            for i in 0..M {
+                if let Some(v) = at[i] {
+                    for j in 0..M {
+                        k[(i, j)] = T::zero();
+                    }
+                    k[(i, i)] = T::one();
+                    r[i] = v;
+                }
+            }
+            for i in 0..M {
+                if at[i].is_none() {
+                    for j in 0..M {
+                        if let Some(v) = at[j] {
+                            r[i] -= k[(i, j)] * v;
+                            k[(i, j)] = T::zero();
+                        }
+                    }
+                }
+            }
+            let sol = k.cholesky()?.solve(&r);
+            if !sol.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            // Fix the free variable that leaves the box furthest; else free a wrong multiplier.
+            let mut worst: Option<(usize, T)> = None;
+            for i in 0..M {
+                if at[i].is_none() {
+                    let excess = (self.lo[i] - sol[i]).max(sol[i] - self.hi[i]);
+                    if excess > T::zero() && worst.is_none_or(|(_, e)| excess > e) {
+                        worst = Some((i, excess));
+                    }
+                }
+            }
+            if let Some((i, _)) = worst {
+                at[i] = Some(if sol[i] < self.lo[i] {
+                    self.lo[i]
+                } else {
+                    self.hi[i]
+                });
+                continue;
+            }
+            current = sol;
+            self.h.mul_to(&current, &mut g);
+            g -= &self.z;
+            let mut wrong: Option<(usize, T)> = None;
+            for i in 0..M {
+                if let Some(v) = at[i] {
+                    // At lo the gradient must be ≥ 0, at hi ≤ 0.
+                    let violation = if v == self.lo[i] { -g[i] } else { g[i] };
+                    if violation > tiny * (T::one() + self.z.amax())
+                        && wrong.is_none_or(|(_, w)| violation > w)
+                    {
+                        wrong = Some((i, violation));
+                    }
+                }
+            }
+            match wrong {
+                Some((i, _)) => at[i] = None,
+                None => break,
+            }
+        }
+        project(&mut current, &self.lo, &self.hi);
+        Some(current)
+    }
+}
