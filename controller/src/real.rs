@@ -89,8 +89,9 @@ pub mod fast {
             return f32::MAX;
         }
         const LOG2E: f32 = core::f32::consts::LOG2_E;
-        const LN2_HI: f32 = 0.693_145_75;
-        const LN2_LO: f32 = 1.428_606_8e-6;
+        // fdlibm's split: k·LN2_HI is exact for |k| ≤ 128.
+        const LN2_HI: f32 = f32::from_bits(0x3f31_7200);
+        const LN2_LO: f32 = f32::from_bits(0x35bf_be8e);
         let k = round(x * LOG2E);
         let r = (x - k * LN2_HI) - k * LN2_LO;
         let p = 1.0
@@ -132,9 +133,11 @@ pub mod fast {
             return (f32::NAN, f32::NAN);
         }
         const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
-        const P1: f32 = 1.570_312_5;
-        const P2: f32 = 4.837_513e-4;
-        const P3: f32 = 7.549_790e-8;
+        // π/2 = P1 + P2 + P3 with the low 12 bits of P1 and P2 zero: k·P1, k·P2 exact for
+        // |k| < 4096.
+        const P1: f32 = f32::from_bits(0x3fc9_0000);
+        const P2: f32 = f32::from_bits(0x39fd_a000);
+        const P3: f32 = f32::from_bits(0x33a2_2169);
         let k = round(x * TWO_OVER_PI);
         let r = ((x - k * P1) - k * P2) - k * P3;
         let r2 = r * r;
