@@ -22,6 +22,12 @@
 #![deny(missing_docs)]
 #![warn(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
 
+#[cfg(test)]
+#[macro_use]
+extern crate std;
+
+pub mod design;
+pub mod law;
 pub mod model;
 pub mod params;
 pub mod qp;

@@ -71,13 +71,13 @@ impl<T: Real> Hill<T> {
     #[inline]
     pub fn length_factor(&self, stretch: T) -> T {
         let x = (stretch - self.rest_stretch) * self.inv_width;
-        (-T::lit(0.5) * x * x).exp()
+        (-T::lit(0.5) * x * x).fast_exp()
     }
 
     /// Force–velocity factor `Fv(ν̇)`, `ν̇` in s⁻¹.
     #[inline]
     pub fn velocity_factor(&self, rate: T) -> T {
-        T::one() + (rate * self.inv_max_rate).tanh()
+        T::one() + (rate * self.inv_max_rate).fast_tanh()
     }
 
     /// `Fl(ν)·Fv(ν̇)`, or 1 with Hill off.
@@ -101,8 +101,13 @@ impl<T: Real> Hill<T> {
     }
 }
 
+/// Beyond this many widths from its centre a muscle's Gaussian profile is cut to zero
+/// (`e^{−½·7.5²} ≈ 6.6e-13` of the peak), so that each muscle has a compact support that the
+/// control law can skip outside of. Plant, law and design all use the cut profile.
+pub const PROFILE_CUTOFF: f64 = 7.5;
+
 /// Force magnitudes at unit activation without Hill's factors, `A_m n_max g_i(s)` in N, of all
-/// twelve muscles at rest arclength `s` (m).
+/// twelve muscles at rest arclength `s` (m); zero past [`PROFILE_CUTOFF`] widths.
 pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
     let m = &p.muscles;
     let r = p.radius_at(s);
@@ -113,7 +118,11 @@ pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
             Group::Transverse => (m.transverse_max_stress, m.transverse_width),
         };
         let z = (s / p.rest_length - m.centres[i % 4]) / width;
-        T::lit(area * max_stress * libm::exp(-0.5 * z * z))
+        if z.abs() > PROFILE_CUTOFF {
+            T::zero()
+        } else {
+            T::lit(area * max_stress * libm::exp(-0.5 * z * z))
+        }
     })
 }
 

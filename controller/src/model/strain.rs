@@ -17,7 +17,7 @@ use crate::Real;
 /// lab x).
 pub fn directors<T: Real>(thetas: &[T], out: &mut [[T; 2]]) {
     for (d, &theta) in out.iter_mut().zip(thetas) {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = theta.fast_sin_cos();
         *d = [c, s];
     }
 }
