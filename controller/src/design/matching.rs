@@ -1,151 +1,59 @@
 //! The matching condition (eq. 11) on the discrete points, static (`Fv = 1`):
 //!
-//! - element `j`: `EA_j(ν1_j − 1) + Σ_g W_g(j) s_g Fl(ν_m,g) = 0` with the LM stretches
-//!   `ν1_j ∓ φ_LM κ̄_j` and the TM stretch `1/ν1_j` (`ν2_j = 0`: the muscles make no shear);
-//! - Voronoi point `k`: `EI_k κ_k + φ_LM (W_b Fl(ν̄1_k + φ_LM κ_k) − W_t Fl(ν̄1_k − φ_LM κ_k)) = 0`,
+//! - element `j`: `R_j = EA_j(ν1_j − 1) + W_t Fl(ν1_j − φ κ̄_j) + W_b Fl(ν1_j + φ κ̄_j)
+//!   − W_m Fl(1/ν1_j) = 0` (`ν2_j = 0`: the muscles make no shear);
+//! - Voronoi point `k`: `R_k = EI_k κ_k + φ (W_b Fl(ν̄1_k + φ κ_k) − W_t Fl(ν̄1_k − φ κ_k)) = 0`,
 //!
-//! with `W_g` the α-weighted group profiles and `κ̄`, `ν̄1` carried as in [`crate::model::strain`].
+//! with `W_g` the α-weighted profiles of group `g` at the point, `φ = φ_LM` there, and `κ̄`, `ν̄1`
+//! carried between index spaces exactly as in [`crate::model::strain`].
 //!
-//! With Hill off (`Fl ≡ 1`) this is explicit (Proposition 4.2, eq. 18). With Hill on, each point's
-//! equation is a scalar monotone equation in its own unknown (its derivative is at least
-//! `EA − 3(W_t + W_b + W_tm)/σ·e^{−½}`, positive for any admissible muscle), bracketed because
-//! `0 < Fl ≤ 1`; it is solved by Newton safeguarded by bisection. The points couple only
-//! through the carried strains (a weak coupling, of relative size `φ_LM n_max/(σ E)`), which
-//! Gauss–Seidel sweeps (all elements, then all Voronoi points) resolve.
+//! Ordered as `x = (κ_0, ν1_0, κ_1, ν1_1, …)`, each equation involves only its neighbours in
+//! `x`: the Jacobian is tridiagonal. It is also diagonally dominant (the muscles' slopes
+//! `W·Fl'` are a fraction of `EA` and `EI/φ²`), so Newton's method with the Thomas algorithm
+//! (no pivoting needed) and a backtracking line search on the scaled residual converges in a few
+//! `O(N)` iterations. With Hill off (`Fl ≡ 1`) the system is diagonal and linear: one Newton step
+//! from the rest strains is the explicit eq. (18) (Proposition 4.2).
+//!
+//! The same factorisation gives the design's sensitivities `∂w^d/∂α_i` (the implicit-function
+//! theorem), used by the optimiser's gradients.
 
-use crate::model::{Model, muscle, strain};
-use crate::{Real, law::Strains};
+use crate::Real;
+use crate::law::Strains;
+use crate::model::{Group, MUSCLES, Model, muscle, strain};
 
-/// Sweep cap of the Gauss–Seidel iteration.
-const MAX_SWEEPS: u32 = 60;
-/// Iteration cap of one point's safeguarded Newton solve.
-const MAX_NEWTON: u32 = 60;
+/// Iteration cap of Newton's method.
+const MAX_ITERATIONS: u32 = 50;
+/// Halvings of a Newton step before the line search gives up.
+const MAX_HALVINGS: u32 = 40;
 
 /// How the matching condition was solved.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MatchReport<const N: usize> {
-    /// Gauss–Seidel sweeps taken (1 with Hill off).
-    pub sweeps: u32,
-    /// Whether the sweeps stopped changing the strains (to a few ulps).
-    pub converged: bool,
-    /// Per element: its last Newton solve converged.
+    /// Newton iterations taken.
+    pub iterations: u32,
+    /// Per element: its scaled residual `|R_j|/EA_j` is below the tolerance.
     pub element_converged: [bool; N],
-    /// Per Voronoi point: its last Newton solve converged.
+    /// Per Voronoi point: its scaled residual `φ|R_k|/EI_k` is below the tolerance.
     pub voronoi_converged: [bool; N],
 }
 
 impl<const N: usize> MatchReport<N> {
-    /// Whether the sweeps and every point converged.
+    /// Whether every point converged.
     pub fn all_converged(&self) -> bool {
-        self.converged
-            && self.element_converged.iter().all(|&c| c)
-            && self.voronoi_converged.iter().all(|&c| c)
+        self.element_converged
+            .iter()
+            .chain(&self.voronoi_converged)
+            .all(|&c| c)
     }
 }
 
-/// Solves the matching condition for activations `alpha` into `out` (which also serves as the
-/// starting guess: pass the rest strains or a previous design).
-pub fn solve<T: Real, const N: usize>(
-    model: &Model<T, N>,
-    alpha: &[T; 12],
-    out: &mut Strains<T, N>,
-) -> MatchReport<N> {
-    let mut report = MatchReport {
-        sweeps: 0,
-        converged: false,
-        element_converged: [false; N],
-        voronoi_converged: [false; N],
-    };
-    let hill = model.hill;
-    for j in 0..N {
-        out.nu[j][1] = T::zero();
-    }
-    if !hill.enabled {
-        // Eq. (18): Fl ≡ 1, explicit.
-        for j in 0..N {
-            let e = &model.elements[j];
-            let w = muscle::group_weights(&model.element_profiles[j], alpha);
-            out.nu[j][0] = T::one() - muscle::tension(w, [T::one(); 3]) / e.axial_stiffness;
-            let v = &model.voronoi[j];
-            let w = muscle::group_weights(&model.voronoi_profiles[j], alpha);
-            out.kappa[j] = -muscle::couple(v.muscle_lever, w, [T::one(); 2]) / v.bend_stiffness;
-        }
-        return MatchReport {
-            sweeps: 1,
-            converged: true,
-            element_converged: [true; N],
-            voronoi_converged: [true; N],
-        };
-    }
-    let tol = T::default_epsilon() * T::lit(16.0);
-    while report.sweeps < MAX_SWEEPS {
-        report.sweeps += 1;
-        let mut change = T::zero();
-        for j in 0..N {
-            let e = &model.elements[j];
-            let w = muscle::group_weights(&model.element_profiles[j], alpha);
-            let kbar = strain::kappa_at_element(&out.kappa, j);
-            let lever = e.muscle_lever;
-            let ea = e.axial_stiffness;
-            let residual = |nu1: T| {
-                let f = [
-                    hill.static_factor(nu1 - lever * kbar),
-                    hill.static_factor(nu1 + lever * kbar),
-                    hill.static_factor(T::one() / nu1),
-                ];
-                let df = [
-                    hill_slope(&hill, nu1 - lever * kbar, f[0]),
-                    hill_slope(&hill, nu1 + lever * kbar, f[1]),
-                    -hill_slope(&hill, T::one() / nu1, f[2]) / (nu1 * nu1),
-                ];
-                (
-                    ea * (nu1 - T::one()) + muscle::tension(w, f),
-                    ea + muscle::tension(w, df),
-                )
-            };
-            let lo = T::one() - (w[0] + w[1]) / ea;
-            let hi = T::one() + w[2] / ea;
-            let (x, ok) = newton(residual, out.nu[j][0], lo, hi);
-            change = change.max((x - out.nu[j][0]).abs());
-            out.nu[j][0] = x;
-            report.element_converged[j] = ok;
-        }
-        for k in 0..N {
-            let v = &model.voronoi[k];
-            let w = muscle::group_weights(&model.voronoi_profiles[k], alpha);
-            let nubar = strain::nu1_at_voronoi(&out.nu, k);
-            let lever = v.muscle_lever;
-            let ei = v.bend_stiffness;
-            let residual = |kappa: T| {
-                let s = muscle::voronoi_stretches(lever, nubar, kappa);
-                let f = [hill.static_factor(s[0]), hill.static_factor(s[1])];
-                // d/dκ of the stretches is ∓φ_LM.
-                let df = [
-                    -lever * hill_slope(&hill, s[0], f[0]),
-                    lever * hill_slope(&hill, s[1], f[1]),
-                ];
-                (
-                    ei * kappa + muscle::couple(lever, w, f),
-                    ei + muscle::couple(lever, w, df),
-                )
-            };
-            let lo = -lever * w[1] / ei;
-            let hi = lever * w[0] / ei;
-            let (x, ok) = newton(residual, out.kappa[k], lo, hi);
-            change = change.max((x - out.kappa[k]).abs() * lever.max(T::default_epsilon()));
-            out.kappa[k] = x;
-            report.voronoi_converged[k] = ok;
-        }
-        if change <= tol {
-            report.converged = true;
-            break;
-        }
-    }
-    report
+/// The tolerance on the scaled residuals (dimensionless): 64 machine epsilons.
+fn tolerance<T: Real>() -> T {
+    T::default_epsilon() * T::lit(64.0)
 }
 
-/// `dFl/dν` at `ν` given `Fl(ν)`, or 0 with Hill off.
-fn hill_slope<T: Real>(hill: &muscle::Hill<T>, stretch: T, factor: T) -> T {
+/// `dFl/dν` at `ν` given `Fl(ν)` (0 with Hill off).
+fn slope<T: Real>(hill: &muscle::Hill<T>, stretch: T, factor: T) -> T {
     if hill.enabled {
         let x = (stretch - hill.rest_stretch) * hill.inv_width;
         -factor * x * hill.inv_width
@@ -154,38 +62,201 @@ fn hill_slope<T: Real>(hill: &muscle::Hill<T>, stretch: T, factor: T) -> T {
     }
 }
 
-/// Safeguarded Newton for an increasing `f` with `f(lo) ≤ 0 ≤ f(hi)`: Newton steps from
-/// `start` (clamped into the bracket), bisection when a step leaves the bracket.
-fn newton<T: Real>(f: impl Fn(T) -> (T, T), start: T, mut lo: T, mut hi: T) -> (T, bool) {
-    if hi <= lo {
-        // A degenerate bracket: no muscle acts here, the root is the bracket itself.
-        let (r, _) = f(lo);
-        return (lo, r.abs() <= T::default_epsilon());
+/// The residuals at `w`, scaled to strains (`R_j/EA_j`, `φ R_k/EI_k`), and, if asked, the
+/// tridiagonal Jacobian of the unscaled residuals in the `x` ordering: for row `2j` (Voronoi
+/// `j`) and `2j + 1` (element `j`), `[sub, diag, super]`.
+fn residual<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    alpha: &[T; MUSCLES],
+    w: &Strains<T, N>,
+    scaled: &mut [[T; 2]; N],
+    mut jacobian: Option<&mut [[[T; 3]; 2]; N]>,
+) -> T {
+    let hill = model.hill;
+    let half = T::lit(0.5);
+    let mut merit = T::zero();
+    for j in 0..N {
+        // Voronoi point j: unknown κ_j, neighbours ν1_{j−1} and ν1_j through ν̄1_j.
+        let v = &model.voronoi[j];
+        let wv = muscle::group_weights(&model.voronoi_profiles[j], alpha);
+        let lever = v.muscle_lever;
+        let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
+        let f = [hill.static_factor(s[0]), hill.static_factor(s[1])];
+        let r = v.bend_stiffness * w.kappa[j] + muscle::couple(lever, wv, f);
+        scaled[j][0] = r * lever / v.bend_stiffness;
+        if let Some(jac) = jacobian.as_deref_mut() {
+            let df = [slope(&hill, s[0], f[0]), slope(&hill, s[1], f[1])];
+            let d_kappa = v.bend_stiffness + lever * lever * (wv[1] * df[1] + wv[0] * df[0]);
+            let d_nubar = lever * (wv[1] * df[1] - wv[0] * df[0]);
+            jac[j][0] = if j == 0 {
+                [T::zero(), d_kappa, d_nubar]
+            } else {
+                [half * d_nubar, d_kappa, half * d_nubar]
+            };
+        }
+        // Element j: unknown ν1_j, neighbours κ_j and κ_{j+1} through κ̄_j.
+        let e = &model.elements[j];
+        let we = muscle::group_weights(&model.element_profiles[j], alpha);
+        let lever = e.muscle_lever;
+        let nu1 = w.nu[j][0];
+        let s = muscle::element_stretches(
+            lever,
+            [nu1, T::zero()],
+            strain::kappa_at_element(&w.kappa, j),
+        );
+        let f = [
+            hill.static_factor(s[0]),
+            hill.static_factor(s[1]),
+            hill.static_factor(s[2]),
+        ];
+        let r = e.axial_stiffness * (nu1 - T::one()) + muscle::tension(we, f);
+        scaled[j][1] = r / e.axial_stiffness;
+        if let Some(jac) = jacobian.as_deref_mut() {
+            let df = [
+                slope(&hill, s[0], f[0]),
+                slope(&hill, s[1], f[1]),
+                slope(&hill, s[2], f[2]),
+            ];
+            let d_nu =
+                e.axial_stiffness + we[0] * df[0] + we[1] * df[1] + we[2] * df[2] / (nu1 * nu1);
+            let d_kbar = lever * (we[1] * df[1] - we[0] * df[0]);
+            jac[j][1] = if j + 1 < N {
+                [half * d_kbar, d_nu, half * d_kbar]
+            } else {
+                [d_kbar, d_nu, T::zero()]
+            };
+        }
+        merit += scaled[j][0] * scaled[j][0] + scaled[j][1] * scaled[j][1];
     }
-    let mut x = start.max(lo).min(hi);
-    let eps = T::default_epsilon() * T::lit(4.0);
-    for _ in 0..MAX_NEWTON {
-        let (r, d) = f(x);
-        if r == T::zero() {
-            return (x, true);
+    merit
+}
+
+/// Solves the tridiagonal system `J x = rhs` in place (Thomas algorithm; `J` diagonally
+/// dominant). Entry `[j][0]` is row `2j`, `[j][1]` row `2j + 1`.
+fn solve_tridiagonal<T: Real, const N: usize>(jac: &[[[T; 3]; 2]; N], rhs: &mut [[T; 2]; N]) {
+    let row = |i: usize| jac[i / 2][i % 2];
+    let mut diag = [[T::zero(); 2]; N];
+    let mut prev_diag = T::one();
+    let mut prev_super = T::zero();
+    let mut prev_rhs = T::zero();
+    for i in 0..2 * N {
+        let [sub, d, sup] = row(i);
+        let m = if i == 0 { T::zero() } else { sub / prev_diag };
+        let di = d - m * prev_super;
+        let ri = rhs[i / 2][i % 2] - m * prev_rhs;
+        diag[i / 2][i % 2] = di;
+        rhs[i / 2][i % 2] = ri;
+        prev_diag = di;
+        prev_super = sup;
+        prev_rhs = ri;
+    }
+    let mut next = T::zero();
+    for i in (0..2 * N).rev() {
+        let sup = row(i)[2];
+        let x = (rhs[i / 2][i % 2] - sup * next) / diag[i / 2][i % 2];
+        rhs[i / 2][i % 2] = x;
+        next = x;
+    }
+}
+
+/// Solves the matching condition for activations `alpha` into `out`, which is also the
+/// starting guess (the rest strains, or a neighbouring design's).
+pub fn solve<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    alpha: &[T; MUSCLES],
+    out: &mut Strains<T, N>,
+) -> MatchReport<N> {
+    for nu in out.nu.iter_mut() {
+        nu[1] = T::zero();
+    }
+    let mut scaled = [[T::zero(); 2]; N];
+    let mut jac = [[[T::zero(); 3]; 2]; N];
+    let mut trial = out.clone();
+    let tol = tolerance::<T>();
+    let mut iterations = 0;
+    let mut merit = residual(model, alpha, out, &mut scaled, Some(&mut jac));
+    while iterations < MAX_ITERATIONS && !scaled.iter().flatten().all(|r| r.abs() <= tol) {
+        iterations += 1;
+        // Newton step: J Δx = −R (unscaled residuals).
+        let mut step = [[T::zero(); 2]; N];
+        for j in 0..N {
+            step[j][0] =
+                -scaled[j][0] * model.voronoi[j].bend_stiffness / model.voronoi[j].muscle_lever;
+            step[j][1] = -scaled[j][1] * model.elements[j].axial_stiffness;
         }
-        if r < T::zero() {
-            lo = x;
-        } else {
-            hi = x;
+        solve_tridiagonal(&jac, &mut step);
+        let mut t = T::one();
+        let mut accepted = false;
+        for _ in 0..MAX_HALVINGS {
+            for j in 0..N {
+                trial.kappa[j] = out.kappa[j] + t * step[j][0];
+                trial.nu[j][0] = out.nu[j][0] + t * step[j][1];
+            }
+            let m = residual(model, alpha, &trial, &mut scaled, None);
+            if m <= (T::one() - T::lit(1e-4) * t) * merit || m <= tol * tol {
+                accepted = true;
+                break;
+            }
+            t *= T::lit(0.5);
         }
-        let mut next = x - r / d;
-        let inside = d > T::zero() && next > lo && next < hi;
-        if !inside {
-            next = T::lit(0.5) * (lo + hi);
+        if !accepted {
+            break;
         }
-        let step = (next - x).abs();
-        x = next;
-        if step <= eps * (T::one() + x.abs()) || hi - lo <= eps * (T::one() + x.abs()) {
-            return (x, true);
+        core::mem::swap(out, &mut trial);
+        merit = residual(model, alpha, out, &mut scaled, Some(&mut jac));
+    }
+    residual(model, alpha, out, &mut scaled, None);
+    MatchReport {
+        iterations,
+        element_converged: core::array::from_fn(|j| scaled[j][1].abs() <= tol),
+        voronoi_converged: core::array::from_fn(|j| scaled[j][0].abs() <= tol),
+    }
+}
+
+/// The sensitivities `∂w^d/∂α_i` at a solution `w` of [`solve`] (the implicit-function
+/// theorem: `J ∂x/∂α_i = −∂R/∂α_i`), into `out[i]` (`ν2` entries zero).
+pub fn sensitivities<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    alpha: &[T; MUSCLES],
+    w: &Strains<T, N>,
+    out: &mut [Strains<T, N>; MUSCLES],
+) {
+    let mut scaled = [[T::zero(); 2]; N];
+    let mut jac = [[[T::zero(); 3]; 2]; N];
+    residual(model, alpha, w, &mut scaled, Some(&mut jac));
+    let hill = model.hill;
+    for (i, d) in out.iter_mut().enumerate() {
+        let g = Group::of(i);
+        let mut rhs = [[T::zero(); 2]; N];
+        for j in 0..N {
+            let v = &model.voronoi[j];
+            let lever = v.muscle_lever;
+            let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
+            let p = model.voronoi_profiles[j][i];
+            rhs[j][0] = match g {
+                Group::Top => lever * p * hill.static_factor(s[0]),
+                Group::Bottom => -lever * p * hill.static_factor(s[1]),
+                Group::Transverse => T::zero(),
+            };
+            let e = &model.elements[j];
+            let s = muscle::element_stretches(
+                e.muscle_lever,
+                [w.nu[j][0], T::zero()],
+                strain::kappa_at_element(&w.kappa, j),
+            );
+            let p = model.element_profiles[j][i];
+            rhs[j][1] = match g {
+                Group::Top => -p * hill.static_factor(s[0]),
+                Group::Bottom => -p * hill.static_factor(s[1]),
+                Group::Transverse => p * hill.static_factor(s[2]),
+            };
+        }
+        solve_tridiagonal(&jac, &mut rhs);
+        for j in 0..N {
+            d.kappa[j] = rhs[j][0];
+            d.nu[j] = [rhs[j][1], T::zero()];
         }
     }
-    (x, false)
 }
 
 #[cfg(test)]
@@ -194,24 +265,26 @@ mod tests {
     use crate::ArmParams;
 
     const N: usize = 50;
+    const ALPHA: [f64; 12] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
-    fn alpha() -> [f64; 12] {
-        [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6]
+    fn model(hill: bool) -> Model<f64, N> {
+        let mut p = ArmParams::default();
+        p.muscles.hill.enabled = hill;
+        Model::new(&p).unwrap()
     }
 
     #[test]
     fn hill_off_is_the_explicit_eq_18() {
-        let mut p = ArmParams::default();
-        p.muscles.hill.enabled = false;
-        let model = Model::<f64, N>::new(&p).unwrap();
+        let model = model(false);
         let mut w = Strains::rest();
-        let report = solve(&model, &alpha(), &mut w);
+        let report = solve(&model, &ALPHA, &mut w);
         assert!(report.all_converged());
+        assert!(report.iterations <= 2);
         for j in 0..N {
-            let g = muscle::group_weights(&model.element_profiles[j], &alpha());
+            let g = muscle::group_weights(&model.element_profiles[j], &ALPHA);
             let expect = 1.0 - (g[0] + g[1] - g[2]) / model.elements[j].axial_stiffness;
             assert!((w.nu[j][0] - expect).abs() < 1e-15);
-            let g = muscle::group_weights(&model.voronoi_profiles[j], &alpha());
+            let g = muscle::group_weights(&model.voronoi_profiles[j], &ALPHA);
             let v = &model.voronoi[j];
             let expect = -v.muscle_lever * (g[1] - g[0]) / v.bend_stiffness;
             assert!((w.kappa[j] - expect).abs() <= 1e-13 * expect.abs().max(1.0));
@@ -220,23 +293,23 @@ mod tests {
 
     #[test]
     fn hill_on_satisfies_every_points_equation() {
-        let p = ArmParams::default();
-        let model = Model::<f64, N>::new(&p).unwrap();
+        let model = model(true);
         let mut w = Strains::rest();
-        let report = solve(&model, &alpha(), &mut w);
-        assert!(report.all_converged(), "{} sweeps", report.sweeps);
-        assert!(report.sweeps < 20, "{} sweeps", report.sweeps);
+        let report = solve(&model, &ALPHA, &mut w);
+        println!("Hill on: {} Newton iterations", report.iterations);
+        assert!(report.all_converged());
+        assert!(report.iterations <= 10);
         let hill = model.hill;
         for j in 0..N {
             let e = &model.elements[j];
-            let g = muscle::group_weights(&model.element_profiles[j], &alpha());
+            let g = muscle::group_weights(&model.element_profiles[j], &ALPHA);
             let kbar = strain::kappa_at_element(&w.kappa, j);
             let s = muscle::element_stretches(e.muscle_lever, w.nu[j], kbar);
             let f = core::array::from_fn(|i| hill.static_factor(s[i]));
             let r = e.axial_stiffness * (w.nu[j][0] - 1.0) + muscle::tension(g, f);
-            assert!(r.abs() <= 1e-12 * e.axial_stiffness, "element {j}: {r}");
+            assert!(r.abs() <= 1e-13 * e.axial_stiffness, "element {j}: {r}");
             let v = &model.voronoi[j];
-            let g = muscle::group_weights(&model.voronoi_profiles[j], &alpha());
+            let g = muscle::group_weights(&model.voronoi_profiles[j], &ALPHA);
             let s = muscle::voronoi_stretches(
                 v.muscle_lever,
                 strain::nu1_at_voronoi(&w.nu, j),
@@ -249,17 +322,54 @@ mod tests {
                     [hill.static_factor(s[0]), hill.static_factor(s[1])],
                 );
             assert!(
-                r.abs() <= 1e-12 * v.bend_stiffness * 10.0,
+                r.abs() * v.muscle_lever <= 1e-13 * v.bend_stiffness,
                 "voronoi {j}: {r}"
             );
         }
         // Hill's Fl < 1 weakens the muscles: less bending than with Hill off.
-        let mut off = p;
-        off.muscles.hill.enabled = false;
-        let model_off = Model::<f64, N>::new(&off).unwrap();
         let mut w_off = Strains::rest();
-        solve(&model_off, &alpha(), &mut w_off);
+        solve(&self::model(false), &ALPHA, &mut w_off);
         let total = |w: &Strains<f64, N>| w.kappa.iter().map(|k| k.abs()).sum::<f64>();
         assert!(total(&w) < total(&w_off));
+    }
+
+    /// The sensitivities match central differences of the solution.
+    #[test]
+    fn sensitivities_match_finite_differences() {
+        for hill in [false, true] {
+            let model = model(hill);
+            let mut w = Strains::rest();
+            solve(&model, &ALPHA, &mut w);
+            let mut d = [const {
+                Strains {
+                    nu: [[0.0; 2]; N],
+                    kappa: [0.0; N],
+                }
+            }; MUSCLES];
+            sensitivities(&model, &ALPHA, &w, &mut d);
+            let h = 1e-6;
+            for i in 0..MUSCLES {
+                let (mut up, mut down) = (ALPHA, ALPHA);
+                up[i] += h;
+                down[i] -= h;
+                let (mut wu, mut wd) = (w.clone(), w.clone());
+                solve(&model, &up, &mut wu);
+                solve(&model, &down, &mut wd);
+                for j in 0..N {
+                    let fd = (wu.nu[j][0] - wd.nu[j][0]) / (2.0 * h);
+                    assert!(
+                        (fd - d[i].nu[j][0]).abs() <= 1e-6 * (1e-3 + fd.abs()),
+                        "hill {hill} α{i} ν1_{j}: {fd} vs {}",
+                        d[i].nu[j][0]
+                    );
+                    let fd = (wu.kappa[j] - wd.kappa[j]) / (2.0 * h);
+                    assert!(
+                        (fd - d[i].kappa[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                        "hill {hill} α{i} κ_{j}: {fd} vs {}",
+                        d[i].kappa[j]
+                    );
+                }
+            }
+        }
     }
 }

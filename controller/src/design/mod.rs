@@ -7,4 +7,9 @@
 //! - [`shooting`]: eq. (1) integrated from the clamp on the discrete points.
 
 pub mod matching;
+pub mod optimise;
 pub mod shooting;
+pub mod task;
+
+pub use optimise::{Design, DesignSettings, design};
+pub use task::{Evaluation, Task, TaskWeights};

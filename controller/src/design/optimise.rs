@@ -1,0 +1,447 @@
+//! Our optimiser of α over `[0, 1]¹²`: a box-constrained Levenberg–Marquardt method, an
+//! augmented Lagrangian for the grasp's no-penetration constraints, and a deterministic
+//! multi-start.
+//!
+//! `J` is (nearly) a sum of squares: the stored energy `V = ½ Σ_p k_p (w_p − w_rest)²`
+//! (`k = Δs EA` or `D EI`), the tip penalty `½ μ_tip |r_tip − r*|²` and the augmented-Lagrangian
+//! terms `½ ρ max(0, c_j + λ_j/ρ)²`; only the grasp's distance term is not, and it is linear
+//! where the constraints hold. Each iteration therefore takes the Gauss–Newton model
+//! `m(d) = J + gᵀd + ½ dᵀ(H_GN + λ diag H_GN)d` with the exact gradient `g` and solves it over
+//! the box `0 ≤ α + d ≤ 1` with our own QP ([`crate::qp`]); `λ` follows the ratio of actual to
+//! predicted decrease (Nielsen's update). The stiff tip penalty (`μ_tip = 1e5`) makes `J`
+//! ill-conditioned (cond ≈ 1e6), which this handles in a few iterations where a quasi-Newton
+//! method creeps.
+//!
+//! Gradients are analytic: the matching condition's sensitivities `∂w^d/∂α_i` (one
+//! tridiagonal solve each, [`matching::sensitivities`]) carried through the shooting
+//! (`dθ_j = Σ_k D_k dκ_k`, `dr_j = dr_{j−1} + Δs(dν1_j a_j + ν1_j b_j dθ_j)`) into each term of
+//! `J`. Every matching solve is warm-started from the last one. Every loop is bounded: inner
+//! iterations, line-search halvings, outer (multiplier) updates and starts.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::task::{Evaluation, Task, TaskWeights};
+use super::{matching, shooting};
+use crate::Real;
+use crate::law::{ArmState, Strains};
+use crate::model::{MUSCLES, Model};
+use crate::qp::{BoxQp, QpSettings};
+
+/// Relative predicted decrease of `J` below which a solve stops.
+const FTOL: f64 = 1e-13;
+
+/// Settings of [`design`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignSettings {
+    /// The weights of `J`.
+    pub weights: TaskWeights,
+    /// Iteration cap of one Levenberg–Marquardt solve. Default 200.
+    pub max_iterations: u32,
+    /// Starting points of the multi-start (1–16): 0.25 everywhere, the rest state, then
+    /// seeded pseudo-random points. Default 4.
+    pub starts: usize,
+    /// Seed of the pseudo-random starts.
+    pub seed: u64,
+    /// Cap of the augmented-Lagrangian multiplier updates (grasp only). Default 12.
+    pub outer_iterations: u32,
+    /// Largest penetration accepted as feasible, m. Default 1e-6.
+    pub feasibility: f64,
+}
+
+impl Default for DesignSettings {
+    fn default() -> Self {
+        Self {
+            weights: TaskWeights::default(),
+            max_iterations: 200,
+            starts: 4,
+            seed: 0x5eed,
+            outer_iterations: 12,
+            feasibility: 1e-6,
+        }
+    }
+}
+
+/// A static design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Design<T, const N: usize> {
+    /// The activations α.
+    pub alpha: [T; 12],
+    /// The desired strains `w^d(α)`.
+    pub strains: Strains<T, N>,
+    /// The designed shape `q^d(α)`, at rest.
+    pub shape: ArmState<T, N>,
+    /// `J` and the task's distances at α.
+    pub evaluation: Evaluation<T>,
+    /// Levenberg–Marquardt iterations over all starts and multiplier updates.
+    pub iterations: u32,
+    /// Evaluations of the matching condition.
+    pub evaluations: u32,
+    /// Whether the best start's optimiser met its stopping test (and, for a grasp, the
+    /// constraints to [`DesignSettings::feasibility`]).
+    pub converged: bool,
+    /// Whether the matching condition converged at every point of the final design.
+    pub matching_converged: bool,
+}
+
+/// The objective with the augmented-Lagrangian terms, and its work arrays.
+struct Problem<'a, T: Real, const N: usize> {
+    model: &'a Model<T, N>,
+    task: Task<T>,
+    weights: TaskWeights,
+    w: Strains<T, N>,
+    state: ArmState<T, N>,
+    constraints: [T; N],
+    multipliers: [T; N],
+    penalty: T,
+    evaluations: u32,
+    sensitivity: [Strains<T, N>; MUSCLES],
+    directors: [[T; 2]; N],
+    /// `∂|r_j − c|/∂α_i` per free node (grasp).
+    distance_rates: [[T; MUSCLES]; N],
+}
+
+impl<T: Real, const N: usize> Problem<'_, T, N> {
+    fn shape(&mut self, alpha: &[T; 12]) -> bool {
+        self.evaluations += 1;
+        let ok = matching::solve(self.model, alpha, &mut self.w).all_converged();
+        shooting::shoot(
+            self.model,
+            &self.w,
+            &mut self.state.positions,
+            &mut self.state.thetas,
+        );
+        ok
+    }
+
+    fn value(&mut self, alpha: &[T; 12]) -> T {
+        self.shape(alpha);
+        let mut f = self
+            .task
+            .evaluate(self.model, &self.weights, &self.w, &self.state)
+            .cost;
+        if matches!(self.task, Task::Grasp { .. }) {
+            self.task
+                .constraints(self.model, &self.state, &mut self.constraints);
+            let rho = self.penalty;
+            for (&c, &l) in self.constraints.iter().zip(&self.multipliers) {
+                let shifted = c + l / rho;
+                let active = if shifted > T::zero() {
+                    shifted
+                } else {
+                    T::zero()
+                };
+                f += T::lit(0.5) * rho * (active * active - (l / rho) * (l / rho));
+            }
+        }
+        f
+    }
+
+    /// The gradient of [`Problem::value`] and its Gauss–Newton Hessian at the α of the last
+    /// call.
+    fn derivatives(&mut self, alpha: &[T; 12]) -> (SVector<T, 12>, SMatrix<T, 12, 12>) {
+        let model = self.model;
+        let ds = model.rest_length;
+        matching::sensitivities(model, alpha, &self.w, &mut self.sensitivity);
+        for (d, &theta) in self.directors.iter_mut().zip(&self.state.thetas) {
+            let (s, c) = theta.sin_cos();
+            *d = [c, s];
+        }
+        let tip = self.state.positions[N - 1];
+        let from = T::lit(self.weights.grasp_from) * ds * T::lit(N as f64);
+        let mut g = SVector::<T, 12>::zeros();
+        let mut dtip = [SVector::<T, 12>::zeros(); 2];
+        for (i, dw) in self.sensitivity.iter().enumerate() {
+            let mut dtheta = T::zero();
+            let mut dr = [T::zero(); 2];
+            let mut dj = T::zero();
+            for j in 0..N {
+                let (e, v) = (&model.elements[j], &model.voronoi[j]);
+                let (nu1, kappa) = (self.w.nu[j][0], self.w.kappa[j]);
+                let (dnu1, dkappa) = (dw.nu[j][0], dw.kappa[j]);
+                dj += ds * e.axial_stiffness * (nu1 - T::one()) * dnu1
+                    + v.length * v.bend_stiffness * kappa * dkappa;
+                dtheta += v.length * dkappa;
+                let [c, s] = self.directors[j];
+                dr[0] += ds * (dnu1 * c - nu1 * s * dtheta);
+                dr[1] += ds * (dnu1 * s + nu1 * c * dtheta);
+                if let Task::Grasp { centre, radius } = self.task {
+                    let r = self.state.positions[j];
+                    let off = [r[0] - centre[0], r[1] - centre[1]];
+                    let dist = (off[0] * off[0] + off[1] * off[1]).sqrt();
+                    let dd = (off[0] * dr[0] + off[1] * dr[1]) / dist;
+                    self.distance_rates[j][i] = dd;
+                    let node = &model.nodes[j];
+                    if node.s >= from {
+                        let sign = if dist >= radius { T::one() } else { -T::one() };
+                        dj += T::lit(self.weights.grasp) * node.length * sign * dd;
+                    }
+                    let shifted = self.constraints[j] + self.multipliers[j] / self.penalty;
+                    if shifted > T::zero() {
+                        dj -= self.penalty * shifted * dd;
+                    }
+                }
+            }
+            if let Task::Reach { target } = self.task {
+                dj -= T::lit(self.weights.tip)
+                    * ((target[0] - tip[0]) * dr[0] + (target[1] - tip[1]) * dr[1]);
+            }
+            dtip[0][i] = dr[0];
+            dtip[1][i] = dr[1];
+            g[i] = dj;
+        }
+        // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J.
+        let mut h = SMatrix::<T, 12, 12>::zeros();
+        for j in 0..N {
+            let a = SVector::<T, 12>::from_fn(|i, _| self.sensitivity[i].nu[j][0]);
+            let b = SVector::<T, 12>::from_fn(|i, _| self.sensitivity[i].kappa[j]);
+            let ka = ds * model.elements[j].axial_stiffness;
+            let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
+            h.ger(ka, &a, &a, T::one());
+            h.ger(kb, &b, &b, T::one());
+            if matches!(self.task, Task::Grasp { .. })
+                && self.constraints[j] + self.multipliers[j] / self.penalty > T::zero()
+            {
+                let dd = SVector::<T, 12>::from(self.distance_rates[j]);
+                h.ger(self.penalty, &dd, &dd, T::one());
+            }
+        }
+        if matches!(self.task, Task::Reach { .. }) {
+            let mu = T::lit(self.weights.tip);
+            h.ger(mu, &dtip[0], &dtip[0], T::one());
+            h.ger(mu, &dtip[1], &dtip[1], T::one());
+        }
+        (g, h)
+    }
+}
+
+fn project<T: Real>(x: &mut SVector<T, 12>) {
+    for v in x.iter_mut() {
+        *v = if *v > T::zero() { *v } else { T::zero() };
+        *v = if *v < T::one() { *v } else { T::one() };
+    }
+}
+
+/// Box-constrained Levenberg–Marquardt from `x`; returns the point, its value, the iterations
+/// and whether it met its stopping test (a predicted decrease below `FTOL·J`, or a step below
+/// 1e-12, after an accepted step).
+fn minimise<T: Real, const N: usize>(
+    p: &mut Problem<'_, T, N>,
+    mut x: SVector<T, 12>,
+    max_iterations: u32,
+) -> (SVector<T, 12>, T, u32, bool) {
+    project(&mut x);
+    let mut f = p.value(&x.into());
+    let (mut g, mut h) = p.derivatives(&x.into());
+    let mut lambda = T::lit(1e-3);
+    let qp_settings = QpSettings::for_precision();
+    let ftol = T::lit(FTOL);
+    for it in 0..max_iterations {
+        let mut model = BoxQp {
+            h,
+            z: -g,
+            lo: -x,
+            hi: SVector::repeat(T::one()) - x,
+        };
+        let floor = (h.diagonal().amax() + T::one()) * T::default_epsilon();
+        for i in 0..12 {
+            model.h[(i, i)] += lambda * h[(i, i)] + floor;
+        }
+        let d = SVector::from(model.solve(&[T::zero(); 12], &qp_settings).x);
+        let predicted = -(g.dot(&d) + T::lit(0.5) * d.dot(&(h * d)));
+        if !(predicted > ftol * f.abs()) || d.amax() <= T::lit(1e-12) {
+            return (x, f, it, true);
+        }
+        let mut trial = x + d;
+        project(&mut trial);
+        let ft = p.value(&trial.into());
+        let ratio = (f - ft) / predicted;
+        if ratio > T::lit(1e-4) {
+            x = trial;
+            f = ft;
+            (g, h) = p.derivatives(&x.into());
+            let c = T::lit(2.0) * ratio - T::one();
+            let shrink = T::one() - c * c * c;
+            lambda *= if shrink > T::lit(1.0 / 3.0) {
+                shrink
+            } else {
+                T::lit(1.0 / 3.0)
+            };
+        } else {
+            // Rejected: restore the shape at x for the next derivatives, raise the damping.
+            p.value(&x.into());
+            lambda *= T::lit(4.0);
+            if lambda > T::lit(1e16) {
+                return (x, f, it + 1, true);
+            }
+        }
+    }
+    (x, f, max_iterations, false)
+}
+
+/// xorshift64*: the multi-start's deterministic pseudo-random points.
+fn next_unit(state: &mut u64) -> f64 {
+    *state ^= *state >> 12;
+    *state ^= *state << 25;
+    *state ^= *state >> 27;
+    (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Designs α for `task` on `model` (MODEL.md §4). An unreachable target is not an error: the
+/// result gets as close as the muscles allow and reports the distance.
+pub fn design<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    task: Task<T>,
+    settings: &DesignSettings,
+) -> Design<T, N> {
+    let rest = ArmState {
+        positions: [[T::zero(); 2]; N],
+        velocities: [[T::zero(); 2]; N],
+        thetas: [T::zero(); N],
+        omegas: [T::zero(); N],
+    };
+    let mut p = Problem {
+        model,
+        task,
+        weights: settings.weights,
+        w: Strains::rest(),
+        state: rest,
+        constraints: [T::zero(); N],
+        multipliers: [T::zero(); N],
+        penalty: T::lit(1e6),
+        evaluations: 0,
+        sensitivity: core::array::from_fn(|_| Strains::rest()),
+        directors: [[T::one(), T::zero()]; N],
+        distance_rates: [[T::zero(); MUSCLES]; N],
+    };
+    let mut seed = settings.seed | 1;
+    let grasp = matches!(task, Task::Grasp { .. });
+    let feasibility = T::lit(settings.feasibility);
+    let mut best: Option<(SVector<T, 12>, Evaluation<T>, bool)> = None;
+    let mut iterations = 0;
+    for start in 0..settings.starts.clamp(1, 16) {
+        let x0 = match start {
+            0 => SVector::<T, 12>::repeat(T::lit(0.25)),
+            1 => SVector::zeros(),
+            _ => SVector::from_fn(|_, _| T::lit(next_unit(&mut seed))),
+        };
+        p.multipliers = [T::zero(); N];
+        p.penalty = T::lit(1e6);
+        let (mut x, _, it, mut converged) = minimise(&mut p, x0, settings.max_iterations);
+        iterations += it;
+        if grasp {
+            let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
+            for _ in 0..settings.outer_iterations {
+                p.shape(&x.into());
+                p.task.constraints(model, &p.state, &mut p.constraints);
+                let violation = p
+                    .constraints
+                    .iter()
+                    .fold(T::zero(), |m, &c| if c > m { c } else { m });
+                for (l, &c) in p.multipliers.iter_mut().zip(&p.constraints) {
+                    let next = *l + p.penalty * c;
+                    *l = if next > T::zero() { next } else { T::zero() };
+                }
+                if violation <= feasibility {
+                    break;
+                }
+                if violation > T::lit(0.25) * previous && p.penalty < T::lit(1e12) {
+                    p.penalty *= T::lit(10.0);
+                }
+                previous = violation;
+                let (nx, _, it, c) = minimise(&mut p, x, settings.max_iterations);
+                iterations += it;
+                x = nx;
+                converged = c;
+            }
+        }
+        p.shape(&x.into());
+        let eval = task.evaluate(model, &settings.weights, &p.w, &p.state);
+        let feasible = eval.min_clearance.is_none_or(|c| c >= -feasibility);
+        let better = match &best {
+            None => true,
+            Some((_, b, _)) => {
+                let b_feasible = b.min_clearance.is_none_or(|c| c >= -feasibility);
+                (feasible && !b_feasible) || (feasible == b_feasible && eval.cost < b.cost)
+            }
+        };
+        if better {
+            best = Some((x, eval, converged && feasible));
+        }
+    }
+    let (x, evaluation, converged) = best.unwrap_or((
+        SVector::zeros(),
+        task.evaluate(model, &settings.weights, &p.w, &p.state),
+        false,
+    ));
+    let alpha: [T; 12] = x.into();
+    let mut strains = Strains::rest();
+    let matching_converged = matching::solve(model, &alpha, &mut strains).all_converged();
+    let shape = shooting::rest_state(model, &strains);
+    Design {
+        alpha,
+        strains,
+        shape,
+        evaluation,
+        iterations,
+        evaluations: p.evaluations,
+        converged,
+        matching_converged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ArmParams;
+
+    const N: usize = 40;
+
+    /// The analytic gradient matches central differences of the objective, for both tasks,
+    /// Hill on, with active augmented-Lagrangian terms.
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let alpha = [0.3, 0.6, 0.5, 0.2, 0.05, 0.1, 0.0, 0.2, 0.3, 0.4, 0.2, 0.1];
+        let tasks = [
+            Task::Reach {
+                target: [0.1, 0.12],
+            },
+            Task::Grasp {
+                centre: [0.12, 0.06],
+                radius: 0.03,
+            },
+        ];
+        for task in tasks {
+            let mut p = Problem {
+                model: &model,
+                task,
+                weights: TaskWeights::default(),
+                w: Strains::rest(),
+                state: shooting::rest_state(&model, &Strains::rest()),
+                constraints: [0.0; N],
+                multipliers: [50.0; N],
+                penalty: 1e4,
+                evaluations: 0,
+                sensitivity: core::array::from_fn(|_| Strains::rest()),
+                directors: [[1.0, 0.0]; N],
+                distance_rates: [[0.0; MUSCLES]; N],
+            };
+            p.value(&alpha);
+            let (g, _) = p.derivatives(&alpha);
+            let h = 1e-6;
+            // Central differences carry the matching solve's round-off, 64ε·J/h.
+            let noise = 1e-5 * g.amax();
+            for i in 0..12 {
+                let (mut up, mut down) = (alpha, alpha);
+                up[i] += h;
+                down[i] -= h;
+                let fd = (p.value(&up) - p.value(&down)) / (2.0 * h);
+                assert!(
+                    (fd - g[i]).abs() <= 1e-5 * fd.abs() + noise,
+                    "{task:?} α{i}: analytic {} vs {fd}",
+                    g[i]
+                );
+            }
+        }
+    }
+}
