@@ -248,7 +248,7 @@ fn minimise<T: Real, const N: usize>(
         }
         let d = SVector::from(model.solve(&[T::zero(); 12], &qp_settings).x);
         let predicted = -(g.dot(&d) + T::lit(0.5) * d.dot(&(h * d)));
-        if predicted.is_nan() || predicted <= ftol * f.abs() || d.amax() <= T::lit(1e-12) {
+        if !predicted.is_finite() || predicted <= ftol * f.abs() || d.amax() <= T::lit(1e-12) {
             return (x, f, it, true);
         }
         let mut trial = x + d;
