@@ -19,6 +19,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod args;
 pub mod contact;
 pub mod damping;
 pub mod error;

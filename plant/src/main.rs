@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use plant::args::{Switch, parse_list};
 use plant::{Damping, Disc, PlantConfig, Rod};
 
 #[derive(Parser)]
@@ -27,12 +28,6 @@ struct Cli {
 enum Command {
     /// Simulate the arm under constant activations (and an optional tip force or disc).
     Simulate(SimulateArgs),
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Switch {
-    On,
-    Off,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -80,26 +75,6 @@ struct SimulateArgs {
     every: u64,
 }
 
-fn parse_list<const K: usize>(text: &str) -> Result<[f64; K], String> {
-    let values: Vec<f64> = text
-        .split(',')
-        .map(|v| {
-            let x: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("`{}` is not a number", v.trim()))?;
-            if x.is_finite() {
-                Ok(x)
-            } else {
-                Err(format!("`{}` is not finite", v.trim()))
-            }
-        })
-        .collect::<Result<_, _>>()?;
-    values
-        .try_into()
-        .map_err(|v: Vec<f64>| format!("expected {K} comma-separated numbers, got {}", v.len()))
-}
-
 fn parse_activations(text: &str) -> Result<[f64; 12], String> {
     let u = parse_list::<12>(text)?;
     match u.iter().position(|a| !(0.0..=1.0).contains(a)) {
@@ -143,7 +118,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
         disc: args.disc.map(|[x, y, r]| Disc::new([x, y], r)),
         ..PlantConfig::default()
     };
-    config.arm.muscles.hill.enabled = matches!(args.hill, Switch::On);
+    config.arm.muscles.hill.enabled = args.hill.is_on();
     let mut rod = Rod::new(config)?;
     rod.set_activations(args.activations)?;
     let steps = (args.duration / args.dt).round() as u64;
