@@ -243,19 +243,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m.
     pub fn error_norm(&self, u: &[T; MUSCLES]) -> T {
-        let mut sum = T::zero();
-        for j in 0..N {
-            let mut e = self.offset[j];
-            for (i, g) in self.forces.iter().enumerate() {
-                let (a, b) = self.windows[i];
-                if (a..b).contains(&j) {
-                    for c in 0..3 {
-                        e[c] += u[i] * g[j][c];
-                    }
-                }
+        let mut e = self.offset;
+        for ((g, &(a, b)), &ui) in self.forces.iter().zip(&self.windows).zip(u) {
+            for (ej, gj) in e[a..b].iter_mut().zip(&g[a..b]) {
+                ej[0] += ui * gj[0];
+                ej[1] += ui * gj[1];
+                ej[2] += ui * gj[2];
             }
-            sum += self.force_weight[j] * (e[0] * e[0] + e[1] * e[1])
-                + self.torque_weight * e[2] * e[2];
+        }
+        let mut sum = T::zero();
+        for (ej, &wf) in e.iter().zip(&self.force_weight) {
+            sum += wf * (ej[0] * ej[0] + ej[1] * ej[1]) + self.torque_weight * ej[2] * ej[2];
         }
         sum.sqrt()
     }
@@ -378,11 +376,16 @@ impl<T: Real, const N: usize> Controller<T, N> {
             self.qp.z[i] = zi;
             for k in i..MUSCLES {
                 let (ak, bk) = self.windows[k];
-                let gk = &self.forces[k];
+                let (lo, hi) = (ai.max(ak), bi.min(bk));
                 let mut hik = T::zero();
-                for j in ai.max(ak)..bi.min(bk) {
-                    let (g, h) = (gi[j], gk[j]);
-                    hik += self.force_weight[j] * (g[0] * h[0] + g[1] * h[1]) + wt * g[2] * h[2];
+                if lo < hi {
+                    let overlap = gi[lo..hi]
+                        .iter()
+                        .zip(&self.forces[k][lo..hi])
+                        .zip(&self.force_weight[lo..hi]);
+                    for ((g, h), &wf) in overlap {
+                        hik += wf * (g[0] * h[0] + g[1] * h[1]) + wt * g[2] * h[2];
+                    }
                 }
                 self.qp.h[(i, k)] = hik;
                 self.qp.h[(k, i)] = hik;

@@ -201,3 +201,56 @@ proptest! {
         }
     }
 }
+
+/// Gram matrices of real arm states (the control law's QPs near the reach design, in motion,
+/// Hill on): our solve matches Clarabel's cost within 1e-9.
+#[test]
+fn matches_clarabel_on_arm_gram_matrices() {
+    use controller::ArmParams;
+    use controller::design::{matching, shooting};
+    use controller::law::{ArmState, Controller, LawSettings, Strains};
+    const N: usize = 100;
+    let arm = ArmParams::default();
+    let mut c = Controller::<f64, N>::new(&arm, LawSettings::default()).unwrap();
+    let mut rng = Rng(42);
+    let mut worst_cond = 0.0f64;
+    for case in 0..12 {
+        let alpha: [f64; M] = core::array::from_fn(|_| rng.next());
+        let mut target = Strains::rest();
+        matching::solve(c.model(), &alpha, &mut target);
+        c.set_target(&target).unwrap();
+        // Measure a different shape, in motion.
+        let beta: [f64; M] =
+            core::array::from_fn(|i| (alpha[i] + 0.3 * rng.normal()).clamp(0.0, 1.0));
+        let mut w = Strains::rest();
+        matching::solve(c.model(), &beta, &mut w);
+        let s = shooting::rest_state(c.model(), &w);
+        let state = ArmState {
+            positions: s.positions,
+            velocities: core::array::from_fn(|j| {
+                [
+                    0.02 * rng.normal(),
+                    0.05 * (j as f64 / N as f64) * rng.normal(),
+                ]
+            }),
+            thetas: s.thetas,
+            omegas: core::array::from_fn(|_| 0.5 * rng.normal()),
+        };
+        c.step(&state);
+        let p = c.qp().clone();
+        let eig = p.h.symmetric_eigenvalues();
+        let cond = eig.max() / eig.min().max(1e-300);
+        worst_cond = worst_cond.max(cond);
+        let sol = p.solve(&[0.5; M], &QpSettings::default());
+        let (reference, _) = clarabel_cost(&p);
+        let scale = reference.abs().max(p.z.norm().powi(2) / p.h.norm());
+        let rel = (sol.cost - reference) / scale;
+        println!(
+            "arm case {case}: cond {cond:.1e}, iterations {}, KKT {:.1e}, rel {rel:.1e}",
+            sol.iterations, sol.kkt_residual
+        );
+        assert_eq!(sol.status, QpStatus::Converged);
+        assert!(rel <= 1e-9, "case {case}: rel {rel:e}");
+    }
+    println!("worst Gram condition number: {worst_cond:.1e}");
+}

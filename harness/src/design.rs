@@ -63,7 +63,11 @@ pub struct Outcome {
 }
 
 /// Runs the design of `task` for the arm `arm`.
-pub fn run(arm: &ArmParams, task: Task<f64>, settings: &DesignSettings) -> Result<Outcome, RequestError> {
+pub fn run(
+    arm: &ArmParams,
+    task: Task<f64>,
+    settings: &DesignSettings,
+) -> Result<Outcome, RequestError> {
     if let Task::Grasp { centre, radius } = task {
         check_disc(arm, centre, radius)?;
     }
@@ -106,17 +110,29 @@ pub fn fields(arm: &ArmParams, task: &Task<f64>, outcome: &Outcome) -> Value {
         "task".into(),
         match *task {
             Task::Reach { target } => json!({"reach": {"target": target}}),
-            Task::Grasp { centre, radius } => json!({"grasp": {"centre": centre, "radius": radius}}),
+            Task::Grasp { centre, radius } => {
+                json!({"grasp": {"centre": centre, "radius": radius}})
+            }
         },
     );
     let s_el: Vec<f64> = (0..n).map(|j| (j as f64 + 0.5) * ds).collect();
     let s_vo: Vec<f64> = (0..n).map(|k| k as f64 * ds).collect();
     let s_no: Vec<f64> = (0..=n).map(|i| i as f64 * ds).collect();
-    let x: Vec<f64> = std::iter::once(0.0).chain(d.shape.positions.iter().map(|r| r[0])).collect();
-    let y: Vec<f64> = std::iter::once(0.0).chain(d.shape.positions.iter().map(|r| r[1])).collect();
+    let x: Vec<f64> = std::iter::once(0.0)
+        .chain(d.shape.positions.iter().map(|r| r[0]))
+        .collect();
+    let y: Vec<f64> = std::iter::once(0.0)
+        .chain(d.shape.positions.iter().map(|r| r[1]))
+        .collect();
     map.insert("s_elements".into(), json!(s_el));
-    map.insert("nu1".into(), json!(d.strains.nu.iter().map(|v| v[0]).collect::<Vec<_>>()));
-    map.insert("nu2".into(), json!(d.strains.nu.iter().map(|v| v[1]).collect::<Vec<_>>()));
+    map.insert(
+        "nu1".into(),
+        json!(d.strains.nu.iter().map(|v| v[0]).collect::<Vec<_>>()),
+    );
+    map.insert(
+        "nu2".into(),
+        json!(d.strains.nu.iter().map(|v| v[1]).collect::<Vec<_>>()),
+    );
     map.insert("s_voronoi".into(), json!(s_vo));
     map.insert("kappa".into(), json!(d.strains.kappa.to_vec()));
     map.insert("s_nodes".into(), json!(s_no));

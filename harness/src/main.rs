@@ -81,7 +81,13 @@ fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> 
             if !radius.is_finite() {
                 return Err(format!("--radius must be finite, got {radius}").into());
             }
-            (Task::Grasp { centre: center, radius }, common)
+            (
+                Task::Grasp {
+                    centre: center,
+                    radius,
+                },
+                common,
+            )
         }
     };
     if !(1..=16).contains(&common.starts) {

@@ -102,9 +102,10 @@ impl<T: Real> Hill<T> {
 }
 
 /// Beyond this many widths from its centre a muscle's Gaussian profile is cut to zero
-/// (`e^{−½·7.5²} ≈ 6.6e-13` of the peak), so that each muscle has a compact support that the
-/// control law can skip outside of. Plant, law and design all use the cut profile.
-pub const PROFILE_CUTOFF: f64 = 7.5;
+/// (`e^{−½·6²} ≈ 1.5e-8` of the peak, below single precision's resolution), so that each muscle
+/// has a compact support that the control law skips outside of. Plant, law and design all use
+/// the cut profile.
+pub const PROFILE_CUTOFF: f64 = 6.0;
 
 /// Force magnitudes at unit activation without Hill's factors, `A_m n_max g_i(s)` in N, of all
 /// twelve muscles at rest arclength `s` (m); zero past [`PROFILE_CUTOFF`] widths.

@@ -1,0 +1,103 @@
+//! Deterministic instruction counts of the controller's hot paths, under valgrind:
+//!
+//! ```sh
+//! cargo build --release -p controller --example icount
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/icount step-f32 0
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/icount step-f32 1000
+//! ```
+//!
+//! The difference of the two totals over 1000 is the instructions of one control step (the
+//! set-up, identical in both runs, cancels). `scripts/icount.sh` does this for every case.
+//! Cases: `step-f64`, `step-f32` (N = 100, Hill on, warm start), `qp-cold`, `qp-warm`,
+//! `design` (one reach design, 4 starts).
+
+use std::hint::black_box;
+
+use controller::ArmParams;
+use controller::Real;
+use controller::design::{self, DesignSettings, Task, shooting};
+use controller::law::{ArmState, Controller, LawSettings, Strains};
+use controller::model::Model;
+use controller::qp::QpSettings;
+
+const N: usize = 100;
+
+fn setup<T: Real>() -> (Controller<T, N>, ArmState<T, N>) {
+    let arm = ArmParams::default();
+    let model = Model::<f64, N>::new(&arm).unwrap();
+    let d = design::design(
+        &model,
+        Task::Reach {
+            target: [0.10, 0.12],
+        },
+        &DesignSettings::default(),
+    );
+    let mut w = d.strains.clone();
+    for k in w.kappa.iter_mut() {
+        *k *= 0.8;
+    }
+    let s = shooting::rest_state(&model, &w);
+    let cast = |x: f64| T::lit(x);
+    let state = ArmState {
+        positions: s.positions.map(|r| r.map(cast)),
+        velocities: core::array::from_fn(|j| [cast(-0.01 * j as f64 / N as f64), cast(0.02)]),
+        thetas: s.thetas.map(cast),
+        omegas: [cast(0.5); N],
+    };
+    let mut c = Controller::<T, N>::new(&arm, LawSettings::default()).unwrap();
+    c.set_target(&Strains {
+        nu: d.strains.nu.map(|v| v.map(cast)),
+        kappa: d.strains.kappa.map(cast),
+    })
+    .unwrap();
+    c.step(&state);
+    (c, state)
+}
+
+fn steps<T: Real>(count: usize) {
+    let (mut c, s) = setup::<T>();
+    for _ in 0..count {
+        black_box(c.step(black_box(&s)));
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let (case, count) = match args.as_slice() {
+        [_, case, count] => (case.as_str(), count.parse::<usize>().expect("a count")),
+        _ => {
+            eprintln!("usage: icount step-f64|step-f32|qp-cold|qp-warm|design COUNT");
+            std::process::exit(2);
+        }
+    };
+    match case {
+        "step-f64" => steps::<f64>(count),
+        "step-f32" => steps::<f32>(count),
+        "qp-cold" | "qp-warm" => {
+            let (mut c, s) = setup::<f64>();
+            let warm = c.step(&s).activations;
+            let start = if case == "qp-warm" { warm } else { [0.0; 12] };
+            let problem = c.qp().clone();
+            let settings = QpSettings::<f64>::default();
+            for _ in 0..count {
+                black_box(problem.solve(black_box(&start), &settings));
+            }
+        }
+        "design" => {
+            let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+            for _ in 0..count {
+                black_box(design::design(
+                    &model,
+                    Task::Reach {
+                        target: [0.10, 0.12],
+                    },
+                    &DesignSettings::default(),
+                ));
+            }
+        }
+        other => {
+            eprintln!("unknown case {other}");
+            std::process::exit(2);
+        }
+    }
+}

@@ -1,0 +1,91 @@
+//! The controller in closed loop with the plant, in process (Proposition 4.2 and the design's
+//! exactness as a discrete equilibrium).
+
+use controller::ArmParams;
+use controller::design::{self, DesignSettings, Task};
+use controller::law::{Controller, LawSettings};
+use controller::model::Model;
+use controller::qp::QpStatus;
+use harness::{ELEMENTS, state};
+use plant::{PlantConfig, Rod, RodState};
+
+/// Plant steps per control step (MODEL.md §4: a 1 ms control period at Δt = 1e-5 s).
+const HOLD: u64 = 100;
+
+fn arm(hill: bool) -> ArmParams {
+    let mut a = ArmParams::default();
+    a.muscles.hill.enabled = hill;
+    a
+}
+
+/// Runs `seconds` of closed loop from `initial` (the straight arm if `None`); returns the
+/// largest |u − α| seen, the final tip and the design's tip.
+fn run(hill: bool, seconds: f64, start_at_design: bool) -> (f64, [f64; 2], [f64; 2]) {
+    let arm = arm(hill);
+    let model = Model::<f64, ELEMENTS>::new(&arm).unwrap();
+    let d = design::design(
+        &model,
+        Task::Reach {
+            target: [0.10, 0.12],
+        },
+        &DesignSettings::default(),
+    );
+    let mut law = Controller::<f64, ELEMENTS>::new(&arm, LawSettings::default()).unwrap();
+    law.set_target(&d.strains).unwrap();
+    let mut rod = Rod::new(PlantConfig {
+        arm,
+        ..PlantConfig::default()
+    })
+    .unwrap();
+    if start_at_design {
+        rod.set_state(RodState {
+            positions: d.shape.positions.to_vec(),
+            velocities: vec![[0.0; 2]; ELEMENTS],
+            thetas: d.shape.thetas.to_vec(),
+            omegas: vec![0.0; ELEMENTS],
+        })
+        .unwrap();
+    }
+    let mut worst = 0.0f64;
+    let periods = (seconds * 1e3).round() as u64;
+    for _ in 0..periods {
+        let measured = state::measure::<ELEMENTS>(rod.state()).unwrap();
+        let act = law.step(&measured);
+        assert_eq!(act.status, QpStatus::Converged);
+        assert!(act.activations.iter().all(|u| (0.0..=1.0).contains(u)));
+        let dev = act
+            .activations
+            .iter()
+            .zip(&d.alpha)
+            .map(|(u, a)| (u - a).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(dev);
+        rod.set_activations(act.activations).unwrap();
+        rod.advance(HOLD).unwrap();
+    }
+    (worst, rod.tip(), d.evaluation.tip)
+}
+
+/// Proposition 4.2: with Hill off, e ≡ 0 along the closed loop, so u(t) ≡ α from the straight
+/// arm on; the arm settles on the design (MODEL.md §5: within 2 mm by about 1.1 s).
+#[test]
+fn hill_off_closed_loop_holds_u_at_alpha() {
+    let (worst, tip, design_tip) = run(false, 2.0, false);
+    let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
+    println!(
+        "max |u − α| over 2 s: {worst:.2e}; tip {tip:?}, design {design_tip:?}, miss {miss:.2e} m"
+    );
+    assert!(worst <= 1e-6, "u left α by {worst}");
+    assert!(miss < 2e-3, "tip {miss} m from the design after 2 s");
+}
+
+/// The design is an exact equilibrium of the discrete closed loop, Hill on: started on it, the
+/// arm stays (tip within 1 µm after 0.5 s) and the law keeps returning α.
+#[test]
+fn hill_on_design_is_an_equilibrium_of_the_closed_loop() {
+    let (worst, tip, design_tip) = run(true, 0.5, true);
+    let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
+    println!("max |u − α| over 0.5 s: {worst:.2e}; tip moved {miss:.2e} m");
+    assert!(worst <= 1e-6, "u left α by {worst}");
+    assert!(miss < 1e-6, "tip drifted {miss} m");
+}
