@@ -14,7 +14,7 @@
 //! let mut u = [0.0; 12];
 //! u[1] = 1.0; // LMt at 0.4 L0: the arm curls counter-clockwise
 //! rod.set_activations(u).unwrap();
-//! rod.advance(20_000).unwrap(); // 0.2 s
+//! rod.advance(50_000).unwrap(); // 0.5 s
 //! assert!(rod.tip()[1] > 0.0);
 //! ```
 #![deny(missing_docs)]
