@@ -3,7 +3,9 @@
 //! The hot path of the control law needs `exp`, `tanh` and `sin_cos`. On a Cortex-M4F `libm`'s
 //! `f32` versions cost about 1,500 instructions each (they compute in software `f64`), so the
 //! `f32` implementation uses the approximations of [`fast`] instead, whose error bounds a test
-//! checks against `libm`. The `f64` implementation calls `libm` (the host has the time).
+//! checks against `libm`. The `f64` implementation uses the double-precision versions of
+//! [`fast`] for `exp` and `tanh` (within a few ulps, vectorisable, no calls: the plant evaluates
+//! a thousand Hill factors a step) and `libm` for `sin_cos`.
 
 use nalgebra::RealField;
 
@@ -58,11 +60,11 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn fast_exp(self) -> Self {
-        libm::exp(self)
+        fast::exp_f64(self)
     }
     #[inline(always)]
     fn fast_tanh(self) -> Self {
-        libm::tanh(self)
+        fast::tanh_f64(self)
     }
     #[inline(always)]
     fn fast_sin_cos(self) -> (Self, Self) {
@@ -154,6 +156,78 @@ pub mod fast {
         }
     }
 
+    /// `e^x` in double precision, relative error ≤ 5e-16 for `x ∈ [−708, 709]`; 0 below,
+    /// `f64::MAX` above, NaN for NaN.
+    ///
+    /// `x = k ln 2 + r` with `|r| ≤ ln2/2` (two-part Cody–Waite `ln 2`), the Taylor polynomial of
+    /// `e^r` through `r¹³` (truncation `(ln2/2)¹⁴/14! ≈ 4e-18`), and `2^k` from the exponent bits.
+    #[inline]
+    pub fn exp_f64(x: f64) -> f64 {
+        if x.is_nan() {
+            return x;
+        }
+        if x < -708.0 {
+            return 0.0;
+        }
+        if x > 709.0 {
+            return f64::MAX;
+        }
+        // fdlibm's split: k·LN2_HI is exact for |k| < 2^20.
+        const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+        const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+        let k = (x * core::f64::consts::LOG2_E + if x < 0.0 { -0.5 } else { 0.5 }) as i64 as f64;
+        let r = (x - k * LN2_HI) - k * LN2_LO;
+        const C: [f64; 14] = [
+            1.0,
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5040.0,
+            1.0 / 40_320.0,
+            1.0 / 362_880.0,
+            1.0 / 3_628_800.0,
+            1.0 / 39_916_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 6_227_020_800.0,
+        ];
+        let p = C.iter().rev().fold(0.0, |acc, &c| acc * r + c);
+        // k ∈ [−1022, 1023] here, so the biased exponent is a normal number's.
+        let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+        p * scale
+    }
+
+    /// `tanh x` in double precision, absolute error ≤ 4e-16 everywhere (relative ≤ 4e-15 for
+    /// `|x| < 0.5`, where `1 − 2/(e^{2|x|} + 1)` cancels just past the series' range).
+    ///
+    /// `|x| < 0.0625`: the Taylor series through `x¹³` (truncation below `2e-18·|x|`);
+    /// otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp_f64`], sign restored; ±1 past `|x| = 20`.
+    #[inline]
+    pub fn tanh_f64(x: f64) -> f64 {
+        let a = x.abs();
+        if a < 0.0625 {
+            const C: [f64; 7] = [
+                1.0,
+                -1.0 / 3.0,
+                2.0 / 15.0,
+                -17.0 / 315.0,
+                62.0 / 2835.0,
+                -1382.0 / 155_925.0,
+                21_844.0 / 6_081_075.0,
+            ];
+            let x2 = x * x;
+            return x * C.iter().rev().fold(0.0, |acc, &c| acc * x2 + c);
+        }
+        let t = if a > 20.0 {
+            1.0
+        } else {
+            1.0 - 2.0 / (exp_f64(2.0 * a) + 1.0)
+        };
+        if x < 0.0 { -t } else { t }
+    }
+
     /// Round half away from zero without `libm` (exact for `|x| < 2²³`, which the callers'
     /// ranges guarantee).
     #[inline(always)]
@@ -179,6 +253,34 @@ pub mod fast {
             assert_eq!(exp(-100.0), 0.0);
             assert_eq!(exp(100.0), f32::MAX);
             assert!(exp(f32::NAN).is_nan());
+        }
+
+        #[test]
+        fn double_precision_exp_and_tanh_are_within_their_bounds_of_libm() {
+            let mut worst = 0.0f64;
+            for i in 0..=1_000_000 {
+                let x = -708.0 + 1417.0 * i as f64 / 1e6;
+                let exact = libm::exp(x);
+                worst = worst.max(((exp_f64(x) - exact) / exact).abs());
+            }
+            assert!(worst <= 5e-16, "exp: worst relative error {worst:e}");
+            let (mut abs, mut rel) = (0.0f64, 0.0f64);
+            for i in -400_000..=400_000 {
+                let x = i as f64 * 5e-5;
+                let exact = libm::tanh(x);
+                let err = (tanh_f64(x) - exact).abs();
+                abs = abs.max(err);
+                if x.abs() < 0.5 && x != 0.0 {
+                    rel = rel.max(err / exact.abs());
+                }
+            }
+            assert!(abs <= 4e-16, "tanh: worst absolute error {abs:e}");
+            assert!(
+                rel <= 4e-15,
+                "tanh: worst relative error below 0.5: {rel:e}"
+            );
+            assert_eq!(exp_f64(-1000.0), 0.0);
+            assert_eq!(tanh_f64(-30.0), -1.0);
         }
 
         #[test]

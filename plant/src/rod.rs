@@ -494,7 +494,14 @@ impl Rod {
                     self.nu_rate[j],
                     strain::kappa_at_element(&self.kappa_rate, j),
                 );
-                core::array::from_fn(|g| hill.factor(stretch[g], rate[g]))
+                // A group without activation here contributes nothing: skip its factor.
+                core::array::from_fn(|g| {
+                    if w[g] == 0.0 {
+                        0.0
+                    } else {
+                        hill.factor(stretch[g], rate[g])
+                    }
+                })
             } else {
                 [1.0; 3]
             };
@@ -513,7 +520,13 @@ impl Rod {
                     strain::nu1_at_voronoi(&self.nu_rate, j),
                     self.kappa_rate[j],
                 );
-                core::array::from_fn(|g| hill.factor(stretch[g], rate[g]))
+                core::array::from_fn(|g| {
+                    if w[g] == 0.0 {
+                        0.0
+                    } else {
+                        hill.factor(stretch[g], rate[g])
+                    }
+                })
             } else {
                 [1.0; 2]
             };
