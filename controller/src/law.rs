@@ -107,9 +107,10 @@ pub struct Actuation<T> {
 pub struct Controller<T: Real, const N: usize> {
     model: Model<T, N>,
     settings: LawSettings<T>,
-    /// Weight of a force entry of segment `j` (`1/ℓ_j`, m⁻¹) and of its torque (`w_θ/Δs`, m⁻³).
-    force_weight: [T; N],
-    torque_weight: T,
+    /// Square roots of the L2 product's weights per segment entry: `√(1/ℓ_j)` for the force
+    /// components (m^-½), `√(w_θ/Δs)` for the torque (m^-3/2). The forces `G_i` and the offset
+    /// `b` are stored scaled by them, so that every product is a plain dot product.
+    sqrt_weights: [[T; 3]; N],
     /// Segments `[start, end)` where `G_i` may be non-zero.
     windows: [(usize, usize); MUSCLES],
     desired_stress: [[T; 2]; N],
@@ -149,8 +150,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
         let ds = model.rest_length;
         // The rest strains' elastic stress is zero: the initial target is the straight arm.
         Ok(Self {
-            force_weight: core::array::from_fn(|j| T::one() / model.nodes[j].length),
-            torque_weight: T::lit(settings.couple_weight) / ds,
+            sqrt_weights: core::array::from_fn(|j| {
+                let f = (T::one() / model.nodes[j].length).sqrt();
+                [f, f, (T::lit(settings.couple_weight) / ds).sqrt()]
+            }),
             windows,
             settings,
             desired_stress: [[T::zero(); 2]; N],
@@ -251,11 +254,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 ej[2] += ui * gj[2];
             }
         }
-        let mut sum = T::zero();
-        for (ej, &wf) in e.iter().zip(&self.force_weight) {
-            sum += wf * (ej[0] * ej[0] + ej[1] * ej[1]) + self.torque_weight * ej[2] * ej[2];
-        }
-        sum.sqrt()
+        let flat = e.as_flattened();
+        dot(flat, flat).sqrt()
     }
 
     /// The Gram matrix `Ĝ` and linear term `z` of the last step's QP.
@@ -287,6 +287,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &self.desired_couple,
             &mut self.offset,
         );
+        scale(&mut self.offset, &self.sqrt_weights);
         let hill = self.model.hill;
         if !hill.enabled {
             return;
@@ -356,42 +357,61 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 &self.couple[a..b],
                 &mut self.forces[i][a..b],
             );
+            scale(&mut self.forces[i][a..b], &self.sqrt_weights[a..b]);
         }
     }
 
-    /// `Ĝ` and `z` from the muscle forces and the offset.
+    /// `Ĝ` and `z` from the (scaled) muscle forces and offset, on the windows' overlaps.
     fn assemble(&mut self) {
-        let wt = self.torque_weight;
         for i in 0..MUSCLES {
             let (ai, bi) = self.windows[i];
             let gi = &self.forces[i];
-            let mut zi = T::zero();
-            let window = gi[ai..bi]
-                .iter()
-                .zip(&self.offset[ai..bi])
-                .zip(&self.force_weight[ai..bi]);
-            for ((g, o), &wf) in window {
-                zi -= wf * (g[0] * o[0] + g[1] * o[1]) + wt * g[2] * o[2];
-            }
-            self.qp.z[i] = zi;
+            self.qp.z[i] = -dot(
+                gi[ai..bi].as_flattened(),
+                self.offset[ai..bi].as_flattened(),
+            );
             for k in i..MUSCLES {
                 let (ak, bk) = self.windows[k];
                 let (lo, hi) = (ai.max(ak), bi.min(bk));
-                let mut hik = T::zero();
-                if lo < hi {
-                    let overlap = gi[lo..hi]
-                        .iter()
-                        .zip(&self.forces[k][lo..hi])
-                        .zip(&self.force_weight[lo..hi]);
-                    for ((g, h), &wf) in overlap {
-                        hik += wf * (g[0] * h[0] + g[1] * h[1]) + wt * g[2] * h[2];
-                    }
-                }
+                let hik = if lo < hi {
+                    dot(
+                        gi[lo..hi].as_flattened(),
+                        self.forces[k][lo..hi].as_flattened(),
+                    )
+                } else {
+                    T::zero()
+                };
                 self.qp.h[(i, k)] = hik;
                 self.qp.h[(k, i)] = hik;
             }
         }
     }
+}
+
+/// Multiplies each segment's entries by its weights' square roots.
+fn scale<T: Real>(values: &mut [[T; 3]], sqrt_weights: &[[T; 3]]) {
+    for (v, w) in values.iter_mut().zip(sqrt_weights) {
+        v[0] *= w[0];
+        v[1] *= w[1];
+        v[2] *= w[2];
+    }
+}
+
+/// `a·b` with four accumulators, so that the additions do not wait on each other.
+fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    for (x, y) in ra.iter().zip(rb) {
+        acc[0] += *x * *y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 #[cfg(test)]

@@ -1,0 +1,98 @@
+//! `harness design`: the JSON interface and the rejection of nonsense.
+
+use std::process::{Command, Output};
+
+fn design(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_harness"))
+        .arg("design")
+        .args(args)
+        .output()
+        .expect("run harness")
+}
+
+fn last_json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(stdout.lines().last().expect("a summary line")).expect("JSON")
+}
+
+#[test]
+fn reach_prints_the_documented_keys_and_writes_the_fields() {
+    let path = std::env::temp_dir().join(format!("design-{}.json", std::process::id()));
+    let out = design(&[
+        "reach",
+        "--target",
+        "0.10,0.12",
+        "--hill",
+        "off",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    let json = last_json(&out);
+    let alpha = json["alpha"].as_array().unwrap();
+    assert_eq!(alpha.len(), 12);
+    assert!(
+        alpha
+            .iter()
+            .all(|a| (0.0..=1.0).contains(&a.as_f64().unwrap()))
+    );
+    for key in ["cost", "tip_distance", "wall_s"] {
+        assert!(json[key].as_f64().unwrap() >= 0.0, "{key}");
+    }
+    assert!(json["iterations"].as_u64().unwrap() > 0);
+    assert!(json["min_clearance"].is_null(), "a reach has no obstacle");
+    assert!(json["tip_distance"].as_f64().unwrap() < 1e-3);
+    let tip: Vec<f64> = serde_json::from_value(json["tip"].clone()).unwrap();
+    assert!((tip[0] - 0.10).abs() < 1e-3 && (tip[1] - 0.12).abs() < 1e-3);
+
+    let fields: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(fields["kappa"].as_array().unwrap().len(), 100);
+    assert_eq!(fields["nu1"].as_array().unwrap().len(), 100);
+    let x = fields["x"].as_array().unwrap();
+    assert_eq!(x.len(), 101, "base and 100 free nodes");
+    assert_eq!(x[0], 0.0);
+    assert_eq!(fields["alpha"], json["alpha"]);
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn an_unreachable_target_is_reported_not_an_error() {
+    let json = last_json(&design(&["reach", "--target", "0.0,0.04", "--hill", "off"]));
+    let d = json["tip_distance"].as_f64().unwrap();
+    assert!(d > 1e-3, "the mouth is out of reach, tip distance {d}");
+}
+
+#[test]
+fn grasp_reports_a_clearance() {
+    let json = last_json(&design(&["grasp", "--hill", "off", "--starts", "2"]));
+    assert!(json["min_clearance"].as_f64().unwrap() >= -1e-6);
+}
+
+#[test]
+fn nonsense_is_a_clear_error() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["reach", "--target", "nan,0.1"], "not finite"),
+        (&["reach"], "--target"),
+        (
+            &["grasp", "--center", "0.01,0.0", "--radius", "0.02"],
+            "contains the arm's base",
+        ),
+        (&["grasp", "--radius=-0.01"], "radius must be positive"),
+        (
+            &["reach", "--target", "0.1,0.1", "--starts", "0"],
+            "--starts",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = design(args);
+        assert!(!out.status.success(), "{args:?} should fail");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(out.stdout.is_empty());
+    }
+}
