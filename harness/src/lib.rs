@@ -1,10 +1,17 @@
-//! The experiments' side of the stack: the compile-time arm size, the bridge from the plant's
-//! state to the controller's, and the static-design command.
+//! The experiments' side of the stack: the static-design command, the closed loop in process
+//! or as two processes over iceoryx2 shared memory, the scenarios, and the outputs (CSV,
+//! `summary.json`, figures).
 
 #![deny(missing_docs)]
 
+pub mod brain;
 pub mod design;
+pub mod figures;
+pub mod hil;
+pub mod run;
+pub mod scenario;
 pub mod state;
+pub mod wire;
 
 /// Elements of the arm the harness runs (the controller's compile-time `N`, MODEL.md §1).
 pub const ELEMENTS: usize = 100;

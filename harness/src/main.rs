@@ -6,8 +6,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use controller::ArmParams;
 use controller::design::{DesignSettings, Task};
-use harness::design;
+use harness::run::{self, Mode, RunOptions};
+use harness::scenario::Scenario;
+use harness::{design, hil};
 use plant::args::{Switch, parse_list};
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(name = "harness", version, about = "CyberOctopus experiments")]
@@ -18,9 +21,48 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run an experiment end to end (default: the paper's reach experiment).
+    Run(RunArgs),
     /// Static design (MODEL.md §4): the activations α for a task, and w^d, q^d.
     #[command(subcommand)]
     Design(DesignCommand),
+    /// The plant side of a HIL run, waiting for a controller node started on its own.
+    PlantNode(NodeArgs),
+    /// The controller side of a HIL run: answers the plant node's states.
+    ControllerNode(NodeArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// A TOML scenario (default: scenarios/reach.toml, built in).
+    scenario: Option<PathBuf>,
+    /// Where the controller runs.
+    #[arg(long, value_enum, default_value_t = Mode::Hil)]
+    mode: Mode,
+    /// Output folder (default: out/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// How long the plant waits for the controller's answer, ms (default: two control periods).
+    #[arg(long)]
+    deadline_ms: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct NodeArgs {
+    /// The TOML scenario (default: the reach experiment, built in).
+    scenario: Option<PathBuf>,
+    /// The service-name prefix both nodes share.
+    #[arg(long)]
+    prefix: String,
+    /// Plant node: output folder (default: out/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Plant node: answer deadline, ms (default: two control periods).
+    #[arg(long)]
+    deadline_ms: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -60,14 +102,92 @@ struct Common {
 }
 
 fn main() -> ExitCode {
-    let Command::Design(command) = Cli::parse().command;
-    match run_design(command) {
+    let result = match Cli::parse().command {
+        Command::Design(command) => run_design(command),
+        Command::Run(args) => run_experiment(args),
+        Command::PlantNode(args) => plant_node(args),
+        Command::ControllerNode(args) => controller_node(args),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
     }
+}
+
+fn load(path: Option<&PathBuf>) -> Result<Scenario, Box<dyn std::error::Error>> {
+    Ok(match path {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::reach(),
+    })
+}
+
+fn options(
+    scenario: &Scenario,
+    mode: Mode,
+    out: Option<PathBuf>,
+    deadline_ms: Option<f64>,
+) -> Result<RunOptions, Box<dyn std::error::Error>> {
+    let deadline = match deadline_ms {
+        Some(ms) if ms.is_finite() && ms > 0.0 => ms * 1e-3,
+        Some(ms) => return Err(format!("--deadline-ms must be positive, got {ms}").into()),
+        None => 2.0 * scenario.control_period,
+    };
+    Ok(RunOptions {
+        mode,
+        out: out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name)),
+        deadline: Duration::from_secs_f64(deadline),
+        progress: true,
+        spawn: true,
+        prefix: None,
+    })
+}
+
+fn report(summary: &serde_json::Value, out: &std::path::Path) {
+    if let Some(phases) = summary["phases"].as_array() {
+        for (i, p) in phases.iter().enumerate() {
+            eprintln!(
+                "phase {}: tip {:.2} mm from the target (design {:.2} mm), {:.3} mm from the design's tip, error ratio {:.3}",
+                i + 1,
+                p["final_tip_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
+                p["design_tip_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
+                p["final_to_design_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
+                p["error_ratio_end"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
+    }
+    eprintln!(
+        "wrote {} (timeseries.csv, summary.json, arm.png, activations.png, error.png)",
+        out.display()
+    );
+    println!("{summary}");
+}
+
+fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let scenario = load(args.scenario.as_ref())?;
+    let mut opts = options(&scenario, args.mode, args.out, args.deadline_ms)?;
+    opts.progress = !args.quiet;
+    let summary = run::run(&scenario, &opts)?;
+    report(&summary, &opts.out);
+    Ok(())
+}
+
+fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let scenario = load(args.scenario.as_ref())?;
+    let mut opts = options(&scenario, Mode::Hil, args.out, args.deadline_ms)?;
+    opts.spawn = false;
+    opts.prefix = Some(args.prefix);
+    let summary = run::run(&scenario, &opts)?;
+    report(&summary, &opts.out);
+    Ok(())
+}
+
+fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let scenario = load(args.scenario.as_ref())?;
+    hil::controller_node(&args.prefix, &scenario)?;
+    Ok(())
 }
 
 fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> {

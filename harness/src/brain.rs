@@ -1,0 +1,95 @@
+//! The controller's side of the loop, the same in process and in the controller node: the
+//! static designs of the scenario's phases (re-planned on board), and the law that answers
+//! each state with activations.
+
+use controller::ArmParams;
+use controller::design::{self, Design, DesignSettings};
+use controller::law::{ArmState, Controller, LawSettings};
+use controller::model::Model;
+
+use crate::ELEMENTS;
+use crate::scenario::Scenario;
+use crate::wire::{ActuationMsg, StateMsg, status_code};
+
+/// The arm's parameters a scenario implies.
+pub fn arm(scenario: &Scenario) -> ArmParams {
+    let mut arm = ArmParams::default();
+    arm.muscles.hill.enabled = scenario.hill;
+    arm
+}
+
+/// The static design of every phase of `scenario`.
+pub fn designs(scenario: &Scenario) -> Vec<Design<f64, ELEMENTS>> {
+    let model = Model::<f64, ELEMENTS>::new(&arm(scenario)).expect("default arm is valid");
+    (0..scenario.phases.len())
+        .map(|p| design::design(&model, scenario.task(p), &DesignSettings::default()))
+        .collect()
+}
+
+/// The controller: the law with the phase's target.
+pub struct Brain {
+    scenario: Scenario,
+    designs: Vec<Design<f64, ELEMENTS>>,
+    law: Controller<f64, ELEMENTS>,
+    phase: Option<usize>,
+    state: Box<ArmState<f64, ELEMENTS>>,
+}
+
+impl Brain {
+    /// Designs the phases and builds the law.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self::with_designs(scenario, designs(scenario))
+    }
+
+    /// Builds the law for designs already made (one per phase of `scenario`).
+    pub fn with_designs(scenario: &Scenario, designs: Vec<Design<f64, ELEMENTS>>) -> Self {
+        let settings = LawSettings {
+            couple_weight: scenario.couple_weight,
+            ..LawSettings::default()
+        };
+        let law = Controller::new(&arm(scenario), settings).expect("validated scenario");
+        Self {
+            designs,
+            scenario: scenario.clone(),
+            law,
+            phase: None,
+            state: Box::new(ArmState {
+                positions: [[0.0; 2]; ELEMENTS],
+                velocities: [[0.0; 2]; ELEMENTS],
+                thetas: [0.0; ELEMENTS],
+                omegas: [0.0; ELEMENTS],
+            }),
+        }
+    }
+
+    /// The phases' designs.
+    pub fn designs(&self) -> &[Design<f64, ELEMENTS>] {
+        &self.designs
+    }
+
+    /// Answers one state (a non-finite state gets the last good activations and status 2).
+    pub fn answer(&mut self, msg: &StateMsg) -> ActuationMsg {
+        let phase = if msg.time.is_finite() {
+            self.scenario.phase_at(msg.time)
+        } else {
+            self.phase.unwrap_or(0)
+        };
+        if self.phase != Some(phase) {
+            // A finite design always converts.
+            let _ = self.law.set_target(&self.designs[phase].strains);
+            self.phase = Some(phase);
+        }
+        self.state.positions = msg.positions;
+        self.state.velocities = msg.velocities;
+        self.state.thetas = msg.thetas;
+        self.state.omegas = msg.omegas;
+        let act = self.law.step(&self.state);
+        ActuationMsg {
+            seq: msg.seq,
+            activations: act.activations,
+            error_norm: act.error_norm,
+            status: status_code(act.status),
+            iterations: act.iterations,
+        }
+    }
+}

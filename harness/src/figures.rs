@@ -1,0 +1,329 @@
+//! Figures like the paper's (plotters, PNG): the arm's transient and final shapes with muscle
+//! shading and the targets (Fig. 2a, 2c), the activations (Fig. 3a) and the normalised error
+//! (Fig. 3b) against time.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use controller::design::{Design, Task};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::ELEMENTS;
+use crate::scenario::Scenario;
+
+/// Muscle names in the controller's order.
+pub const MUSCLE_NAMES: [&str; 12] = [
+    "LMt1", "LMt2", "LMt3", "LMt4", "LMb1", "LMb2", "LMb3", "LMb4", "TM1", "TM2", "TM3", "TM4",
+];
+
+/// The arm at one instant: node positions (base first) and the activations in force.
+pub struct Snapshot {
+    /// Simulated time, s.
+    pub time: f64,
+    /// The phase in force.
+    pub phase: usize,
+    /// Node positions, base first, m.
+    pub nodes: Vec<[f64; 2]>,
+    /// The activations.
+    pub activations: [f64; 12],
+}
+
+impl Snapshot {
+    /// The rod's current shape.
+    pub fn of(rod: &plant::Rod, phase: usize, activations: [f64; 12]) -> Self {
+        let mut nodes = vec![[0.0, 0.0]];
+        nodes.extend_from_slice(&rod.state().positions);
+        Self {
+            time: rod.time(),
+            phase,
+            nodes,
+            activations,
+        }
+    }
+}
+
+/// What the run recorded for the figures.
+#[derive(Default)]
+pub struct Trace {
+    /// Control times, s.
+    pub t: Vec<f64>,
+    /// Activations at each control time.
+    pub u: Vec<[f64; 12]>,
+    /// `‖e‖/‖e(0)‖` at each control time (per phase).
+    pub ratio: Vec<f64>,
+    /// Shapes every 0.25 s and at the end.
+    pub snapshots: Vec<Snapshot>,
+    /// Answers the plant rejected.
+    pub rejected: u64,
+}
+
+impl Trace {
+    /// Records one control step.
+    pub fn push(&mut self, t: f64, u: [f64; 12], ratio: f64) {
+        self.t.push(t);
+        self.u.push(u);
+        self.ratio.push(ratio);
+    }
+}
+
+type Error = Box<dyn std::error::Error>;
+
+/// Registers a system sans-serif font for the labels (plotters' `ab_glyph` renderer).
+fn font() -> Result<(), Error> {
+    static FONT: OnceLock<Option<&'static [u8]>> = OnceLock::new();
+    let bytes = FONT.get_or_init(|| {
+        [
+            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/TTF/DejaVuSans.ttf",
+            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+        ]
+        .iter()
+        .find_map(|p| std::fs::read(p).ok())
+        .map(|b| &*Box::leak(b.into_boxed_slice()))
+    });
+    let bytes = bytes.ok_or("no TrueType font found (install fonts-dejavu-core)")?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+        .map_err(|_| "the font could not be read")?;
+    Ok(())
+}
+
+/// Draws `arm.png`, `activations.png` and `error.png` into `out`.
+pub fn draw(
+    out: &Path,
+    scenario: &Scenario,
+    designs: &[Design<f64, ELEMENTS>],
+    trace: &Trace,
+) -> Result<(), Error> {
+    font()?;
+    arm(&out.join("arm.png"), scenario, designs, trace)?;
+    activations(&out.join("activations.png"), trace)?;
+    error(&out.join("error.png"), scenario, trace)?;
+    Ok(())
+}
+
+const PHASE_COLOURS: [RGBColor; 3] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+];
+
+/// Local activation level of each group at rest arclength `s` (m), for shading.
+fn shading(u: &[f64; 12], s: f64) -> [f64; 3] {
+    let centres = [0.2, 0.4, 0.6, 0.8];
+    let mut level = [0.0; 3];
+    for (i, &a) in u.iter().enumerate() {
+        let width = if i < 8 { 0.05 } else { 0.025 };
+        let z = (s / 0.2 - centres[i % 4]) / width;
+        level[i / 4] += a * (-0.5 * z * z).exp();
+    }
+    level.map(|l: f64| l.min(1.0))
+}
+
+fn mix(base: RGBColor, level: f64) -> RGBColor {
+    let w = 1.0 - level;
+    let c = |b: u8| (f64::from(b) * level + 235.0 * w) as u8;
+    RGBColor(c(base.0), c(base.1), c(base.2))
+}
+
+fn arm(
+    path: &Path,
+    scenario: &Scenario,
+    designs: &[Design<f64, ELEMENTS>],
+    trace: &Trace,
+) -> Result<(), Error> {
+    let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1, y0, y1) = (-0.08, 0.22, -0.06, 0.21);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{}: arm shapes (grey: every 0.25 s; shaded: end of each phase)",
+                scenario.name
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+
+    if let Some(d) = scenario.disc {
+        let circle: Vec<(f64, f64)> = (0..=96)
+            .map(|k| {
+                let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                (
+                    d.centre[0] + d.radius * a.cos(),
+                    d.centre[1] + d.radius * a.sin(),
+                )
+            })
+            .collect();
+        chart.draw_series(std::iter::once(Polygon::new(
+            circle,
+            RGBColor(200, 200, 200).filled(),
+        )))?;
+    }
+    for s in &trace.snapshots {
+        chart.draw_series(LineSeries::new(
+            s.nodes.iter().map(|r| (r[0], r[1])),
+            RGBColor(170, 170, 170).stroke_width(1),
+        ))?;
+    }
+    // The end of each phase: the last snapshot of the phase, shaded by muscle activity (top
+    // longitudinal red, bottom blue), with the design's centre line dashed.
+    let phases = scenario.phases.len();
+    for p in 0..phases {
+        let Some(s) = trace.snapshots.iter().rev().find(|s| s.phase == p) else {
+            continue;
+        };
+        let n = s.nodes.len();
+        let ds = 0.2 / (n - 1) as f64;
+        let radius = |i: usize| 0.012 + (0.001 - 0.012) * i as f64 / (n - 1) as f64;
+        let normal = |i: usize| {
+            let (a, b) = (s.nodes[i.saturating_sub(1)], s.nodes[(i + 1).min(n - 1)]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let l = dx.hypot(dy).max(1e-12);
+            [-dy / l, dx / l]
+        };
+        for i in 0..n - 1 {
+            let level = shading(&s.activations, (i as f64 + 0.5) * ds);
+            let (na, nb) = (normal(i), normal(i + 1));
+            let (ra, rb) = (s.nodes[i], s.nodes[i + 1]);
+            let (pa, pb) = (radius(i), radius(i + 1));
+            let top = vec![
+                (ra[0], ra[1]),
+                (rb[0], rb[1]),
+                (rb[0] + pb * nb[0], rb[1] + pb * nb[1]),
+                (ra[0] + pa * na[0], ra[1] + pa * na[1]),
+            ];
+            let bottom = vec![
+                (ra[0], ra[1]),
+                (rb[0], rb[1]),
+                (rb[0] - pb * nb[0], rb[1] - pb * nb[1]),
+                (ra[0] - pa * na[0], ra[1] - pa * na[1]),
+            ];
+            chart.draw_series(std::iter::once(Polygon::new(
+                top,
+                mix(RGBColor(220, 40, 40), level[0]).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                bottom,
+                mix(RGBColor(40, 80, 220), level[1]).filled(),
+            )))?;
+        }
+        let colour = PHASE_COLOURS[p % PHASE_COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                s.nodes.iter().map(|r| (r[0], r[1])),
+                colour.stroke_width(2),
+            ))?
+            .label(format!("t = {:.2} s (phase {})", s.time, p + 1))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+        let design = std::iter::once((0.0, 0.0))
+            .chain(designs[p].shape.positions.iter().map(|r| (r[0], r[1])));
+        chart.draw_series(DashedLineSeries::new(design, 6, 4, BLACK.stroke_width(1)))?;
+        if let Task::Reach { target } = scenario.task(p) {
+            chart.draw_series(std::iter::once(Cross::new(
+                (target[0], target[1]),
+                8,
+                colour.stroke_width(3),
+            )))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn activations(path: &Path, trace: &Trace) -> Result<(), Error> {
+    let root = BitMapBackend::new(path, (1100, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t1 = trace.t.last().copied().unwrap_or(1.0).max(1e-3);
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Activations u(t) (Fig. 3a)", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .right_y_label_area_size(10)
+        .build_cartesian_2d(0.0..t1, -0.02..1.02)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("activation")
+        .draw()?;
+    for (i, name) in MUSCLE_NAMES.iter().enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        let style = if i < 4 {
+            colour.stroke_width(2)
+        } else {
+            colour.stroke_width(1)
+        };
+        chart
+            .draw_series(LineSeries::new(
+                trace.t.iter().zip(&trace.u).map(|(&t, u)| (t, u[i])),
+                style,
+            ))?
+            .label(*name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
+    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t1 = trace.t.last().copied().unwrap_or(1.0).max(1e-3);
+    let floor = 1e-4;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Normalised error ‖e(t)‖/‖e(0)‖, per phase (Fig. 3b)",
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t1, (floor..2.0).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("‖e‖/‖e(0)‖")
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        trace
+            .t
+            .iter()
+            .zip(&trace.ratio)
+            .map(|(&t, &r)| (t, r.clamp(floor, 2.0))),
+        PHASE_COLOURS[0].stroke_width(2),
+    ))?;
+    for p in scenario.phases.iter().skip(1) {
+        chart.draw_series(LineSeries::new(
+            vec![(p.start, floor), (p.start, 2.0)],
+            BLACK.mix(0.4),
+        ))?;
+    }
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,379 @@
+//! Plant and controller as two processes over iceoryx2 shared memory, lock-step.
+//!
+//! Four services under a per-run prefix (so that parallel runs never cross-talk):
+//! `{prefix}/state` (plant → controller, [`StateMsg`]), `{prefix}/actuation`
+//! (controller → plant, [`ActuationMsg`]), and the events `{prefix}/state-ready` and
+//! `{prefix}/actuation-ready` that wake a waiting peer.
+//!
+//! **Spin, then wait.** A busy-poll round trip takes 1.5–1.9 µs at the median on these
+//! machines, while a blocking event wait costs 50–85 µs (the VM's vCPU wake-up; a Unix socket
+//! pays the same). The answer to a state usually arrives within the controller's step time
+//! (≈ 15 µs), so each receive first spins on the subscriber for [`SPIN`], and only then waits
+//! on the event in slices of at most [`SLICE`], checking the peer's health between slices.
+//! Every receive has a deadline.
+
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+
+use crate::brain::Brain;
+use crate::scenario::Scenario;
+use crate::wire::{ActuationMsg, Rejection, StateMsg};
+
+/// How long a receive busy-polls before it blocks on the event.
+pub const SPIN: Duration = Duration::from_micros(200);
+/// The longest single blocking wait, between health checks.
+pub const SLICE: Duration = Duration::from_millis(1);
+
+type Ipc = ipc::Service;
+
+/// A transport failure.
+#[derive(Debug)]
+pub enum LinkError {
+    /// iceoryx2 refused an operation.
+    Ipc(String),
+    /// The peer did not answer in time.
+    Deadline {
+        /// The state that went unanswered.
+        seq: u64,
+        /// The deadline, s.
+        after: f64,
+    },
+    /// The controller process exited.
+    PeerDied(String),
+}
+
+impl std::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Ipc(e) => write!(f, "shared-memory transport: {e}"),
+            Self::Deadline { seq, after } => write!(
+                f,
+                "the controller did not answer state {seq} within {:.1} ms: it stalled",
+                after * 1e3
+            ),
+            Self::PeerDied(status) => write!(f, "the controller process died ({status})"),
+        }
+    }
+}
+
+impl std::error::Error for LinkError {}
+
+fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LinkError {
+    move |e| LinkError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// A node that first removes what crashed runs left in shared memory.
+fn node() -> Result<Node<Ipc>, LinkError> {
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(ipc("create node"))?;
+    node.try_cleanup_dead_nodes();
+    Ok(node)
+}
+
+fn name(prefix: &str, what: &str) -> Result<ServiceName, LinkError> {
+    ServiceName::new(&format!("{prefix}/{what}")).map_err(ipc("service name"))
+}
+
+/// The four services, opened or created with the same settings on both sides.
+struct Services {
+    state: PubSubFactory<Ipc, StateMsg, ()>,
+    actuation: PubSubFactory<Ipc, ActuationMsg, ()>,
+    state_ready: EventFactory<Ipc>,
+    actuation_ready: EventFactory<Ipc>,
+}
+
+impl Services {
+    fn open(node: &Node<Ipc>, prefix: &str) -> Result<Self, LinkError> {
+        Ok(Self {
+            state: node
+                .service_builder(&name(prefix, "state")?)
+                .publish_subscribe::<StateMsg>()
+                .subscriber_max_buffer_size(4)
+                .history_size(0)
+                .max_publishers(1)
+                .max_subscribers(1)
+                .open_or_create()
+                .map_err(ipc("state service"))?,
+            actuation: node
+                .service_builder(&name(prefix, "actuation")?)
+                .publish_subscribe::<ActuationMsg>()
+                .subscriber_max_buffer_size(4)
+                .history_size(0)
+                .max_publishers(1)
+                .max_subscribers(1)
+                .open_or_create()
+                .map_err(ipc("actuation service"))?,
+            state_ready: node
+                .service_builder(&name(prefix, "state-ready")?)
+                .event()
+                .open_or_create()
+                .map_err(ipc("state event"))?,
+            actuation_ready: node
+                .service_builder(&name(prefix, "actuation-ready")?)
+                .event()
+                .open_or_create()
+                .map_err(ipc("actuation event"))?,
+        })
+    }
+}
+
+/// Sends `msg` in place: loan shared memory, default-initialise it there, fill, send.
+fn send_state(
+    publisher: &Publisher<Ipc, StateMsg, ()>,
+    fill: impl FnOnce(&mut StateMsg),
+) -> Result<(), LinkError> {
+    let mut sample = publisher.loan_uninit().map_err(ipc("loan state"))?;
+    // SAFETY: `placement_default` writes a complete `StateMsg` (all plain numbers) into the
+    // loaned, properly aligned payload, after which it is initialised.
+    #[allow(unsafe_code)]
+    let mut sample = unsafe {
+        StateMsg::placement_default(sample.payload_mut().as_mut_ptr());
+        sample.assume_init()
+    };
+    fill(sample.payload_mut());
+    sample.send().map_err(ipc("send state"))?;
+    Ok(())
+}
+
+/// The plant's end of the link: it owns the controller's child process.
+pub struct PlantLink {
+    _node: Node<Ipc>,
+    _services: Services,
+    publisher: Publisher<Ipc, StateMsg, ()>,
+    subscriber: Subscriber<Ipc, ActuationMsg, ()>,
+    notifier: Notifier<Ipc>,
+    listener: Listener<Ipc>,
+    child: Option<Child>,
+    deadline: Duration,
+    /// Answers rejected so far, and the last reason.
+    pub rejected: u64,
+    /// The last rejection, for the report.
+    pub last_rejection: Option<Rejection>,
+}
+
+impl PlantLink {
+    /// Opens the services under `prefix`, then waits (up to `startup`) until the controller
+    /// (the process `child`, if this end started it) has its ports, so that no sample is sent
+    /// before its subscriber exists.
+    pub fn connect(
+        prefix: &str,
+        mut child: Option<Child>,
+        deadline: Duration,
+        startup: Duration,
+    ) -> Result<Self, LinkError> {
+        let node = node()?;
+        let services = Services::open(&node, prefix)?;
+        let publisher = services
+            .state
+            .publisher_builder()
+            .create()
+            .map_err(ipc("state publisher"))?;
+        let subscriber = services
+            .actuation
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("actuation subscriber"))?;
+        let notifier = services
+            .state_ready
+            .notifier_builder()
+            .create()
+            .map_err(ipc("notifier"))?;
+        let listener = services
+            .actuation_ready
+            .listener_builder()
+            .create()
+            .map_err(ipc("listener"))?;
+        let start = Instant::now();
+        loop {
+            let ready = services.state.dynamic_config().number_of_subscribers() >= 1
+                && services.actuation.dynamic_config().number_of_publishers() >= 1
+                && services
+                    .actuation_ready
+                    .dynamic_config()
+                    .number_of_notifiers()
+                    >= 1;
+            if ready {
+                break;
+            }
+            if let Some(status) = exited(&mut child)? {
+                return Err(LinkError::PeerDied(format!(
+                    "exited before connecting: {status}"
+                )));
+            }
+            if start.elapsed() > startup {
+                if let Some(c) = child.as_mut() {
+                    let _ = c.kill();
+                }
+                return Err(LinkError::Ipc(format!(
+                    "the controller node did not connect within {:.1} s",
+                    startup.as_secs_f64()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        Ok(Self {
+            _node: node,
+            _services: services,
+            publisher,
+            subscriber,
+            notifier,
+            listener,
+            child,
+            deadline,
+            rejected: 0,
+            last_rejection: None,
+        })
+    }
+
+    /// Sends the state `seq` and waits for its answer (spin, then event waits, up to the
+    /// deadline). Rejected answers are counted and skipped.
+    pub fn exchange(
+        &mut self,
+        fill: impl FnOnce(&mut StateMsg),
+        seq: u64,
+    ) -> Result<ActuationMsg, LinkError> {
+        send_state(&self.publisher, fill)?;
+        self.notifier.notify().map_err(ipc("notify"))?;
+        let start = Instant::now();
+        loop {
+            while let Some(sample) = self.subscriber.receive().map_err(ipc("receive"))? {
+                let answer = *sample.payload();
+                match answer.check(seq) {
+                    Ok(()) => return Ok(answer),
+                    Err(r) => {
+                        self.rejected += 1;
+                        self.last_rejection = Some(r);
+                    }
+                }
+            }
+            let waited = start.elapsed();
+            if waited > self.deadline {
+                return Err(LinkError::Deadline {
+                    seq,
+                    after: self.deadline.as_secs_f64(),
+                });
+            }
+            if waited < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            if let Some(status) = exited(&mut self.child)? {
+                return Err(LinkError::PeerDied(status));
+            }
+            let slice = SLICE.min(self.deadline.saturating_sub(waited));
+            self.listener
+                .timed_wait(|_| {}, slice)
+                .map_err(ipc("wait"))?;
+        }
+    }
+
+    /// Tells the controller the run is over and reaps it (killing it if it lingers).
+    pub fn finish(mut self, state: &plant::RodState, seq: u64, time: f64) {
+        let _ = send_state(&self.publisher, |m| m.fill(seq, time, true, state));
+        let _ = self.notifier.notify();
+        let Some(mut child) = self.child.take() else {
+            return;
+        };
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(2) {
+            if let Ok(Some(_)) = child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+
+    /// The controller's process id, if this end started it.
+    pub fn child_id(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+}
+
+/// The exit status of the controller process, if it has exited.
+fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
+    match child.as_mut() {
+        Some(c) => Ok(c
+            .try_wait()
+            .map_err(ipc("child status"))?
+            .map(|s| s.to_string())),
+        None => Ok(None),
+    }
+}
+
+/// The controller node: designs the scenario's phases, then answers states until the plant
+/// sends its last one or goes away (it exits cleanly, with `Ok`, in both cases).
+pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
+    let mut brain = Brain::new(scenario);
+    let node = node()?;
+    let services = Services::open(&node, prefix)?;
+    let subscriber = services
+        .state
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("state subscriber"))?;
+    let publisher = services
+        .actuation
+        .publisher_builder()
+        .create()
+        .map_err(ipc("actuation publisher"))?;
+    let listener = services
+        .state_ready
+        .listener_builder()
+        .create()
+        .map_err(ipc("listener"))?;
+    let notifier = services
+        .actuation_ready
+        .notifier_builder()
+        .create()
+        .map_err(ipc("notifier"))?;
+    let mut answered = 0;
+    let mut idle = Instant::now();
+    let mut health = Instant::now();
+    let mut seen_plant = false;
+    loop {
+        if let Some(sample) = subscriber.receive().map_err(ipc("receive"))? {
+            let msg = sample.payload();
+            if msg.stop != 0 {
+                return Ok(answered);
+            }
+            let answer = brain.answer(msg);
+            drop(sample);
+            let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
+            out.write_payload(answer)
+                .send()
+                .map_err(ipc("send actuation"))?;
+            notifier.notify().map_err(ipc("notify"))?;
+            answered += 1;
+            idle = Instant::now();
+            continue;
+        }
+        if idle.elapsed() < SPIN {
+            std::hint::spin_loop();
+            continue;
+        }
+        // Is the plant still there? A killed plant's ports stay registered until its dead
+        // node is cleaned up, which this does.
+        if health.elapsed() > Duration::from_millis(100) {
+            health = Instant::now();
+            node.try_cleanup_dead_nodes();
+            let plant = services.state.dynamic_config().number_of_publishers() > 0;
+            if seen_plant && !plant {
+                return Ok(answered);
+            }
+            seen_plant |= plant;
+        }
+        listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
+    }
+}

@@ -1,0 +1,310 @@
+//! Experiment scenarios: TOML files with defaults, validated with clear errors.
+//!
+//! ```toml
+//! name = "reach-two-targets"
+//! duration = 4.0          # s
+//! hill = true
+//! [[phases]]
+//! start = 0.0             # s
+//! reach = [0.10, 0.12]    # m
+//! ```
+//!
+//! A grasp scenario has a `[disc]` table (`centre`, `radius` in m) and phases with
+//! `grasp = true`. Optional keys and their defaults: `dt` (1e-5 s), `control_period` (1e-3 s,
+//! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
+//! (1e6 Pa), `contact_damping` (10 N·s/m²).
+
+use std::path::Path;
+
+use controller::design::Task;
+use serde::{Deserialize, Serialize};
+
+/// The reach experiment of MODEL.md §6.1, the default of `harness run`.
+pub const REACH: &str = include_str!("../../scenarios/reach.toml");
+
+/// A rigid disc in the plane.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscSpec {
+    /// Centre, m.
+    pub centre: [f64; 2],
+    /// Radius, m.
+    pub radius: f64,
+}
+
+/// One phase: from `start` on, the arm is controlled to one static design.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phase {
+    /// Start time, s.
+    pub start: f64,
+    /// A tip target, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<[f64; 2]>,
+    /// Grasp the scenario's disc.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<bool>,
+}
+
+/// A scenario as read from TOML.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// A name for the outputs.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Hill's law on or off (plant, law and design alike).
+    #[serde(default = "default_true")]
+    pub hill: bool,
+    /// Plant time step, s.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Control period, s (a whole number of plant steps).
+    #[serde(default = "default_period")]
+    pub control_period: f64,
+    /// Uniform damping rate γ, s⁻¹.
+    #[serde(default = "default_damping")]
+    pub damping: f64,
+    /// The law's couple weight `w_θ`, m⁻².
+    #[serde(default = "default_couple_weight")]
+    pub couple_weight: f64,
+    /// Contact stiffness per unit length, Pa.
+    #[serde(default = "default_contact_stiffness")]
+    pub contact_stiffness: f64,
+    /// Contact damping per unit length, N·s/m².
+    #[serde(default = "default_contact_damping")]
+    pub contact_damping: f64,
+    /// The disc (grasp scenarios; the plant touches it).
+    #[serde(default)]
+    pub disc: Option<DiscSpec>,
+    /// The phases, in order of `start`; the first starts at 0.
+    pub phases: Vec<Phase>,
+}
+
+fn default_name() -> String {
+    "scenario".into()
+}
+fn default_true() -> bool {
+    true
+}
+fn default_dt() -> f64 {
+    1e-5
+}
+fn default_period() -> f64 {
+    1e-3
+}
+fn default_damping() -> f64 {
+    8.0
+}
+fn default_couple_weight() -> f64 {
+    1e4
+}
+fn default_contact_stiffness() -> f64 {
+    1e6
+}
+fn default_contact_damping() -> f64 {
+    10.0
+}
+
+/// Why a scenario was refused.
+#[derive(Debug)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    Io(String, std::io::Error),
+    /// The TOML is malformed or has unknown or mistyped keys.
+    Parse(String),
+    /// A value is out of range; the text names it.
+    Invalid(String),
+}
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Io(path, e) => write!(f, "cannot read scenario {path}: {e}"),
+            Self::Parse(msg) => write!(f, "malformed scenario: {msg}"),
+            Self::Invalid(msg) => write!(f, "invalid scenario: {msg}"),
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io(path.display().to_string(), e))?;
+        Self::parse(&text)
+    }
+
+    /// Parses and validates scenario text.
+    pub fn parse(text: &str) -> Result<Self, ScenarioError> {
+        let s: Self = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The default scenario: the reach experiment.
+    pub fn reach() -> Self {
+        Self::parse(REACH).expect("the shipped reach scenario is valid")
+    }
+
+    /// Plant steps per control period.
+    pub fn hold(&self) -> u64 {
+        (self.control_period / self.dt).round() as u64
+    }
+
+    /// Control periods in the run.
+    pub fn periods(&self) -> u64 {
+        (self.duration / self.control_period).round() as u64
+    }
+
+    /// The design task of phase `p`.
+    pub fn task(&self, p: usize) -> Task<f64> {
+        let phase = &self.phases[p];
+        match (phase.reach, self.disc) {
+            (Some(target), _) => Task::Reach { target },
+            (None, Some(d)) => Task::Grasp {
+                centre: d.centre,
+                radius: d.radius,
+            },
+            (None, None) => unreachable!("validated: a grasp phase has a disc"),
+        }
+    }
+
+    /// The phase in force at time `t` (s).
+    pub fn phase_at(&self, t: f64) -> usize {
+        self.phases
+            .iter()
+            .rposition(|p| p.start <= t + 1e-12)
+            .unwrap_or(0)
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |msg: String| Err(ScenarioError::Invalid(msg));
+        let positive = |name: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError::Invalid(format!(
+                    "`{name}` must be positive, got {x}"
+                )))
+            }
+        };
+        positive("duration", self.duration)?;
+        positive("dt", self.dt)?;
+        positive("control_period", self.control_period)?;
+        positive("couple_weight", self.couple_weight)?;
+        positive("contact_stiffness", self.contact_stiffness)?;
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return bad(format!(
+                "`damping` must be non-negative, got {}",
+                self.damping
+            ));
+        }
+        if !(self.contact_damping.is_finite() && self.contact_damping >= 0.0) {
+            return bad("`contact_damping` must be non-negative".into());
+        }
+        let hold = self.control_period / self.dt;
+        if (hold - hold.round()).abs() > 1e-6 * hold || hold.round() < 1.0 {
+            return bad(format!(
+                "`control_period` ({} s) must be a whole number of time steps `dt` ({} s)",
+                self.control_period, self.dt
+            ));
+        }
+        if self.phases.is_empty() {
+            return bad("at least one `[[phases]]` entry is needed".into());
+        }
+        if self.phases[0].start != 0.0 {
+            return bad("the first phase must start at 0".into());
+        }
+        for (i, p) in self.phases.iter().enumerate() {
+            if !(p.start.is_finite() && p.start >= 0.0 && p.start < self.duration) {
+                return bad(format!(
+                    "phase {i}: `start` must lie in [0, duration), got {}",
+                    p.start
+                ));
+            }
+            if i > 0 && p.start <= self.phases[i - 1].start {
+                return bad(format!("phase {i}: phases must start in increasing order"));
+            }
+            match (p.reach, p.grasp) {
+                (Some(t), None) if t.iter().all(|v| v.is_finite()) => {}
+                (Some(_), None) => return bad(format!("phase {i}: the target must be finite")),
+                (None, Some(true)) if self.disc.is_some() => {}
+                (None, Some(true)) => return bad(format!("phase {i}: `grasp` needs a `[disc]`")),
+                _ => {
+                    return bad(format!(
+                        "phase {i}: give exactly one of `reach = [x, y]` or `grasp = true`"
+                    ));
+                }
+            }
+        }
+        if let Some(d) = self.disc {
+            if !d.centre.iter().all(|c| c.is_finite()) {
+                return bad("the disc's centre must be finite".into());
+            }
+            positive("disc.radius", d.radius)?;
+            let arm = controller::ArmParams::default();
+            crate::design::check_disc(&arm, d.centre, d.radius)
+                .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_scenarios_are_valid() {
+        let r = Scenario::reach();
+        assert_eq!((r.periods(), r.hold()), (4000, 100));
+        assert_eq!(r.phase_at(1.999), 0);
+        assert_eq!(r.phase_at(2.0), 1);
+        let g = Scenario::parse(include_str!("../../scenarios/grasp.toml")).unwrap();
+        assert!(matches!(g.task(0), Task::Grasp { .. }));
+    }
+
+    #[test]
+    fn bad_scenarios_say_what_is_wrong() {
+        let cases = [
+            (
+                "duration = 1.0\n[[phases]]\nstart = 0.0\nreach = [0.1",
+                "malformed",
+            ),
+            (
+                "duration = 1.0\nspeed = 3\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "unknown field",
+            ),
+            (
+                "duration = -1.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "duration",
+            ),
+            ("duration = 1.0\nphases = []", "at least one"),
+            (
+                "duration = 1.0\n[[phases]]\nstart = 0.5\nreach = [0.1, 0.1]",
+                "start at 0",
+            ),
+            (
+                "duration = 1.0\n[[phases]]\nstart = 0.0\ngrasp = true",
+                "needs a `[disc]`",
+            ),
+            (
+                "duration = 1.0\ncontrol_period = 1.5e-5\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "whole number",
+            ),
+            (
+                "duration = 1.0\n[disc]\ncentre = [0.0, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",
+                "contains the arm's base",
+            ),
+        ];
+        for (text, needle) in cases {
+            let err = Scenario::parse(text).unwrap_err().to_string();
+            assert!(err.contains(needle), "{text:?}: {err}");
+        }
+    }
+}
