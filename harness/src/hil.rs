@@ -7,10 +7,12 @@
 //!
 //! **Spin, then wait.** A busy-poll round trip takes 1.5–1.9 µs at the median on these
 //! machines, while a blocking event wait costs 50–85 µs (the VM's vCPU wake-up; a Unix socket
-//! pays the same). The answer to a state usually arrives within the controller's step time
-//! (≈ 15 µs), so each receive first spins on the subscriber for [`SPIN`], and only then waits
-//! on the event in slices of at most [`SLICE`], checking the peer's health between slices.
-//! Every receive has a deadline.
+//! pays the same), several times the controller's whole step (≈ 15 µs). So each receive first
+//! spins on the subscriber for a bounded time, and only then waits on the event in slices of
+//! at most [`SLICE`], checking the peer's health between slices. The plant spins for
+//! [`PLANT_SPIN`], a few controller steps; the controller spins for [`CONTROLLER_SPIN`], more
+//! than the plant's wall time for one control period (≈ 0.5–1 ms for 100 steps), so that in a
+//! running loop neither side pays the wake-up. Every receive has a deadline.
 
 use std::process::Child;
 use std::time::{Duration, Instant};
@@ -27,8 +29,10 @@ use crate::brain::Brain;
 use crate::scenario::Scenario;
 use crate::wire::{ActuationMsg, Rejection, StateMsg};
 
-/// How long a receive busy-polls before it blocks on the event.
-pub const SPIN: Duration = Duration::from_micros(200);
+/// How long the plant busy-polls for an answer before it blocks on the event.
+pub const PLANT_SPIN: Duration = Duration::from_micros(200);
+/// How long the controller busy-polls for the next state before it blocks on the event.
+pub const CONTROLLER_SPIN: Duration = Duration::from_millis(3);
 /// The longest single blocking wait, between health checks.
 pub const SLICE: Duration = Duration::from_millis(1);
 
@@ -72,6 +76,8 @@ fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LinkError {
 
 /// A node that first removes what crashed runs left in shared memory.
 fn node() -> Result<Node<Ipc>, LinkError> {
+    // Only errors: the default configuration is what these nodes are meant to use.
+    set_log_level(LogLevel::Error);
     let node = NodeBuilder::new()
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Ipc>()
@@ -258,12 +264,15 @@ impl PlantLink {
             }
             let waited = start.elapsed();
             if waited > self.deadline {
+                if let Some(status) = exited(&mut self.child)? {
+                    return Err(LinkError::PeerDied(status));
+                }
                 return Err(LinkError::Deadline {
                     seq,
                     after: self.deadline.as_secs_f64(),
                 });
             }
-            if waited < SPIN {
+            if waited < PLANT_SPIN {
                 std::hint::spin_loop();
                 continue;
             }
@@ -350,6 +359,7 @@ pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkErr
             }
             let answer = brain.answer(msg);
             drop(sample);
+            seen_plant = true;
             let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
             out.write_payload(answer)
                 .send()
@@ -359,7 +369,7 @@ pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkErr
             idle = Instant::now();
             continue;
         }
-        if idle.elapsed() < SPIN {
+        if idle.elapsed() < CONTROLLER_SPIN {
             std::hint::spin_loop();
             continue;
         }
@@ -375,5 +385,62 @@ pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkErr
             seen_plant |= plant;
         }
         listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
+    }
+}
+
+/// A loopback peer for transport tests and latency benchmarks: answers each state `seq` with
+/// every activation set to `(seq mod 1000)/1000`, until the stop message; returns the count.
+pub fn echo_node(prefix: &str) -> Result<u64, LinkError> {
+    let node = node()?;
+    let services = Services::open(&node, prefix)?;
+    let subscriber = services
+        .state
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("state subscriber"))?;
+    let publisher = services
+        .actuation
+        .publisher_builder()
+        .create()
+        .map_err(ipc("actuation publisher"))?;
+    let listener = services
+        .state_ready
+        .listener_builder()
+        .create()
+        .map_err(ipc("listener"))?;
+    let notifier = services
+        .actuation_ready
+        .notifier_builder()
+        .create()
+        .map_err(ipc("notifier"))?;
+    let mut answered = 0;
+    let mut idle = Instant::now();
+    loop {
+        if let Some(sample) = subscriber.receive().map_err(ipc("receive"))? {
+            let msg = sample.payload();
+            if msg.stop != 0 {
+                return Ok(answered);
+            }
+            let answer = ActuationMsg {
+                seq: msg.seq,
+                activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
+                error_norm: msg.time,
+                status: 0,
+                iterations: 0,
+            };
+            publisher
+                .loan_uninit()
+                .map_err(ipc("loan actuation"))?
+                .write_payload(answer)
+                .send()
+                .map_err(ipc("send actuation"))?;
+            notifier.notify().map_err(ipc("notify"))?;
+            answered += 1;
+            idle = Instant::now();
+        } else if idle.elapsed() < CONTROLLER_SPIN {
+            std::hint::spin_loop();
+        } else {
+            listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
+        }
     }
 }

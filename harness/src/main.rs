@@ -30,6 +30,16 @@ enum Command {
     PlantNode(NodeArgs),
     /// The controller side of a HIL run: answers the plant node's states.
     ControllerNode(NodeArgs),
+    /// A loopback peer for transport tests: echoes each state's sequence number.
+    #[command(hide = true)]
+    LoopbackEcho {
+        /// The service-name prefix.
+        #[arg(long)]
+        prefix: String,
+        /// Write the number of answered states here on exit.
+        #[arg(long)]
+        count_file: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -107,6 +117,12 @@ fn main() -> ExitCode {
         Command::Run(args) => run_experiment(args),
         Command::PlantNode(args) => plant_node(args),
         Command::ControllerNode(args) => controller_node(args),
+        Command::LoopbackEcho { prefix, count_file } => hil::echo_node(&prefix)
+            .map_err(Into::into)
+            .and_then(|n| match count_file {
+                Some(p) => std::fs::write(p, n.to_string()).map_err(Into::into),
+                None => Ok(()),
+            }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -84,7 +84,7 @@ fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
 
 enum Link {
     InProcess(Box<Brain>, Box<StateMsg>),
-    Hil(PlantLink),
+    Hil(Box<PlantLink>),
 }
 
 impl Link {
@@ -174,7 +174,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
                 std::fs::write(opts.out.join("controller.pid"), pid.to_string())
                     .map_err(io(&opts.out))?;
             }
-            Link::Hil(link)
+            Link::Hil(Box::new(link))
         }
     };
 

@@ -1,0 +1,320 @@
+//! The paper's experiments end to end through `harness run`, and its faults.
+//!
+//! The runs are serialised (each HIL run keeps both cores busy in lock-step).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cyberoctopus-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn harness(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("run harness")
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"))
+        .expect("JSON")
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Columns of the time series: t, tip, 12 activations, error ratio, error, status, iterations.
+fn rows(dir: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(dir.join("timeseries.csv"))
+        .expect("timeseries.csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+/// Reach, HIL: at the end of each 2 s phase the tip is within 2 mm of the design's tip; the
+/// normalised error decays after each switch; every activation is in [0, 1]; and the HIL
+/// trajectory equals the in-process one bit for bit.
+#[test]
+fn reach_closed_loop_over_shared_memory() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hil = out_dir("reach-hil");
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--deadline-ms",
+        "1000",
+        "--out",
+        hil.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&hil);
+    assert_eq!(s["mode"], "hil");
+    let phases = s["phases"].as_array().unwrap();
+    assert_eq!(phases.len(), 2);
+    for (i, p) in phases.iter().enumerate() {
+        let to_design = p["final_to_design_distance"].as_f64().unwrap();
+        println!(
+            "phase {i}: tip to design {to_design:.2e} m, to target {:.2e} m (design {:.2e} m), error ratio {:.2e}",
+            p["final_tip_distance"].as_f64().unwrap(),
+            p["design_tip_distance"].as_f64().unwrap(),
+            p["error_ratio_end"].as_f64().unwrap()
+        );
+        assert!(
+            to_design < 2e-3,
+            "phase {i}: tip {to_design} m from the design"
+        );
+        assert!(
+            p["error_ratio_end"].as_f64().unwrap() < 0.05,
+            "phase {i}: the error did not decay"
+        );
+    }
+    assert!(
+        phases[0]["final_tip_distance"].as_f64().unwrap() < 2e-3,
+        "the first target is reachable"
+    );
+    assert!(
+        phases[1]["design_tip_distance"].as_f64().unwrap() > 5e-3,
+        "the mouth is not"
+    );
+    for key in ["p50", "p99", "max"] {
+        assert!(s["latency_us"][key].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(s["rejected_messages"], 0);
+
+    let table = rows(&hil);
+    assert_eq!(table.len(), 4000);
+    for r in &table {
+        for u in &r[3..15] {
+            let u: f64 = u.parse().unwrap();
+            assert!((0.0..=1.0).contains(&u));
+        }
+    }
+    // The error decays after each switch: well below its start a quarter second in.
+    let ratio = |t: f64| -> f64 {
+        let r = table
+            .iter()
+            .find(|r| r[0].parse::<f64>().unwrap() >= t - 1e-9)
+            .unwrap();
+        r[15].parse().unwrap()
+    };
+    for start in [0.0, 2.0] {
+        assert!(
+            (ratio(start) - 1.0).abs() < 1e-12,
+            "normalised to 1 at the switch"
+        );
+        assert!(ratio(start + 0.5) < 0.5 && ratio(start + 1.9) < ratio(start + 0.5));
+    }
+    for f in ["arm.png", "activations.png", "error.png"] {
+        assert!(
+            std::fs::metadata(hil.join(f)).unwrap().len() > 10_000,
+            "{f}"
+        );
+    }
+
+    let inproc = out_dir("reach-inproc");
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--mode",
+        "in-process",
+        "--out",
+        inproc.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let (a, b) = (
+        std::fs::read(hil.join("timeseries.csv")).unwrap(),
+        std::fs::read(inproc.join("timeseries.csv")).unwrap(),
+    );
+    assert!(a == b, "HIL and in-process trajectories differ");
+    println!(
+        "wall: HIL {:.2} s, in-process {:.2} s",
+        s["wall_s"].as_f64().unwrap(),
+        summary(&inproc)["wall_s"].as_f64().unwrap()
+    );
+}
+
+/// Grasp: no penetration beyond 0.5 mm; the settled distal arm within 3 mm of the design.
+#[test]
+fn grasp_wraps_the_disc() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("grasp");
+    let out = harness(&[
+        "run",
+        &scenario("grasp.toml"),
+        "--quiet",
+        "--deadline-ms",
+        "1000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&dir);
+    let pen = s["max_penetration"].as_f64().unwrap();
+    let distal = s["distal_to_design_max"].as_f64().unwrap();
+    println!("grasp: max penetration {pen:.2e} m, distal arm to design {distal:.2e} m");
+    assert!(pen < 5e-4, "penetration {pen} m");
+    assert!(distal < 3e-3, "distal arm {distal} m from the design");
+}
+
+#[test]
+fn a_malformed_scenario_is_a_clear_error() {
+    let dir = out_dir("bad-scenario");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (text, needle) in [
+        (
+            "duration = 4.0\n[[phases]]\nstart = 0.0\nreach = [0.1,",
+            "malformed scenario",
+        ),
+        (
+            "duration = 4.0\nwobble = 1\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+            "unknown field",
+        ),
+        (
+            "duration = 0.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+            "duration",
+        ),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, text).unwrap();
+        let out = harness(&[
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{stderr}");
+    }
+    let out = harness(&["run", "/no/such/scenario.toml", "--quiet"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read scenario"));
+}
+
+fn wait_for(what: &str, timeout: Duration, mut ready: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !ready() {
+        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie has exited; only a running process counts.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map(|s| s.split_whitespace().nth(2).is_none_or(|st| st != "Z"))
+        .unwrap_or(false)
+}
+
+/// `kill -9` of the controller mid-run: the plant notices at once, goes to safe activations,
+/// ends with a clear error, and the data up to then are on disk.
+#[test]
+fn killing_the_controller_ends_the_run_cleanly() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("kill-controller");
+    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid_file = dir.join("controller.pid");
+    wait_for("the controller", Duration::from_secs(60), || {
+        pid_file.exists()
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    let pid = std::fs::read_to_string(&pid_file).unwrap();
+    let killed = Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-9", pid.trim()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = run.wait_with_output().unwrap();
+    let reaction = killed.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!(
+        "run ended {:.1} ms after the kill: {stderr}",
+        reaction.as_secs_f64() * 1e3
+    );
+    assert!(!out.status.success());
+    // Detected as a death, or (if the kernel had not yet reaped it) as a stall: either way
+    // within two control periods.
+    assert!(stderr.contains("controller fault"), "{stderr}");
+    assert!(
+        stderr.contains("died") || stderr.contains("within 2.0 ms"),
+        "{stderr}"
+    );
+    assert!(
+        reaction < Duration::from_secs(1),
+        "the run took {reaction:?} to end"
+    );
+    assert!(stderr.contains("safe"), "{stderr}");
+    let table = rows(&dir);
+    assert!(
+        !table.is_empty() && table.len() < 4000,
+        "{} rows on disk",
+        table.len()
+    );
+    assert_eq!(
+        table.last().unwrap().len(),
+        19,
+        "the last row is complete (flushed)"
+    );
+    assert!(!dir.join("summary.json").exists());
+}
+
+/// A plant that dies makes the controller node exit cleanly.
+#[test]
+fn killing_the_plant_makes_the_controller_exit() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("kill-plant");
+    let mut run = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid_file = dir.join("controller.pid");
+    wait_for("the controller", Duration::from_secs(60), || {
+        pid_file.exists()
+    });
+    std::thread::sleep(Duration::from_millis(300));
+    let pid: u32 = std::fs::read_to_string(&pid_file)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(alive(pid));
+    run.kill().unwrap();
+    run.wait().unwrap();
+    wait_for("the controller to exit", Duration::from_secs(5), || {
+        !alive(pid)
+    });
+}
