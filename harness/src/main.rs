@@ -158,6 +158,7 @@ fn options(
         progress: true,
         spawn: true,
         prefix: None,
+        controller_exe: None,
     })
 }
 

@@ -44,6 +44,9 @@ pub struct RunOptions {
     pub spawn: bool,
     /// HIL: the service-name prefix (a fresh per-run one if `None`).
     pub prefix: Option<String>,
+    /// HIL: the `harness` executable to start as the controller node (this executable if
+    /// `None`, which is right for the `harness` command itself; a library user must name it).
+    pub controller_exe: Option<PathBuf>,
 }
 
 /// Why a run stopped early. Whatever was recorded up to then is on disk.
@@ -152,7 +155,10 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
         Mode::Hil => {
             let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);
             let child = if opts.spawn {
-                let exe = std::env::current_exe().map_err(|e| RunError::Io(e.to_string()))?;
+                let exe = match &opts.controller_exe {
+                    Some(exe) => exe.clone(),
+                    None => std::env::current_exe().map_err(|e| RunError::Io(e.to_string()))?,
+                };
                 Some(
                     Command::new(exe)
                         .arg("controller-node")
