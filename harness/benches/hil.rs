@@ -23,18 +23,27 @@ fn main() {
         .stdin(Stdio::null())
         .spawn()
         .expect("start the echo node");
-    let mut link = PlantLink::connect(&prefix, Some(child), Duration::from_secs(1), Duration::from_secs(30)).unwrap();
+    let mut link = PlantLink::connect(
+        &prefix,
+        Some(child),
+        Duration::from_secs(1),
+        Duration::from_secs(30),
+    )
+    .unwrap();
     let state = plant::RodState::straight(&controller::ArmParams::default(), harness::ELEMENTS);
     let trips = 100_000u64;
     let mut lat = Vec::with_capacity(trips as usize);
     for seq in 0..trips {
         let t = Instant::now();
-        link.exchange(|m| m.fill(seq, 0.0, false, &state), seq).unwrap();
+        link.exchange(|m| m.fill(seq, 0.0, false, &state), seq)
+            .unwrap();
         lat.push(t.elapsed().as_secs_f64() * 1e6);
     }
     link.finish(&state, trips, 0.0);
     let (p50, p99, p999, max) = percentiles(lat);
-    println!("round trip over {trips} trips: p50 {p50:.2} µs, p99 {p99:.2} µs, p99.9 {p999:.2} µs, max {max:.1} µs");
+    println!(
+        "round trip over {trips} trips: p50 {p50:.2} µs, p99 {p99:.2} µs, p99.9 {p999:.2} µs, max {max:.1} µs"
+    );
 
     // The reach experiment, three runs each way.
     let scenario = Scenario::reach();
@@ -50,10 +59,14 @@ fn main() {
                     prefix: None,
                     controller_exe: Some(env!("CARGO_BIN_EXE_harness").into()),
                 };
-                run::run(&scenario, &opts).unwrap()["wall_s"].as_f64().unwrap()
+                run::run(&scenario, &opts).unwrap()["wall_s"]
+                    .as_f64()
+                    .unwrap()
             })
             .collect();
         let (median, ..) = percentiles(walls.clone());
-        println!("reach experiment (4 s simulated), {mode:?}: median wall {median:.3} s over {walls:?}");
+        println!(
+            "reach experiment (4 s simulated), {mode:?}: median wall {median:.3} s over {walls:?}"
+        );
     }
 }
