@@ -175,7 +175,12 @@ pub mod fast {
         // fdlibm's split: k·LN2_HI is exact for |k| < 2^20.
         const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
         const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-        let k = (x * core::f64::consts::LOG2_E + if x < 0.0 { -0.5 } else { 0.5 }) as i64 as f64;
+        // Round x·log2(e) to the nearest integer by adding 1.5·2⁵²: the sum's low mantissa bits
+        // then hold k (two's complement), with no float-to-int conversion.
+        const SHIFT: f64 = 6_755_399_441_055_744.0;
+        let shifted = x * core::f64::consts::LOG2_E + SHIFT;
+        let k = shifted - SHIFT;
+        let ki = shifted.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
         let r = (x - k * LN2_HI) - k * LN2_LO;
         const C: [f64; 14] = [
             1.0,
@@ -195,7 +200,7 @@ pub mod fast {
         ];
         let p = C.iter().rev().fold(0.0, |acc, &c| acc * r + c);
         // k ∈ [−1022, 1023] here, so the biased exponent is a normal number's.
-        let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+        let scale = f64::from_bits(((ki + 1023) as u64) << 52);
         p * scale
     }
 

@@ -479,20 +479,20 @@ impl Rod {
                 &mut self.kappa_rate,
             );
         }
-        for j in 0..self.config.elements {
+        let n = self.config.elements;
+        let (nu, kappa) = (&self.nu[..n], &self.kappa[..n]);
+        let (nu_rate, kappa_rate) = (&self.nu_rate[..n], &self.kappa_rate[..n]);
+        for j in 0..n {
             let w = self.element_weights[j];
             let factors = if hill.enabled {
                 let lever = self.elements[j].muscle_lever;
-                let stretch = muscle::element_stretches(
-                    lever,
-                    self.nu[j],
-                    strain::kappa_at_element(&self.kappa, j),
-                );
+                let stretch =
+                    muscle::element_stretches(lever, nu[j], strain::kappa_at_element(kappa, j));
                 let rate = muscle::element_stretch_rates(
                     lever,
-                    self.nu[j],
-                    self.nu_rate[j],
-                    strain::kappa_at_element(&self.kappa_rate, j),
+                    nu[j],
+                    nu_rate[j],
+                    strain::kappa_at_element(kappa_rate, j),
                 );
                 // A group without activation here contributes nothing: skip its factor.
                 core::array::from_fn(|g| {
@@ -510,15 +510,12 @@ impl Rod {
             let w = self.voronoi_weights[j];
             let lever = self.voronoi[j].muscle_lever;
             let factors = if hill.enabled {
-                let stretch = muscle::voronoi_stretches(
-                    lever,
-                    strain::nu1_at_voronoi(&self.nu, j),
-                    self.kappa[j],
-                );
+                let stretch =
+                    muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
                 let rate = muscle::voronoi_stretches(
                     lever,
-                    strain::nu1_at_voronoi(&self.nu_rate, j),
-                    self.kappa_rate[j],
+                    strain::nu1_at_voronoi(nu_rate, j),
+                    kappa_rate[j],
                 );
                 core::array::from_fn(|g| {
                     if w[g] == 0.0 {

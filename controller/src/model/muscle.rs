@@ -81,7 +81,7 @@ impl<T: Real> Hill<T> {
     }
 
     /// `Fl(ν)·Fv(ν̇)`, or 1 with Hill off.
-    #[inline]
+    #[inline(always)]
     pub fn factor(&self, stretch: T, rate: T) -> T {
         if self.enabled {
             self.length_factor(stretch) * self.velocity_factor(rate)
