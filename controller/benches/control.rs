@@ -5,48 +5,14 @@
 use std::hint::black_box;
 
 use controller::ArmParams;
-use controller::Real;
-use controller::design::{self, DesignSettings, Task, shooting};
-use controller::law::{ArmState, Controller, LawSettings};
+use controller::design::{self, DesignSettings, Task};
 use controller::model::Model;
 use controller::qp::QpSettings;
 use criterion::{Criterion, criterion_group, criterion_main};
 
-const N: usize = 100;
-
-/// A controller targeting the reach design, and a measured state near (not on) the design, in
-/// motion, so that the QP has work to do.
-fn setup<T: Real>() -> (Controller<T, N>, ArmState<T, N>) {
-    let arm = ArmParams::default();
-    let model = Model::<f64, N>::new(&arm).unwrap();
-    let d = design::design(
-        &model,
-        Task::Reach {
-            target: [0.10, 0.12],
-        },
-        &DesignSettings::default(),
-    );
-    let mut w = d.strains.clone();
-    for k in w.kappa.iter_mut() {
-        *k *= 0.8;
-    }
-    let s = shooting::rest_state(&model, &w);
-    let cast = |x: f64| T::lit(x);
-    let state = ArmState {
-        positions: s.positions.map(|r| r.map(cast)),
-        velocities: core::array::from_fn(|j| [cast(-0.01 * j as f64 / N as f64), cast(0.02)]),
-        thetas: s.thetas.map(cast),
-        omegas: [cast(0.5); N],
-    };
-    let mut c = Controller::<T, N>::new(&arm, LawSettings::default()).unwrap();
-    let target = controller::law::Strains {
-        nu: d.strains.nu.map(|v| v.map(cast)),
-        kappa: d.strains.kappa.map(cast),
-    };
-    c.set_target(&target).unwrap();
-    c.step(&state);
-    (c, state)
-}
+#[path = "support/mod.rs"]
+mod support;
+use support::{N, setup};
 
 fn control_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("control_step_n100_hill_on_warm");

@@ -325,6 +325,28 @@ fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
 /// sends its last one or goes away (it exits cleanly, with `Ok`, in both cases).
 pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
     let mut brain = Brain::new(scenario);
+    serve(prefix, |msg| brain.answer(msg))
+}
+
+/// A loopback peer for transport tests and latency benchmarks: answers each state `seq` with
+/// every activation set to `(seq mod 1000)/1000` (and the state's time as `error_norm`).
+pub fn echo_node(prefix: &str) -> Result<u64, LinkError> {
+    serve(prefix, |msg| ActuationMsg {
+        seq: msg.seq,
+        activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
+        error_norm: msg.time,
+        status: 0,
+        iterations: 0,
+    })
+}
+
+/// The controller's end of the link: answers each state (read in place in shared memory)
+/// with `answer`, until the plant's stop message or the plant's disappearance; returns the
+/// number of answers.
+fn serve(
+    prefix: &str,
+    mut answer: impl FnMut(&StateMsg) -> ActuationMsg,
+) -> Result<u64, LinkError> {
     let node = node()?;
     let services = Services::open(&node, prefix)?;
     let subscriber = services
@@ -357,11 +379,11 @@ pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkErr
             if msg.stop != 0 {
                 return Ok(answered);
             }
-            let answer = brain.answer(msg);
+            let reply = answer(msg);
             drop(sample);
             seen_plant = true;
             let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
-            out.write_payload(answer)
+            out.write_payload(reply)
                 .send()
                 .map_err(ipc("send actuation"))?;
             notifier.notify().map_err(ipc("notify"))?;
@@ -385,62 +407,5 @@ pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkErr
             seen_plant |= plant;
         }
         listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
-    }
-}
-
-/// A loopback peer for transport tests and latency benchmarks: answers each state `seq` with
-/// every activation set to `(seq mod 1000)/1000`, until the stop message; returns the count.
-pub fn echo_node(prefix: &str) -> Result<u64, LinkError> {
-    let node = node()?;
-    let services = Services::open(&node, prefix)?;
-    let subscriber = services
-        .state
-        .subscriber_builder()
-        .create()
-        .map_err(ipc("state subscriber"))?;
-    let publisher = services
-        .actuation
-        .publisher_builder()
-        .create()
-        .map_err(ipc("actuation publisher"))?;
-    let listener = services
-        .state_ready
-        .listener_builder()
-        .create()
-        .map_err(ipc("listener"))?;
-    let notifier = services
-        .actuation_ready
-        .notifier_builder()
-        .create()
-        .map_err(ipc("notifier"))?;
-    let mut answered = 0;
-    let mut idle = Instant::now();
-    loop {
-        if let Some(sample) = subscriber.receive().map_err(ipc("receive"))? {
-            let msg = sample.payload();
-            if msg.stop != 0 {
-                return Ok(answered);
-            }
-            let answer = ActuationMsg {
-                seq: msg.seq,
-                activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
-                error_norm: msg.time,
-                status: 0,
-                iterations: 0,
-            };
-            publisher
-                .loan_uninit()
-                .map_err(ipc("loan actuation"))?
-                .write_payload(answer)
-                .send()
-                .map_err(ipc("send actuation"))?;
-            notifier.notify().map_err(ipc("notify"))?;
-            answered += 1;
-            idle = Instant::now();
-        } else if idle.elapsed() < CONTROLLER_SPIN {
-            std::hint::spin_loop();
-        } else {
-            listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
-        }
     }
 }
