@@ -325,27 +325,45 @@ fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
 /// sends its last one or goes away (it exits cleanly, with `Ok`, in both cases).
 pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
     let mut brain = Brain::new(scenario);
-    serve(prefix, |msg| brain.answer(msg))
+    serve(prefix, |msg| [brain.answer(msg)])
 }
 
 /// A loopback peer for transport tests and latency benchmarks: answers each state `seq` with
-/// every activation set to `(seq mod 1000)/1000` (and the state's time as `error_norm`).
-pub fn echo_node(prefix: &str) -> Result<u64, LinkError> {
-    serve(prefix, |msg| ActuationMsg {
-        seq: msg.seq,
-        activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
-        error_norm: msg.time,
-        status: 0,
-        iterations: 0,
+/// every activation set to `(seq mod 1000)/1000` (and the state's time as `error_norm`). With
+/// `faulty = K > 0`, every K-th state is first answered wrongly three times — a NaN activation,
+/// an activation of 2, and the previous state's sequence number — before the right answer, so
+/// that the plant's rejection of bad messages can be tested.
+pub fn echo_node(prefix: &str, faulty: u64) -> Result<u64, LinkError> {
+    serve(prefix, |msg| {
+        let good = ActuationMsg {
+            seq: msg.seq,
+            activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
+            error_norm: msg.time,
+            status: 0,
+            iterations: 0,
+        };
+        if faulty > 0 && msg.seq % faulty == faulty - 1 {
+            let mut nan = good;
+            nan.activations[5] = f64::NAN;
+            let mut high = good;
+            high.activations[0] = 2.0;
+            let stale = ActuationMsg {
+                seq: msg.seq.wrapping_sub(1),
+                ..good
+            };
+            vec![nan, high, stale, good]
+        } else {
+            vec![good]
+        }
     })
 }
 
 /// The controller's end of the link: answers each state (read in place in shared memory)
-/// with `answer`, until the plant's stop message or the plant's disappearance; returns the
-/// number of answers.
-fn serve(
+/// with the messages `answer` returns, in order, until the plant's stop message or the plant's
+/// disappearance; returns the number of states answered.
+fn serve<R: IntoIterator<Item = ActuationMsg>>(
     prefix: &str,
-    mut answer: impl FnMut(&StateMsg) -> ActuationMsg,
+    mut answer: impl FnMut(&StateMsg) -> R,
 ) -> Result<u64, LinkError> {
     let node = node()?;
     let services = Services::open(&node, prefix)?;
@@ -379,13 +397,15 @@ fn serve(
             if msg.stop != 0 {
                 return Ok(answered);
             }
-            let reply = answer(msg);
+            let replies = answer(msg);
             drop(sample);
             seen_plant = true;
-            let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
-            out.write_payload(reply)
-                .send()
-                .map_err(ipc("send actuation"))?;
+            for reply in replies {
+                let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
+                out.write_payload(reply)
+                    .send()
+                    .map_err(ipc("send actuation"))?;
+            }
             notifier.notify().map_err(ipc("notify"))?;
             answered += 1;
             idle = Instant::now();

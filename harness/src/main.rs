@@ -39,6 +39,9 @@ enum Command {
         /// Write the number of answered states here on exit.
         #[arg(long)]
         count_file: Option<PathBuf>,
+        /// Answer every K-th state wrongly three times before the right answer (0: never).
+        #[arg(long, default_value_t = 0)]
+        faulty: u64,
     },
 }
 
@@ -117,7 +120,11 @@ fn main() -> ExitCode {
         Command::Run(args) => run_experiment(args),
         Command::PlantNode(args) => plant_node(args),
         Command::ControllerNode(args) => controller_node(args),
-        Command::LoopbackEcho { prefix, count_file } => hil::echo_node(&prefix)
+        Command::LoopbackEcho {
+            prefix,
+            count_file,
+            faulty,
+        } => hil::echo_node(&prefix, faulty)
             .map_err(Into::into)
             .and_then(|n| match count_file {
                 Some(p) => std::fs::write(p, n.to_string()).map_err(Into::into),

@@ -59,3 +59,36 @@ fn states_round_trip_between_two_processes() {
         latencies[latencies.len() - 1]
     );
 }
+
+/// Answers with a wrong sequence number, a NaN or an out-of-range activation are rejected and
+/// counted; the right answer that follows is taken.
+#[test]
+fn bad_answers_are_rejected_and_reported() {
+    let prefix = format!("cyberoctopus-test/faulty-{}", std::process::id());
+    let child = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["loopback-echo", "--prefix", &prefix, "--faulty", "10"])
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("start the echo node");
+    let mut link = PlantLink::connect(
+        &prefix,
+        Some(child),
+        Duration::from_secs(2),
+        Duration::from_secs(30),
+    )
+    .expect("connect");
+    let state = RodState::straight(&controller::ArmParams::default(), harness::ELEMENTS);
+    for seq in 0..100u64 {
+        let answer = link
+            .exchange(|m| m.fill(seq, 0.0, false, &state), seq)
+            .expect("an answer");
+        assert_eq!(answer.seq, seq);
+        assert!(answer.activations.iter().all(|u| (0.0..=1.0).contains(u)));
+    }
+    assert_eq!(link.rejected, 30, "three bad answers to every tenth state");
+    assert!(matches!(
+        link.last_rejection,
+        Some(harness::wire::Rejection::Sequence { .. })
+    ));
+    link.finish(&state, 100, 0.0);
+}
