@@ -318,3 +318,50 @@ fn killing_the_plant_makes_the_controller_exit() {
         !alive(pid)
     });
 }
+
+/// The two nodes started on their own (as with a bridge to a board in between) run the same
+/// experiment: the plant node waits for the controller node, and both exit cleanly.
+#[test]
+fn nodes_started_on_their_own_run_the_experiment() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("separate-nodes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let short = dir.join("short.toml");
+    std::fs::write(
+        &short,
+        "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n",
+    )
+    .unwrap();
+    let prefix = format!("cyberoctopus-test/separate-{}", std::process::id());
+    let mut controller = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args([
+            "controller-node",
+            short.to_str().unwrap(),
+            "--prefix",
+            &prefix,
+        ])
+        .stdin(Stdio::null())
+        .spawn()
+        .unwrap();
+    let out = harness(&[
+        "plant-node",
+        short.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--deadline-ms",
+        "1000",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&dir.join("o"));
+    assert_eq!(s["control_steps"], 300);
+    assert!(
+        controller.wait().unwrap().success(),
+        "the controller node exits cleanly"
+    );
+}
