@@ -420,6 +420,14 @@ mod tests {
     use crate::design::{matching, shooting};
 
     const N: usize = 100;
+
+    /// `max_i |u_i − α_i|`.
+    fn deviation<T: Real>(u: &[T; 12], alpha: &[T; 12]) -> T {
+        u.iter()
+            .zip(alpha)
+            .fold(T::zero(), |m, (&u, &a)| m.max((u - a).abs()))
+    }
+
     const ALPHA: [f64; 12] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
     fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, [T; 12]) {
@@ -443,12 +451,7 @@ mod tests {
             let (mut c, state, alpha) = at_design::<f64>(hill);
             let act = c.step(&state);
             assert_eq!(act.status, QpStatus::Converged);
-            let worst = act
-                .activations
-                .iter()
-                .zip(&alpha)
-                .map(|(u, a)| (u - a).abs())
-                .fold(0.0, f64::max);
+            let worst = deviation(&act.activations, &alpha);
             let zero = c.error_norm(&[0.0; 12]);
             println!(
                 "hill {hill}: max |u − α| = {worst:.2e}, ‖e‖ = {:.2e} (‖e(0)‖ = {zero:.2e})",
@@ -463,12 +466,7 @@ mod tests {
     fn law_in_f32_returns_alpha_to_single_precision() {
         let (mut c, state, alpha) = at_design::<f32>(true);
         let act = c.step(&state);
-        let worst = act
-            .activations
-            .iter()
-            .zip(&alpha)
-            .map(|(u, a)| (u - a).abs())
-            .fold(0.0, f32::max);
+        let worst = deviation(&act.activations, &alpha);
         println!("f32: max |u − α| = {worst:.2e}, status {:?}", act.status);
         assert!(worst <= 1e-4, "|u − α| = {worst}");
     }
@@ -498,12 +496,7 @@ mod tests {
             state.omegas[j] = 0.3;
         }
         let act = c.step(&state);
-        let worst = act
-            .activations
-            .iter()
-            .zip(&alpha)
-            .map(|(u, a)| (u - a).abs())
-            .fold(0.0, f64::max);
+        let worst = deviation(&act.activations, &alpha);
         assert!(worst <= 1e-6, "|u − α| = {worst}");
     }
 }

@@ -9,7 +9,11 @@ use controller::design::{Design, Task};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use controller::ArmParams;
+use controller::model::muscle;
+
 use crate::ELEMENTS;
+use crate::brain;
 use crate::scenario::Scenario;
 
 /// Muscle names in the controller's order.
@@ -97,7 +101,13 @@ pub fn draw(
     trace: &Trace,
 ) -> Result<(), Error> {
     font()?;
-    arm(&out.join("arm.png"), scenario, designs, trace)?;
+    arm_shapes(
+        &out.join("arm.png"),
+        &brain::arm(scenario),
+        scenario,
+        designs,
+        trace,
+    )?;
     activations(&out.join("activations.png"), trace)?;
     error(&out.join("error.png"), scenario, trace)?;
     Ok(())
@@ -109,16 +119,18 @@ const PHASE_COLOURS: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 
-/// Local activation level of each group at rest arclength `s` (m), for shading.
-fn shading(u: &[f64; 12], s: f64) -> [f64; 3] {
-    let centres = [0.2, 0.4, 0.6, 0.8];
-    let mut level = [0.0; 3];
-    for (i, &a) in u.iter().enumerate() {
-        let width = if i < 8 { 0.05 } else { 0.025 };
-        let z = (s / 0.2 - centres[i % 4]) / width;
-        level[i / 4] += a * (-0.5 * z * z).exp();
-    }
-    level.map(|l: f64| l.min(1.0))
+/// Local activation level of each group at rest arclength `s` (m), for shading: the
+/// activation-weighted profiles over the group's full-activation force there, capped at 1.
+fn shading(arm: &ArmParams, u: &[f64; 12], s: f64) -> [f64; 3] {
+    let weights = muscle::group_weights(&muscle::profile::<f64>(arm, s), u);
+    let r = arm.radius_at(s);
+    let area = arm.muscles.area_fraction * std::f64::consts::PI * r * r;
+    let full = [
+        arm.muscles.longitudinal_max_stress,
+        arm.muscles.longitudinal_max_stress,
+        arm.muscles.transverse_max_stress,
+    ];
+    core::array::from_fn(|g| (weights[g] / (area * full[g])).min(1.0))
 }
 
 fn mix(base: RGBColor, level: f64) -> RGBColor {
@@ -127,8 +139,9 @@ fn mix(base: RGBColor, level: f64) -> RGBColor {
     RGBColor(c(base.0), c(base.1), c(base.2))
 }
 
-fn arm(
+fn arm_shapes(
     path: &Path,
+    arm: &ArmParams,
     scenario: &Scenario,
     designs: &[Design<f64, ELEMENTS>],
     trace: &Trace,
@@ -184,8 +197,8 @@ fn arm(
             continue;
         };
         let n = s.nodes.len();
-        let ds = 0.2 / (n - 1) as f64;
-        let radius = |i: usize| 0.012 + (0.001 - 0.012) * i as f64 / (n - 1) as f64;
+        let ds = arm.rest_length / (n - 1) as f64;
+        let radius = |i: usize| arm.radius_at(i as f64 * ds);
         let normal = |i: usize| {
             let (a, b) = (s.nodes[i.saturating_sub(1)], s.nodes[(i + 1).min(n - 1)]);
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -193,7 +206,7 @@ fn arm(
             [-dy / l, dx / l]
         };
         for i in 0..n - 1 {
-            let level = shading(&s.activations, (i as f64 + 0.5) * ds);
+            let level = shading(arm, &s.activations, (i as f64 + 0.5) * ds);
             let (na, nb) = (normal(i), normal(i + 1));
             let (ra, rb) = (s.nodes[i], s.nodes[i + 1]);
             let (pa, pb) = (radius(i), radius(i + 1));

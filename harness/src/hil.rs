@@ -101,36 +101,37 @@ struct Services {
 impl Services {
     fn open(node: &Node<Ipc>, prefix: &str) -> Result<Self, LinkError> {
         Ok(Self {
-            state: node
-                .service_builder(&name(prefix, "state")?)
-                .publish_subscribe::<StateMsg>()
-                .subscriber_max_buffer_size(4)
-                .history_size(0)
-                .max_publishers(1)
-                .max_subscribers(1)
-                .open_or_create()
-                .map_err(ipc("state service"))?,
-            actuation: node
-                .service_builder(&name(prefix, "actuation")?)
-                .publish_subscribe::<ActuationMsg>()
-                .subscriber_max_buffer_size(4)
-                .history_size(0)
-                .max_publishers(1)
-                .max_subscribers(1)
-                .open_or_create()
-                .map_err(ipc("actuation service"))?,
-            state_ready: node
-                .service_builder(&name(prefix, "state-ready")?)
-                .event()
-                .open_or_create()
-                .map_err(ipc("state event"))?,
-            actuation_ready: node
-                .service_builder(&name(prefix, "actuation-ready")?)
-                .event()
-                .open_or_create()
-                .map_err(ipc("actuation event"))?,
+            state: pubsub(node, prefix, "state")?,
+            actuation: pubsub(node, prefix, "actuation")?,
+            state_ready: event(node, prefix, "state-ready")?,
+            actuation_ready: event(node, prefix, "actuation-ready")?,
         })
     }
+}
+
+/// A publish–subscribe service of one publisher and one subscriber, no history: lock-step
+/// needs no more than a few samples in flight.
+fn pubsub<T: std::fmt::Debug + ZeroCopySend>(
+    node: &Node<Ipc>,
+    prefix: &str,
+    what: &str,
+) -> Result<PubSubFactory<Ipc, T, ()>, LinkError> {
+    node.service_builder(&name(prefix, what)?)
+        .publish_subscribe::<T>()
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .max_publishers(1)
+        .max_subscribers(1)
+        .open_or_create()
+        .map_err(|e| LinkError::Ipc(format!("{what} service: {e:?}")))
+}
+
+/// An event service that wakes a waiting peer.
+fn event(node: &Node<Ipc>, prefix: &str, what: &str) -> Result<EventFactory<Ipc>, LinkError> {
+    node.service_builder(&name(prefix, what)?)
+        .event()
+        .open_or_create()
+        .map_err(|e| LinkError::Ipc(format!("{what} event: {e:?}")))
 }
 
 /// Sends `msg` in place: loan shared memory, default-initialise it there, fill, send.

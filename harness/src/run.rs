@@ -296,7 +296,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
         .snapshots
         .push(Snapshot::of(&rod, phase, rod.activations()));
 
-    let summary = summarise(
+    let mut summary = summarise(
         scenario,
         opts,
         &designs,
@@ -308,7 +308,6 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
     );
     figures::draw(&opts.out, scenario, &designs, &trace)
         .map_err(|e| RunError::Io(format!("figures: {e}")))?;
-    let mut summary = summary;
     summary["total_wall_s"] = json!(started.elapsed().as_secs_f64());
     let path = opts.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary).expect("JSON"))
@@ -360,7 +359,8 @@ fn summarise(
     loop_wall: f64,
     rejected: u64,
 ) -> Value {
-    let ds = 0.2 / ELEMENTS as f64;
+    let arm = brain::arm(scenario);
+    let ds = arm.rest_length / ELEMENTS as f64;
     let phases: Vec<Value> = designs
         .iter()
         .zip(ends)
@@ -379,7 +379,7 @@ fn summarise(
                 .iter()
                 .zip(&d.shape.positions)
                 .enumerate()
-                .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * 0.2 - 1e-12)
+                .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
                 .map(|(_, (r, q))| dist(*r, *q))
                 .fold(0.0, f64::max);
             json!({

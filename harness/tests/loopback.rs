@@ -7,23 +7,29 @@ use std::time::Duration;
 use harness::hil::PlantLink;
 use plant::RodState;
 
-#[test]
-fn states_round_trip_between_two_processes() {
-    let prefix = format!("cyberoctopus-test/loopback-{}", std::process::id());
-    let count_file = std::env::temp_dir().join(format!("loopback-{}.count", std::process::id()));
+/// Starts `harness loopback-echo` under a fresh prefix named `tag`, with `args`, and connects
+/// to it.
+fn echo(tag: &str, args: &[&str]) -> PlantLink {
+    let prefix = format!("cyberoctopus-test/{tag}-{}", std::process::id());
     let child = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(["loopback-echo", "--prefix", &prefix, "--count-file"])
-        .arg(&count_file)
+        .args(["loopback-echo", "--prefix", &prefix])
+        .args(args)
         .stdin(Stdio::null())
         .spawn()
         .expect("start the echo node");
-    let mut link = PlantLink::connect(
+    PlantLink::connect(
         &prefix,
         Some(child),
         Duration::from_secs(2),
         Duration::from_secs(30),
     )
-    .expect("connect");
+    .expect("connect")
+}
+
+#[test]
+fn states_round_trip_between_two_processes() {
+    let count_file = std::env::temp_dir().join(format!("loopback-{}.count", std::process::id()));
+    let mut link = echo("loopback", &["--count-file", count_file.to_str().unwrap()]);
     let arm = controller::ArmParams::default();
     let state = RodState::straight(&arm, harness::ELEMENTS);
     let trips = 20_000u64;
@@ -64,19 +70,7 @@ fn states_round_trip_between_two_processes() {
 /// counted; the right answer that follows is taken.
 #[test]
 fn bad_answers_are_rejected_and_reported() {
-    let prefix = format!("cyberoctopus-test/faulty-{}", std::process::id());
-    let child = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(["loopback-echo", "--prefix", &prefix, "--faulty", "10"])
-        .stdin(Stdio::null())
-        .spawn()
-        .expect("start the echo node");
-    let mut link = PlantLink::connect(
-        &prefix,
-        Some(child),
-        Duration::from_secs(2),
-        Duration::from_secs(30),
-    )
-    .expect("connect");
+    let mut link = echo("faulty", &["--faulty", "10"]);
     let state = RodState::straight(&controller::ArmParams::default(), harness::ELEMENTS);
     for seq in 0..100u64 {
         let answer = link
