@@ -24,6 +24,7 @@ per "control step, f32, N=100, Hill on" 0 200 "$bin" step-f32
 per "QP on an arm Gram matrix, cold" 0 200 "$bin" qp-cold
 per "QP on an arm Gram matrix, warm" 0 200 "$bin" qp-warm
 per "reach design, Hill on, 4 starts" 0 2 "$bin" design
+per "re-design, f32, 1 start (firmware)" 0 2 "$bin" redesign-f32
 
 plant_steps() { # hill, activations, steps
   valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/plant simulate \

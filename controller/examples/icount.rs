@@ -9,7 +9,8 @@
 //! The difference of the two totals over 1000 is the instructions of one control step (the
 //! set-up, identical in both runs, cancels). `scripts/icount.sh` does this for every case.
 //! Cases: `step-f64`, `step-f32` (N = 100, Hill on, warm start), `qp-cold`, `qp-warm`,
-//! `design` (one reach design, 4 starts).
+//! `design` (one reach design, f64, 4 starts), `redesign-f32` (the firmware's on-board
+//! re-design: f32, one start, the mouth target).
 
 use std::hint::black_box;
 
@@ -35,7 +36,7 @@ fn main() {
     let (case, count) = match args.as_slice() {
         [_, case, count] => (case.as_str(), count.parse::<usize>().expect("a count")),
         _ => {
-            eprintln!("usage: icount step-f64|step-f32|qp-cold|qp-warm|design COUNT");
+            eprintln!("usage: icount step-f64|step-f32|qp-cold|qp-warm|design|redesign-f32 COUNT");
             std::process::exit(2);
         }
     };
@@ -61,6 +62,22 @@ fn main() {
                         target: [0.10, 0.12],
                     },
                     &DesignSettings::default(),
+                ));
+            }
+        }
+        "redesign-f32" => {
+            let model = Model::<f32, N>::new(&ArmParams::default()).unwrap();
+            let settings = DesignSettings {
+                starts: 1,
+                ..DesignSettings::default()
+            };
+            for _ in 0..count {
+                black_box(design::design(
+                    &model,
+                    Task::Reach {
+                        target: [0.0, 0.04],
+                    },
+                    &settings,
                 ));
             }
         }

@@ -16,7 +16,7 @@
 //! Each muscle's force vanishes outside its profile's support ([`muscle::PROFILE_CUTOFF`]),
 //! so `G_i` and the products are only formed on that window of segments.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::model::{MUSCLES, Model, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
@@ -36,6 +36,14 @@ pub struct ArmState<T, const N: usize> {
 }
 
 impl<T: Real, const N: usize> ArmState<T, N> {
+    /// All zero: every node at the base, at rest (a placeholder for static storage).
+    pub const ZERO: Self = Self {
+        positions: [[T::ZERO; 2]; N],
+        velocities: [[T::ZERO; 2]; N],
+        thetas: [T::ZERO; N],
+        omegas: [T::ZERO; N],
+    };
+
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.positions
@@ -58,12 +66,24 @@ pub struct Strains<T, const N: usize> {
 }
 
 impl<T: Real, const N: usize> Strains<T, N> {
+    /// All zero (a placeholder for static storage; not a physical state).
+    pub const ZERO: Self = Self {
+        nu: [[T::ZERO; 2]; N],
+        kappa: [T::ZERO; N],
+    };
+
     /// The rest strains (straight, unstretched).
     pub fn rest() -> Self {
         Self {
             nu: [[T::one(), T::zero()]; N],
             kappa: [T::zero(); N],
         }
+    }
+
+    /// Sets the rest strains in place.
+    pub fn set_rest(&mut self) {
+        self.nu.fill([T::one(), T::zero()]);
+        self.kappa.fill(T::zero());
     }
 }
 
@@ -107,12 +127,15 @@ pub struct Actuation<T> {
 pub struct Controller<T: Real, const N: usize> {
     model: Model<T, N>,
     settings: LawSettings<T>,
+    /// Whether [`Controller::init`] has run.
+    configured: bool,
     /// Square roots of the L2 product's weights per segment entry: `√(1/ℓ_j)` for the force
     /// components (m^-½), `√(w_θ/Δs)` for the torque (m^-3/2). The forces `G_i` and the offset
     /// `b` are stored scaled by them, so that every product is a plain dot product.
     sqrt_weights: [[T; 3]; N],
-    /// Segments `[start, end)` where `G_i` may be non-zero.
-    windows: [(usize, usize); MUSCLES],
+    /// Per segment, a bit per muscle whose `G_i` may be non-zero there (its profile's window,
+    /// and the segment before it: the operator puts an element's force on the node before).
+    active: [u16; N],
     desired_stress: [[T; 2]; N],
     desired_couple: [T; N],
     directors: [[T; 2]; N],
@@ -122,67 +145,104 @@ pub struct Controller<T: Real, const N: usize> {
     kappa_rate: [T; N],
     element_factors: [[T; 3]; N],
     voronoi_factors: [[T; 2]; N],
-    stress: [[T; 2]; N],
-    couple: [T; N],
     offset: [[T; 3]; N],
-    forces: [[[T; 3]; N]; MUSCLES],
     qp: BoxQp<T, MUSCLES>,
     last: Actuation<T>,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
+    /// An unconfigured controller, all zero: a placeholder for static storage, to be set up in
+    /// place by [`Controller::init`] (so that a firmware needs no stack for a
+    /// `Controller::new` temporary). Until then [`Controller::step`] answers zero activations
+    /// with status [`QpStatus::NonFiniteInput`].
+    pub const EMPTY: Self = Self {
+        model: Model::EMPTY,
+        settings: LawSettings {
+            couple_weight: 0.0,
+            qp: QpSettings {
+                max_iterations: 0,
+                tolerance: T::ZERO,
+                polish: false,
+            },
+        },
+        configured: false,
+        sqrt_weights: [[T::ZERO; 3]; N],
+        active: [0; N],
+        desired_stress: [[T::ZERO; 2]; N],
+        desired_couple: [T::ZERO; N],
+        directors: [[T::ZERO; 2]; N],
+        nu: [[T::ZERO; 2]; N],
+        kappa: [T::ZERO; N],
+        nu_rate: [[T::ZERO; 2]; N],
+        kappa_rate: [T::ZERO; N],
+        element_factors: [[T::ZERO; 3]; N],
+        voronoi_factors: [[T::ZERO; 2]; N],
+        offset: [[T::ZERO; 3]; N],
+        qp: BoxQp {
+            h: SMatrix::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]; MUSCLES])),
+            z: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+            lo: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+            hi: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+        },
+        last: Actuation {
+            activations: [T::ZERO; MUSCLES],
+            error_norm: T::ZERO,
+            status: QpStatus::Converged,
+            iterations: 0,
+        },
+    };
+
     /// Builds the controller for validated parameters, with the rest strains as the target.
     pub fn new(params: &ArmParams, settings: LawSettings<T>) -> Result<Self, ParamError> {
+        let mut controller = Self::EMPTY;
+        controller.init(params, settings)?;
+        Ok(controller)
+    }
+
+    /// Sets the controller up in place for validated parameters, with the rest strains as the
+    /// target and zero activations as the last answer. On error it is left unchanged.
+    pub fn init(&mut self, params: &ArmParams, settings: LawSettings<T>) -> Result<(), ParamError> {
         if !(settings.couple_weight.is_finite() && settings.couple_weight > 0.0) {
             return Err(ParamError::NotPositive("couple_weight"));
         }
-        let model = Model::<T, N>::new(params)?;
-        let windows = core::array::from_fn(|i| {
+        self.model.init(params)?;
+        let model = &self.model;
+        self.active = [0; N];
+        for i in 0..MUSCLES {
             let nonzero = |j: usize| {
                 model.element_profiles[j][i] != T::zero()
                     || model.voronoi_profiles[j][i] != T::zero()
             };
-            let first = (0..N).find(|&j| nonzero(j)).unwrap_or(0);
-            let last = (0..N).rev().find(|&j| nonzero(j)).map_or(0, |j| j + 1);
+            let Some(first) = (0..N).find(|&j| nonzero(j)) else {
+                continue;
+            };
+            let last = (0..N).rev().find(|&j| nonzero(j)).map_or(first, |j| j + 1);
             // The operator puts an element's force on the node before it, too.
-            (first.saturating_sub(1), last)
-        });
-        let ds = model.rest_length;
+            for mask in &mut self.active[first.saturating_sub(1)..last] {
+                *mask |= 1 << i;
+            }
+        }
+        let couple = (T::lit(settings.couple_weight) / model.rest_length).sqrt();
+        for (w, node) in self.sqrt_weights.iter_mut().zip(&model.nodes) {
+            let f = (T::one() / node.length).sqrt();
+            *w = [f, f, couple];
+        }
+        self.settings = settings;
+        self.qp.hi = SVector::repeat(T::one());
+        // Hill off: the factors stay 1.
+        self.element_factors = [[T::one(); 3]; N];
+        self.voronoi_factors = [[T::one(); 2]; N];
         // The rest strains' elastic stress is zero: the initial target is the straight arm.
-        Ok(Self {
-            sqrt_weights: core::array::from_fn(|j| {
-                let f = (T::one() / model.nodes[j].length).sqrt();
-                [f, f, (T::lit(settings.couple_weight) / ds).sqrt()]
-            }),
-            windows,
-            settings,
-            desired_stress: [[T::zero(); 2]; N],
-            desired_couple: [T::zero(); N],
-            directors: [[T::one(), T::zero()]; N],
-            nu: [[T::one(), T::zero()]; N],
-            kappa: [T::zero(); N],
-            nu_rate: [[T::zero(); 2]; N],
-            kappa_rate: [T::zero(); N],
-            element_factors: [[T::one(); 3]; N],
-            voronoi_factors: [[T::one(); 2]; N],
-            stress: [[T::zero(); 2]; N],
-            couple: [T::zero(); N],
-            offset: [[T::zero(); 3]; N],
-            forces: [[[T::zero(); 3]; N]; MUSCLES],
-            qp: BoxQp {
-                h: SMatrix::zeros(),
-                z: SVector::zeros(),
-                lo: SVector::zeros(),
-                hi: SVector::repeat(T::one()),
-            },
-            last: Actuation {
-                activations: [T::zero(); MUSCLES],
-                error_norm: T::zero(),
-                status: QpStatus::Converged,
-                iterations: 0,
-            },
-            model,
-        })
+        self.desired_stress = [[T::zero(); 2]; N];
+        self.desired_couple = [T::zero(); N];
+        self.last = Actuation {
+            activations: [T::zero(); MUSCLES],
+            error_norm: T::zero(),
+            status: QpStatus::Converged,
+            iterations: 0,
+        };
+        self.configured = true;
+        Ok(())
     }
 
     /// The model the law evaluates.
@@ -216,7 +276,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// One control step. Never fails: a non-finite state returns the last good activations
     /// with status [`QpStatus::NonFiniteInput`].
     pub fn step(&mut self, state: &ArmState<T, N>) -> Actuation<T> {
-        if !state.is_finite() {
+        if !self.configured || !state.is_finite() {
             return Actuation {
                 status: QpStatus::NonFiniteInput,
                 iterations: 0,
@@ -224,7 +284,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
             };
         }
         self.measure(state);
-        self.muscle_forces();
         self.assemble();
         let solution = self.qp.solve(&self.last.activations, &self.settings.qp);
         let error_norm = self.error_norm(&solution.x);
@@ -245,17 +304,41 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m.
+    ///
+    /// `e(u) = Σ_i G_i u_i + b` is the operator applied to the muscles' total stress at `u`
+    /// (the operator is linear), plus the offset: one pass over the segments, as the plant
+    /// forms its muscle forces.
     pub fn error_norm(&self, u: &[T; MUSCLES]) -> T {
-        let mut e = self.offset;
-        for ((g, &(a, b)), &ui) in self.forces.iter().zip(&self.windows).zip(u) {
-            for (ej, gj) in e[a..b].iter_mut().zip(&g[a..b]) {
-                ej[0] += ui * gj[0];
-                ej[1] += ui * gj[1];
-                ej[2] += ui * gj[2];
-            }
+        let model = &self.model;
+        let mut stress = [[T::zero(); 2]; N];
+        let mut couple = [T::zero(); N];
+        for j in 0..N {
+            let w = muscle::group_weights(&model.element_profiles[j], u);
+            stress[j][0] = muscle::tension(w, self.element_factors[j]);
+            let w = muscle::group_weights(&model.voronoi_profiles[j], u);
+            couple[j] = muscle::couple(model.voronoi[j].muscle_lever, w, self.voronoi_factors[j]);
         }
-        let flat = e.as_flattened();
-        dot(flat, flat).sqrt()
+        let mut e = [[T::zero(); 3]; N];
+        operator::generalised_force(
+            model.rest_length,
+            &self.directors,
+            &self.nu,
+            &stress,
+            &couple,
+            &mut e,
+        );
+        let mut sum = T::zero();
+        for ((e, w), b) in e.iter().zip(&self.sqrt_weights).zip(&self.offset) {
+            let r = [e[0] * w[0] + b[0], e[1] * w[1] + b[1], e[2] * w[2] + b[2]];
+            sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        }
+        sum.sqrt()
+    }
+
+    /// The activations of the last good step (zero before the first): the next QP's warm
+    /// start.
+    pub fn last_activations(&self) -> [T; MUSCLES] {
+        self.last.activations
     }
 
     /// The Gram matrix `Ĝ` and linear term `z` of the last step's QP.
@@ -331,62 +414,114 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// `G_i` of every muscle on its window.
-    fn muscle_forces(&mut self) {
-        let ds = self.model.rest_length;
-        for i in 0..MUSCLES {
-            let (a, b) = self.windows[i];
-            let group = muscle::Group::of(i) as usize;
-            let mut unit = [T::zero(); 3];
-            unit[group] = T::one();
-            for j in a..b {
-                let ef = self.element_factors[j];
-                let vf = self.voronoi_factors[j];
-                let pe = self.model.element_profiles[j][i];
-                let pv = self.model.voronoi_profiles[j][i];
-                let w = [unit[0] * pe, unit[1] * pe, unit[2] * pe];
-                self.stress[j] = [muscle::tension(w, ef), T::zero()];
-                let w = [unit[0] * pv, unit[1] * pv, unit[2] * pv];
-                self.couple[j] = muscle::couple(self.model.voronoi[j].muscle_lever, w, vf);
-            }
-            operator::generalised_force(
-                ds,
-                &self.directors[a..b],
-                &self.nu[a..b],
-                &self.stress[a..b],
-                &self.couple[a..b],
-                &mut self.forces[i][a..b],
-            );
-            scale(&mut self.forces[i][a..b], &self.sqrt_weights[a..b]);
+    /// The scaled `G_i` on segment `j` of every muscle active there, into `out[i]` (the other
+    /// entries are left as they were); returns the mask of the active muscles.
+    ///
+    /// This is [`operator::generalised_force`] on one segment for one muscle's stress at unit
+    /// activation: its tension `n1` on elements `j`, `j + 1` and couple `m` on Voronoi points
+    /// `j`, `j + 1` (muscles make no shear stress, `n2 = 0`) give
+    /// `[n1_{j+1} a_{j+1} − n1_j a_j, m_{j+1} − m_j − Δs ν2_j n1_j]`, weighted. A muscle's `n1`
+    /// and `m` are its profile times its group's Hill factor (and lever arm, and sign), so the
+    /// geometric and group factors are formed once per segment.
+    #[inline(always)]
+    fn segment_forces(&self, j: usize, out: &mut [[T; 3]; LANES]) -> u16 {
+        let mask = self.active[j];
+        if mask == 0 {
+            return 0;
         }
+        let model = &self.model;
+        let zero = T::zero();
+        let w = self.sqrt_weights[j];
+        let [c0, s0] = self.directors[j];
+        let (ef0, vf0) = (self.element_factors[j], self.voronoi_factors[j]);
+        let lever0 = model.voronoi[j].muscle_lever;
+        let (pe0, pv0) = (&model.element_profiles[j], &model.voronoi_profiles[j]);
+        let next = j + 1 < N;
+        let k = if next { j + 1 } else { j };
+        let ([c1, s1], ef1, vf1, lever1) = if next {
+            (
+                self.directors[k],
+                self.element_factors[k],
+                self.voronoi_factors[k],
+                model.voronoi[k].muscle_lever,
+            )
+        } else {
+            ([zero; 2], [zero; 3], [zero; 2], zero)
+        };
+        let (pe1, pv1) = (&model.element_profiles[k], &model.voronoi_profiles[k]);
+        // Per group: tension per unit profile on elements j, j+1 and couple per unit profile
+        // on Voronoi points j, j+1 (top: +n, −φn; bottom: +n, +φn; transverse: −n, 0).
+        let groups = [
+            (ef0[0], ef1[0], -(lever0 * vf0[0]), -(lever1 * vf1[0])),
+            (ef0[1], ef1[1], lever0 * vf0[1], lever1 * vf1[1]),
+            (-ef0[2], -ef1[2], zero, zero),
+        ];
+        let (a0, b0) = (c0 * w[0], s0 * w[1]);
+        let (a1, b1) = (c1 * w[0], s1 * w[1]);
+        let shear = model.rest_length * self.nu[j][1] * w[2];
+        for (g, &(e0, e1, v0, v1)) in groups.iter().enumerate() {
+            let mut bits = (mask >> (4 * g)) & 0xf;
+            while bits != 0 {
+                let i = 4 * g + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (p0, p1) = (pe0[i % MUSCLES], pe1[i % MUSCLES]);
+                let t0 = p0 * e0;
+                let t1 = if next { p1 * e1 } else { zero };
+                let m0 = pv0[i % MUSCLES] * v0;
+                let m1 = if next { pv1[i % MUSCLES] * v1 } else { zero };
+                out[i % LANES] = [
+                    t1 * a1 - t0 * a0,
+                    t1 * b1 - t0 * b0,
+                    (m1 - m0) * w[2] - t0 * shear,
+                ];
+            }
+        }
+        mask
     }
 
-    /// `Ĝ` and `z` from the (scaled) muscle forces and offset, on the windows' overlaps.
+    /// `Ĝ` and `z` in one sweep over the segments: on each, the active muscles' forces and
+    /// their products.
     fn assemble(&mut self) {
+        let mut h = [[T::zero(); LANES]; LANES];
+        let mut z = [T::zero(); LANES];
+        let mut g = [[T::zero(); 3]; LANES];
+        // The active muscles' forces packed in order, and their muscle indices.
+        let mut packed = [[T::zero(); 3]; LANES];
+        let mut index = [0usize; LANES];
+        for j in 0..N {
+            let mut bits = self.segment_forces(j, &mut g);
+            let mut count = 0;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize % LANES;
+                index[count % LANES] = i;
+                packed[count % LANES] = g[i];
+                count += 1;
+                bits &= bits - 1;
+            }
+            let b = self.offset[j];
+            for a in 0..count.min(LANES) {
+                let (i, gi) = (index[a] % LANES, packed[a]);
+                z[i] -= gi[0] * b[0] + gi[1] * b[1] + gi[2] * b[2];
+                let row = &mut h[i];
+                for c in a..count.min(LANES) {
+                    let gk = packed[c];
+                    row[index[c] % LANES] += gi[0] * gk[0] + gi[1] * gk[1] + gi[2] * gk[2];
+                }
+            }
+        }
         for i in 0..MUSCLES {
-            let (ai, bi) = self.windows[i];
-            let gi = &self.forces[i];
-            self.qp.z[i] = -dot(
-                gi[ai..bi].as_flattened(),
-                self.offset[ai..bi].as_flattened(),
-            );
+            self.qp.z[i] = z[i];
             for k in i..MUSCLES {
-                let (ak, bk) = self.windows[k];
-                let (lo, hi) = (ai.max(ak), bi.min(bk));
-                let hik = if lo < hi {
-                    dot(
-                        gi[lo..hi].as_flattened(),
-                        self.forces[k][lo..hi].as_flattened(),
-                    )
-                } else {
-                    T::zero()
-                };
-                self.qp.h[(i, k)] = hik;
-                self.qp.h[(k, i)] = hik;
+                self.qp.h[(i, k)] = h[i][k];
+                self.qp.h[(k, i)] = h[i][k];
             }
         }
     }
 }
+
+/// Scratch lanes of the per-segment sweep: the muscles, rounded up to a power of two so that
+/// a mask bit always indexes in bounds.
+const LANES: usize = 16;
 
 /// Multiplies each segment's entries by its weights' square roots.
 fn scale<T: Real>(values: &mut [[T; 3]], sqrt_weights: &[[T; 3]]) {
@@ -395,23 +530,6 @@ fn scale<T: Real>(values: &mut [[T; 3]], sqrt_weights: &[[T; 3]]) {
         v[1] *= w[1];
         v[2] *= w[2];
     }
-}
-
-/// `a·b` with four accumulators, so that the additions do not wait on each other.
-fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    let mut acc = [T::zero(); 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
-    }
-    for (x, y) in ra.iter().zip(rb) {
-        acc[0] += *x * *y;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 #[cfg(test)]
@@ -498,5 +616,31 @@ mod tests {
         let act = c.step(&state);
         let worst = deviation(&act.activations, &alpha);
         assert!(worst <= 1e-6, "|u − α| = {worst}");
+    }
+
+    /// An unconfigured controller answers zeros; set up in place, it answers as one built by
+    /// `new` does, bit for bit.
+    #[test]
+    fn init_in_place_matches_new() {
+        let (mut built, state, _) = at_design::<f32>(true);
+        let mut placed = std::boxed::Box::new(Controller::<f32, N>::EMPTY);
+        let idle = placed.step(&state);
+        assert_eq!(idle.activations, [0.0; 12]);
+        assert_eq!(idle.status, QpStatus::NonFiniteInput);
+        let mut p = ArmParams::default();
+        p.muscles.hill.enabled = true;
+        placed.init(&p, LawSettings::default()).unwrap();
+        let mut w = Strains::rest();
+        assert!(matching::solve(placed.model(), &ALPHA.map(|a| a as f32), &mut w).all_converged());
+        placed.set_target(&w).unwrap();
+        assert_eq!(placed.step(&state), built.step(&state));
+        let mut bad = p;
+        bad.rest_length = -1.0;
+        assert!(placed.init(&bad, LawSettings::default()).is_err());
+        assert_eq!(
+            placed.step(&state),
+            built.step(&state),
+            "a failed init changes nothing"
+        );
     }
 }

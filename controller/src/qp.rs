@@ -171,19 +171,19 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             T::one()
         };
 
+        // One product with H per iteration: H·y follows from H·x and H·next by linearity.
         let mut x = x0.component_div(&d);
-        let mut y = x;
+        let mut hx = SVector::<T, M>::zeros();
+        hs.mul_to(&x, &mut hx);
+        let (mut y, mut hy) = (x, hx);
+        let mut hnext = SVector::<T, M>::zeros();
         let mut t = T::one();
-        let mut g = SVector::<T, M>::zeros();
-        let mut next;
         let mut iterations = 0;
         let mut converged = false;
         let mut polished = None;
         while iterations < settings.max_iterations {
             // Stop on the projected-gradient step at x.
-            hs.mul_to(&x, &mut g);
-            g -= &zs;
-            let mut probe = x - g;
+            let mut probe = x - (hx - zs);
             project(&mut probe, &lo, &hi);
             if (x - probe).component_mul(&d).amax() <= settings.tolerance {
                 converged = true;
@@ -203,35 +203,40 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 }
             }
             iterations += 1;
-            hs.mul_to(&y, &mut g);
-            g -= &zs;
-            next = y - g * step;
+            let mut next = y - (hy - zs) * step;
             project(&mut next, &lo, &hi);
+            hs.mul_to(&next, &mut hnext);
             if (y - next).dot(&(next - x)) > T::zero() {
                 // Gradient restart: momentum points uphill.
                 t = T::one();
-                y = next;
+                (y, hy) = (next, hnext);
             } else {
                 let t_next = (T::one() + (T::one() + T::lit(4.0) * t * t).sqrt()) * T::lit(0.5);
-                y = next + (next - x) * ((t - T::one()) / t_next);
+                let beta = (t - T::one()) / t_next;
+                y = next + (next - x) * beta;
+                hy = hnext + (hnext - hx) * beta;
                 t = t_next;
             }
-            x = next;
+            (x, hx) = (next, hnext);
         }
         let mut best = x.component_mul(&d);
         project(&mut best, &self.lo, &self.hi);
+        let mut best_cost = self.cost(&best);
         if let Some(p) = polished {
             best = p;
+            best_cost = self.cost(&best);
         } else if settings.polish {
             if let Some(p) = self.polish(&best) {
-                if self.cost(&p) <= self.cost(&best) {
+                let cost = self.cost(&p);
+                if cost <= best_cost {
                     converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
-                    best = p;
+                    (best, best_cost) = (p, cost);
                 }
             }
         }
-        if !best.iter().all(|v| v.is_finite()) || self.cost(&best) > self.cost(&x0) {
+        if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost(&x0) {
             best = x0;
+            best_cost = self.cost(&best);
             converged = self.scaled_step(&best, &d) <= settings.tolerance;
         }
         QpSolution {
@@ -243,7 +248,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             },
             iterations,
             kkt_residual: self.kkt_residual(&best),
-            cost: self.cost(&best),
+            cost: best_cost,
         }
     }
 

@@ -14,6 +14,10 @@ use nalgebra::RealField;
 /// Blanket over `f32` and `f64` (in the manner of Clarabel's `FloatT`); the transcendental
 /// functions come from [`RealField`], backed by `libm` without `std`.
 pub trait Real: RealField + Copy {
+    /// `0`, usable in constants (so that large structures can be initialised statically).
+    const ZERO: Self;
+    /// `1`.
+    const ONE: Self;
     /// Converts an `f64` literal or parameter (rounding to nearest for `f32`).
     fn lit(x: f64) -> Self;
     /// Widens to `f64` (exact for both implementations).
@@ -27,6 +31,8 @@ pub trait Real: RealField + Copy {
 }
 
 impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x as f32
@@ -50,6 +56,8 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x

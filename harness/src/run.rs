@@ -112,18 +112,10 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// Runs `scenario`; returns the summary (also written to `out/summary.json`).
-pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
-    let started = Instant::now();
-    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
-    let scenario_path = opts.out.join("scenario.toml");
-    let text = toml::to_string(scenario).map_err(|e| RunError::Io(e.to_string()))?;
-    std::fs::write(&scenario_path, text).map_err(io(&scenario_path))?;
-
-    let designs = brain::designs(scenario);
-    let arm = brain::arm(scenario);
-    let mut rod = Rod::new(PlantConfig {
-        arm,
+/// The plant a scenario runs: its arm, step, damping and disc, straight at rest.
+pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
+    Rod::new(PlantConfig {
+        arm: brain::arm(scenario),
         elements: ELEMENTS,
         dt: scenario.dt,
         damping: plant::Damping::Uniform {
@@ -136,7 +128,18 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
         }),
         ..PlantConfig::default()
     })
-    .map_err(RunError::Plant)?;
+}
+
+/// Runs `scenario`; returns the summary (also written to `out/summary.json`).
+pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
+    let started = Instant::now();
+    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+    let scenario_path = opts.out.join("scenario.toml");
+    let text = toml::to_string(scenario).map_err(|e| RunError::Io(e.to_string()))?;
+    std::fs::write(&scenario_path, text).map_err(io(&scenario_path))?;
+
+    let designs = brain::designs(scenario);
+    let mut rod = plant(scenario).map_err(RunError::Plant)?;
 
     let mut link = match opts.mode {
         Mode::InProcess => Link::InProcess(

@@ -213,49 +213,54 @@ pub fn solve<T: Real, const N: usize>(
     }
 }
 
+/// One muscle's sensitivity of the design, `(∂κd_j/∂α_i, ∂ν1d_j/∂α_i)` per point `j` (m⁻¹, 1):
+/// κ on the Voronoi points, ν1 on the elements. (`∂ν2d/∂α_i ≡ 0`: muscles make no shear.)
+pub type Sensitivity<T, const N: usize> = [[T; 2]; N];
+
 /// The sensitivities `∂w^d/∂α_i` at a solution `w` of [`solve`] (the implicit-function
-/// theorem: `J ∂x/∂α_i = −∂R/∂α_i`), into `out[i]` (`ν2` entries zero).
+/// theorem: `J ∂x/∂α_i = −∂R/∂α_i`), into `out[i]`.
 pub fn sensitivities<T: Real, const N: usize>(
     model: &Model<T, N>,
     alpha: &[T; MUSCLES],
     w: &Strains<T, N>,
-    out: &mut [Strains<T, N>; MUSCLES],
+    out: &mut [Sensitivity<T, N>; MUSCLES],
 ) {
     let mut scaled = [[T::zero(); 2]; N];
     let mut jac = [[[T::zero(); 3]; 2]; N];
     residual(model, alpha, w, &mut scaled, Some(&mut jac));
+    // The static Hill factors depend on the group, not the muscle: once per point.
     let hill = model.hill;
+    let mut voronoi_factors = [[T::zero(); 2]; N];
+    let mut element_factors = [[T::zero(); 3]; N];
+    for j in 0..N {
+        let lever = model.voronoi[j].muscle_lever;
+        let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
+        voronoi_factors[j] = [
+            lever * hill.static_factor(s[0]),
+            -lever * hill.static_factor(s[1]),
+        ];
+        let s = muscle::element_stretches(
+            model.elements[j].muscle_lever,
+            [w.nu[j][0], T::zero()],
+            strain::kappa_at_element(&w.kappa, j),
+        );
+        element_factors[j] = [
+            -hill.static_factor(s[0]),
+            -hill.static_factor(s[1]),
+            hill.static_factor(s[2]),
+        ];
+    }
     for (i, d) in out.iter_mut().enumerate() {
-        let g = Group::of(i);
-        let mut rhs = [[T::zero(); 2]; N];
+        let g = Group::of(i) as usize;
         for j in 0..N {
-            let v = &model.voronoi[j];
-            let lever = v.muscle_lever;
-            let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
             let p = model.voronoi_profiles[j][i];
-            rhs[j][0] = match g {
-                Group::Top => lever * p * hill.static_factor(s[0]),
-                Group::Bottom => -lever * p * hill.static_factor(s[1]),
-                Group::Transverse => T::zero(),
+            d[j][0] = match voronoi_factors[j].get(g) {
+                Some(&f) => f * p,
+                None => T::zero(),
             };
-            let e = &model.elements[j];
-            let s = muscle::element_stretches(
-                e.muscle_lever,
-                [w.nu[j][0], T::zero()],
-                strain::kappa_at_element(&w.kappa, j),
-            );
-            let p = model.element_profiles[j][i];
-            rhs[j][1] = match g {
-                Group::Top => -p * hill.static_factor(s[0]),
-                Group::Bottom => -p * hill.static_factor(s[1]),
-                Group::Transverse => p * hill.static_factor(s[2]),
-            };
+            d[j][1] = model.element_profiles[j][i] * element_factors[j][g % 3];
         }
-        solve_tridiagonal(&jac, &mut rhs);
-        for j in 0..N {
-            d.kappa[j] = rhs[j][0];
-            d.nu[j] = [rhs[j][1], T::zero()];
-        }
+        solve_tridiagonal(&jac, d);
     }
 }
 
@@ -340,12 +345,7 @@ mod tests {
             let model = model(hill);
             let mut w = Strains::rest();
             solve(&model, &ALPHA, &mut w);
-            let mut d = [const {
-                Strains {
-                    nu: [[0.0; 2]; N],
-                    kappa: [0.0; N],
-                }
-            }; MUSCLES];
+            let mut d = [[[0.0; 2]; N]; MUSCLES];
             sensitivities(&model, &ALPHA, &w, &mut d);
             let h = 1e-6;
             for i in 0..MUSCLES {
@@ -358,15 +358,15 @@ mod tests {
                 for j in 0..N {
                     let fd = (wu.nu[j][0] - wd.nu[j][0]) / (2.0 * h);
                     assert!(
-                        (fd - d[i].nu[j][0]).abs() <= 1e-6 * (1e-3 + fd.abs()),
+                        (fd - d[i][j][1]).abs() <= 1e-6 * (1e-3 + fd.abs()),
                         "hill {hill} α{i} ν1_{j}: {fd} vs {}",
-                        d[i].nu[j][0]
+                        d[i][j][1]
                     );
                     let fd = (wu.kappa[j] - wd.kappa[j]) / (2.0 * h);
                     assert!(
-                        (fd - d[i].kappa[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                        (fd - d[i][j][0]).abs() <= 1e-6 * (1.0 + fd.abs()),
                         "hill {hill} α{i} κ_{j}: {fd} vs {}",
-                        d[i].kappa[j]
+                        d[i][j][0]
                     );
                 }
             }

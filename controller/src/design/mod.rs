@@ -11,5 +11,5 @@ pub mod optimise;
 pub mod shooting;
 pub mod task;
 
-pub use optimise::{Design, DesignSettings, design};
+pub use optimise::{Design, DesignSettings, DesignWorkspace, design, design_in};
 pub use task::{Evaluation, Task, TaskWeights};

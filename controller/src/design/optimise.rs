@@ -20,14 +20,15 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::matching::{self, Sensitivity};
+use super::shooting;
 use super::task::{Evaluation, Task, TaskWeights};
-use super::{matching, shooting};
 use crate::Real;
 use crate::law::{ArmState, Strains};
 use crate::model::{MUSCLES, Model};
 use crate::qp::{BoxQp, QpSettings};
 
-/// Relative predicted decrease of `J` below which a solve stops.
+/// Relative predicted decrease of `J` below which a solve stops (at least `8ε`).
 const FTOL: f64 = 1e-13;
 
 /// Settings of [`design`].
@@ -83,32 +84,53 @@ pub struct Design<T, const N: usize> {
     pub matching_converged: bool,
 }
 
-/// The objective with the augmented-Lagrangian terms, and its work arrays.
-struct Problem<'a, T: Real, const N: usize> {
-    model: &'a Model<T, N>,
-    task: Task<T>,
-    weights: TaskWeights,
+/// The design's work arrays (about `(12·3 + 9)·N` scalars, 18 KB for `f32`, `N = 100`), for
+/// [`design_in`]. A firmware keeps one in static storage ([`DesignWorkspace::EMPTY`]) so that
+/// a re-design needs little stack.
+#[derive(Clone, Debug)]
+pub struct DesignWorkspace<T, const N: usize> {
     w: Strains<T, N>,
     state: ArmState<T, N>,
     constraints: [T; N],
     multipliers: [T; N],
-    penalty: T,
-    evaluations: u32,
-    sensitivity: [Strains<T, N>; MUSCLES],
+    sensitivity: [Sensitivity<T, N>; MUSCLES],
     directors: [[T; 2]; N],
     /// `∂|r_j − c|/∂α_i` per free node (grasp).
     distance_rates: [[T; MUSCLES]; N],
 }
 
+impl<T: Real, const N: usize> DesignWorkspace<T, N> {
+    /// All zero.
+    pub const EMPTY: Self = Self {
+        w: Strains::ZERO,
+        state: ArmState::ZERO,
+        constraints: [T::ZERO; N],
+        multipliers: [T::ZERO; N],
+        sensitivity: [[[T::ZERO; 2]; N]; MUSCLES],
+        directors: [[T::ZERO; 2]; N],
+        distance_rates: [[T::ZERO; MUSCLES]; N],
+    };
+}
+
+/// The objective with the augmented-Lagrangian terms, on a workspace.
+struct Problem<'a, T: Real, const N: usize> {
+    model: &'a Model<T, N>,
+    task: Task<T>,
+    weights: TaskWeights,
+    penalty: T,
+    evaluations: u32,
+    ws: &'a mut DesignWorkspace<T, N>,
+}
+
 impl<T: Real, const N: usize> Problem<'_, T, N> {
     fn shape(&mut self, alpha: &[T; 12]) -> bool {
         self.evaluations += 1;
-        let ok = matching::solve(self.model, alpha, &mut self.w).all_converged();
+        let ok = matching::solve(self.model, alpha, &mut self.ws.w).all_converged();
         shooting::shoot(
             self.model,
-            &self.w,
-            &mut self.state.positions,
-            &mut self.state.thetas,
+            &self.ws.w,
+            &mut self.ws.state.positions,
+            &mut self.ws.state.thetas,
         );
         ok
     }
@@ -117,13 +139,13 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         self.shape(alpha);
         let mut f = self
             .task
-            .evaluate(self.model, &self.weights, &self.w, &self.state)
+            .evaluate(self.model, &self.weights, &self.ws.w, &self.ws.state)
             .cost;
         if matches!(self.task, Task::Grasp { .. }) {
             self.task
-                .constraints(self.model, &self.state, &mut self.constraints);
+                .constraints(self.model, &self.ws.state, &mut self.ws.constraints);
             let rho = self.penalty;
-            for (&c, &l) in self.constraints.iter().zip(&self.multipliers) {
+            for (&c, &l) in self.ws.constraints.iter().zip(&self.ws.multipliers) {
                 let shifted = c + l / rho;
                 let active = if shifted > T::zero() {
                     shifted
@@ -141,41 +163,41 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
     fn derivatives(&mut self, alpha: &[T; 12]) -> (SVector<T, 12>, SMatrix<T, 12, 12>) {
         let model = self.model;
         let ds = model.rest_length;
-        matching::sensitivities(model, alpha, &self.w, &mut self.sensitivity);
-        for (d, &theta) in self.directors.iter_mut().zip(&self.state.thetas) {
+        matching::sensitivities(model, alpha, &self.ws.w, &mut self.ws.sensitivity);
+        for (d, &theta) in self.ws.directors.iter_mut().zip(&self.ws.state.thetas) {
             let (s, c) = theta.sin_cos();
             *d = [c, s];
         }
-        let tip = self.state.positions[N - 1];
+        let tip = self.ws.state.positions[N - 1];
         let from = T::lit(self.weights.grasp_from) * ds * T::lit(N as f64);
         let mut g = SVector::<T, 12>::zeros();
         let mut dtip = [SVector::<T, 12>::zeros(); 2];
-        for (i, dw) in self.sensitivity.iter().enumerate() {
+        for (i, dw) in self.ws.sensitivity.iter().enumerate() {
             let mut dtheta = T::zero();
             let mut dr = [T::zero(); 2];
             let mut dj = T::zero();
             for j in 0..N {
                 let (e, v) = (&model.elements[j], &model.voronoi[j]);
-                let (nu1, kappa) = (self.w.nu[j][0], self.w.kappa[j]);
-                let (dnu1, dkappa) = (dw.nu[j][0], dw.kappa[j]);
+                let (nu1, kappa) = (self.ws.w.nu[j][0], self.ws.w.kappa[j]);
+                let [dkappa, dnu1] = dw[j];
                 dj += ds * e.axial_stiffness * (nu1 - T::one()) * dnu1
                     + v.length * v.bend_stiffness * kappa * dkappa;
                 dtheta += v.length * dkappa;
-                let [c, s] = self.directors[j];
+                let [c, s] = self.ws.directors[j];
                 dr[0] += ds * (dnu1 * c - nu1 * s * dtheta);
                 dr[1] += ds * (dnu1 * s + nu1 * c * dtheta);
                 if let Task::Grasp { centre, radius } = self.task {
-                    let r = self.state.positions[j];
+                    let r = self.ws.state.positions[j];
                     let off = [r[0] - centre[0], r[1] - centre[1]];
                     let dist = (off[0] * off[0] + off[1] * off[1]).sqrt();
                     let dd = (off[0] * dr[0] + off[1] * dr[1]) / dist;
-                    self.distance_rates[j][i] = dd;
+                    self.ws.distance_rates[j][i] = dd;
                     let node = &model.nodes[j];
                     if node.s >= from {
                         let sign = if dist >= radius { T::one() } else { -T::one() };
                         dj += T::lit(self.weights.grasp) * node.length * sign * dd;
                     }
-                    let shifted = self.constraints[j] + self.multipliers[j] / self.penalty;
+                    let shifted = self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty;
                     if shifted > T::zero() {
                         dj -= self.penalty * shifted * dd;
                     }
@@ -192,16 +214,16 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J.
         let mut h = SMatrix::<T, 12, 12>::zeros();
         for j in 0..N {
-            let a = SVector::<T, 12>::from_fn(|i, _| self.sensitivity[i].nu[j][0]);
-            let b = SVector::<T, 12>::from_fn(|i, _| self.sensitivity[i].kappa[j]);
+            let a = SVector::<T, 12>::from_fn(|i, _| self.ws.sensitivity[i][j][1]);
+            let b = SVector::<T, 12>::from_fn(|i, _| self.ws.sensitivity[i][j][0]);
             let ka = ds * model.elements[j].axial_stiffness;
             let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
             h.ger(ka, &a, &a, T::one());
             h.ger(kb, &b, &b, T::one());
             if matches!(self.task, Task::Grasp { .. })
-                && self.constraints[j] + self.multipliers[j] / self.penalty > T::zero()
+                && self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty > T::zero()
             {
-                let dd = SVector::<T, 12>::from(self.distance_rates[j]);
+                let dd = SVector::<T, 12>::from(self.ws.distance_rates[j]);
                 h.ger(self.penalty, &dd, &dd, T::one());
             }
         }
@@ -234,7 +256,12 @@ fn minimise<T: Real, const N: usize>(
     let (mut g, mut h) = p.derivatives(&x.into());
     let mut lambda = T::lit(1e-3);
     let qp_settings = QpSettings::for_precision();
-    let ftol = T::lit(FTOL);
+    // In f32 a predicted decrease below a few ε·J is round-off: stop there, not at FTOL.
+    let ftol = {
+        let floor = T::default_epsilon() * T::lit(8.0);
+        let f = T::lit(FTOL);
+        if f > floor { f } else { floor }
+    };
     for it in 0..max_iterations {
         let mut model = BoxQp {
             h,
@@ -286,32 +313,33 @@ fn next_unit(state: &mut u64) -> f64 {
     (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Designs α for `task` on `model` (MODEL.md §4). An unreachable target is not an error: the
-/// result gets as close as the muscles allow and reports the distance.
+/// Designs α for `task` on `model` (MODEL.md §4), with a workspace on the stack (see
+/// [`design_in`] for one in static storage). An unreachable target is not an error: the result
+/// gets as close as the muscles allow and reports the distance.
 pub fn design<T: Real, const N: usize>(
     model: &Model<T, N>,
     task: Task<T>,
     settings: &DesignSettings,
 ) -> Design<T, N> {
-    let rest = ArmState {
-        positions: [[T::zero(); 2]; N],
-        velocities: [[T::zero(); 2]; N],
-        thetas: [T::zero(); N],
-        omegas: [T::zero(); N],
-    };
+    let mut workspace = DesignWorkspace::EMPTY;
+    design_in(model, task, settings, &mut workspace)
+}
+
+/// [`design`] on the caller's workspace.
+pub fn design_in<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    task: Task<T>,
+    settings: &DesignSettings,
+    workspace: &mut DesignWorkspace<T, N>,
+) -> Design<T, N> {
+    workspace.w.set_rest();
     let mut p = Problem {
         model,
         task,
         weights: settings.weights,
-        w: Strains::rest(),
-        state: rest,
-        constraints: [T::zero(); N],
-        multipliers: [T::zero(); N],
         penalty: T::lit(1e6),
         evaluations: 0,
-        sensitivity: core::array::from_fn(|_| Strains::rest()),
-        directors: [[T::one(), T::zero()]; N],
-        distance_rates: [[T::zero(); MUSCLES]; N],
+        ws: workspace,
     };
     let mut seed = settings.seed | 1;
     let grasp = matches!(task, Task::Grasp { .. });
@@ -324,7 +352,7 @@ pub fn design<T: Real, const N: usize>(
             1 => SVector::zeros(),
             _ => SVector::from_fn(|_, _| T::lit(next_unit(&mut seed))),
         };
-        p.multipliers = [T::zero(); N];
+        p.ws.multipliers = [T::zero(); N];
         p.penalty = T::lit(1e6);
         let (mut x, _, it, mut converged) = minimise(&mut p, x0, settings.max_iterations);
         iterations += it;
@@ -332,12 +360,13 @@ pub fn design<T: Real, const N: usize>(
             let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
             for _ in 0..settings.outer_iterations {
                 p.shape(&x.into());
-                p.task.constraints(model, &p.state, &mut p.constraints);
-                let violation = p
-                    .constraints
-                    .iter()
-                    .fold(T::zero(), |m, &c| if c > m { c } else { m });
-                for (l, &c) in p.multipliers.iter_mut().zip(&p.constraints) {
+                p.task
+                    .constraints(model, &p.ws.state, &mut p.ws.constraints);
+                let violation =
+                    p.ws.constraints
+                        .iter()
+                        .fold(T::zero(), |m, &c| if c > m { c } else { m });
+                for (l, &c) in p.ws.multipliers.iter_mut().zip(&p.ws.constraints) {
                     let next = *l + p.penalty * c;
                     *l = if next > T::zero() { next } else { T::zero() };
                 }
@@ -355,7 +384,7 @@ pub fn design<T: Real, const N: usize>(
             }
         }
         p.shape(&x.into());
-        let eval = task.evaluate(model, &settings.weights, &p.w, &p.state);
+        let eval = task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state);
         let feasible = eval.min_clearance.is_none_or(|c| c >= -feasibility);
         let better = match &best {
             None => true,
@@ -370,7 +399,7 @@ pub fn design<T: Real, const N: usize>(
     }
     let (x, evaluation, converged) = best.unwrap_or((
         SVector::zeros(),
-        task.evaluate(model, &settings.weights, &p.w, &p.state),
+        task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
         false,
     ));
     let alpha: [T; 12] = x.into();
@@ -412,19 +441,16 @@ mod tests {
             },
         ];
         for task in tasks {
+            let mut ws = DesignWorkspace::EMPTY;
+            ws.w.set_rest();
+            ws.multipliers = [50.0; N];
             let mut p = Problem {
                 model: &model,
                 task,
                 weights: TaskWeights::default(),
-                w: Strains::rest(),
-                state: shooting::rest_state(&model, &Strains::rest()),
-                constraints: [0.0; N],
-                multipliers: [50.0; N],
                 penalty: 1e4,
                 evaluations: 0,
-                sensitivity: core::array::from_fn(|_| Strains::rest()),
-                directors: [[1.0, 0.0]; N],
-                distance_rates: [[0.0; MUSCLES]; N],
+                ws: &mut ws,
             };
             p.value(&alpha);
             let (g, _) = p.derivatives(&alpha);

@@ -24,6 +24,18 @@ pub struct ElementProps<T> {
     pub muscle_lever: T,
 }
 
+impl<T: Real> ElementProps<T> {
+    /// All zero (a placeholder before the model is built).
+    pub const ZERO: Self = Self {
+        s: T::ZERO,
+        radius: T::ZERO,
+        axial_stiffness: T::ZERO,
+        shear_stiffness: T::ZERO,
+        inertia: T::ZERO,
+        muscle_lever: T::ZERO,
+    };
+}
+
 /// Per-Voronoi-point properties. Point `k` sits at `s = kΔs`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VoronoiProps<T> {
@@ -39,6 +51,17 @@ pub struct VoronoiProps<T> {
     pub muscle_lever: T,
 }
 
+impl<T: Real> VoronoiProps<T> {
+    /// All zero (a placeholder before the model is built).
+    pub const ZERO: Self = Self {
+        s: T::ZERO,
+        length: T::ZERO,
+        inv_length: T::ZERO,
+        bend_stiffness: T::ZERO,
+        muscle_lever: T::ZERO,
+    };
+}
+
 /// Per-free-node properties. Free node `i` is node `i + 1`, at `s = (i + 1)Δs`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NodeProps<T> {
@@ -51,6 +74,16 @@ pub struct NodeProps<T> {
     /// Length of arm the node stands for (`Δs` inside, `Δs/2` at the tip), m; densities of
     /// force on the node are its force divided by this length.
     pub length: T,
+}
+
+impl<T: Real> NodeProps<T> {
+    /// All zero (a placeholder before the model is built).
+    pub const ZERO: Self = Self {
+        s: T::ZERO,
+        radius: T::ZERO,
+        mass: T::ZERO,
+        length: T::ZERO,
+    };
 }
 
 /// Checks that a rod of `n` elements can be built.

@@ -41,23 +41,38 @@ pub struct Model<T, const N: usize> {
 }
 
 impl<T: Real, const N: usize> Model<T, N> {
+    /// All zero: a placeholder for static storage, to be filled by [`Model::init`].
+    pub const EMPTY: Self = Self {
+        rest_length: T::ZERO,
+        nodes: [NodeProps::ZERO; N],
+        elements: [ElementProps::ZERO; N],
+        voronoi: [VoronoiProps::ZERO; N],
+        element_profiles: [[T::ZERO; MUSCLES]; N],
+        voronoi_profiles: [[T::ZERO; MUSCLES]; N],
+        hill: Hill::OFF,
+    };
+
     /// Validates the parameters and precomputes the model.
     pub fn new(params: &ArmParams) -> Result<Self, ParamError> {
+        let mut model = Self::EMPTY;
+        model.init(params)?;
+        Ok(model)
+    }
+
+    /// Validates the parameters and precomputes the model in place (no large temporaries, for
+    /// a model in static storage). On error `self` is left unchanged.
+    pub fn init(&mut self, params: &ArmParams) -> Result<(), ParamError> {
         params.validate()?;
         geometry::check_elements(N)?;
-        let ds = geometry::rest_length(params, N);
-        Ok(Self {
-            rest_length: T::lit(ds),
-            nodes: core::array::from_fn(|i| geometry::node_props(params, N, i)),
-            elements: core::array::from_fn(|j| geometry::element_props(params, N, j)),
-            voronoi: core::array::from_fn(|k| geometry::voronoi_props(params, N, k)),
-            element_profiles: core::array::from_fn(|j| {
-                muscle::profile(params, geometry::element_s(params, N, j))
-            }),
-            voronoi_profiles: core::array::from_fn(|k| {
-                muscle::profile(params, geometry::voronoi_s(params, N, k))
-            }),
-            hill: Hill::new(&params.muscles.hill),
-        })
+        self.rest_length = T::lit(geometry::rest_length(params, N));
+        for j in 0..N {
+            self.nodes[j] = geometry::node_props(params, N, j);
+            self.elements[j] = geometry::element_props(params, N, j);
+            self.voronoi[j] = geometry::voronoi_props(params, N, j);
+            self.element_profiles[j] = muscle::profile(params, geometry::element_s(params, N, j));
+            self.voronoi_profiles[j] = muscle::profile(params, geometry::voronoi_s(params, N, j));
+        }
+        self.hill = Hill::new(&params.muscles.hill);
+        Ok(())
     }
 }

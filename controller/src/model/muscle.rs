@@ -57,6 +57,14 @@ pub struct Hill<T> {
 }
 
 impl<T: Real> Hill<T> {
+    /// Off, all zero (a placeholder before the model is built).
+    pub const OFF: Self = Self {
+        enabled: false,
+        rest_stretch: T::ZERO,
+        inv_width: T::ZERO,
+        inv_max_rate: T::ZERO,
+    };
+
     /// Converts validated parameters.
     pub fn new(p: &HillParams) -> Self {
         Self {

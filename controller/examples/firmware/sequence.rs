@@ -1,0 +1,174 @@
+//! The firmware's work, the same on the board and on the host (where the QEMU test checks the
+//! board against it): the law on each recorded state, and one reach re-design at the switch to
+//! the second target, every result written as one JSON line.
+//!
+//! Lines, in order:
+//! - one per state: `{"state":k,"period":ms,"phase":p,"u":[12 f32 bit patterns],
+//!   "error_norm":bits,"status":"converged","iterations":n,"step_instructions":i,
+//!   "qp_instructions":i}`;
+//! - one for the re-design, before the first state of the second phase: `{"redesign":…}`
+//!   with its α (bit patterns), tip distance, iterations and instructions;
+//! - a summary: [`Summary`].
+//!
+//! Floats are written as their IEEE-754 bit patterns (`f32::to_bits`), so that a comparison is
+//! exact. Instruction counts come from a [`Counter`]; the host's reads zero.
+
+use core::fmt::{self, Write};
+
+use controller::ArmParams;
+use controller::design::{self, DesignSettings, DesignWorkspace, Task};
+use controller::law::{Controller, LawSettings};
+use controller::qp::QpStatus;
+
+use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
+
+/// Elements of the arm (the table's N).
+pub const ELEMENTS: usize = 100;
+
+/// The controller the firmware runs.
+pub type Law = Controller<f32, ELEMENTS>;
+
+/// The re-design's work arrays.
+pub type Workspace = DesignWorkspace<f32, ELEMENTS>;
+
+/// A monotone count of executed instructions.
+pub trait Counter {
+    /// Instructions executed so far.
+    fn instructions(&mut self) -> u64;
+}
+
+/// What the run found, for the last line.
+#[derive(Clone, Copy, Debug)]
+pub struct Summary {
+    /// Control steps run.
+    pub steps: usize,
+    /// Median instructions per control step.
+    pub step_instructions: u64,
+    /// Largest instructions of a control step.
+    pub step_instructions_max: u64,
+    /// Median instructions per QP solve (the step's QP, solved again on its own).
+    pub qp_instructions: u64,
+    /// Instructions of the re-design.
+    pub redesign_instructions: u64,
+    /// Whether every activation and error norm was finite and every activation in [0, 1],
+    /// and the re-design's too.
+    pub ok: bool,
+}
+
+/// The median of `values` (sorted in place); 0 if empty.
+fn median(values: &mut [u64]) -> u64 {
+    values.sort_unstable();
+    match values.len() {
+        0 => 0,
+        n if n % 2 == 1 => values[n / 2],
+        n => (values[n / 2 - 1] + values[n / 2]) / 2,
+    }
+}
+
+fn in_unit_box(u: &[f32]) -> bool {
+    u.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v))
+}
+
+/// Writes `values` as a JSON list of bit patterns.
+fn bits(out: &mut impl Write, values: &[f32]) -> fmt::Result {
+    out.write_char('[')?;
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            out.write_char(',')?;
+        }
+        write!(out, "{}", v.to_bits())?;
+    }
+    out.write_char(']')
+}
+
+fn status_name(status: QpStatus) -> &'static str {
+    match status {
+        QpStatus::Converged => "converged",
+        QpStatus::IterationCap => "iteration_cap",
+        QpStatus::NonFiniteInput => "non_finite_input",
+        _ => "unknown",
+    }
+}
+
+/// Runs the sequence on `law` (set up by [`init`]), writing the lines to `out`.
+pub fn run(
+    law: &mut Law,
+    workspace: &mut Workspace,
+    counter: &mut impl Counter,
+    out: &mut impl Write,
+) -> Summary {
+    let mut step_counts = [0u64; COUNT];
+    let mut qp_counts = [0u64; COUNT];
+    let mut redesign_instructions = 0;
+    let mut ok = law.set_target(&FIRST_STRAINS).is_ok();
+    let mut phase = 0;
+    for (k, state) in STATES.iter().enumerate() {
+        if PHASES[k] != phase {
+            phase = PHASES[k];
+            let task = Task::Reach {
+                target: TARGETS[usize::from(phase)],
+            };
+            let settings = DesignSettings {
+                starts: 1,
+                ..DesignSettings::default()
+            };
+            let start = counter.instructions();
+            let d = design::design_in(law.model(), task, &settings, workspace);
+            redesign_instructions = counter.instructions() - start;
+            ok &= in_unit_box(&d.alpha) && d.evaluation.tip_distance.is_finite();
+            ok &= law.set_target(&d.strains).is_ok();
+            let _ = write!(out, "{{\"redesign\":{{\"phase\":{phase},\"alpha\":");
+            let _ = bits(out, &d.alpha);
+            let _ = writeln!(
+                out,
+                ",\"tip_distance\":{},\"iterations\":{},\"evaluations\":{},\"converged\":{},\
+                 \"instructions\":{redesign_instructions}}}}}",
+                d.evaluation.tip_distance.to_bits(),
+                d.iterations,
+                d.evaluations,
+                d.converged
+            );
+        }
+        let warm = law.last_activations();
+        let start = counter.instructions();
+        let act = law.step(state);
+        step_counts[k] = counter.instructions() - start;
+        let qp_settings = LawSettings::<f32>::default().qp;
+        let start = counter.instructions();
+        let again = law.qp().solve(&warm, &qp_settings);
+        qp_counts[k] = counter.instructions() - start;
+        ok &= in_unit_box(&act.activations) && act.error_norm.is_finite();
+        ok &= again.x == act.activations;
+        let _ = write!(
+            out,
+            "{{\"state\":{k},\"period\":{},\"phase\":{phase},\"u\":",
+            PERIODS[k]
+        );
+        let _ = bits(out, &act.activations);
+        let _ = writeln!(
+            out,
+            ",\"error_norm\":{},\"status\":\"{}\",\"iterations\":{},\"step_instructions\":{},\
+             \"qp_instructions\":{}}}",
+            act.error_norm.to_bits(),
+            status_name(act.status),
+            act.iterations,
+            step_counts[k],
+            qp_counts[k]
+        );
+    }
+    let step_instructions_max = step_counts.iter().copied().max().unwrap_or(0);
+    Summary {
+        steps: COUNT,
+        step_instructions: median(&mut step_counts),
+        step_instructions_max,
+        qp_instructions: median(&mut qp_counts),
+        redesign_instructions,
+        ok,
+    }
+}
+
+/// Sets `law` up in place for the default arm (Hill on).
+pub fn init(law: &mut Law) -> bool {
+    law.init(&ArmParams::default(), LawSettings::default())
+        .is_ok()
+}
