@@ -133,9 +133,12 @@ pub struct Controller<T: Real, const N: usize> {
     /// components (m^-½), `√(w_θ/Δs)` for the torque (m^-3/2). The forces `G_i` and the offset
     /// `b` are stored scaled by them, so that every product is a plain dot product.
     sqrt_weights: [[T; 3]; N],
-    /// Per segment, a bit per muscle whose `G_i` may be non-zero there (its profile's window,
-    /// and the segment before it: the operator puts an element's force on the node before).
-    active: [u16; N],
+    /// Maximal runs of consecutive segments with the same muscles active (those whose `G_i`
+    /// may be non-zero there: the profile's window and the segment before it, where the
+    /// operator puts an element's force on the node before).
+    runs: [Run; RUNS],
+    /// Runs in use.
+    run_count: usize,
     desired_stress: [[T; 2]; N],
     desired_couple: [T; N],
     directors: [[T; 2]; N],
@@ -167,7 +170,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         },
         configured: false,
         sqrt_weights: [[T::ZERO; 3]; N],
-        active: [0; N],
+        runs: [Run::EMPTY; RUNS],
+        run_count: 0,
         desired_stress: [[T::ZERO; 2]; N],
         desired_couple: [T::ZERO; N],
         directors: [[T::ZERO; 2]; N],
@@ -207,7 +211,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
         self.model.init(params)?;
         let model = &self.model;
-        self.active = [0; N];
+        let mut active = [0u16; N];
         for i in 0..MUSCLES {
             let nonzero = |j: usize| {
                 model.element_profiles[j][i] != T::zero()
@@ -217,9 +221,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 continue;
             };
             let last = (0..N).rev().find(|&j| nonzero(j)).map_or(first, |j| j + 1);
-            // The operator puts an element's force on the node before it, too.
-            for mask in &mut self.active[first.saturating_sub(1)..last] {
+            for mask in &mut active[first.saturating_sub(1)..last] {
                 *mask |= 1 << i;
+            }
+        }
+        // Each muscle's segments are contiguous, so there are at most 2·12 + 1 runs.
+        self.run_count = 0;
+        for (j, &mask) in active.iter().enumerate() {
+            let same = self.run_count > 0 && self.runs[self.run_count - 1].mask == mask;
+            if same {
+                self.runs[self.run_count - 1].end = j + 1;
+            } else if let Some(run) = self.runs.get_mut(self.run_count) {
+                *run = Run::new(j, mask);
+                self.run_count += 1;
             }
         }
         let couple = (T::lit(settings.couple_weight) / model.rest_length).sqrt();
@@ -332,7 +346,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             let r = [e[0] * w[0] + b[0], e[1] * w[1] + b[1], e[2] * w[2] + b[2]];
             sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
         }
-        sum.sqrt()
+        sum.fast_sqrt()
     }
 
     /// The activations of the last good step (zero before the first): the next QP's warm
@@ -414,8 +428,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// The scaled `G_i` on segment `j` of every muscle active there, into `out[i]` (the other
-    /// entries are left as they were); returns the mask of the active muscles.
+    /// The scaled `G_i` on segment `j` of the run's muscles, into `out[a]` for the run's
+    /// `a`-th muscle.
     ///
     /// This is [`operator::generalised_force`] on one segment for one muscle's stress at unit
     /// activation: its tension `n1` on elements `j`, `j + 1` and couple `m` on Voronoi points
@@ -424,11 +438,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// and `m` are its profile times its group's Hill factor (and lever arm, and sign), so the
     /// geometric and group factors are formed once per segment.
     #[inline(always)]
-    fn segment_forces(&self, j: usize, out: &mut [[T; 3]; LANES]) -> u16 {
-        let mask = self.active[j];
-        if mask == 0 {
-            return 0;
-        }
+    fn segment_forces(&self, j: usize, run: &Run, out: &mut [[T; 3]; MUSCLES]) {
         let model = &self.model;
         let zero = T::zero();
         let w = self.sqrt_weights[j];
@@ -452,60 +462,69 @@ impl<T: Real, const N: usize> Controller<T, N> {
         // Per group: tension per unit profile on elements j, j+1 and couple per unit profile
         // on Voronoi points j, j+1 (top: +n, −φn; bottom: +n, +φn; transverse: −n, 0).
         let groups = [
-            (ef0[0], ef1[0], -(lever0 * vf0[0]), -(lever1 * vf1[0])),
-            (ef0[1], ef1[1], lever0 * vf0[1], lever1 * vf1[1]),
-            (-ef0[2], -ef1[2], zero, zero),
+            [ef0[0], ef1[0], -(lever0 * vf0[0]), -(lever1 * vf1[0])],
+            [ef0[1], ef1[1], lever0 * vf0[1], lever1 * vf1[1]],
+            [-ef0[2], -ef1[2], zero, zero],
         ];
         let (a0, b0) = (c0 * w[0], s0 * w[1]);
         let (a1, b1) = (c1 * w[0], s1 * w[1]);
         let shear = model.rest_length * self.nu[j][1] * w[2];
-        for (g, &(e0, e1, v0, v1)) in groups.iter().enumerate() {
-            let mut bits = (mask >> (4 * g)) & 0xf;
-            while bits != 0 {
-                let i = 4 * g + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let (p0, p1) = (pe0[i % MUSCLES], pe1[i % MUSCLES]);
-                let t0 = p0 * e0;
-                let t1 = if next { p1 * e1 } else { zero };
-                let m0 = pv0[i % MUSCLES] * v0;
-                let m1 = if next { pv1[i % MUSCLES] * v1 } else { zero };
-                out[i % LANES] = [
-                    t1 * a1 - t0 * a0,
-                    t1 * b1 - t0 * b0,
-                    (m1 - m0) * w[2] - t0 * shear,
-                ];
-            }
+        for ((g, &i), &group) in out.iter_mut().zip(&run.muscles).zip(&run.groups) {
+            let Some(&[e0, e1, v0, v1]) = groups.get(usize::from(group)) else {
+                break;
+            };
+            let i = usize::from(i);
+            let (Some(&p0), Some(&p1), Some(&q0), Some(&q1)) =
+                (pe0.get(i), pe1.get(i), pv0.get(i), pv1.get(i))
+            else {
+                break;
+            };
+            let t0 = p0 * e0;
+            let m0 = q0 * v0;
+            let (t1, m1) = if next {
+                (p1 * e1, q1 * v1)
+            } else {
+                (zero, zero)
+            };
+            *g = [
+                t1 * a1 - t0 * a0,
+                t1 * b1 - t0 * b0,
+                (m1 - m0) * w[2] - t0 * shear,
+            ];
         }
-        mask
     }
 
-    /// `Ĝ` and `z` in one sweep over the segments: on each, the active muscles' forces and
-    /// their products.
+    /// `Ĝ` and `z` in one sweep over the segments, run by run: on each segment the run's
+    /// muscles' forces and their products, summed over the run in a packed triangle and then
+    /// added to `Ĝ`.
     fn assemble(&mut self) {
-        let mut h = [[T::zero(); LANES]; LANES];
-        let mut z = [T::zero(); LANES];
-        let mut g = [[T::zero(); 3]; LANES];
-        // The active muscles' forces packed in order, and their muscle indices.
-        let mut packed = [[T::zero(); 3]; LANES];
-        let mut index = [0usize; LANES];
-        for j in 0..N {
-            let mut bits = self.segment_forces(j, &mut g);
-            let mut count = 0;
-            while bits != 0 {
-                let i = bits.trailing_zeros() as usize % LANES;
-                index[count % LANES] = i;
-                packed[count % LANES] = g[i];
-                count += 1;
-                bits &= bits - 1;
+        let mut h = [[T::zero(); MUSCLES]; MUSCLES];
+        let mut z = [T::zero(); MUSCLES];
+        let mut g = [[T::zero(); 3]; MUSCLES];
+        for run in &self.runs[..self.run_count.min(RUNS)] {
+            let n = run.count.min(MUSCLES);
+            if n == 0 {
+                continue;
             }
-            let b = self.offset[j];
-            for a in 0..count.min(LANES) {
-                let (i, gi) = (index[a] % LANES, packed[a]);
-                z[i] -= gi[0] * b[0] + gi[1] * b[1] + gi[2] * b[2];
-                let row = &mut h[i];
-                for c in a..count.min(LANES) {
-                    let gk = packed[c];
-                    row[index[c] % LANES] += gi[0] * gk[0] + gi[1] * gk[1] + gi[2] * gk[2];
+            let mut tri = [[T::zero(); MUSCLES]; MUSCLES];
+            let mut zr = [T::zero(); MUSCLES];
+            for j in run.start..run.end.min(N) {
+                self.segment_forces(j, run, &mut g);
+                let b = self.offset[j];
+                for a in 0..n {
+                    let ga = g[a];
+                    zr[a] -= ga[0] * b[0] + ga[1] * b[1] + ga[2] * b[2];
+                    for (t, gc) in tri[a][a..n].iter_mut().zip(&g[a..n]) {
+                        *t += ga[0] * gc[0] + ga[1] * gc[1] + ga[2] * gc[2];
+                    }
+                }
+            }
+            for a in 0..n {
+                let i = usize::from(run.muscles[a]) % MUSCLES;
+                z[i] += zr[a];
+                for c in a..n {
+                    let k = usize::from(run.muscles[c]) % MUSCLES;
+                    h[i][k] += tri[a][c];
                 }
             }
         }
@@ -519,9 +538,49 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 }
 
-/// Scratch lanes of the per-segment sweep: the muscles, rounded up to a power of two so that
-/// a mask bit always indexes in bounds.
-const LANES: usize = 16;
+/// Most runs of a sweep: each muscle's contiguous segments open and close at most one.
+const RUNS: usize = 2 * MUSCLES + 1;
+
+/// Consecutive segments `[start, end)` with the same active muscles.
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    start: usize,
+    end: usize,
+    mask: u16,
+    /// The active muscles, ascending.
+    muscles: [u8; MUSCLES],
+    /// Their groups (0 top, 1 bottom, 2 transverse); past `count`, 3 (none).
+    groups: [u8; MUSCLES],
+    count: usize,
+}
+
+impl Run {
+    const EMPTY: Self = Self {
+        start: 0,
+        end: 0,
+        mask: 0,
+        muscles: [0; MUSCLES],
+        groups: [3; MUSCLES],
+        count: 0,
+    };
+
+    fn new(start: usize, mask: u16) -> Self {
+        let mut run = Self {
+            start,
+            end: start + 1,
+            mask,
+            ..Self::EMPTY
+        };
+        for i in 0..MUSCLES {
+            if mask & (1 << i) != 0 {
+                run.muscles[run.count] = i as u8;
+                run.groups[run.count] = muscle::Group::of(i) as u8;
+                run.count += 1;
+            }
+        }
+        run
+    }
+}
 
 /// Multiplies each segment's entries by its weights' square roots.
 fn scale<T: Real>(values: &mut [[T; 3]], sqrt_weights: &[[T; 3]]) {

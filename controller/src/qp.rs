@@ -102,6 +102,47 @@ fn project<T: Real, const M: usize>(x: &mut SVector<T, M>, lo: &SVector<T, M>, h
     }
 }
 
+/// Solves `H_FF x = r` for the indices `free` of `h` by Cholesky (`r` packed in the order of
+/// `free`); `None` unless `H_FF` is positive definite. The answer is packed likewise.
+fn cholesky_solve<T: Real, const M: usize>(
+    h: &SMatrix<T, M, M>,
+    free: &[usize],
+    r: &[T; M],
+) -> Option<[T; M]> {
+    let n = free.len().min(M);
+    let mut l = [[T::zero(); M]; M];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut sum = h[(free[i], free[j])];
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if !(sum > T::zero()) {
+                    return None;
+                }
+                l[i][i] = sum.fast_sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    let mut x = *r;
+    for i in 0..n {
+        for k in 0..i {
+            x[i] = x[i] - l[i][k] * x[k];
+        }
+        x[i] /= l[i][i];
+    }
+    for i in (0..n).rev() {
+        for k in i + 1..n {
+            x[i] = x[i] - l[k][i] * x[k];
+        }
+        x[i] /= l[i][i];
+    }
+    Some(x)
+}
+
 impl<T: Real, const M: usize> BoxQp<T, M> {
     /// The objective at `x`.
     pub fn cost(&self, x: &SVector<T, M>) -> T {
@@ -151,7 +192,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         let d = SVector::<T, M>::from_fn(|i, _| {
             let hii = self.h[(i, i)];
             if hii > T::zero() {
-                T::one() / hii.sqrt()
+                T::one() / hii.fast_sqrt()
             } else {
                 T::one()
             }
@@ -211,7 +252,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 t = T::one();
                 (y, hy) = (next, hnext);
             } else {
-                let t_next = (T::one() + (T::one() + T::lit(4.0) * t * t).sqrt()) * T::lit(0.5);
+                let t_next = (T::one() + (T::one() + T::lit(4.0) * t * t).fast_sqrt()) * T::lit(0.5);
                 let beta = (t - T::one()) / t_next;
                 y = next + (next - x) * beta;
                 hy = hnext + (hnext - hx) * beta;
@@ -280,29 +321,34 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         }
         let mut current = *x;
         for _ in 0..M + 2 {
-            // K x = r with identity rows for the fixed variables.
-            let mut k = self.h;
-            let mut r = self.z;
+            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, by Cholesky on the
+            // free set only.
+            let mut free = [0usize; M];
+            let mut n = 0;
+            let mut sol = SVector::<T, M>::zeros();
             for i in 0..M {
-                if let Some(v) = at[i] {
-                    for j in 0..M {
-                        k[(i, j)] = T::zero();
-                    }
-                    k[(i, i)] = T::one();
-                    r[i] = v;
-                }
-            }
-            for i in 0..M {
-                if at[i].is_none() {
-                    for j in 0..M {
-                        if let Some(v) = at[j] {
-                            r[i] -= k[(i, j)] * v;
-                            k[(i, j)] = T::zero();
-                        }
+                match at[i] {
+                    Some(v) => sol[i] = v,
+                    None => {
+                        free[n] = i;
+                        n += 1;
                     }
                 }
             }
-            let sol = k.cholesky()?.solve(&r);
+            let mut r = [T::zero(); M];
+            for (ra, &i) in r.iter_mut().zip(&free[..n]) {
+                let mut v = self.z[i];
+                for (j, fixed) in at.iter().enumerate() {
+                    if let Some(b) = fixed {
+                        v -= self.h[(i, j)] * *b;
+                    }
+                }
+                *ra = v;
+            }
+            let x = cholesky_solve(&self.h, &free[..n], &r)?;
+            for (&i, &v) in free[..n].iter().zip(&x) {
+                sol[i] = v;
+            }
             if !sol.iter().all(|v| v.is_finite()) {
                 return None;
             }

@@ -28,6 +28,9 @@ pub trait Real: RealField + Copy {
     fn fast_tanh(self) -> Self;
     /// `(sin x, cos x)` for the hot path (see [`fast::sin_cos`]).
     fn fast_sin_cos(self) -> (Self, Self);
+    /// `√x`, correctly rounded like `libm`'s (see [`fast::sqrt`]: the FPU's instruction on a
+    /// Cortex-M4F, where `libm`'s is about 50 instructions of integer arithmetic).
+    fn fast_sqrt(self) -> Self;
 }
 
 impl Real for f32 {
@@ -52,6 +55,10 @@ impl Real for f32 {
     #[inline(always)]
     fn fast_sin_cos(self) -> (Self, Self) {
         fast::sin_cos(self)
+    }
+    #[inline(always)]
+    fn fast_sqrt(self) -> Self {
+        fast::sqrt(self)
     }
 }
 
@@ -78,10 +85,49 @@ impl Real for f64 {
     fn fast_sin_cos(self) -> (Self, Self) {
         libm::sincos(self)
     }
+    #[inline(always)]
+    fn fast_sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
 }
 
 /// `f32` approximations for a single-precision FPU: no `f64`, no tables, one division at most.
 pub mod fast {
+    /// `√x`, correctly rounded (IEEE 754), so bit for bit `libm::sqrtf`.
+    ///
+    /// On a hard-float Arm target (the Cortex-M4F) this is the FPU's `vsqrt.f32`. Rust's `asm!`
+    /// offers no single-precision register class without a double-precision FPU, so the value
+    /// goes in and out through core registers and `s0` is saved and restored around the
+    /// instruction. Elsewhere it is `libm::sqrtf`.
+    #[inline(always)]
+    pub fn sqrt(x: f32) -> f32 {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+        {
+            let bits: u32;
+            // SAFETY: the instructions touch only `s0`, which they save on the stack first and
+            // restore last, and the two core registers given; `vsqrt.f32` has no side effect
+            // beyond the FPSCR's cumulative exception flags, which Rust does not observe.
+            #[allow(unsafe_code)]
+            unsafe {
+                core::arch::asm!(
+                    "vpush {{s0}}",
+                    "vmov s0, {x}",
+                    "vsqrt.f32 s0, s0",
+                    "vmov {y}, s0",
+                    "vpop {{s0}}",
+                    x = in(reg) x.to_bits(),
+                    y = lateout(reg) bits,
+                    options(pure, nomem, preserves_flags),
+                );
+            }
+            f32::from_bits(bits)
+        }
+        #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+        {
+            libm::sqrtf(x)
+        }
+    }
+
     /// `e^x`, relative error ≤ 4e-7 (about 3 ulp) for `x ∈ [−87, 88]`; 0 below, `f32::MAX`
     /// above, NaN for NaN.
     ///
@@ -98,19 +144,29 @@ pub mod fast {
         if x > 88.0 {
             return f32::MAX;
         }
+        // |x| < 0.34 rounds to k = 0, where r = x and 2^k = 1 exactly: the same result without
+        // the reduction (the Hill factors' arguments are mostly here).
+        if x.abs() < 0.34 {
+            return taylor6(x);
+        }
         const LOG2E: f32 = core::f32::consts::LOG2_E;
         // fdlibm's split: k·LN2_HI is exact for |k| ≤ 128.
         const LN2_HI: f32 = f32::from_bits(0x3f31_7200);
         const LN2_LO: f32 = f32::from_bits(0x35bf_be8e);
         let k = round(x * LOG2E);
         let r = (x - k * LN2_HI) - k * LN2_LO;
-        let p = 1.0
-            + r * (1.0
-                + r * (0.5
-                    + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
         // k ∈ [−126, 127] here, so the biased exponent is a normal number's.
         let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
-        p * scale
+        taylor6(r) * scale
+    }
+
+    /// `e^r` for `|r| ≤ ln2/2`: the Taylor polynomial through `r⁶`.
+    #[inline(always)]
+    fn taylor6(r: f32) -> f32 {
+        1.0 + r
+            * (1.0
+                + r * (0.5
+                    + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))))
     }
 
     /// `tanh x`, absolute error ≤ 3e-7 everywhere (relative ≤ 1e-6 for `|x| < 0.5`).

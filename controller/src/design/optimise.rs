@@ -189,7 +189,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
                 if let Task::Grasp { centre, radius } = self.task {
                     let r = self.ws.state.positions[j];
                     let off = [r[0] - centre[0], r[1] - centre[1]];
-                    let dist = (off[0] * off[0] + off[1] * off[1]).sqrt();
+                    let dist = (off[0] * off[0] + off[1] * off[1]).fast_sqrt();
                     let dd = (off[0] * dr[0] + off[1] * dr[1]) / dist;
                     self.ws.distance_rates[j][i] = dd;
                     let node = &model.nodes[j];

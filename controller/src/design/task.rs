@@ -90,7 +90,7 @@ impl<T: Real> Task<T> {
                     cost: energy + T::lit(0.5 * weights.tip) * d2,
                     energy,
                     tip,
-                    tip_distance: d2.sqrt(),
+                    tip_distance: d2.fast_sqrt(),
                     min_clearance: None,
                 }
             }
@@ -138,5 +138,5 @@ impl<T: Real> Task<T> {
 
 fn distance<T: Real>(a: [T; 2], b: [T; 2]) -> T {
     let d = [a[0] - b[0], a[1] - b[1]];
-    (d[0] * d[0] + d[1] * d[1]).sqrt()
+    (d[0] * d[0] + d[1] * d[1]).fast_sqrt()
 }

@@ -150,7 +150,7 @@ pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3
 /// curvature carried to it `κ̄` (m⁻¹) and the lever arm `φ_LM` (m).
 #[inline]
 pub fn element_stretches<T: Real>(lever: T, nu: [T; 2], kappa: T) -> [T; 3] {
-    let norm = (nu[0] * nu[0] + nu[1] * nu[1]).sqrt();
+    let norm = (nu[0] * nu[0] + nu[1] * nu[1]).fast_sqrt();
     [
         nu[0] - lever * kappa,
         nu[0] + lever * kappa,
@@ -168,7 +168,7 @@ pub fn element_stretch_rates<T: Real>(
     kappa_rate: T,
 ) -> [T; 3] {
     let sq = nu[0] * nu[0] + nu[1] * nu[1];
-    let transverse = -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.sqrt());
+    let transverse = -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.fast_sqrt());
     [
         nu_rate[0] - lever * kappa_rate,
         nu_rate[0] + lever * kappa_rate,
