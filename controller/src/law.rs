@@ -18,7 +18,8 @@
 
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
-use crate::model::{MUSCLES, Model, muscle, operator, strain};
+use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, Task};
+use crate::model::{MUSCLES, Model, MuscleFields, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
 use crate::{ArmParams, ParamError, Real};
 
@@ -133,12 +134,9 @@ pub struct Controller<T: Real, const N: usize> {
     /// components (m^-½), `√(w_θ/Δs)` for the torque (m^-3/2). The forces `G_i` and the offset
     /// `b` are stored scaled by them, so that every product is a plain dot product.
     sqrt_weights: [[T; 3]; N],
-    /// Maximal runs of consecutive segments with the same muscles active (those whose `G_i`
-    /// may be non-zero there: the profile's window and the segment before it, where the
-    /// operator puts an element's force on the node before).
-    runs: [Run; RUNS],
-    /// Runs in use.
-    run_count: usize,
+    /// Segments `[start, end)` where `G_i` may be non-zero: the profile's window and the
+    /// segment before it (the operator puts an element's force on the node before).
+    windows: [(usize, usize); MUSCLES],
     desired_stress: [[T; 2]; N],
     desired_couple: [T; N],
     directors: [[T; 2]; N],
@@ -149,6 +147,11 @@ pub struct Controller<T: Real, const N: usize> {
     element_factors: [[T; 3]; N],
     voronoi_factors: [[T; 2]; N],
     offset: [[T; 3]; N],
+    /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
+    /// sensitivities ([`Controller::redesign`]).
+    fields: MuscleFields<T, N>,
+    /// Whether `fields` holds the last step's forces.
+    forces_current: bool,
     qp: BoxQp<T, MUSCLES>,
     last: Actuation<T>,
 }
@@ -170,8 +173,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         },
         configured: false,
         sqrt_weights: [[T::ZERO; 3]; N],
-        runs: [Run::EMPTY; RUNS],
-        run_count: 0,
+        windows: [(0, 0); MUSCLES],
         desired_stress: [[T::ZERO; 2]; N],
         desired_couple: [T::ZERO; N],
         directors: [[T::ZERO; 2]; N],
@@ -182,6 +184,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         element_factors: [[T::ZERO; 3]; N],
         voronoi_factors: [[T::ZERO; 2]; N],
         offset: [[T::ZERO; 3]; N],
+        fields: [[[T::ZERO; 3]; N]; MUSCLES],
+        forces_current: false,
         qp: BoxQp {
             h: SMatrix::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]; MUSCLES])),
             z: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
@@ -211,30 +215,18 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
         self.model.init(params)?;
         let model = &self.model;
-        let mut active = [0u16; N];
-        for i in 0..MUSCLES {
+        for (i, window) in self.windows.iter_mut().enumerate() {
             let nonzero = |j: usize| {
                 model.element_profiles[j][i] != T::zero()
                     || model.voronoi_profiles[j][i] != T::zero()
             };
-            let Some(first) = (0..N).find(|&j| nonzero(j)) else {
-                continue;
+            *window = match (0..N).find(|&j| nonzero(j)) {
+                Some(first) => {
+                    let last = (0..N).rev().find(|&j| nonzero(j)).map_or(first, |j| j + 1);
+                    (first.saturating_sub(1), last)
+                }
+                None => (0, 0),
             };
-            let last = (0..N).rev().find(|&j| nonzero(j)).map_or(first, |j| j + 1);
-            for mask in &mut active[first.saturating_sub(1)..last] {
-                *mask |= 1 << i;
-            }
-        }
-        // Each muscle's segments are contiguous, so there are at most 2·12 + 1 runs.
-        self.run_count = 0;
-        for (j, &mask) in active.iter().enumerate() {
-            let same = self.run_count > 0 && self.runs[self.run_count - 1].mask == mask;
-            if same {
-                self.runs[self.run_count - 1].end = j + 1;
-            } else if let Some(run) = self.runs.get_mut(self.run_count) {
-                *run = Run::new(j, mask);
-                self.run_count += 1;
-            }
         }
         let couple = (T::lit(settings.couple_weight) / model.rest_length).sqrt();
         for (w, node) in self.sqrt_weights.iter_mut().zip(&model.nodes) {
@@ -298,6 +290,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             };
         }
         self.measure(state);
+        self.muscle_forces();
+        self.forces_current = true;
         self.assemble();
         let solution = self.qp.solve(&self.last.activations, &self.settings.qp);
         let error_norm = self.error_norm(&solution.x);
@@ -317,36 +311,41 @@ impl<T: Real, const N: usize> Controller<T, N> {
         actuation
     }
 
-    /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m.
-    ///
-    /// `e(u) = Σ_i G_i u_i + b` is the operator applied to the muscles' total stress at `u`
-    /// (the operator is linear), plus the offset: one pass over the segments, as the plant
-    /// forms its muscle forces.
+    /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m: the weighted
+    /// residual `b + Σ_i u_i G_i` itself (no cancellation).
     pub fn error_norm(&self, u: &[T; MUSCLES]) -> T {
-        let model = &self.model;
-        let mut stress = [[T::zero(); 2]; N];
-        let mut couple = [T::zero(); N];
-        for j in 0..N {
-            let w = muscle::group_weights(&model.element_profiles[j], u);
-            stress[j][0] = muscle::tension(w, self.element_factors[j]);
-            let w = muscle::group_weights(&model.voronoi_profiles[j], u);
-            couple[j] = muscle::couple(model.voronoi[j].muscle_lever, w, self.voronoi_factors[j]);
+        if !self.forces_current {
+            return T::lit(f64::NAN);
         }
-        let mut e = [[T::zero(); 3]; N];
-        operator::generalised_force(
-            model.rest_length,
-            &self.directors,
-            &self.nu,
-            &stress,
-            &couple,
-            &mut e,
-        );
-        let mut sum = T::zero();
-        for ((e, w), b) in e.iter().zip(&self.sqrt_weights).zip(&self.offset) {
-            let r = [e[0] * w[0] + b[0], e[1] * w[1] + b[1], e[2] * w[2] + b[2]];
-            sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        let mut e = self.offset;
+        for ((g, &(a, b)), &ui) in self.fields.iter().zip(&self.windows).zip(u) {
+            for (ej, gj) in e[a..b].iter_mut().zip(&g[a..b]) {
+                ej[0] += ui * gj[0];
+                ej[1] += ui * gj[1];
+                ej[2] += ui * gj[2];
+            }
         }
-        sum.fast_sqrt()
+        let flat = e.as_flattened();
+        dot(flat, flat).fast_sqrt()
+    }
+
+    /// Re-designs for `task` (MODEL.md §4) on this controller's model and, if the design is
+    /// finite, makes its desired strains the target; the strains and shape stay in
+    /// `workspace` ([`DesignWorkspace::strains`], [`DesignWorkspace::shape`]).
+    ///
+    /// The design's sensitivities use the controller's muscle-force buffer, so a board needs
+    /// no second one; [`Controller::error_norm`] reads NaN until the next step refills it.
+    #[inline(never)]
+    pub fn redesign(
+        &mut self,
+        task: Task<T>,
+        settings: &DesignSettings,
+        workspace: &mut DesignWorkspace<T, N>,
+    ) -> DesignSummary<T> {
+        self.forces_current = false;
+        let d = design::design_summary_in(&self.model, task, settings, workspace, &mut self.fields);
+        let _ = self.set_target(workspace.strains());
+        d
     }
 
     /// The activations of the last good step (zero before the first): the next QP's warm
@@ -361,6 +360,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// Directors, strains, rates and the offset `b = operator(σ^d)` at the state.
+    // Kept out of `step` (as are the two below): inlined, the step grows by about 8,000
+    // instructions on the Cortex-M4F (register pressure).
+    #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
         let ds = self.model.rest_length;
         for (d, &theta) in self.directors.iter_mut().zip(&state.thetas) {
@@ -428,158 +430,138 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// The scaled `G_i` on segment `j` of the run's muscles, into `out[a]` for the run's
-    /// `a`-th muscle.
+    /// The weighted `G_i` of every muscle on its window, into `fields[i]`.
     ///
-    /// This is [`operator::generalised_force`] on one segment for one muscle's stress at unit
-    /// activation: its tension `n1` on elements `j`, `j + 1` and couple `m` on Voronoi points
-    /// `j`, `j + 1` (muscles make no shear stress, `n2 = 0`) give
+    /// This is [`operator::generalised_force`] for one muscle's stress at unit activation: its
+    /// tension `n1` on elements `j`, `j + 1` and couple `m` on Voronoi points `j`, `j + 1`
+    /// (muscles make no shear stress, `n2 = 0`) give on segment `j`
     /// `[n1_{j+1} a_{j+1} − n1_j a_j, m_{j+1} − m_j − Δs ν2_j n1_j]`, weighted. A muscle's `n1`
-    /// and `m` are its profile times its group's Hill factor (and lever arm, and sign), so the
-    /// geometric and group factors are formed once per segment.
-    #[inline(always)]
-    fn segment_forces(&self, j: usize, run: &Run, out: &mut [[T; 3]; MUSCLES]) {
-        let model = &self.model;
-        let zero = T::zero();
-        let w = self.sqrt_weights[j];
-        let [c0, s0] = self.directors[j];
-        let (ef0, vf0) = (self.element_factors[j], self.voronoi_factors[j]);
-        let lever0 = model.voronoi[j].muscle_lever;
-        let (pe0, pv0) = (&model.element_profiles[j], &model.voronoi_profiles[j]);
-        let next = j + 1 < N;
-        let k = if next { j + 1 } else { j };
-        let ([c1, s1], ef1, vf1, lever1) = if next {
-            (
-                self.directors[k],
-                self.element_factors[k],
-                self.voronoi_factors[k],
-                model.voronoi[k].muscle_lever,
-            )
-        } else {
-            ([zero; 2], [zero; 3], [zero; 2], zero)
-        };
-        let (pe1, pv1) = (&model.element_profiles[k], &model.voronoi_profiles[k]);
-        // Per group: tension per unit profile on elements j, j+1 and couple per unit profile
-        // on Voronoi points j, j+1 (top: +n, −φn; bottom: +n, +φn; transverse: −n, 0).
-        let groups = [
-            [ef0[0], ef1[0], -(lever0 * vf0[0]), -(lever1 * vf1[0])],
-            [ef0[1], ef1[1], lever0 * vf0[1], lever1 * vf1[1]],
-            [-ef0[2], -ef1[2], zero, zero],
-        ];
-        let (a0, b0) = (c0 * w[0], s0 * w[1]);
-        let (a1, b1) = (c1 * w[0], s1 * w[1]);
-        let shear = model.rest_length * self.nu[j][1] * w[2];
-        for ((g, &i), &group) in out.iter_mut().zip(&run.muscles).zip(&run.groups) {
-            let Some(&[e0, e1, v0, v1]) = groups.get(usize::from(group)) else {
-                break;
+    /// and `m` are its profile times its group's Hill factor (and lever arm, and sign); those
+    /// of point `j + 1` carry over to the next segment.
+    #[inline(never)]
+    fn muscle_forces(&mut self) {
+        for (i, field) in self.fields.iter_mut().enumerate() {
+            let (a, b) = self.windows[i];
+            let k = MuscleKernel {
+                model: &self.model,
+                i,
+                element_factors: &self.element_factors,
+                voronoi_factors: &self.voronoi_factors,
+                sqrt_weights: &self.sqrt_weights,
+                directors: &self.directors,
+                nu: &self.nu,
             };
-            let i = usize::from(i);
-            let (Some(&p0), Some(&p1), Some(&q0), Some(&q1)) =
-                (pe0.get(i), pe1.get(i), pv0.get(i), pv1.get(i))
-            else {
-                break;
-            };
-            let t0 = p0 * e0;
-            let m0 = q0 * v0;
-            let (t1, m1) = if next {
-                (p1 * e1, q1 * v1)
-            } else {
-                (zero, zero)
-            };
-            *g = [
-                t1 * a1 - t0 * a0,
-                t1 * b1 - t0 * b0,
-                (m1 - m0) * w[2] - t0 * shear,
-            ];
+            // Per unit profile: n1 from the element factors, m from the Voronoi factors and
+            // the lever arm (top: +n, −φn; bottom: +n, +φn; transverse: −n, 0).
+            match muscle::Group::of(i) {
+                muscle::Group::Top => k.fill(field, a, b, |e, v, lever| (e[0], -(lever * v[0]))),
+                muscle::Group::Bottom => k.fill(field, a, b, |e, v, lever| (e[1], lever * v[1])),
+                muscle::Group::Transverse => {
+                    k.fill(field, a, b, |e, _, _| (-e[2], T::zero()));
+                }
+            }
         }
     }
 
-    /// `Ĝ` and `z` in one sweep over the segments, run by run: on each segment the run's
-    /// muscles' forces and their products, summed over the run in a packed triangle and then
-    /// added to `Ĝ`.
+    /// `Ĝ` and `z` from the weighted muscle forces and offset, on the windows' overlaps.
+    #[inline(never)]
     fn assemble(&mut self) {
-        let mut h = [[T::zero(); MUSCLES]; MUSCLES];
-        let mut z = [T::zero(); MUSCLES];
-        let mut g = [[T::zero(); 3]; MUSCLES];
-        for run in &self.runs[..self.run_count.min(RUNS)] {
-            let n = run.count.min(MUSCLES);
-            if n == 0 {
-                continue;
-            }
-            let mut tri = [[T::zero(); MUSCLES]; MUSCLES];
-            let mut zr = [T::zero(); MUSCLES];
-            for j in run.start..run.end.min(N) {
-                self.segment_forces(j, run, &mut g);
-                let b = self.offset[j];
-                for a in 0..n {
-                    let ga = g[a];
-                    zr[a] -= ga[0] * b[0] + ga[1] * b[1] + ga[2] * b[2];
-                    for (t, gc) in tri[a][a..n].iter_mut().zip(&g[a..n]) {
-                        *t += ga[0] * gc[0] + ga[1] * gc[1] + ga[2] * gc[2];
-                    }
-                }
-            }
-            for a in 0..n {
-                let i = usize::from(run.muscles[a]) % MUSCLES;
-                z[i] += zr[a];
-                for c in a..n {
-                    let k = usize::from(run.muscles[c]) % MUSCLES;
-                    h[i][k] += tri[a][c];
-                }
-            }
-        }
         for i in 0..MUSCLES {
-            self.qp.z[i] = z[i];
+            let (ai, bi) = self.windows[i];
+            let gi = &self.fields[i];
+            self.qp.z[i] = -dot(
+                gi[ai..bi].as_flattened(),
+                self.offset[ai..bi].as_flattened(),
+            );
             for k in i..MUSCLES {
-                self.qp.h[(i, k)] = h[i][k];
-                self.qp.h[(k, i)] = h[i][k];
+                let (ak, bk) = self.windows[k];
+                let (lo, hi) = (ai.max(ak), bi.min(bk));
+                let hik = if lo < hi {
+                    dot(
+                        gi[lo..hi].as_flattened(),
+                        self.fields[k][lo..hi].as_flattened(),
+                    )
+                } else {
+                    T::zero()
+                };
+                self.qp.h[(i, k)] = hik;
+                self.qp.h[(k, i)] = hik;
             }
         }
     }
 }
 
-/// Most runs of a sweep: each muscle's contiguous segments open and close at most one.
-const RUNS: usize = 2 * MUSCLES + 1;
-
-/// Consecutive segments `[start, end)` with the same active muscles.
-#[derive(Clone, Copy, Debug)]
-struct Run {
-    start: usize,
-    end: usize,
-    mask: u16,
-    /// The active muscles, ascending.
-    muscles: [u8; MUSCLES],
-    /// Their groups (0 top, 1 bottom, 2 transverse); past `count`, 3 (none).
-    groups: [u8; MUSCLES],
-    count: usize,
+/// What forming one muscle's `G_i` reads.
+struct MuscleKernel<'a, T: Real, const N: usize> {
+    model: &'a Model<T, N>,
+    i: usize,
+    element_factors: &'a [[T; 3]; N],
+    voronoi_factors: &'a [[T; 2]; N],
+    sqrt_weights: &'a [[T; 3]; N],
+    directors: &'a [[T; 2]; N],
+    nu: &'a [[T; 2]; N],
 }
 
-impl Run {
-    const EMPTY: Self = Self {
-        start: 0,
-        end: 0,
-        mask: 0,
-        muscles: [0; MUSCLES],
-        groups: [3; MUSCLES],
-        count: 0,
-    };
-
-    fn new(start: usize, mask: u16) -> Self {
-        let mut run = Self {
-            start,
-            end: start + 1,
-            mask,
-            ..Self::EMPTY
+impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
+    /// Fills `field[a..b]`; `unit` gives the group's `(n1, m)` per unit profile from a point's
+    /// element factors, Voronoi factors and lever arm.
+    #[inline(always)]
+    fn fill(
+        &self,
+        field: &mut [[T; 3]; N],
+        a: usize,
+        b: usize,
+        unit: impl Fn([T; 3], [T; 2], T) -> (T, T),
+    ) {
+        let (model, i, zero) = (self.model, self.i, T::zero());
+        let ds = model.rest_length;
+        // n1 and m of the muscle at unit activation at point j (zero past the tip).
+        let stress = |j: usize| -> (T, T) {
+            match (
+                self.element_factors.get(j),
+                self.voronoi_factors.get(j),
+                model.voronoi.get(j),
+                model.element_profiles.get(j),
+                model.voronoi_profiles.get(j),
+            ) {
+                (Some(&e), Some(&v), Some(vp), Some(pe), Some(pv)) => {
+                    let (n, m) = unit(e, v, vp.muscle_lever);
+                    (pe[i % MUSCLES] * n, pv[i % MUSCLES] * m)
+                }
+                _ => (zero, zero),
+            }
         };
-        for i in 0..MUSCLES {
-            if mask & (1 << i) != 0 {
-                run.muscles[run.count] = i as u8;
-                run.groups[run.count] = muscle::Group::of(i) as u8;
-                run.count += 1;
-            }
+        let (mut t0, mut m0) = stress(a);
+        for j in a..b.min(N) {
+            let (t1, m1) = stress(j + 1);
+            let w = self.sqrt_weights[j];
+            let [c0, s0] = self.directors[j];
+            let [c1, s1] = self.directors.get(j + 1).copied().unwrap_or([zero; 2]);
+            field[j] = [
+                (t1 * c1 - t0 * c0) * w[0],
+                (t1 * s1 - t0 * s0) * w[1],
+                (m1 - m0 - ds * (self.nu[j][1] * t0)) * w[2],
+            ];
+            (t0, m0) = (t1, m1);
         }
-        run
     }
+}
+
+/// `a·b` with four accumulators, so that the additions do not wait on each other.
+fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    for (x, y) in ra.iter().zip(rb) {
+        acc[0] += *x * *y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// Multiplies each segment's entries by its weights' square roots.

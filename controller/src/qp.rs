@@ -102,6 +102,19 @@ fn project<T: Real, const M: usize>(x: &mut SVector<T, M>, lo: &SVector<T, M>, h
     }
 }
 
+/// `‖x − P(x − D²g)‖∞`: the projected-gradient step at `x` with gradient `g`, scaled by `D`.
+fn step_of<T: Real, const M: usize>(
+    x: &SVector<T, M>,
+    g: &SVector<T, M>,
+    d: &SVector<T, M>,
+    lo: &SVector<T, M>,
+    hi: &SVector<T, M>,
+) -> T {
+    let mut probe = x - g.component_mul(&d.component_mul(d));
+    project(&mut probe, lo, hi);
+    (x - probe).amax()
+}
+
 /// Solves `H_FF x = r` for the indices `free` of `h` by Cholesky (`r` packed in the order of
 /// `free`); `None` unless `H_FF` is positive definite. The answer is packed likewise.
 fn cholesky_solve<T: Real, const M: usize>(
@@ -118,7 +131,8 @@ fn cholesky_solve<T: Real, const M: usize>(
                 sum -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(sum > T::zero()) {
+                // Not positive definite, or NaN.
+                if sum.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
                     return None;
                 }
                 l[i][i] = sum.fast_sqrt();
@@ -130,13 +144,13 @@ fn cholesky_solve<T: Real, const M: usize>(
     let mut x = *r;
     for i in 0..n {
         for k in 0..i {
-            x[i] = x[i] - l[i][k] * x[k];
+            x[i] -= l[i][k] * x[k];
         }
         x[i] /= l[i][i];
     }
     for i in (0..n).rev() {
         for k in i + 1..n {
-            x[i] = x[i] - l[k][i] * x[k];
+            x[i] -= l[k][i] * x[k];
         }
         x[i] /= l[i][i];
     }
@@ -197,6 +211,28 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 T::one()
             }
         });
+        // The warm start first: from the last answer's active set the polish is often exact
+        // already, and then neither the scaling nor any iteration is needed.
+        if settings.polish {
+            if let Some(p) = self.polish(&x0) {
+                let g = self.gradient(&p);
+                if step_of(&p, &g, &d, &self.lo, &self.hi) <= settings.tolerance {
+                    return QpSolution {
+                        x: p.into(),
+                        status: QpStatus::Converged,
+                        iterations: 0,
+                        kkt_residual: step_of(
+                            &p,
+                            &g,
+                            &SVector::repeat(T::one()),
+                            &self.lo,
+                            &self.hi,
+                        ),
+                        cost: T::lit(0.5) * (p.dot(&g) - self.z.dot(&p)),
+                    };
+                }
+            }
+        }
         let hs = SMatrix::<T, M, M>::from_fn(|i, j| d[i] * self.h[(i, j)] * d[j]);
         let zs = self.z.component_mul(&d);
         let lo = self.lo.component_div(&d);
@@ -252,7 +288,8 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 t = T::one();
                 (y, hy) = (next, hnext);
             } else {
-                let t_next = (T::one() + (T::one() + T::lit(4.0) * t * t).fast_sqrt()) * T::lit(0.5);
+                let t_next =
+                    (T::one() + (T::one() + T::lit(4.0) * t * t).fast_sqrt()) * T::lit(0.5);
                 let beta = (t - T::one()) / t_next;
                 y = next + (next - x) * beta;
                 hy = hnext + (hnext - hx) * beta;
@@ -294,12 +331,15 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     }
 
     fn scaled_step(&self, x: &SVector<T, M>, d: &SVector<T, M>) -> T {
+        step_of(x, &self.gradient(x), d, &self.lo, &self.hi)
+    }
+
+    /// `∇f(x) = Hx − z`.
+    fn gradient(&self, x: &SVector<T, M>) -> SVector<T, M> {
         let mut g = SVector::<T, M>::zeros();
         self.h.mul_to(x, &mut g);
         g -= &self.z;
-        let mut probe = x - g.component_mul(&d.component_mul(d));
-        project(&mut probe, &self.lo, &self.hi);
-        (x - probe).amax()
+        g
     }
 
     /// Primal active-set iterations from `x`: returns a feasible point whose free variables

@@ -7,7 +7,7 @@
 //! rest: that no data drives an index, a division or a loop bound out of its range.)
 
 use controller::ArmParams;
-use controller::design::{self, DesignSettings, DesignWorkspace, Task};
+use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::law::{ArmState, Controller, LawSettings, Strains};
 use proptest::prelude::*;
 
@@ -90,10 +90,12 @@ proptest! {
 
     #[test]
     fn redesign_answers_any_reach_inside_the_box(x in scalar(), y in scalar()) {
-        let law = law();
+        let mut law = law();
         let mut workspace = Box::new(DesignWorkspace::EMPTY);
         let settings = DesignSettings { starts: 1, max_iterations: 30, ..DesignSettings::default() };
-        let d = design::design_in(law.model(), Task::Reach { target: [x, y] }, &settings, &mut workspace);
+        let d = law.redesign(Task::Reach { target: [x, y] }, &settings, &mut workspace);
         prop_assert!(in_unit_box(&d.alpha), "{:?}", d.alpha);
+        let act = law.step(&state(10.0, &[]));
+        prop_assert!(in_unit_box(&act.activations), "{:?}", act);
     }
 }

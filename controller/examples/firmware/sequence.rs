@@ -6,8 +6,9 @@
 //! - one per state: `{"state":k,"period":ms,"phase":p,"u":[12 f32 bit patterns],
 //!   "error_norm":bits,"status":"converged","iterations":n,"step_instructions":i,
 //!   "qp_instructions":i}`;
-//! - one for the re-design, before the first state of the second phase: `{"redesign":…}`
-//!   with its α (bit patterns), tip distance, iterations and instructions;
+//! - one for the re-design (`Controller::redesign`, which also sets the new target), before
+//!   the first state of the second phase: `{"redesign":…}` with its α (bit patterns), tip
+//!   distance, iterations and instructions;
 //! - a summary: [`Summary`].
 //!
 //! Floats are written as their IEEE-754 bit patterns (`f32::to_bits`), so that a comparison is
@@ -16,7 +17,7 @@
 use core::fmt::{self, Write};
 
 use controller::ArmParams;
-use controller::design::{self, DesignSettings, DesignWorkspace, Task};
+use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::law::{Controller, LawSettings};
 use controller::qp::QpStatus;
 
@@ -113,10 +114,9 @@ pub fn run(
                 ..DesignSettings::default()
             };
             let start = counter.instructions();
-            let d = design::design_in(law.model(), task, &settings, workspace);
+            let d = law.redesign(task, &settings, workspace);
             redesign_instructions = counter.instructions() - start;
             ok &= in_unit_box(&d.alpha) && d.evaluation.tip_distance.is_finite();
-            ok &= law.set_target(&d.strains).is_ok();
             let _ = write!(out, "{{\"redesign\":{{\"phase\":{phase},\"alpha\":");
             let _ = bits(out, &d.alpha);
             let _ = writeln!(

@@ -19,7 +19,7 @@
 
 use crate::Real;
 use crate::law::Strains;
-use crate::model::{Group, MUSCLES, Model, muscle, strain};
+use crate::model::{Group, MUSCLES, Model, MuscleFields, muscle, strain};
 
 /// Iteration cap of Newton's method.
 const MAX_ITERATIONS: u32 = 50;
@@ -213,17 +213,15 @@ pub fn solve<T: Real, const N: usize>(
     }
 }
 
-/// One muscle's sensitivity of the design, `(∂κd_j/∂α_i, ∂ν1d_j/∂α_i)` per point `j` (m⁻¹, 1):
-/// κ on the Voronoi points, ν1 on the elements. (`∂ν2d/∂α_i ≡ 0`: muscles make no shear.)
-pub type Sensitivity<T, const N: usize> = [[T; 2]; N];
-
 /// The sensitivities `∂w^d/∂α_i` at a solution `w` of [`solve`] (the implicit-function
-/// theorem: `J ∂x/∂α_i = −∂R/∂α_i`), into `out[i]`.
+/// theorem: `J ∂x/∂α_i = −∂R/∂α_i`): `out[i][j] = [∂κd_j/∂α_i, ∂ν1d_j/∂α_i, ·]` (m⁻¹, 1; κ on
+/// the Voronoi points, ν1 on the elements; the third entry is left as it was). `∂ν2d/∂α_i ≡ 0`:
+/// muscles make no shear.
 pub fn sensitivities<T: Real, const N: usize>(
     model: &Model<T, N>,
     alpha: &[T; MUSCLES],
     w: &Strains<T, N>,
-    out: &mut [Sensitivity<T, N>; MUSCLES],
+    out: &mut MuscleFields<T, N>,
 ) {
     let mut scaled = [[T::zero(); 2]; N];
     let mut jac = [[[T::zero(); 3]; 2]; N];
@@ -252,15 +250,20 @@ pub fn sensitivities<T: Real, const N: usize>(
     }
     for (i, d) in out.iter_mut().enumerate() {
         let g = Group::of(i) as usize;
-        for j in 0..N {
+        let mut rhs = [[T::zero(); 2]; N];
+        for (j, r) in rhs.iter_mut().enumerate() {
             let p = model.voronoi_profiles[j][i];
-            d[j][0] = match voronoi_factors[j].get(g) {
+            r[0] = match voronoi_factors[j].get(g) {
                 Some(&f) => f * p,
                 None => T::zero(),
             };
-            d[j][1] = model.element_profiles[j][i] * element_factors[j][g % 3];
+            r[1] = model.element_profiles[j][i] * element_factors[j][g % 3];
         }
-        solve_tridiagonal(&jac, d);
+        solve_tridiagonal(&jac, &mut rhs);
+        for (dj, r) in d.iter_mut().zip(&rhs) {
+            dj[0] = r[0];
+            dj[1] = r[1];
+        }
     }
 }
 
@@ -345,7 +348,7 @@ mod tests {
             let model = model(hill);
             let mut w = Strains::rest();
             solve(&model, &ALPHA, &mut w);
-            let mut d = [[[0.0; 2]; N]; MUSCLES];
+            let mut d = [[[0.0; 3]; N]; MUSCLES];
             sensitivities(&model, &ALPHA, &w, &mut d);
             let h = 1e-6;
             for i in 0..MUSCLES {

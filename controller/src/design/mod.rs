@@ -11,5 +11,7 @@ pub mod optimise;
 pub mod shooting;
 pub mod task;
 
-pub use optimise::{Design, DesignSettings, DesignWorkspace, design, design_in};
+pub use optimise::{
+    Design, DesignSettings, DesignSummary, DesignWorkspace, design, design_in, design_summary_in,
+};
 pub use task::{Evaluation, Task, TaskWeights};

@@ -20,12 +20,12 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::matching::{self, Sensitivity};
+use super::matching;
 use super::shooting;
 use super::task::{Evaluation, Task, TaskWeights};
 use crate::Real;
 use crate::law::{ArmState, Strains};
-use crate::model::{MUSCLES, Model};
+use crate::model::{MUSCLES, Model, MuscleFields};
 use crate::qp::{BoxQp, QpSettings};
 
 /// Relative predicted decrease of `J` below which a solve stops (at least `8ε`).
@@ -62,6 +62,24 @@ impl Default for DesignSettings {
     }
 }
 
+/// A static design without its strains and shape (which [`design_summary_in`] leaves in the
+/// workspace).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignSummary<T> {
+    /// The activations α.
+    pub alpha: [T; 12],
+    /// `J` and the task's distances at α.
+    pub evaluation: Evaluation<T>,
+    /// Levenberg–Marquardt iterations over all starts and multiplier updates.
+    pub iterations: u32,
+    /// Evaluations of the matching condition.
+    pub evaluations: u32,
+    /// See [`Design::converged`].
+    pub converged: bool,
+    /// See [`Design::matching_converged`].
+    pub matching_converged: bool,
+}
+
 /// A static design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Design<T, const N: usize> {
@@ -84,7 +102,8 @@ pub struct Design<T, const N: usize> {
     pub matching_converged: bool,
 }
 
-/// The design's work arrays (about `(12·3 + 9)·N` scalars, 18 KB for `f32`, `N = 100`), for
+/// The design's work arrays besides the sensitivities (about `9·N` scalars, 4 KB for `f32`,
+/// `N = 100`), for
 /// [`design_in`]. A firmware keeps one in static storage ([`DesignWorkspace::EMPTY`]) so that
 /// a re-design needs little stack.
 #[derive(Clone, Debug)]
@@ -93,22 +112,27 @@ pub struct DesignWorkspace<T, const N: usize> {
     state: ArmState<T, N>,
     constraints: [T; N],
     multipliers: [T; N],
-    sensitivity: [Sensitivity<T, N>; MUSCLES],
     directors: [[T; 2]; N],
-    /// `∂|r_j − c|/∂α_i` per free node (grasp).
-    distance_rates: [[T; MUSCLES]; N],
 }
 
 impl<T: Real, const N: usize> DesignWorkspace<T, N> {
+    /// The desired strains `w^d` of the last design.
+    pub fn strains(&self) -> &Strains<T, N> {
+        &self.w
+    }
+
+    /// The shape `q^d` of the last design, at rest.
+    pub fn shape(&self) -> &ArmState<T, N> {
+        &self.state
+    }
+
     /// All zero.
     pub const EMPTY: Self = Self {
         w: Strains::ZERO,
         state: ArmState::ZERO,
         constraints: [T::ZERO; N],
         multipliers: [T::ZERO; N],
-        sensitivity: [[[T::ZERO; 2]; N]; MUSCLES],
         directors: [[T::ZERO; 2]; N],
-        distance_rates: [[T::ZERO; MUSCLES]; N],
     };
 }
 
@@ -120,6 +144,8 @@ struct Problem<'a, T: Real, const N: usize> {
     penalty: T,
     evaluations: u32,
     ws: &'a mut DesignWorkspace<T, N>,
+    /// Per muscle and point: `∂κ/∂α_i`, `∂ν1/∂α_i` and (grasp) `∂|r_j − c|/∂α_i`.
+    fields: &'a mut MuscleFields<T, N>,
 }
 
 impl<T: Real, const N: usize> Problem<'_, T, N> {
@@ -163,7 +189,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
     fn derivatives(&mut self, alpha: &[T; 12]) -> (SVector<T, 12>, SMatrix<T, 12, 12>) {
         let model = self.model;
         let ds = model.rest_length;
-        matching::sensitivities(model, alpha, &self.ws.w, &mut self.ws.sensitivity);
+        matching::sensitivities(model, alpha, &self.ws.w, self.fields);
         for (d, &theta) in self.ws.directors.iter_mut().zip(&self.ws.state.thetas) {
             let (s, c) = theta.sin_cos();
             *d = [c, s];
@@ -172,14 +198,14 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         let from = T::lit(self.weights.grasp_from) * ds * T::lit(N as f64);
         let mut g = SVector::<T, 12>::zeros();
         let mut dtip = [SVector::<T, 12>::zeros(); 2];
-        for (i, dw) in self.ws.sensitivity.iter().enumerate() {
+        for (i, dw) in self.fields.iter_mut().enumerate() {
             let mut dtheta = T::zero();
             let mut dr = [T::zero(); 2];
             let mut dj = T::zero();
             for j in 0..N {
                 let (e, v) = (&model.elements[j], &model.voronoi[j]);
                 let (nu1, kappa) = (self.ws.w.nu[j][0], self.ws.w.kappa[j]);
-                let [dkappa, dnu1] = dw[j];
+                let [dkappa, dnu1, _] = dw[j];
                 dj += ds * e.axial_stiffness * (nu1 - T::one()) * dnu1
                     + v.length * v.bend_stiffness * kappa * dkappa;
                 dtheta += v.length * dkappa;
@@ -191,7 +217,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
                     let off = [r[0] - centre[0], r[1] - centre[1]];
                     let dist = (off[0] * off[0] + off[1] * off[1]).fast_sqrt();
                     let dd = (off[0] * dr[0] + off[1] * dr[1]) / dist;
-                    self.ws.distance_rates[j][i] = dd;
+                    dw[j][2] = dd;
                     let node = &model.nodes[j];
                     if node.s >= from {
                         let sign = if dist >= radius { T::one() } else { -T::one() };
@@ -214,8 +240,8 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J.
         let mut h = SMatrix::<T, 12, 12>::zeros();
         for j in 0..N {
-            let a = SVector::<T, 12>::from_fn(|i, _| self.ws.sensitivity[i][j][1]);
-            let b = SVector::<T, 12>::from_fn(|i, _| self.ws.sensitivity[i][j][0]);
+            let a = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][1]);
+            let b = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][0]);
             let ka = ds * model.elements[j].axial_stiffness;
             let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
             h.ger(ka, &a, &a, T::one());
@@ -223,7 +249,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
             if matches!(self.task, Task::Grasp { .. })
                 && self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty > T::zero()
             {
-                let dd = SVector::<T, 12>::from(self.ws.distance_rates[j]);
+                let dd = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][2]);
                 h.ger(self.penalty, &dd, &dd, T::one());
             }
         }
@@ -313,25 +339,50 @@ fn next_unit(state: &mut u64) -> f64 {
     (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Designs α for `task` on `model` (MODEL.md §4), with a workspace on the stack (see
-/// [`design_in`] for one in static storage). An unreachable target is not an error: the result
-/// gets as close as the muscles allow and reports the distance.
+/// Designs α for `task` on `model` (MODEL.md §4), with its work arrays on the stack (see
+/// [`design_in`], and `Controller::redesign`, for static storage). An unreachable target is
+/// not an error: the result gets as close as the muscles allow and reports the distance.
 pub fn design<T: Real, const N: usize>(
     model: &Model<T, N>,
     task: Task<T>,
     settings: &DesignSettings,
 ) -> Design<T, N> {
     let mut workspace = DesignWorkspace::EMPTY;
-    design_in(model, task, settings, &mut workspace)
+    let mut fields = [[[T::zero(); 3]; N]; MUSCLES];
+    design_in(model, task, settings, &mut workspace, &mut fields)
 }
 
-/// [`design`] on the caller's workspace.
+/// [`design`] on the caller's work arrays: the workspace and a muscle-field buffer for the
+/// sensitivities (on a board, the controller's own, see `Controller::redesign`).
 pub fn design_in<T: Real, const N: usize>(
     model: &Model<T, N>,
     task: Task<T>,
     settings: &DesignSettings,
     workspace: &mut DesignWorkspace<T, N>,
+    fields: &mut MuscleFields<T, N>,
 ) -> Design<T, N> {
+    let s = design_summary_in(model, task, settings, workspace, fields);
+    Design {
+        alpha: s.alpha,
+        strains: workspace.w.clone(),
+        shape: workspace.state.clone(),
+        evaluation: s.evaluation,
+        iterations: s.iterations,
+        evaluations: s.evaluations,
+        converged: s.converged,
+        matching_converged: s.matching_converged,
+    }
+}
+
+/// [`design_in`] without copying the strains and shape out: they stay in the workspace
+/// ([`DesignWorkspace::strains`], [`DesignWorkspace::shape`]), so that a board holds them once.
+pub fn design_summary_in<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    task: Task<T>,
+    settings: &DesignSettings,
+    workspace: &mut DesignWorkspace<T, N>,
+    fields: &mut MuscleFields<T, N>,
+) -> DesignSummary<T> {
     workspace.w.set_rest();
     let mut p = Problem {
         model,
@@ -340,6 +391,7 @@ pub fn design_in<T: Real, const N: usize>(
         penalty: T::lit(1e6),
         evaluations: 0,
         ws: workspace,
+        fields,
     };
     let mut seed = settings.seed | 1;
     let grasp = matches!(task, Task::Grasp { .. });
@@ -402,14 +454,16 @@ pub fn design_in<T: Real, const N: usize>(
         task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
         false,
     ));
+    // The final design from rest, in the workspace, so that the result is the only copy.
     let alpha: [T; 12] = x.into();
-    let mut strains = Strains::rest();
-    let matching_converged = matching::solve(model, &alpha, &mut strains).all_converged();
-    let shape = shooting::rest_state(model, &strains);
-    Design {
+    let ws = p.ws;
+    ws.w.set_rest();
+    let matching_converged = matching::solve(model, &alpha, &mut ws.w).all_converged();
+    shooting::shoot(model, &ws.w, &mut ws.state.positions, &mut ws.state.thetas);
+    ws.state.velocities.fill([T::zero(); 2]);
+    ws.state.omegas.fill(T::zero());
+    DesignSummary {
         alpha,
-        strains,
-        shape,
         evaluation,
         iterations,
         evaluations: p.evaluations,
@@ -444,6 +498,7 @@ mod tests {
             let mut ws = DesignWorkspace::EMPTY;
             ws.w.set_rest();
             ws.multipliers = [50.0; N];
+            let mut fields = [[[0.0; 3]; N]; MUSCLES];
             let mut p = Problem {
                 model: &model,
                 task,
@@ -451,6 +506,7 @@ mod tests {
                 penalty: 1e4,
                 evaluations: 0,
                 ws: &mut ws,
+                fields: &mut fields,
             };
             p.value(&alpha);
             let (g, _) = p.derivatives(&alpha);
