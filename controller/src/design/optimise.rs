@@ -191,7 +191,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         let ds = model.rest_length;
         matching::sensitivities(model, alpha, &self.ws.w, self.fields);
         for (d, &theta) in self.ws.directors.iter_mut().zip(&self.ws.state.thetas) {
-            let (s, c) = theta.sin_cos();
+            let (s, c) = theta.fast_sin_cos();
             *d = [c, s];
         }
         let tip = self.ws.state.positions[N - 1];

@@ -21,7 +21,7 @@ pub fn shoot<T: Real, const N: usize>(
     let mut r = [T::zero(); 2];
     for j in 0..N {
         theta += model.voronoi[j].length * w.kappa[j];
-        let (s, c) = theta.sin_cos();
+        let (s, c) = theta.fast_sin_cos();
         let [nu1, nu2] = w.nu[j];
         r[0] += ds * (nu1 * c - nu2 * s);
         r[1] += ds * (nu1 * s + nu2 * c);
