@@ -123,7 +123,9 @@ pub struct Actuation<T> {
 ///
 /// Holds every state-independent field (the model, the product weights, each muscle's window)
 /// and its work arrays, so that [`Controller::step`] neither allocates nor copies large
-/// matrices. Its size is about `(12·3 + 20)·N` scalars (≈ 23 KB for `f32`, `N = 100`).
+/// matrices. Its size is about `(12·3 + 63)·N` scalars (≈ 39 KB for `f32`, `N = 100`), of which
+/// the model takes about 16 KB; [`Controller::EMPTY`] and [`Controller::init`] keep it out of the
+/// stack on a board.
 #[derive(Clone, Debug)]
 pub struct Controller<T: Real, const N: usize> {
     model: Model<T, N>,
@@ -279,8 +281,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
         Ok(())
     }
 
-    /// One control step. Never fails: a non-finite state returns the last good activations
-    /// with status [`QpStatus::NonFiniteInput`].
+    /// One control step. Never fails: a non-finite state (or a controller not yet set up by
+    /// [`Controller::init`]) returns the last good activations, zero at first, with status
+    /// [`QpStatus::NonFiniteInput`].
     pub fn step(&mut self, state: &ArmState<T, N>) -> Actuation<T> {
         if !self.configured || !state.is_finite() {
             return Actuation {
