@@ -224,8 +224,10 @@ pub mod fast {
     /// `f64::MAX` above, NaN for NaN.
     ///
     /// `x = k ln 2 + r` with `|r| ≤ ln2/2` (two-part Cody–Waite `ln 2`), the Taylor polynomial of
-    /// `e^r` through `r¹³` (truncation `(ln2/2)¹⁴/14! ≈ 4e-18`), and `2^k` from the exponent bits.
-    #[inline]
+    /// `e^r` through `r¹³` (truncation `(ln2/2)¹⁴/14! ≈ 4e-18`), and `2^k` from the exponent bits;
+    /// for `|x| < 0.04` (most of Hill's factors) the polynomial through `x⁸` alone (truncation
+    /// below 1e-18). Inlined: the plant evaluates a thousand of these a step.
+    #[inline(always)]
     pub fn exp_f64(x: f64) -> f64 {
         if x.is_nan() {
             return x;
@@ -235,6 +237,16 @@ pub mod fast {
         }
         if x > 709.0 {
             return f64::MAX;
+        }
+        // Hill's factors' arguments are mostly small. |x| < 0.04: the Taylor polynomial through
+        // x⁸ (truncation 0.04⁹/9! < 1e-18). |x| < 0.34 rounds to k = 0, where r = x and 2^k = 1
+        // exactly: the full polynomial without the reduction.
+        let a = x.abs();
+        if a < 0.04 {
+            return taylor8(x);
+        }
+        if a < 0.34 {
+            return taylor13(x);
         }
         // fdlibm's split: k·LN2_HI is exact for |k| < 2^20.
         const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
@@ -246,6 +258,32 @@ pub mod fast {
         let k = shifted - SHIFT;
         let ki = shifted.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
         let r = (x - k * LN2_HI) - k * LN2_LO;
+        let p = taylor13(r);
+        // k ∈ [−1022, 1023] here, so the biased exponent is a normal number's.
+        let scale = f64::from_bits(((ki + 1023) as u64) << 52);
+        p * scale
+    }
+
+    /// `e^x` for `|x| < 0.04`: the Taylor polynomial through `x⁸`.
+    #[inline(always)]
+    fn taylor8(x: f64) -> f64 {
+        const C: [f64; 9] = [
+            1.0,
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5040.0,
+            1.0 / 40_320.0,
+        ];
+        C.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+    }
+
+    /// `e^r` for `|r| ≤ ln2/2`: the Taylor polynomial through `r¹³`.
+    #[inline(always)]
+    fn taylor13(r: f64) -> f64 {
         const C: [f64; 14] = [
             1.0,
             1.0,
@@ -262,20 +300,23 @@ pub mod fast {
             1.0 / 479_001_600.0,
             1.0 / 6_227_020_800.0,
         ];
-        let p = C.iter().rev().fold(0.0, |acc, &c| acc * r + c);
-        // k ∈ [−1022, 1023] here, so the biased exponent is a normal number's.
-        let scale = f64::from_bits(((ki + 1023) as u64) << 52);
-        p * scale
+        C.iter().rev().fold(0.0, |acc, &c| acc * r + c)
     }
 
     /// `tanh x` in double precision, absolute error ≤ 4e-16 everywhere (relative ≤ 4e-15 for
     /// `|x| < 0.5`, where `1 − 2/(e^{2|x|} + 1)` cancels just past the series' range).
     ///
-    /// `|x| < 0.0625`: the Taylor series through `x¹³` (truncation below `2e-18·|x|`);
-    /// otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp_f64`], sign restored; ±1 past `|x| = 20`.
-    #[inline]
+    /// `|x| < 0.01`: the Taylor series through `x⁷`; `|x| < 0.0625`: through `x¹³` (truncation
+    /// below `2e-18·|x|` for both); otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp_f64`], sign restored; ±1 past `|x| = 20`.
+    #[inline(always)]
     pub fn tanh_f64(x: f64) -> f64 {
         let a = x.abs();
+        // Hill's rates are mostly tiny: |x| < 0.01 needs the series through x⁷ only
+        // (truncation 62/2835·x⁹ < 3e-18·|x|).
+        if a < 0.01 {
+            let x2 = x * x;
+            return x * (1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0))));
+        }
         if a < 0.0625 {
             const C: [f64; 7] = [
                 1.0,

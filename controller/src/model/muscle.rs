@@ -76,14 +76,14 @@ impl<T: Real> Hill<T> {
     }
 
     /// Force–length factor `Fl(ν)`.
-    #[inline]
+    #[inline(always)]
     pub fn length_factor(&self, stretch: T) -> T {
         let x = (stretch - self.rest_stretch) * self.inv_width;
         (-T::lit(0.5) * x * x).fast_exp()
     }
 
     /// Force–velocity factor `Fv(ν̇)`, `ν̇` in s⁻¹.
-    #[inline]
+    #[inline(always)]
     pub fn velocity_factor(&self, rate: T) -> T {
         T::one() + (rate * self.inv_max_rate).fast_tanh()
     }
