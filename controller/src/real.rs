@@ -229,6 +229,20 @@ pub mod fast {
     /// below 1e-18). Inlined: the plant evaluates a thousand of these a step.
     #[inline(always)]
     pub fn exp_f64(x: f64) -> f64 {
+        // Hill's factors' arguments are mostly small, so these come first (NaN fails them):
+        // the Taylor polynomial through x⁸ for |x| < 0.04 (truncation 0.04⁹/9! < 1e-18), through
+        // x¹⁰ for |x| < 0.12 (0.12¹¹/11! < 2e-18), and for |x| < 0.34, which rounds to k = 0
+        // (r = x, 2^k = 1 exactly), the full polynomial without the reduction.
+        let a = x.abs();
+        if a < 0.04 {
+            return taylor(x, &TAYLOR[..9]);
+        }
+        if a < 0.12 {
+            return taylor(x, &TAYLOR[..11]);
+        }
+        if a < 0.34 {
+            return taylor(x, &TAYLOR);
+        }
         if x.is_nan() {
             return x;
         }
@@ -237,16 +251,6 @@ pub mod fast {
         }
         if x > 709.0 {
             return f64::MAX;
-        }
-        // Hill's factors' arguments are mostly small. |x| < 0.04: the Taylor polynomial through
-        // x⁸ (truncation 0.04⁹/9! < 1e-18). |x| < 0.34 rounds to k = 0, where r = x and 2^k = 1
-        // exactly: the full polynomial without the reduction.
-        let a = x.abs();
-        if a < 0.04 {
-            return taylor8(x);
-        }
-        if a < 0.34 {
-            return taylor13(x);
         }
         // fdlibm's split: k·LN2_HI is exact for |k| < 2^20.
         const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
@@ -258,77 +262,60 @@ pub mod fast {
         let k = shifted - SHIFT;
         let ki = shifted.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
         let r = (x - k * LN2_HI) - k * LN2_LO;
-        let p = taylor13(r);
+        let p = taylor(r, &TAYLOR);
         // k ∈ [−1022, 1023] here, so the biased exponent is a normal number's.
         let scale = f64::from_bits(((ki + 1023) as u64) << 52);
         p * scale
     }
 
-    /// `e^x` for `|x| < 0.04`: the Taylor polynomial through `x⁸`.
-    #[inline(always)]
-    fn taylor8(x: f64) -> f64 {
-        const C: [f64; 9] = [
-            1.0,
-            1.0,
-            1.0 / 2.0,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5040.0,
-            1.0 / 40_320.0,
-        ];
-        C.iter().rev().fold(0.0, |acc, &c| acc * x + c)
-    }
+    /// `1/i!`, the Taylor coefficients of `e^x` through `x¹³`.
+    const TAYLOR: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
 
-    /// `e^r` for `|r| ≤ ln2/2`: the Taylor polynomial through `r¹³`.
+    /// `Σ c_i x^i` by Horner's rule.
     #[inline(always)]
-    fn taylor13(r: f64) -> f64 {
-        const C: [f64; 14] = [
-            1.0,
-            1.0,
-            1.0 / 2.0,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5040.0,
-            1.0 / 40_320.0,
-            1.0 / 362_880.0,
-            1.0 / 3_628_800.0,
-            1.0 / 39_916_800.0,
-            1.0 / 479_001_600.0,
-            1.0 / 6_227_020_800.0,
-        ];
-        C.iter().rev().fold(0.0, |acc, &c| acc * r + c)
+    fn taylor(x: f64, c: &[f64]) -> f64 {
+        c.iter().rev().fold(0.0, |acc, &c| acc * x + c)
     }
 
     /// `tanh x` in double precision, absolute error ≤ 4e-16 everywhere (relative ≤ 4e-15 for
     /// `|x| < 0.5`, where `1 − 2/(e^{2|x|} + 1)` cancels just past the series' range).
     ///
-    /// `|x| < 0.01`: the Taylor series through `x⁷`; `|x| < 0.0625`: through `x¹³` (truncation
+    /// `|x| < 0.025`: the Taylor series through `x⁹`; `|x| < 0.0625`: through `x¹³` (truncation
     /// below `2e-18·|x|` for both); otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp_f64`], sign restored; ±1 past `|x| = 20`.
     #[inline(always)]
     pub fn tanh_f64(x: f64) -> f64 {
         let a = x.abs();
-        // Hill's rates are mostly tiny: |x| < 0.01 needs the series through x⁷ only
-        // (truncation 62/2835·x⁹ < 3e-18·|x|).
-        if a < 0.01 {
-            let x2 = x * x;
-            return x * (1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0))));
+        // Hill's rates are mostly small: |x| < 0.025 needs the series through x⁹ only
+        // (truncation 1382/155925·x¹¹ < 1e-18·|x|), |x| < 0.0625 through x¹³.
+        const C: [f64; 7] = [
+            1.0,
+            -1.0 / 3.0,
+            2.0 / 15.0,
+            -17.0 / 315.0,
+            62.0 / 2835.0,
+            -1382.0 / 155_925.0,
+            21_844.0 / 6_081_075.0,
+        ];
+        if a < 0.025 {
+            return x * taylor(x * x, &C[..5]);
         }
         if a < 0.0625 {
-            const C: [f64; 7] = [
-                1.0,
-                -1.0 / 3.0,
-                2.0 / 15.0,
-                -17.0 / 315.0,
-                62.0 / 2835.0,
-                -1382.0 / 155_925.0,
-                21_844.0 / 6_081_075.0,
-            ];
-            let x2 = x * x;
-            return x * C.iter().rev().fold(0.0, |acc, &c| acc * x2 + c);
+            return x * taylor(x * x, &C);
         }
         let t = if a > 20.0 {
             1.0
