@@ -144,16 +144,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
     let mut link = match opts.mode {
         Mode::InProcess => Link::InProcess(
             Box::new(Brain::with_designs(scenario, designs.clone())),
-            Box::new(StateMsg {
-                seq: 0,
-                time: 0.0,
-                stop: 0,
-                reserved: 0,
-                positions: [[0.0; 2]; ELEMENTS],
-                velocities: [[0.0; 2]; ELEMENTS],
-                thetas: [0.0; ELEMENTS],
-                omegas: [0.0; ELEMENTS],
-            }),
+            Box::new(StateMsg::ZERO),
         ),
         Mode::Hil => {
             let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);

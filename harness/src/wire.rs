@@ -120,6 +120,18 @@ impl ActuationMsg {
 }
 
 impl StateMsg {
+    /// All zero: sequence 0 at t = 0, every node at the base.
+    pub const ZERO: Self = Self {
+        seq: 0,
+        time: 0.0,
+        stop: 0,
+        reserved: 0,
+        positions: [[0.0; 2]; ELEMENTS],
+        velocities: [[0.0; 2]; ELEMENTS],
+        thetas: [0.0; ELEMENTS],
+        omegas: [0.0; ELEMENTS],
+    };
+
     /// Fills the message in place from a plant state.
     pub fn fill(&mut self, seq: u64, time: f64, stop: bool, state: &plant::RodState) {
         self.seq = seq;

@@ -35,16 +35,7 @@ struct Record {
 fn record(scenario: &Scenario) -> (Brain, Vec<Record>) {
     let mut brain = Brain::new(scenario);
     let mut rod = run::plant(scenario).expect("the reach scenario's plant is valid");
-    let mut msg = Box::new(StateMsg {
-        seq: 0,
-        time: 0.0,
-        stop: 0,
-        reserved: 0,
-        positions: [[0.0; 2]; ELEMENTS],
-        velocities: [[0.0; 2]; ELEMENTS],
-        thetas: [0.0; ELEMENTS],
-        omegas: [0.0; ELEMENTS],
-    });
+    let mut msg = Box::new(StateMsg::ZERO);
     let end = WINDOWS[WINDOWS.len() - 1] + PERIODS;
     let mut records = Vec::new();
     for k in 0..end {
