@@ -119,6 +119,16 @@ pub struct Actuation<T> {
     pub iterations: u32,
 }
 
+impl<T: Real> Actuation<T> {
+    /// No answer yet: zero activations and error.
+    pub const NONE: Self = Self {
+        activations: [T::ZERO; MUSCLES],
+        error_norm: T::ZERO,
+        status: QpStatus::Converged,
+        iterations: 0,
+    };
+}
+
 /// The controller for an arm of `N` elements in precision `T`.
 ///
 /// Holds every state-independent field (the model, the product weights, each muscle's window)
@@ -194,12 +204,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             lo: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
             hi: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
         },
-        last: Actuation {
-            activations: [T::ZERO; MUSCLES],
-            error_norm: T::ZERO,
-            status: QpStatus::Converged,
-            iterations: 0,
-        },
+        last: Actuation::NONE,
     };
 
     /// Builds the controller for validated parameters, with the rest strains as the target.
@@ -243,12 +248,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
         // The rest strains' elastic stress is zero: the initial target is the straight arm.
         self.desired_stress = [[T::zero(); 2]; N];
         self.desired_couple = [T::zero(); N];
-        self.last = Actuation {
-            activations: [T::zero(); MUSCLES],
-            error_norm: T::zero(),
-            status: QpStatus::Converged,
-            iterations: 0,
-        };
+        self.last = Actuation::NONE;
+        // The force buffer holds nothing of this model yet.
+        self.forces_current = false;
         self.configured = true;
         Ok(())
     }

@@ -36,6 +36,17 @@ pub enum QpStatus {
     NonFiniteInput,
 }
 
+impl QpStatus {
+    /// The status's name, as the harness's CSV and the firmware's report write it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::IterationCap => "iteration_cap",
+            Self::NonFiniteInput => "non_finite_input",
+        }
+    }
+}
+
 /// Settings of [`BoxQp::solve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QpSettings<T> {
@@ -167,12 +178,12 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 
     /// `‖x − P(x − ∇f(x))‖∞`.
     pub fn kkt_residual(&self, x: &SVector<T, M>) -> T {
-        let mut g = SVector::<T, M>::zeros();
-        self.h.mul_to(x, &mut g);
-        g -= &self.z;
-        let mut step = x - g;
-        project(&mut step, &self.lo, &self.hi);
-        (x - step).amax()
+        self.kkt_residual_with(x, &self.gradient(x))
+    }
+
+    /// [`BoxQp::kkt_residual`] at `x` with its gradient `g` already known.
+    fn kkt_residual_with(&self, x: &SVector<T, M>, g: &SVector<T, M>) -> T {
+        step_of(x, g, &SVector::repeat(T::one()), &self.lo, &self.hi)
     }
 
     fn finite(&self) -> bool {
@@ -221,13 +232,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                         x: p.into(),
                         status: QpStatus::Converged,
                         iterations: 0,
-                        kkt_residual: step_of(
-                            &p,
-                            &g,
-                            &SVector::repeat(T::one()),
-                            &self.lo,
-                            &self.hi,
-                        ),
+                        kkt_residual: self.kkt_residual_with(&p, &g),
                         cost: T::lit(0.5) * (p.dot(&g) - self.z.dot(&p)),
                     };
                 }
@@ -297,21 +302,24 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             }
             (x, hx) = (next, hnext);
         }
-        let mut best = x.component_mul(&d);
-        project(&mut best, &self.lo, &self.hi);
-        let mut best_cost = self.cost(&best);
-        if let Some(p) = polished {
-            best = p;
-            best_cost = self.cost(&best);
-        } else if settings.polish {
-            if let Some(p) = self.polish(&best) {
-                let cost = self.cost(&p);
-                if cost <= best_cost {
-                    converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
-                    (best, best_cost) = (p, cost);
+        let (mut best, mut best_cost) = match polished {
+            Some(p) => (p, self.cost(&p)),
+            None => {
+                let mut best = x.component_mul(&d);
+                project(&mut best, &self.lo, &self.hi);
+                let mut best_cost = self.cost(&best);
+                if settings.polish {
+                    if let Some(p) = self.polish(&best) {
+                        let cost = self.cost(&p);
+                        if cost <= best_cost {
+                            converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
+                            (best, best_cost) = (p, cost);
+                        }
+                    }
                 }
+                (best, best_cost)
             }
-        }
+        };
         if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost(&x0) {
             best = x0;
             best_cost = self.cost(&best);

@@ -23,9 +23,7 @@ mod reach_states;
 #[allow(dead_code)]
 #[path = "../examples/firmware/sequence.rs"]
 mod sequence;
-
-use std::path::PathBuf;
-use std::process::Command;
+mod support;
 
 use serde_json::Value;
 
@@ -42,15 +40,8 @@ const SUMMARY_KEYS: [&str; 5] = [
 const BOARD_ONLY: [&str; 3] = ["step_instructions", "qp_instructions", "instructions"];
 
 fn run_on_qemu() -> Vec<Value> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let target_dir = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"))
-        .join("firmware-test");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let output = Command::new(cargo)
-        .current_dir(&root)
-        .args([
+    let (mut cargo, _) = support::cargo(
+        &[
             "run",
             "--release",
             "-q",
@@ -60,11 +51,10 @@ fn run_on_qemu() -> Vec<Value> {
             "firmware",
             "--target",
             "thumbv7em-none-eabihf",
-        ])
-        .arg("--target-dir")
-        .arg(&target_dir)
-        .output()
-        .expect("cargo runs");
+        ],
+        "firmware-test",
+    );
+    let output = cargo.output().expect("cargo runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(

@@ -8,16 +8,11 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod support;
+
 fn icount_binary() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let target_dir = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"))
-        .join("icount-test");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(&root)
-        .args([
+    let (mut cargo, target_dir) = support::cargo(
+        &[
             "build",
             "--release",
             "-q",
@@ -25,12 +20,13 @@ fn icount_binary() -> PathBuf {
             "controller",
             "--example",
             "icount",
-        ])
-        .arg("--target-dir")
-        .arg(&target_dir)
-        .status()
-        .expect("cargo runs");
-    assert!(status.success(), "building examples/icount failed");
+        ],
+        "icount-test",
+    );
+    assert!(
+        cargo.status().expect("cargo runs").success(),
+        "building examples/icount failed"
+    );
     target_dir.join("release/examples/icount")
 }
 

@@ -60,9 +60,9 @@ pub fn status_code(s: QpStatus) -> u32 {
 /// The name of a wire status code, for the CSV.
 pub fn status_name(code: u32) -> &'static str {
     match code {
-        0 => "converged",
-        1 => "iteration_cap",
-        2 => "non_finite_input",
+        0 => QpStatus::Converged.name(),
+        1 => QpStatus::IterationCap.name(),
+        2 => QpStatus::NonFiniteInput.name(),
         _ => "unknown",
     }
 }

@@ -19,7 +19,6 @@ use core::fmt::{self, Write};
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::law::{Controller, LawSettings};
-use controller::qp::QpStatus;
 
 use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
 
@@ -82,15 +81,6 @@ fn bits(out: &mut impl Write, values: &[f32]) -> fmt::Result {
     out.write_char(']')
 }
 
-fn status_name(status: QpStatus) -> &'static str {
-    match status {
-        QpStatus::Converged => "converged",
-        QpStatus::IterationCap => "iteration_cap",
-        QpStatus::NonFiniteInput => "non_finite_input",
-        _ => "unknown",
-    }
-}
-
 /// Runs the sequence on `law` (set up by [`init`]), writing the lines to `out`.
 pub fn run(
     law: &mut Law,
@@ -150,7 +140,7 @@ pub fn run(
             ",\"error_norm\":{},\"status\":\"{}\",\"iterations\":{},\"step_instructions\":{},\
              \"qp_instructions\":{}}}",
             act.error_norm.to_bits(),
-            status_name(act.status),
+            act.status.name(),
             act.iterations,
             step_counts[k],
             qp_counts[k]
