@@ -19,7 +19,7 @@ fn model(hill: bool) -> Model<f64, N> {
 fn report(name: &str, d: &Design<f64, N>, wall: f64) {
     println!(
         "{name}: α = {:?}\n  J = {:.6e}, tip = [{:.5}, {:.5}] m, tip distance = {:.3e} m, min clearance = {:?}, \
-         iterations = {}, evaluations = {}, converged = {}, wall = {wall:.3} s",
+         iterations = {}, evaluations = {}, status = {}, wall = {wall:.3} s",
         d.alpha.map(|a| (a * 1e4).round() / 1e4),
         d.evaluation.cost,
         d.evaluation.tip[0],
@@ -28,7 +28,7 @@ fn report(name: &str, d: &Design<f64, N>, wall: f64) {
         d.evaluation.min_clearance,
         d.iterations,
         d.evaluations,
-        d.converged
+        d.status.name()
     );
 }
 
@@ -98,7 +98,11 @@ fn reach_the_unreachable_mouth_as_close_as_the_muscles_allow() {
         &d,
         start.elapsed().as_secs_f64(),
     );
-    assert!(d.matching_converged && d.converged);
+    assert!(
+        d.matching_converged && d.status.converged(),
+        "{:?}",
+        d.status
+    );
     assert!(
         d.evaluation.tip_distance > 0.005,
         "the mouth should be out of reach"

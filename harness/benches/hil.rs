@@ -50,18 +50,13 @@ fn main() {
     for mode in [Mode::InProcess, Mode::Hil] {
         let walls: Vec<f64> = (0..3)
             .map(|i| {
-                let opts = RunOptions {
-                    mode,
-                    out: std::env::temp_dir().join(format!("cyberoctopus-bench-{mode:?}-{i}")),
-                    deadline: Duration::from_secs(1),
-                    progress: false,
-                    spawn: true,
-                    prefix: None,
-                    controller_exe: Some(env!("CARGO_BIN_EXE_harness").into()),
-                };
-                run::run(&scenario, &opts).unwrap()["wall_s"]
-                    .as_f64()
-                    .unwrap()
+                let mut opts = RunOptions::new(
+                    &scenario,
+                    std::env::temp_dir().join(format!("cyberoctopus-bench-{mode:?}-{i}")),
+                );
+                opts.mode = mode;
+                opts.controller_exe = Some(env!("CARGO_BIN_EXE_harness").into());
+                run::run(&scenario, &opts).unwrap().wall_s
             })
             .collect();
         let (median, ..) = percentiles(walls.clone());

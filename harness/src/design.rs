@@ -16,6 +16,14 @@ pub enum RequestError {
     Params(controller::ParamError),
     /// The disc's radius is not positive.
     Radius(f64),
+    /// A target (or disc centre) that is not finite, or farther from the base than
+    /// [`MAX_TARGET_LENGTHS`] rest lengths.
+    Target {
+        /// The point, m.
+        point: [f64; 2],
+        /// The largest distance accepted, m.
+        limit: f64,
+    },
     /// The disc contains (or touches) the arm's clamped base.
     DiscContainsBase {
         /// Distance from the disc's centre to the base, m.
@@ -30,6 +38,12 @@ impl std::fmt::Display for RequestError {
         match self {
             Self::Params(e) => write!(f, "invalid arm parameters: {e}"),
             Self::Radius(r) => write!(f, "the disc radius must be positive, got {r} m"),
+            Self::Target { point, limit } => write!(
+                f,
+                "the target {point:?} m must be finite and within {limit} m of the base \
+                 ({MAX_TARGET_LENGTHS} rest lengths); a target merely out of the arm's reach \
+                 is designed and reported as unreachable"
+            ),
             Self::DiscContainsBase { distance, reach } => write!(
                 f,
                 "the disc contains the arm's base: its centre is {distance:.4} m from the base, \
@@ -41,9 +55,33 @@ impl std::fmt::Display for RequestError {
 
 impl std::error::Error for RequestError {}
 
+/// The farthest target from the base a design accepts, in rest lengths `L0`. The arm reaches
+/// at most about `L0`; beyond a few `L0` a target is a mistake rather than a task.
+pub const MAX_TARGET_LENGTHS: f64 = 10.0;
+
+/// Checks that `point` (a tip target or a disc's centre) is finite and within
+/// [`MAX_TARGET_LENGTHS`] rest lengths of the base.
+pub fn check_target(arm: &ArmParams, point: [f64; 2]) -> Result<(), RequestError> {
+    let limit = MAX_TARGET_LENGTHS * arm.rest_length;
+    if point[0].hypot(point[1]) <= limit {
+        Ok(())
+    } else {
+        Err(RequestError::Target { point, limit })
+    }
+}
+
+/// Checks a design task against the arm (see [`check_target`] and [`check_disc`]).
+pub fn check_task(arm: &ArmParams, task: &Task<f64>) -> Result<(), RequestError> {
+    match *task {
+        Task::Reach { target } => check_target(arm, target),
+        Task::Grasp { centre, radius } => check_disc(arm, centre, radius),
+    }
+}
+
 /// Checks a grasp request against the arm.
 pub fn check_disc(arm: &ArmParams, centre: [f64; 2], radius: f64) -> Result<(), RequestError> {
-    if radius <= 0.0 {
+    check_target(arm, centre)?;
+    if !(radius > 0.0 && radius.is_finite()) {
         return Err(RequestError::Radius(radius));
     }
     let distance = centre[0].hypot(centre[1]);
@@ -68,9 +106,7 @@ pub fn run(
     task: Task<f64>,
     settings: &DesignSettings,
 ) -> Result<Outcome, RequestError> {
-    if let Task::Grasp { centre, radius } = task {
-        check_disc(arm, centre, radius)?;
-    }
+    check_task(arm, &task)?;
     let model = Model::<f64, ELEMENTS>::new(arm).map_err(RequestError::Params)?;
     let start = Instant::now();
     let design = design::design(&model, task, settings);
@@ -81,7 +117,8 @@ pub fn run(
 }
 
 /// The one-line summary: `alpha`, `cost`, `tip`, `tip_distance`, `min_clearance` (null for a
-/// reach), `iterations`, `wall_s`, and `converged`, `matching_converged`, `evaluations`.
+/// reach), `iterations`, `wall_s`, and `converged`, `status` (a `DesignStatus` name),
+/// `matching_converged`, `evaluations`.
 pub fn summary(outcome: &Outcome) -> Value {
     let d = &outcome.design;
     json!({
@@ -92,7 +129,8 @@ pub fn summary(outcome: &Outcome) -> Value {
         "min_clearance": d.evaluation.min_clearance,
         "iterations": d.iterations,
         "wall_s": outcome.wall_s,
-        "converged": d.converged,
+        "converged": d.status.converged(),
+        "status": d.status.name(),
         "matching_converged": d.matching_converged,
         "evaluations": d.evaluations,
     })

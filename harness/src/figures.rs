@@ -58,8 +58,6 @@ pub struct Trace {
     pub ratio: Vec<f64>,
     /// Shapes every 0.25 s and at the end.
     pub snapshots: Vec<Snapshot>,
-    /// Answers the plant rejected.
-    pub rejected: u64,
 }
 
 impl Trace {
@@ -73,24 +71,21 @@ impl Trace {
 
 type Error = Box<dyn std::error::Error>;
 
-/// Registers a system sans-serif font for the labels (plotters' `ab_glyph` renderer).
+/// The labels' font, bundled (with its licence in `assets/fonts/LICENSE`) so that the figures
+/// need no system font.
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the bundled sans-serif font for the labels (plotters' `ab_glyph` renderer).
 fn font() -> Result<(), Error> {
-    static FONT: OnceLock<Option<&'static [u8]>> = OnceLock::new();
-    let bytes = FONT.get_or_init(|| {
-        [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-        ]
-        .iter()
-        .find_map(|p| std::fs::read(p).ok())
-        .map(|b| &*Box::leak(b.into_boxed_slice()))
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     });
-    let bytes = bytes.ok_or("no TrueType font found (install fonts-dejavu-core)")?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-        .map_err(|_| "the font could not be read")?;
-    Ok(())
+    if *ok {
+        Ok(())
+    } else {
+        Err("the bundled font could not be read".into())
+    }
 }
 
 /// Draws `arm.png`, `activations.png` and `error.png` into `out`.

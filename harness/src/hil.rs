@@ -12,7 +12,8 @@
 //! at most [`SLICE`], checking the peer's health between slices. The plant spins for
 //! [`PLANT_SPIN`], a few controller steps; the controller spins for [`CONTROLLER_SPIN`], more
 //! than the plant's wall time for one control period (≈ 0.5–1 ms for 100 steps), so that in a
-//! running loop neither side pays the wake-up. Every receive has a deadline.
+//! running loop neither side pays the wake-up. Every receive ends: with an answer, a dead peer,
+//! or the stall timeout.
 
 use std::process::Child;
 use std::time::{Duration, Instant};
@@ -35,6 +36,9 @@ pub const PLANT_SPIN: Duration = Duration::from_micros(200);
 pub const CONTROLLER_SPIN: Duration = Duration::from_millis(3);
 /// The longest single blocking wait, between health checks.
 pub const SLICE: Duration = Duration::from_millis(1);
+/// How often a waiting plant asks iceoryx2 whether a controller it did not start (so cannot
+/// reap) is still alive: a killed node is found dead within about this time.
+pub const NODE_HEALTH: Duration = Duration::from_millis(20);
 
 type Ipc = ipc::Service;
 
@@ -43,11 +47,11 @@ type Ipc = ipc::Service;
 pub enum LinkError {
     /// iceoryx2 refused an operation.
     Ipc(String),
-    /// The peer did not answer in time.
-    Deadline {
+    /// The peer did not answer within the stall timeout.
+    Stalled {
         /// The state that went unanswered.
         seq: u64,
-        /// The deadline, s.
+        /// The stall timeout, s.
         after: f64,
     },
     /// The controller process exited.
@@ -58,9 +62,10 @@ impl std::fmt::Display for LinkError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Ipc(e) => write!(f, "shared-memory transport: {e}"),
-            Self::Deadline { seq, after } => write!(
+            Self::Stalled { seq, after } => write!(
                 f,
-                "the controller did not answer state {seq} within {:.1} ms: it stalled",
+                "the controller did not answer state {seq} within {:.1} ms (the stall \
+                 timeout, --stall-timeout-ms): it stalled",
                 after * 1e3
             ),
             Self::PeerDied(status) => write!(f, "the controller process died ({status})"),
@@ -154,14 +159,14 @@ fn send_state(
 
 /// The plant's end of the link: it owns the controller's child process.
 pub struct PlantLink {
-    _node: Node<Ipc>,
-    _services: Services,
     publisher: Publisher<Ipc, StateMsg, ()>,
     subscriber: Subscriber<Ipc, ActuationMsg, ()>,
     notifier: Notifier<Ipc>,
     listener: Listener<Ipc>,
+    node: Node<Ipc>,
+    services: Services,
     child: Option<Child>,
-    deadline: Duration,
+    stall: Duration,
     /// Answers rejected so far, and the last reason.
     pub rejected: u64,
     /// The last rejection, for the report.
@@ -171,11 +176,12 @@ pub struct PlantLink {
 impl PlantLink {
     /// Opens the services under `prefix`, then waits (up to `startup`) until the controller
     /// (the process `child`, if this end started it) has its ports, so that no sample is sent
-    /// before its subscriber exists.
+    /// before its subscriber exists. An exchange then fails as stalled when an answer takes
+    /// longer than `stall` of wall time.
     pub fn connect(
         prefix: &str,
         mut child: Option<Child>,
-        deadline: Duration,
+        stall: Duration,
         startup: Duration,
     ) -> Result<Self, LinkError> {
         let node = node()?;
@@ -229,21 +235,22 @@ impl PlantLink {
             std::thread::sleep(Duration::from_millis(1));
         }
         Ok(Self {
-            _node: node,
-            _services: services,
             publisher,
             subscriber,
             notifier,
             listener,
+            node,
+            services,
             child,
-            deadline,
+            stall,
             rejected: 0,
             last_rejection: None,
         })
     }
 
-    /// Sends the state `seq` and waits for its answer (spin, then event waits, up to the
-    /// deadline). Rejected answers are counted and skipped.
+    /// Sends the state `seq` and waits for its answer: a spin, then event waits, until the
+    /// answer comes, the controller is found dead, or the stall timeout passes. Rejected
+    /// answers are counted and skipped.
     pub fn exchange(
         &mut self,
         fill: impl FnOnce(&mut StateMsg),
@@ -252,39 +259,68 @@ impl PlantLink {
         send_state(&self.publisher, fill)?;
         self.notifier.notify().map_err(ipc("notify"))?;
         let start = Instant::now();
+        let mut health = start;
         loop {
-            while let Some(sample) = self.subscriber.receive().map_err(ipc("receive"))? {
-                let answer = *sample.payload();
-                match answer.check(seq) {
-                    Ok(()) => return Ok(answer),
-                    Err(r) => {
-                        self.rejected += 1;
-                        self.last_rejection = Some(r);
-                    }
-                }
+            if let Some(answer) = self.receive(seq)? {
+                return Ok(answer);
             }
             let waited = start.elapsed();
-            if waited > self.deadline {
-                if let Some(status) = exited(&mut self.child)? {
-                    return Err(LinkError::PeerDied(status));
-                }
-                return Err(LinkError::Deadline {
-                    seq,
-                    after: self.deadline.as_secs_f64(),
-                });
-            }
             if waited < PLANT_SPIN {
                 std::hint::spin_loop();
                 continue;
             }
-            if let Some(status) = exited(&mut self.child)? {
-                return Err(LinkError::PeerDied(status));
+            self.check_alive(&mut health)?;
+            if waited > self.stall {
+                return Err(LinkError::Stalled {
+                    seq,
+                    after: self.stall.as_secs_f64(),
+                });
             }
-            let slice = SLICE.min(self.deadline.saturating_sub(waited));
+            let slice = SLICE.min(self.stall.saturating_sub(waited));
             self.listener
                 .timed_wait(|_| {}, slice)
                 .map_err(ipc("wait"))?;
         }
+    }
+
+    /// The first valid answer to `seq` waiting in the subscriber, if any; invalid ones are
+    /// counted and dropped.
+    fn receive(&mut self, seq: u64) -> Result<Option<ActuationMsg>, LinkError> {
+        while let Some(sample) = self.subscriber.receive().map_err(ipc("receive"))? {
+            let answer = *sample.payload();
+            match answer.check(seq) {
+                Ok(()) => return Ok(Some(answer)),
+                Err(r) => {
+                    self.rejected += 1;
+                    self.last_rejection = Some(r);
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    /// Fails if the controller is dead: a child process of this end that exited (checked on
+    /// every call), or a controller node that iceoryx2 finds dead (every [`NODE_HEALTH`]).
+    fn check_alive(&mut self, last: &mut Instant) -> Result<(), LinkError> {
+        if let Some(status) = exited(&mut self.child)? {
+            return Err(LinkError::PeerDied(status));
+        }
+        if self.child.is_none() && last.elapsed() >= NODE_HEALTH {
+            *last = Instant::now();
+            self.node.try_cleanup_dead_nodes();
+            if self
+                .services
+                .actuation
+                .dynamic_config()
+                .number_of_publishers()
+                == 0
+            {
+                return Err(LinkError::PeerDied(
+                    "its iceoryx2 node is dead or gone".into(),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Tells the controller the run is over and reaps it (killing it if it lingers).
@@ -303,6 +339,15 @@ impl PlantLink {
         }
         let _ = child.kill();
         let _ = child.wait();
+    }
+
+    /// Ends a failed run: a controller process this end started is killed and reaped (a hung
+    /// one would otherwise linger; a dead one is only reaped).
+    pub fn abort(mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
     }
 
     /// The controller's process id, if this end started it.

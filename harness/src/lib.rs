@@ -11,6 +11,7 @@ pub mod hil;
 pub mod run;
 pub mod scenario;
 pub mod state;
+pub mod summary;
 pub mod wire;
 
 /// Elements of the arm the harness runs (the controller's compile-time `N`, MODEL.md §1).

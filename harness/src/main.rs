@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use controller::ArmParams;
 use controller::design::{DesignSettings, Task};
-use harness::run::{self, Mode, RunOptions};
+use harness::run::{self, MissPolicy, Mode, RunOptions};
 use harness::scenario::Scenario;
+use harness::summary::Summary;
 use harness::{design, hil};
 use plant::args::{Switch, parse_list};
 use std::time::Duration;
@@ -55,12 +56,29 @@ struct RunArgs {
     /// Output folder (default: out/<scenario name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// How long the plant waits for the controller's answer, ms (default: two control periods).
-    #[arg(long)]
-    deadline_ms: Option<f64>,
+    #[command(flatten)]
+    timing: TimingArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+/// The plant's clock and its patience with the controller.
+#[derive(clap::Args)]
+struct TimingArgs {
+    /// An answer later than this (wall time, ms) counts as a deadline miss in `summary.json`;
+    /// with --realtime it is a real deadline (default: one control period).
+    #[arg(long)]
+    deadline_ms: Option<f64>,
+    /// How long the plant waits for an answer before it ends the run as stalled, ms.
+    #[arg(long, default_value_t = 1000.0)]
+    stall_timeout_ms: f64,
+    /// Pace the plant to the wall clock: one control period of simulated time per period.
+    #[arg(long)]
+    realtime: bool,
+    /// With --realtime: what a deadline miss does.
+    #[arg(long, value_enum, default_value_t = MissPolicy::Count, requires = "realtime")]
+    on_miss: MissPolicy,
 }
 
 #[derive(clap::Args)]
@@ -73,9 +91,9 @@ struct NodeArgs {
     /// Plant node: output folder (default: out/<scenario name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Plant node: answer deadline, ms (default: two control periods).
-    #[arg(long)]
-    deadline_ms: Option<f64>,
+    /// Plant node: the clock and the stall timeout.
+    #[command(flatten)]
+    timing: TimingArgs,
 }
 
 #[derive(Subcommand)]
@@ -151,61 +169,74 @@ fn options(
     scenario: &Scenario,
     mode: Mode,
     out: Option<PathBuf>,
-    deadline_ms: Option<f64>,
+    timing: &TimingArgs,
 ) -> Result<RunOptions, Box<dyn std::error::Error>> {
-    let deadline = match deadline_ms {
-        Some(ms) if ms.is_finite() && ms > 0.0 => ms * 1e-3,
-        Some(ms) => return Err(format!("--deadline-ms must be positive, got {ms}").into()),
-        None => 2.0 * scenario.control_period,
+    let ms = |name: &str, v: f64| -> Result<Duration, Box<dyn std::error::Error>> {
+        if v.is_finite() && v > 0.0 && v <= 3.6e6 {
+            Ok(Duration::from_secs_f64(v * 1e-3))
+        } else {
+            Err(format!("--{name} must be positive and at most an hour, got {v}").into())
+        }
     };
-    Ok(RunOptions {
-        mode,
-        out: out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name)),
-        deadline: Duration::from_secs_f64(deadline),
-        progress: true,
-        spawn: true,
-        prefix: None,
-        controller_exe: None,
-    })
+    let mut opts = RunOptions::new(
+        scenario,
+        out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name)),
+    );
+    opts.mode = mode;
+    if let Some(d) = timing.deadline_ms {
+        opts.deadline = ms("deadline-ms", d)?;
+    }
+    opts.stall = ms("stall-timeout-ms", timing.stall_timeout_ms)?;
+    opts.realtime = timing.realtime;
+    opts.on_miss = timing.on_miss;
+    opts.progress = true;
+    Ok(opts)
 }
 
-fn report(summary: &serde_json::Value, out: &std::path::Path) {
-    if let Some(phases) = summary["phases"].as_array() {
-        for (i, p) in phases.iter().enumerate() {
-            eprintln!(
-                "phase {}: tip {:.2} mm from the target (design {:.2} mm), {:.3} mm from the design's tip, error ratio {:.3}",
-                i + 1,
-                p["final_tip_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
-                p["design_tip_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
-                p["final_to_design_distance"].as_f64().unwrap_or(f64::NAN) * 1e3,
-                p["error_ratio_end"].as_f64().unwrap_or(f64::NAN),
-            );
-        }
+fn report(summary: &Summary, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    for (i, p) in summary.phases.iter().enumerate() {
+        let reach = match p.target_reached {
+            Some(false) => ", out of reach",
+            _ => "",
+        };
+        eprintln!(
+            "phase {}: tip {:.2} mm from the target (design {:.2} mm{reach}), {:.3} mm from the \
+             design's tip, error ratio {:.3}",
+            i + 1,
+            p.final_tip_distance * 1e3,
+            p.design_tip_distance * 1e3,
+            p.final_to_design_distance * 1e3,
+            p.error_ratio_end,
+        );
     }
+    let l = &summary.latency_us;
+    eprintln!(
+        "latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {} answers later than {:.3} ms",
+        l.p50, l.p99, l.max, summary.deadline_misses, summary.deadline_ms
+    );
     eprintln!(
         "wrote {} (timeseries.csv, summary.json, arm.png, activations.png, error.png)",
         out.display()
     );
-    println!("{summary}");
+    println!("{}", serde_json::to_string(summary)?);
+    Ok(())
 }
 
 fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
-    let mut opts = options(&scenario, args.mode, args.out, args.deadline_ms)?;
+    let mut opts = options(&scenario, args.mode, args.out, &args.timing)?;
     opts.progress = !args.quiet;
     let summary = run::run(&scenario, &opts)?;
-    report(&summary, &opts.out);
-    Ok(())
+    report(&summary, &opts.out)
 }
 
 fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
-    let mut opts = options(&scenario, Mode::Hil, args.out, args.deadline_ms)?;
+    let mut opts = options(&scenario, Mode::Hil, args.out, &args.timing)?;
     opts.spawn = false;
     opts.prefix = Some(args.prefix);
     let summary = run::run(&scenario, &opts)?;
-    report(&summary, &opts.out);
-    Ok(())
+    report(&summary, &opts.out)
 }
 
 fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
@@ -221,18 +252,13 @@ fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> 
             center,
             radius,
             common,
-        } => {
-            if !radius.is_finite() {
-                return Err(format!("--radius must be finite, got {radius}").into());
-            }
-            (
-                Task::Grasp {
-                    centre: center,
-                    radius,
-                },
-                common,
-            )
-        }
+        } => (
+            Task::Grasp {
+                centre: center,
+                radius,
+            },
+            common,
+        ),
     };
     if !(1..=16).contains(&common.starts) {
         return Err(format!("--starts must be in 1..=16, got {}", common.starts).into());
@@ -244,6 +270,13 @@ fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> 
         ..DesignSettings::default()
     };
     let outcome = design::run(&arm, task, &settings)?;
+    let status = outcome.design.status;
+    if !status.converged() {
+        eprintln!(
+            "warning: the design did not converge ({}); the result is the best point found",
+            status.name()
+        );
+    }
     if let Some(path) = &common.out {
         let text = serde_json::to_string_pretty(&design::fields(&arm, &task, &outcome))?;
         std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;

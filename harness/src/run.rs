@@ -1,5 +1,14 @@
 //! `harness run`: a scenario end to end — designs, the closed loop (in process, or as two
 //! processes over iceoryx2), the CSV time series, `summary.json` and the figures.
+//!
+//! **Time.** By default the loop runs in simulated time: the plant steps as fast as it can and
+//! waits for each answer, so a run has no wall-clock deadline to keep. An answer that takes
+//! longer than the deadline (`--deadline-ms`, default one control period) is counted as a
+//! deadline miss; the run ends with a controller fault only when the controller is dead or has
+//! not answered for the stall timeout (`--stall-timeout-ms`, default 1 s). With `--realtime`
+//! the plant is paced to the wall clock, one control period of simulated time per period of
+//! wall time, and the deadline is a real one: a miss is counted, or (`--on-miss stop`) ends the
+//! run safely, the muscles relaxed and the data up to then written.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -10,13 +19,13 @@ use std::time::{Duration, Instant};
 use controller::design::{Design, Task};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant::{Disc, PlantConfig, Rod, RodState};
-use serde_json::{Value, json};
 
 use crate::ELEMENTS;
 use crate::brain::{self, Brain};
 use crate::figures::{self, Snapshot, Trace};
 use crate::hil::{LinkError, PlantLink};
 use crate::scenario::Scenario;
+use crate::summary::{self, Latency, PhaseSummary, Summary, Target};
 use crate::wire::{ActuationMsg, StateMsg, status_name};
 
 /// Where the controller runs.
@@ -28,6 +37,25 @@ pub enum Mode {
     InProcess,
 }
 
+impl Mode {
+    /// The mode's name in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hil => "hil",
+            Self::InProcess => "in-process",
+        }
+    }
+}
+
+/// What a realtime run does when an answer misses its deadline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MissPolicy {
+    /// Count the miss, use the late answer and go on.
+    Count,
+    /// Relax the muscles and end the run with an error (the data up to then are written).
+    Stop,
+}
+
 /// How to run.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
@@ -35,8 +63,14 @@ pub struct RunOptions {
     pub mode: Mode,
     /// Output folder.
     pub out: PathBuf,
-    /// How long the plant waits for an answer before it declares the controller stalled.
+    /// An answer later than this (wall time from sending the state) is a deadline miss.
     pub deadline: Duration,
+    /// How long the plant waits for an answer before it declares the controller stalled.
+    pub stall: Duration,
+    /// Pace the plant to the wall clock (one control period per period of wall time).
+    pub realtime: bool,
+    /// Realtime runs: what a deadline miss does.
+    pub on_miss: MissPolicy,
     /// Show a progress bar on standard error.
     pub progress: bool,
     /// HIL: start the controller node as a child process (otherwise one is expected to be
@@ -48,6 +82,29 @@ pub struct RunOptions {
     /// `None`, which is right for the `harness` command itself; a library user must name it).
     pub controller_exe: Option<PathBuf>,
 }
+
+impl RunOptions {
+    /// The defaults for `scenario`: HIL, a spawned controller node, a deadline of one control
+    /// period, a stall timeout of 1 s, simulated time, output to `out`.
+    pub fn new(scenario: &Scenario, out: PathBuf) -> Self {
+        Self {
+            mode: Mode::Hil,
+            out,
+            deadline: Duration::from_secs_f64(scenario.control_period),
+            stall: DEFAULT_STALL,
+            realtime: false,
+            on_miss: MissPolicy::Count,
+            progress: false,
+            spawn: true,
+            prefix: None,
+            controller_exe: None,
+        }
+    }
+}
+
+/// The default stall timeout: far above any scheduling delay of a loaded desktop, and short
+/// enough that a hung controller ends the run promptly.
+pub const DEFAULT_STALL: Duration = Duration::from_secs(1);
 
 /// Why a run stopped early. Whatever was recorded up to then is on disk.
 #[derive(Debug)]
@@ -61,8 +118,20 @@ pub enum RunError {
         /// What failed.
         error: LinkError,
     },
+    /// A realtime run with `--on-miss stop` missed a deadline; the plant went to safe (zero)
+    /// activations.
+    DeadlineMiss {
+        /// Simulated time of the state answered late, s.
+        time: f64,
+        /// How long the answer took, s.
+        latency: f64,
+        /// The deadline, s.
+        deadline: f64,
+    },
     /// The plant blew up.
     Plant(plant::PlantError),
+    /// The run's results hold non-finite numbers (the keys are named); nothing is reported.
+    NonFinite(Vec<String>),
 }
 
 impl std::fmt::Display for RunError {
@@ -74,7 +143,24 @@ impl std::fmt::Display for RunError {
                 "controller fault at t = {time:.3} s: {error}; the plant switched to safe \
                  (zero) activations and the data up to then are written"
             ),
+            Self::DeadlineMiss {
+                time,
+                latency,
+                deadline,
+            } => write!(
+                f,
+                "deadline miss at t = {time:.3} s: the answer took {:.3} ms, more than the \
+                 {:.3} ms deadline (--on-miss stop); the plant switched to safe (zero) \
+                 activations and the data up to then are written",
+                latency * 1e3,
+                deadline * 1e3
+            ),
             Self::Plant(e) => write!(f, "plant: {e}"),
+            Self::NonFinite(keys) => write!(
+                f,
+                "the run's results are not finite at {}: not reported",
+                keys.join(", ")
+            ),
         }
     }
 }
@@ -105,6 +191,30 @@ impl Link {
             Link::Hil(link) => link.exchange(|m| m.fill(seq, time, false, state), seq),
         }
     }
+
+    /// Ends the link and returns the number of rejected answers. After a completed run the
+    /// controller node is told to stop; after a failure a node this run started is killed.
+    fn close(self, rod: &Rod, completed: bool, periods: u64) -> u64 {
+        let Link::Hil(l) = self else {
+            return 0;
+        };
+        let rejected = l.rejected;
+        if rejected > 0 {
+            eprintln!(
+                "warning: {rejected} controller answers were rejected (last: {})",
+                l.last_rejection
+                    .as_ref()
+                    .map(ToString::to_string)
+                    .unwrap_or_default()
+            );
+        }
+        if completed {
+            l.finish(rod.state(), periods, rod.time());
+        } else {
+            l.abort();
+        }
+        rejected
+    }
 }
 
 /// The distance between two points, m.
@@ -131,182 +241,347 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 }
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
-pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Value, RunError> {
+pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
-    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
-    let scenario_path = opts.out.join("scenario.toml");
-    let text = toml::to_string(scenario).map_err(|e| RunError::Io(e.to_string()))?;
-    std::fs::write(&scenario_path, text).map_err(io(&scenario_path))?;
-
+    let scenario_path = write_scenario(scenario, &opts.out)?;
     let designs = brain::designs(scenario);
+    warn_failed_designs(&designs);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
-
-    let mut link = match opts.mode {
-        Mode::InProcess => Link::InProcess(
-            Box::new(Brain::with_designs(scenario, designs.clone())),
-            Box::new(StateMsg::ZERO),
-        ),
-        Mode::Hil => {
-            let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);
-            let child = if opts.spawn {
-                let exe = match &opts.controller_exe {
-                    Some(exe) => exe.clone(),
-                    None => std::env::current_exe().map_err(|e| RunError::Io(e.to_string()))?,
-                };
-                Some(
-                    Command::new(exe)
-                        .arg("controller-node")
-                        .arg(&scenario_path)
-                        .args(["--prefix", &prefix])
-                        .stdin(Stdio::null())
-                        .stdout(Stdio::null())
-                        .spawn()
-                        .map_err(|e| {
-                            RunError::Io(format!("cannot start the controller node: {e}"))
-                        })?,
-                )
-            } else {
-                None
-            };
-            let link = PlantLink::connect(&prefix, child, opts.deadline, Duration::from_secs(60))
-                .map_err(|error| RunError::Link { time: 0.0, error })?;
-            if let Some(pid) = link.child_id() {
-                std::fs::write(opts.out.join("controller.pid"), pid.to_string())
-                    .map_err(io(&opts.out))?;
-            }
-            Link::Hil(Box::new(link))
-        }
-    };
-
-    let csv_path = opts.out.join("timeseries.csv");
-    let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
-    write!(csv, "t,tip_x,tip_y").map_err(io(&csv_path))?;
-    for name in figures::MUSCLE_NAMES {
-        write!(csv, ",u_{name}").map_err(io(&csv_path))?;
+    let mut link = connect(scenario, opts, &designs, &scenario_path)?;
+    let mut recorder = Recorder::create(scenario, &opts.out)?;
+    let looped = closed_loop(scenario, opts, &mut rod, &mut link, &mut recorder);
+    let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
+    let rejected = link.close(&rod, looped.is_ok(), scenario.periods());
+    recorder.finish(&rod)?;
+    looped?;
+    let mut summary = recorder.summarise(scenario, opts, &designs, &rod, loop_wall, rejected);
+    figures::draw(&opts.out, scenario, &designs, &recorder.trace)
+        .map_err(|e| RunError::Io(format!("figures: {e}")))?;
+    summary.total_wall_s = started.elapsed().as_secs_f64();
+    let bad = summary::non_finite(&summary);
+    if !bad.is_empty() {
+        return Err(RunError::NonFinite(bad));
     }
-    writeln!(csv, ",error_ratio,error_norm,qp_status,qp_iterations").map_err(io(&csv_path))?;
+    let path = opts.out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Io(e.to_string()))?;
+    std::fs::write(&path, text).map_err(io(&path))?;
+    Ok(summary)
+}
 
+/// Creates the output folder and writes the scenario that runs into it; returns its path.
+fn write_scenario(scenario: &Scenario, out: &Path) -> Result<PathBuf, RunError> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let path = out.join("scenario.toml");
+    let text = toml::to_string(scenario).map_err(|e| RunError::Io(e.to_string()))?;
+    std::fs::write(&path, text).map_err(io(&path))?;
+    Ok(path)
+}
+
+/// Says on standard error which phases' designs did not converge (they run all the same,
+/// with the status in the summary).
+fn warn_failed_designs(designs: &[Design<f64, ELEMENTS>]) {
+    for (p, d) in designs.iter().enumerate() {
+        if !d.status.converged() {
+            eprintln!(
+                "warning: the design of phase {} did not converge ({}); it runs as found, \
+                 {:.2} mm from its target",
+                p + 1,
+                d.status.name(),
+                d.evaluation.tip_distance * 1e3
+            );
+        }
+    }
+}
+
+/// Builds the link to the controller: in process (with the `designs` made already), or a
+/// controller node over iceoryx2 (spawned by this run unless `opts.spawn` is off).
+fn connect(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    designs: &[Design<f64, ELEMENTS>],
+    scenario_path: &Path,
+) -> Result<Link, RunError> {
+    if opts.mode == Mode::InProcess {
+        return Ok(Link::InProcess(
+            Box::new(Brain::with_designs(scenario, designs.to_vec())),
+            Box::new(StateMsg::ZERO),
+        ));
+    }
+    let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);
+    let child = if opts.spawn {
+        let exe = match &opts.controller_exe {
+            Some(exe) => exe.clone(),
+            None => std::env::current_exe().map_err(|e| RunError::Io(e.to_string()))?,
+        };
+        let child = Command::new(exe)
+            .arg("controller-node")
+            .arg(scenario_path)
+            .args(["--prefix", &prefix])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .map_err(|e| RunError::Io(format!("cannot start the controller node: {e}")))?;
+        Some(child)
+    } else {
+        None
+    };
+    let link = PlantLink::connect(&prefix, child, opts.stall, Duration::from_secs(60))
+        .map_err(|error| RunError::Link { time: 0.0, error })?;
+    if let Some(pid) = link.child_id() {
+        let path = opts.out.join("controller.pid");
+        std::fs::write(&path, pid.to_string()).map_err(io(&path))?;
+    }
+    Ok(Link::Hil(Box::new(link)))
+}
+
+/// The lock-step loop over the scenario's control periods. On a failure the muscles are
+/// relaxed and the error returned; what was recorded stays with `recorder`.
+fn closed_loop(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    rod: &mut Rod,
+    link: &mut Link,
+    recorder: &mut Recorder,
+) -> Result<(), RunError> {
     let periods = scenario.periods();
-    let hold = scenario.hold();
+    let bar = progress_bar(scenario, opts, periods);
+    let period = Duration::from_secs_f64(scenario.control_period);
+    let mut pacer = opts.realtime.then(|| Pacer::new(period));
+    for k in 0..periods {
+        if let Some(p) = pacer.as_mut() {
+            recorder.overruns += u64::from(p.wait(k));
+        }
+        let t = rod.time();
+        recorder.phase_switch(scenario, rod);
+        let sent = Instant::now();
+        let act = match link.exchange(k, t, rod.state()) {
+            Ok(a) => a,
+            Err(error) => return Err(relax(rod, RunError::Link { time: t, error })),
+        };
+        let latency = sent.elapsed();
+        let late = recorder.answered(latency, opts.deadline);
+        if late && opts.realtime && opts.on_miss == MissPolicy::Stop {
+            return Err(relax(
+                rod,
+                RunError::DeadlineMiss {
+                    time: t,
+                    latency: latency.as_secs_f64(),
+                    deadline: opts.deadline.as_secs_f64(),
+                },
+            ));
+        }
+        rod.set_activations(act.activations)
+            .map_err(RunError::Plant)?;
+        recorder.record(k, rod, &act)?;
+        rod.advance(scenario.hold()).map_err(RunError::Plant)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+/// Safe activations: the muscles relax. Returns `error` for the caller to report.
+fn relax(rod: &mut Rod, error: RunError) -> RunError {
+    let _ = rod.set_activations([0.0; 12]);
+    error
+}
+
+fn progress_bar(scenario: &Scenario, opts: &RunOptions, periods: u64) -> ProgressBar {
     let bar = if opts.progress {
         ProgressBar::new(periods)
     } else {
         ProgressBar::with_draw_target(Some(periods), ProgressDrawTarget::hidden())
     };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ms ({eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("{} ({:?})", scenario.name, opts.mode));
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ms ({eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let clock = if opts.realtime { ", realtime" } else { "" };
+    bar.set_message(format!("{} ({}{clock})", scenario.name, opts.mode.name()));
+    bar
+}
 
-    let mut trace = Trace::default();
-    let mut phase_ends: Vec<PhaseEnd> = Vec::new();
-    let mut latencies = Vec::with_capacity(periods as usize);
-    let mut phase = 0;
-    let mut e0 = f64::NAN;
-    let mut ratio = f64::NAN;
-    let snapshot_every = (0.25 / scenario.control_period).round().max(1.0) as u64;
-    let loop_start = Instant::now();
-    let mut failure = None;
-    for k in 0..periods {
-        let t = rod.time();
-        let p = scenario.phase_at(t);
-        if p != phase {
-            phase_ends.push(PhaseEnd::at(&rod, ratio));
-            trace
-                .snapshots
-                .push(Snapshot::of(&rod, phase, rod.activations()));
-            phase = p;
-            e0 = f64::NAN;
+/// Paces a realtime run: control period `k` starts `k` periods after the first.
+struct Pacer {
+    start: Instant,
+    period: Duration,
+}
+
+impl Pacer {
+    fn new(period: Duration) -> Self {
+        Self {
+            start: Instant::now(),
+            period,
         }
-        let sent = Instant::now();
-        let act = match link.exchange(k, t, rod.state()) {
-            Ok(a) => a,
-            Err(error) => {
-                // Safe activations: the muscles relax.
-                let _ = rod.set_activations([0.0; 12]);
-                failure = Some(RunError::Link { time: t, error });
-                break;
-            }
-        };
-        latencies.push(sent.elapsed().as_secs_f64() * 1e6);
-        if !e0.is_finite() {
-            e0 = act.error_norm;
+    }
+
+    /// Sleeps until period `k`'s slot; returns whether the slot had passed by more than a
+    /// period already (the plant fell behind the wall clock).
+    fn wait(&mut self, k: u64) -> bool {
+        let slot = self.start + self.period.mul_f64(k as f64);
+        let now = Instant::now();
+        if now < slot {
+            std::thread::sleep(slot - now);
+            false
+        } else {
+            now - slot > self.period
         }
-        ratio = if e0 > 0.0 { act.error_norm / e0 } else { 0.0 };
-        if let Err(e) = rod.set_activations(act.activations) {
-            failure = Some(RunError::Plant(e));
-            break;
-        }
-        let tip = rod.tip();
-        write!(csv, "{t},{},{}", tip[0], tip[1]).map_err(io(&csv_path))?;
-        for u in act.activations {
-            write!(csv, ",{u}").map_err(io(&csv_path))?;
+    }
+}
+
+/// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
+/// deadline misses and the arm at each phase's end.
+struct Recorder {
+    csv_path: PathBuf,
+    csv: BufWriter<File>,
+    trace: Trace,
+    latencies_us: Vec<f64>,
+    misses: u64,
+    overruns: u64,
+    phase_ends: Vec<PhaseEnd>,
+    phase: usize,
+    /// `‖e‖` of the phase's first step, N/√m (NaN before it).
+    e0: f64,
+    ratio: f64,
+    snapshot_every: u64,
+    loop_start: Instant,
+}
+
+impl Recorder {
+    /// Opens `out/timeseries.csv` and writes its header.
+    fn create(scenario: &Scenario, out: &Path) -> Result<Self, RunError> {
+        let csv_path = out.join("timeseries.csv");
+        let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
+        let mut header = String::from("t,tip_x,tip_y");
+        for name in figures::MUSCLE_NAMES {
+            header.push_str(&format!(",u_{name}"));
         }
         writeln!(
             csv,
-            ",{ratio},{},{},{}",
+            "{header},error_ratio,error_norm,qp_status,qp_iterations"
+        )
+        .map_err(io(&csv_path))?;
+        Ok(Self {
+            csv_path,
+            csv,
+            trace: Trace::default(),
+            latencies_us: Vec::new(),
+            misses: 0,
+            overruns: 0,
+            phase_ends: Vec::new(),
+            phase: 0,
+            e0: f64::NAN,
+            ratio: 0.0,
+            snapshot_every: (0.25 / scenario.control_period).round().max(1.0) as u64,
+            loop_start: Instant::now(),
+        })
+    }
+
+    /// Closes the phase in force if the scenario switches phase at the rod's time.
+    fn phase_switch(&mut self, scenario: &Scenario, rod: &Rod) {
+        let p = scenario.phase_at(rod.time());
+        if p != self.phase {
+            self.end_phase(rod);
+            self.phase = p;
+            self.e0 = f64::NAN;
+        }
+    }
+
+    fn end_phase(&mut self, rod: &Rod) {
+        self.phase_ends.push(PhaseEnd::at(rod, self.ratio));
+        self.trace
+            .snapshots
+            .push(Snapshot::of(rod, self.phase, rod.activations()));
+    }
+
+    /// Records an answer's latency; returns whether it missed `deadline`.
+    fn answered(&mut self, latency: Duration, deadline: Duration) -> bool {
+        self.latencies_us.push(latency.as_secs_f64() * 1e6);
+        let late = latency > deadline;
+        self.misses += u64::from(late);
+        late
+    }
+
+    /// Records control step `k`: the answer `act`, applied to `rod`.
+    fn record(&mut self, k: u64, rod: &Rod, act: &ActuationMsg) -> Result<(), RunError> {
+        if !self.e0.is_finite() {
+            self.e0 = act.error_norm;
+        }
+        self.ratio = if self.e0 > 0.0 {
+            act.error_norm / self.e0
+        } else {
+            0.0
+        };
+        let t = rod.time();
+        let tip = rod.tip();
+        let mut line = format!("{t},{},{}", tip[0], tip[1]);
+        for u in act.activations {
+            line.push_str(&format!(",{u}"));
+        }
+        writeln!(
+            self.csv,
+            "{line},{},{},{},{}",
+            self.ratio,
             act.error_norm,
             status_name(act.status),
             act.iterations
         )
-        .map_err(io(&csv_path))?;
-        trace.push(t, act.activations, ratio);
-        if k % snapshot_every == 0 {
-            trace
+        .map_err(io(&self.csv_path))?;
+        self.trace.push(t, act.activations, self.ratio);
+        if k % self.snapshot_every == 0 {
+            self.trace
                 .snapshots
-                .push(Snapshot::of(&rod, phase, act.activations));
+                .push(Snapshot::of(rod, self.phase, act.activations));
         }
-        if let Err(e) = rod.advance(hold) {
-            failure = Some(RunError::Plant(e));
-            break;
-        }
-        bar.inc(1);
+        Ok(())
     }
-    let loop_wall = loop_start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    csv.flush().map_err(io(&csv_path))?;
-    drop(csv);
-    if let Link::Hil(l) = link {
-        let rejected = (l.rejected, l.last_rejection.clone());
-        if failure.is_none() {
-            l.finish(rod.state(), periods, rod.time());
-        }
-        if rejected.0 > 0 {
-            eprintln!(
-                "warning: {} controller answers were rejected (last: {})",
-                rejected.0,
-                rejected.1.map(|r| r.to_string()).unwrap_or_default()
-            );
-        }
-        trace.rejected = rejected.0;
-    }
-    if let Some(f) = failure {
-        return Err(f);
-    }
-    phase_ends.push(PhaseEnd::at(&rod, ratio));
-    trace
-        .snapshots
-        .push(Snapshot::of(&rod, phase, rod.activations()));
 
-    let mut summary = summarise(
-        scenario,
-        opts,
-        &designs,
-        &phase_ends,
-        &rod,
-        &mut latencies,
-        loop_wall,
-        trace.rejected,
-    );
-    figures::draw(&opts.out, scenario, &designs, &trace)
-        .map_err(|e| RunError::Io(format!("figures: {e}")))?;
-    summary["total_wall_s"] = json!(started.elapsed().as_secs_f64());
-    let path = opts.out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary).expect("JSON"))
-        .map_err(io(&path))?;
-    Ok(summary)
+    /// Flushes the CSV and closes the phase in force.
+    fn finish(&mut self, rod: &Rod) -> Result<(), RunError> {
+        self.csv.flush().map_err(io(&self.csv_path))?;
+        self.end_phase(rod);
+        Ok(())
+    }
+
+    fn summarise(
+        &mut self,
+        scenario: &Scenario,
+        opts: &RunOptions,
+        designs: &[Design<f64, ELEMENTS>],
+        rod: &Rod,
+        loop_wall: f64,
+        rejected: u64,
+    ) -> Summary {
+        let arm = brain::arm(scenario);
+        let phases: Vec<PhaseSummary> = designs
+            .iter()
+            .zip(&self.phase_ends)
+            .enumerate()
+            .map(|(p, (d, end))| {
+                phase_summary(scenario.phases[p].start, scenario.task(p), d, end, &arm)
+            })
+            .collect();
+        let distal = scenario
+            .disc
+            .and(phases.last().map(|p| p.distal_to_design_max));
+        Summary {
+            scenario: scenario.name.clone(),
+            mode: opts.mode.name(),
+            realtime: opts.realtime,
+            phases,
+            wall_s: loop_wall,
+            simulated_s: rod.time(),
+            plant_steps: rod.steps(),
+            control_steps: self.latencies_us.len() as u64,
+            latency_us: Latency::of(&mut self.latencies_us),
+            deadline_misses: self.misses,
+            deadline_ms: opts.deadline.as_secs_f64() * 1e3,
+            pacing_overruns: self.overruns,
+            rejected_messages: rejected,
+            max_penetration: scenario.disc.map(|_| rod.max_penetration()),
+            distal_to_design_max: distal,
+            total_wall_s: 0.0,
+        }
+    }
 }
 
 /// A fresh service prefix for this run: process id and time, so that runs never cross-talk.
@@ -334,87 +609,46 @@ impl PhaseEnd {
     }
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i]
-}
-
-#[allow(clippy::too_many_arguments)]
-fn summarise(
-    scenario: &Scenario,
-    opts: &RunOptions,
-    designs: &[Design<f64, ELEMENTS>],
-    ends: &[PhaseEnd],
-    rod: &Rod,
-    latencies: &mut [f64],
-    loop_wall: f64,
-    rejected: u64,
-) -> Value {
-    let arm = brain::arm(scenario);
+/// One phase's record: its design `d` for `task` and the arm at its end.
+fn phase_summary(
+    start: f64,
+    task: Task<f64>,
+    d: &Design<f64, ELEMENTS>,
+    end: &PhaseEnd,
+    arm: &controller::ArmParams,
+) -> PhaseSummary {
+    let design_tip = d.evaluation.tip;
+    let (target, final_tip_distance) = match task {
+        Task::Reach { target } => (Target::Reach(target), dist(end.tip, target)),
+        Task::Grasp { centre, radius } => (
+            Target::Grasp { centre, radius },
+            (dist(end.tip, centre) - radius).abs(),
+        ),
+    };
     let ds = arm.rest_length / ELEMENTS as f64;
-    let phases: Vec<Value> = designs
+    let distal_to_design_max = end
+        .positions
         .iter()
-        .zip(ends)
+        .zip(&d.shape.positions)
         .enumerate()
-        .map(|(p, (d, end))| {
-            let design_tip = d.evaluation.tip;
-            let (target, final_tip_distance) = match scenario.task(p) {
-                Task::Reach { target } => (json!(target), dist(end.tip, target)),
-                Task::Grasp { centre, radius } => (
-                    json!({"centre": centre, "radius": radius}),
-                    (dist(end.tip, centre) - radius).abs(),
-                ),
-            };
-            let distal_to_design_max = end
-                .positions
-                .iter()
-                .zip(&d.shape.positions)
-                .enumerate()
-                .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
-                .map(|(_, (r, q))| dist(*r, *q))
-                .fold(0.0, f64::max);
-            json!({
-                "start": scenario.phases[p].start,
-                "target": target,
-                "alpha": d.alpha,
-                "design_tip": design_tip,
-                "design_tip_distance": d.evaluation.tip_distance,
-                "design_min_clearance": d.evaluation.min_clearance,
-                "final_tip": end.tip,
-                "final_tip_distance": final_tip_distance,
-                "final_to_design_distance": dist(end.tip, design_tip),
-                "distal_to_design_max": distal_to_design_max,
-                "error_ratio_end": end.error_ratio,
-            })
-        })
-        .collect();
-    latencies.sort_by(f64::total_cmp);
-    let mut summary = json!({
-        "scenario": scenario.name,
-        "mode": match opts.mode { Mode::Hil => "hil", Mode::InProcess => "in-process" },
-        "phases": phases,
-        "wall_s": loop_wall,
-        "simulated_s": rod.time(),
-        "plant_steps": rod.steps(),
-        "control_steps": latencies.len(),
-        "latency_us": {
-            "p50": percentile(latencies, 0.5),
-            "p99": percentile(latencies, 0.99),
-            "max": latencies.last().copied().unwrap_or(f64::NAN),
-        },
-        "rejected_messages": rejected,
-    });
-    if scenario.disc.is_some() {
-        summary["max_penetration"] = json!(rod.max_penetration());
-        let last = summary["phases"]
-            .as_array()
-            .and_then(|p| p.last())
-            .cloned()
-            .unwrap_or(Value::Null);
-        summary["distal_to_design_max"] = last["distal_to_design_max"].clone();
+        .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
+        .map(|(_, (r, q))| dist(*r, *q))
+        .fold(0.0, f64::max);
+    PhaseSummary {
+        start,
+        target,
+        alpha: d.alpha,
+        design_tip,
+        design_tip_distance: d.evaluation.tip_distance,
+        design_min_clearance: d.evaluation.min_clearance,
+        design_converged: d.status.converged(),
+        design_status: d.status.name(),
+        target_reached: matches!(task, Task::Reach { .. })
+            .then_some(d.evaluation.tip_distance <= summary::REACHED),
+        final_tip: end.tip,
+        final_tip_distance,
+        final_to_design_distance: dist(end.tip, design_tip),
+        distal_to_design_max,
+        error_ratio_end: end.error_ratio,
     }
-    summary
 }

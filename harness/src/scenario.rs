@@ -13,6 +13,12 @@
 //! `grasp = true`. Optional keys and their defaults: `dt` (1e-5 s), `control_period` (1e-3 s,
 //! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
 //! (1e6 Pa), `contact_damping` (10 N·s/m²).
+//!
+//! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
+//! starting with `.` (it names the output folder, which stays inside the output root);
+//! `duration` at most [`MAX_DURATION`] s and at least one control period; at most
+//! [`MAX_PLANT_STEPS`] plant steps; targets and the disc's centre finite and within
+//! 10 rest lengths of the base (a target merely out of reach is designed and reported as such).
 
 use std::path::Path;
 
@@ -21,6 +27,17 @@ use serde::{Deserialize, Serialize};
 
 /// The reach experiment of MODEL.md §6.1, the default of `harness run`.
 pub const REACH: &str = include_str!("../../scenarios/reach.toml");
+
+/// The longest scenario, s of simulated time: the run keeps its trace (about 120 bytes a
+/// control period) for the figures, 72 MB at this length and a 1 ms period.
+pub const MAX_DURATION: f64 = 600.0;
+
+/// The most plant steps a scenario may take (`duration / dt`): about 6 minutes of wall time
+/// for the plant at N = 100.
+pub const MAX_PLANT_STEPS: f64 = 1e8;
+
+/// The longest scenario name (it names the output folder).
+pub const MAX_NAME: usize = 64;
 
 /// A rigid disc in the plane.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -184,6 +201,7 @@ impl Scenario {
 
     fn validate(&self) -> Result<(), ScenarioError> {
         let bad = |msg: String| Err(ScenarioError::Invalid(msg));
+        check_name(&self.name)?;
         let positive = |name: &str, x: f64| {
             if x.is_finite() && x > 0.0 {
                 Ok(())
@@ -207,6 +225,25 @@ impl Scenario {
         if !(self.contact_damping.is_finite() && self.contact_damping >= 0.0) {
             return bad("`contact_damping` must be non-negative".into());
         }
+        if self.duration > MAX_DURATION {
+            return bad(format!(
+                "`duration` = {} s is longer than the limit of {MAX_DURATION} s",
+                self.duration
+            ));
+        }
+        if self.duration / self.dt > MAX_PLANT_STEPS {
+            return bad(format!(
+                "`duration` / `dt` = {:.3e} plant steps is more than the limit of \
+                 {MAX_PLANT_STEPS:.0e}",
+                self.duration / self.dt
+            ));
+        }
+        if self.duration < self.control_period {
+            return bad(format!(
+                "`duration` ({} s) must be at least one control period ({} s)",
+                self.duration, self.control_period
+            ));
+        }
         let hold = self.control_period / self.dt;
         if (hold - hold.round()).abs() > 1e-6 * hold || hold.round() < 1.0 {
             return bad(format!(
@@ -220,6 +257,7 @@ impl Scenario {
         if self.phases[0].start != 0.0 {
             return bad("the first phase must start at 0".into());
         }
+        let arm = controller::ArmParams::default();
         for (i, p) in self.phases.iter().enumerate() {
             if !(p.start.is_finite() && p.start >= 0.0 && p.start < self.duration) {
                 return bad(format!(
@@ -227,12 +265,15 @@ impl Scenario {
                     p.start
                 ));
             }
-            if i > 0 && p.start <= self.phases[i - 1].start {
-                return bad(format!("phase {i}: phases must start in increasing order"));
+            if i > 0 && p.start < self.phases[i - 1].start + self.control_period {
+                return bad(format!(
+                    "phase {i}: phases must start in increasing order, at least one control \
+                     period apart"
+                ));
             }
             match (p.reach, p.grasp) {
-                (Some(t), None) if t.iter().all(|v| v.is_finite()) => {}
-                (Some(_), None) => return bad(format!("phase {i}: the target must be finite")),
+                (Some(t), None) => crate::design::check_target(&arm, t)
+                    .map_err(|e| ScenarioError::Invalid(format!("phase {i}: {e}")))?,
                 (None, Some(true)) if self.disc.is_some() => {}
                 (None, Some(true)) => return bad(format!("phase {i}: `grasp` needs a `[disc]`")),
                 _ => {
@@ -243,15 +284,28 @@ impl Scenario {
             }
         }
         if let Some(d) = self.disc {
-            if !d.centre.iter().all(|c| c.is_finite()) {
-                return bad("the disc's centre must be finite".into());
-            }
             positive("disc.radius", d.radius)?;
-            let arm = controller::ArmParams::default();
             crate::design::check_disc(&arm, d.centre, d.radius)
                 .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
         }
         Ok(())
+    }
+}
+
+/// Checks that `name` can name a folder inside the output root (see the module's limits).
+fn check_name(name: &str) -> Result<(), ScenarioError> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+    if !name.is_empty()
+        && name.len() <= MAX_NAME
+        && !name.starts_with('.')
+        && name.chars().all(allowed)
+    {
+        Ok(())
+    } else {
+        Err(ScenarioError::Invalid(format!(
+            "`name` = {name:?} must be 1 to {MAX_NAME} letters, digits, `-`, `_` or `.`, not \
+             starting with `.` (it names the output folder)"
+        )))
     }
 }
 
@@ -301,10 +355,57 @@ mod tests {
                 "duration = 1.0\n[disc]\ncentre = [0.0, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",
                 "contains the arm's base",
             ),
+            (
+                "duration = 1e9\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "longer than the limit of 600 s",
+            ),
+            (
+                "duration = 10.0\ndt = 1e-8\ncontrol_period = 1e-3\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "plant steps",
+            ),
+            (
+                "duration = 1e-4\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "at least one control period",
+            ),
+            (
+                "duration = 1.0\n[[phases]]\nstart = 0.0\nreach = [1e308, -1e308]",
+                "within 2 m of the base",
+            ),
+            (
+                "duration = 1.0\n[[phases]]\nstart = 0.0\nreach = [nan, 0.1]",
+                "must be finite",
+            ),
+            (
+                "duration = 1.0\n[disc]\ncentre = [inf, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",
+                "must be finite",
+            ),
         ];
         for (text, needle) in cases {
             let err = Scenario::parse(text).unwrap_err().to_string();
             assert!(err.contains(needle), "{text:?}: {err}");
+        }
+    }
+
+    /// A name that would lead the output folder out of the output root is refused.
+    #[test]
+    fn names_stay_inside_the_output_root() {
+        let with = |name: &str| {
+            format!("name = {name:?}\nduration = 1.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]")
+        };
+        for name in [
+            "../../../escaped",
+            "a/b",
+            "a\\b",
+            "..",
+            ".hidden",
+            "",
+            "/etc",
+        ] {
+            let err = Scenario::parse(&with(name)).unwrap_err().to_string();
+            assert!(err.contains("`name`"), "{name:?}: {err}");
+        }
+        for name in ["reach-two-targets", "grasp_1", "v1.2"] {
+            assert!(Scenario::parse(&with(name)).is_ok(), "{name:?}");
         }
     }
 }

@@ -67,6 +67,24 @@ fn an_unreachable_target_is_reported_not_an_error() {
     assert!(d > 1e-3, "the mouth is out of reach, tip distance {d}");
 }
 
+/// A target far outside the arm's reach (but within 10 L0) is designed like the mouth: the
+/// best the muscles allow, every number finite, the status a success.
+#[test]
+fn a_far_target_is_designed_with_finite_numbers() {
+    let json = last_json(&design(&["reach", "--target", "0.5,0.5", "--starts", "2"]));
+    let d = json["tip_distance"].as_f64().unwrap();
+    // The tip can be at most L0 = 0.2 m from the base, and the target is 0.71 m from it.
+    assert!(d > 0.5 && d < 0.71, "tip distance {d}");
+    assert_eq!(json["status"], "converged");
+    for key in ["cost", "tip_distance", "iterations"] {
+        assert!(
+            json[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {}",
+            json[key]
+        );
+    }
+}
+
 #[test]
 fn grasp_reports_a_clearance() {
     let json = last_json(&design(&["grasp", "--hill", "off", "--starts", "2"]));
@@ -75,8 +93,13 @@ fn grasp_reports_a_clearance() {
 
 #[test]
 fn nonsense_is_a_clear_error() {
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["reach", "--target", "nan,0.1"], "not finite"),
+        (
+            &["reach", "--target=1e308,-1e308"],
+            "within 2 m of the base",
+        ),
+        (&["grasp", "--center=1e300,0"], "within 2 m of the base"),
         (&["reach"], "--target"),
         (
             &["grasp", "--center", "0.01,0.0", "--radius", "0.02"],

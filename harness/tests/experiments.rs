@@ -194,6 +194,14 @@ fn a_malformed_scenario_is_a_clear_error() {
             "duration = 0.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
             "duration",
         ),
+        (
+            "duration = 1e9\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+            "limit of 600 s",
+        ),
+        (
+            "duration = 4.0\n[[phases]]\nstart = 0.0\nreach = [1e308, -1e308]",
+            "within 2 m of the base",
+        ),
     ] {
         let path = dir.join("bad.toml");
         std::fs::write(&path, text).unwrap();
@@ -211,6 +219,77 @@ fn a_malformed_scenario_is_a_clear_error() {
     let out = harness(&["run", "/no/such/scenario.toml", "--quiet"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read scenario"));
+    assert!(!dir.join("o").exists(), "a refused scenario wrote nothing");
+}
+
+/// A scenario name that climbs out of `out/` is refused, and nothing is written above it.
+#[test]
+fn a_scenario_name_cannot_escape_the_output_root() {
+    let dir = out_dir("escape");
+    let cwd = dir.join("a/b/c");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let path = dir.join("escape.toml");
+    std::fs::write(
+        &path,
+        "name = \"../../../escaped\"\nduration = 0.1\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--mode",
+            "in-process",
+        ])
+        .current_dir(&cwd)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`name`"));
+    assert!(!dir.join("a/escaped").exists() && !dir.join("escaped").exists());
+    assert!(!cwd.join("out").exists());
+}
+
+/// A target outside the arm's reach runs to the end and is reported as unreachable, with
+/// every number of the summary finite (none `null`).
+#[test]
+fn an_unreachable_target_runs_with_finite_numbers() {
+    let dir = out_dir("far");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("far.toml");
+    std::fs::write(
+        &path,
+        "name = \"far\"\nduration = 0.2\n[[phases]]\nstart = 0.0\nreach = [0.5, 0.5]",
+    )
+    .unwrap();
+    let o = dir.join("o");
+    let out = harness(&[
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--mode",
+        "in-process",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(o.join("summary.json")).unwrap();
+    let s: Value = serde_json::from_str(&text).unwrap();
+    let phase = &s["phases"][0];
+    assert_eq!(phase["target_reached"], false);
+    assert_eq!(phase["design_status"], "converged");
+    // The arm is 0.2 m long and the target 0.71 m from its base.
+    let d = phase["design_tip_distance"].as_f64().unwrap();
+    assert!(d > 0.5 && d < 0.71, "design tip distance {d}");
+    // The only documented null is a reach's design_min_clearance.
+    assert_eq!(text.matches("null").count(), 1, "{text}");
+    assert!(phase["design_min_clearance"].is_null());
 }
 
 fn wait_for(what: &str, timeout: Duration, mut ready: impl FnMut() -> bool) {
@@ -263,15 +342,13 @@ fn killing_the_controller_ends_the_run_cleanly() {
         reaction.as_secs_f64() * 1e3
     );
     assert!(!out.status.success());
-    // Detected as a death, or (if the kernel had not yet reaped it) as a stall: either way
-    // within two control periods.
+    // Detected as a death (the child's exit status), not as a stall: the stall timeout is 1 s.
     assert!(stderr.contains("controller fault"), "{stderr}");
+    assert!(stderr.contains("died"), "{stderr}");
+    // The plant polls its child every 1 ms slice; the rest is process teardown. 250 ms leaves
+    // room for a loaded machine and is 4× below the stall timeout, so a stall would fail it.
     assert!(
-        stderr.contains("died") || stderr.contains("within 2.0 ms"),
-        "{stderr}"
-    );
-    assert!(
-        reaction < Duration::from_secs(1),
+        reaction < Duration::from_millis(250),
         "the run took {reaction:?} to end"
     );
     assert!(stderr.contains("safe"), "{stderr}");
@@ -364,4 +441,192 @@ fn nodes_started_on_their_own_run_the_experiment() {
         controller.wait().unwrap().success(),
         "the controller node exits cleanly"
     );
+}
+
+/// Starts `harness run` on `args` in the background, its standard error to `dir/stderr`
+/// (a pipe would stay open while a stopped controller node holds it), waits for its
+/// controller node, and returns the run and the node's process id.
+fn start_run(args: &[&str], dir: &Path) -> (std::process::Child, String) {
+    std::fs::create_dir_all(dir).unwrap();
+    let stderr = std::fs::File::create(dir.join("stderr")).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let pid_file = dir.join("controller.pid");
+    wait_for("the controller", Duration::from_secs(60), || {
+        pid_file.exists()
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    (run, std::fs::read_to_string(&pid_file).unwrap())
+}
+
+fn signal(sig: &str, pid: &str) {
+    assert!(
+        Command::new("kill")
+            .args([sig, pid.trim()])
+            .status()
+            .unwrap()
+            .success()
+    );
+}
+
+/// A controller that stops answering (SIGSTOP) but stays alive ends the run as stalled after
+/// the stall timeout, not before, with the data up to then on disk.
+#[test]
+fn a_stalled_controller_ends_the_run_after_the_stall_timeout() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("stall-controller");
+    let (mut run, pid) = start_run(&["--stall-timeout-ms", "300"], &dir);
+    let stopped = Instant::now();
+    signal("-STOP", &pid);
+    let status = run.wait().unwrap();
+    let reaction = stopped.elapsed();
+    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
+    println!(
+        "run ended {:.1} ms after SIGSTOP",
+        reaction.as_secs_f64() * 1e3
+    );
+    assert!(!status.success());
+    // The run killed the node it had started.
+    let pid: u32 = pid.trim().parse().unwrap();
+    wait_for(
+        "the controller to be killed",
+        Duration::from_secs(5),
+        || !alive(pid),
+    );
+    assert!(
+        stderr.contains("within 300.0 ms") && stderr.contains("stalled"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("safe"), "{stderr}");
+    // At least the timeout; at most the timeout plus a loaded machine's slack.
+    assert!(
+        reaction >= Duration::from_millis(300) && reaction < Duration::from_millis(1500),
+        "the run took {reaction:?} to end"
+    );
+    let table = rows(&dir);
+    assert!(!table.is_empty() && table.len() < 4000);
+    assert!(!dir.join("summary.json").exists());
+}
+
+/// `kill -9` of a controller node the plant did not start (so cannot reap): iceoryx2 reports
+/// its node dead, and the plant ends the run within tens of milliseconds, not after the stall
+/// timeout.
+#[test]
+fn killing_a_separately_started_controller_is_detected_fast() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("kill-separate");
+    let prefix = format!("cyberoctopus-test/kill-separate-{}", std::process::id());
+    let mut controller = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["controller-node", "--prefix", &prefix])
+        .stdin(Stdio::null())
+        .spawn()
+        .unwrap();
+    let plant = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args([
+            "plant-node",
+            "--prefix",
+            &prefix,
+            "--stall-timeout-ms",
+            "5000",
+        ])
+        .args(["--out", dir.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for("the run to start", Duration::from_secs(60), || {
+        rows_on_disk(&dir) > 0
+    });
+    let killed = Instant::now();
+    controller.kill().unwrap();
+    let _ = controller.wait();
+    let out = plant.wait_with_output().unwrap();
+    let reaction = killed.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!(
+        "plant node ended {:.1} ms after the kill: {stderr}",
+        reaction.as_secs_f64() * 1e3
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("died") && stderr.contains("iceoryx2"),
+        "{stderr}"
+    );
+    // Health checks every 20 ms; 500 ms allows a loaded machine and is 10× below the stall
+    // timeout of this run.
+    assert!(
+        reaction < Duration::from_millis(500),
+        "the plant took {reaction:?} to notice"
+    );
+}
+
+/// Bytes of the time series written so far (0 before the file exists).
+fn rows_on_disk(dir: &Path) -> u64 {
+    std::fs::metadata(dir.join("timeseries.csv")).map_or(0, |m| m.len())
+}
+
+/// `--realtime`: the loop takes at least the simulated time in wall time; with
+/// `--on-miss stop` and a deadline no answer can meet, the first answer ends the run safely.
+#[test]
+fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("realtime");
+    std::fs::create_dir_all(&dir).unwrap();
+    let short = dir.join("short.toml");
+    std::fs::write(
+        &short,
+        "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n",
+    )
+    .unwrap();
+    let paced = dir.join("paced");
+    let out = harness(&[
+        "run",
+        short.to_str().unwrap(),
+        "--quiet",
+        "--realtime",
+        "--out",
+        paced.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&paced);
+    let wall = s["wall_s"].as_f64().unwrap();
+    println!(
+        "realtime: wall {wall:.3} s, misses {}, overruns {}, latency {}",
+        s["deadline_misses"], s["pacing_overruns"], s["latency_us"]
+    );
+    assert_eq!(s["realtime"], true);
+    // 300 periods of 1 ms, the last one started at 299 ms.
+    assert!(wall >= 0.299, "the loop took {wall} s for 0.3 s");
+    assert!(s["deadline_misses"].as_u64().is_some());
+
+    let stopped = dir.join("stopped");
+    let out = harness(&[
+        "run",
+        short.to_str().unwrap(),
+        "--quiet",
+        "--realtime",
+        "--on-miss",
+        "stop",
+        "--deadline-ms",
+        "0.000001",
+        "--out",
+        stopped.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("deadline miss at t = 0.000 s"), "{stderr}");
+    assert!(stderr.contains("safe"), "{stderr}");
+    assert!(stopped.join("timeseries.csv").exists());
+    assert!(!stopped.join("summary.json").exists());
 }

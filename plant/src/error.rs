@@ -48,11 +48,22 @@ impl fmt::Display for PlantError {
                 time,
                 dt,
                 stable_dt,
-            } => write!(
+            } if dt > stable_dt => write!(
                 f,
                 "the simulation blew up at t = {time:.6} s (non-finite or runaway state): the time \
                  step Δt = {dt:e} s is likely too large for the stiffness (estimated stable \
                  Δt ≈ {stable_dt:.2e} s)"
+            ),
+            Self::BlowUp {
+                time,
+                dt,
+                stable_dt,
+            } => write!(
+                f,
+                "the simulation blew up at t = {time:.6} s (non-finite or runaway state) although \
+                 the time step Δt = {dt:e} s is below the estimated stable Δt ≈ {stable_dt:.2e} s: \
+                 the likely cause is a load, activation or contact beyond what the rod takes \
+                 (its deformation ran past the model's range)"
             ),
         }
     }

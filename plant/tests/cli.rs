@@ -96,3 +96,16 @@ fn blow_up_names_the_time_step() {
         "{stderr}"
     );
 }
+
+/// A blow-up at a time step well below the stable estimate blames the load, not the step.
+#[test]
+fn blow_up_under_an_absurd_load_names_the_load() {
+    let out = simulate(&["--duration", "0.05", "--tip-force", "1e9,0"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("below the estimated stable") && stderr.contains("load"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("too large"), "{stderr}");
+}

@@ -18,6 +18,8 @@
 //! with zero instruction counts: `cargo run --release -p controller --example firmware`.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
+#[cfg(target_os = "none")]
+mod lines;
 #[rustfmt::skip]
 mod reach_states;
 mod sequence;
@@ -70,6 +72,7 @@ mod board {
     use cortex_m_rt::{entry, exception};
     use cortex_m_semihosting::{debug, hio};
 
+    use crate::lines::Lines;
     use crate::sequence;
 
     /// The core clock SysTick counts, Hz (the STM32F405's, as QEMU models it).
@@ -172,9 +175,10 @@ mod board {
 
     #[entry]
     fn main() -> ! {
-        let Ok(mut out) = hio::hstdout() else {
+        let Ok(stdout) = hio::hstdout() else {
             exit(false)
         };
+        let mut out = Lines::new(stdout);
         let Some(core) = cortex_m::Peripherals::take() else {
             exit(false)
         };
@@ -186,6 +190,7 @@ mod board {
         let mut counter = SysTickCounter::start(core.SYST);
         if !sequence::init(law) {
             let _ = writeln!(out, "{{\"error\":\"invalid parameters\",\"ok\":false}}");
+            let _ = out.flush();
             exit(false)
         }
         let summary = sequence::run(law, workspace, &mut counter, &mut out);
@@ -206,6 +211,7 @@ mod board {
             core::mem::size_of::<sequence::Workspace>(),
             summary.ok
         );
+        let _ = out.flush();
         exit(summary.ok)
     }
 

@@ -116,7 +116,7 @@ pub fn run(
                 d.evaluation.tip_distance.to_bits(),
                 d.iterations,
                 d.evaluations,
-                d.converged
+                d.status.converged()
             );
         }
         let warm = law.last_activations();

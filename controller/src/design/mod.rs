@@ -12,6 +12,7 @@ pub mod shooting;
 pub mod task;
 
 pub use optimise::{
-    Design, DesignSettings, DesignSummary, DesignWorkspace, design, design_in, design_summary_in,
+    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, design, design_in,
+    design_summary_in,
 };
 pub use task::{Evaluation, Task, TaskWeights};

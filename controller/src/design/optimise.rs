@@ -31,6 +31,43 @@ use crate::qp::{BoxQp, QpSettings};
 /// Relative predicted decrease of `J` below which a solve stops (at least `8ε`).
 const FTOL: f64 = 1e-13;
 
+/// How a design's optimisation ended, for its best start. Only [`DesignStatus::Converged`] is
+/// a success; the others still return the best point found, finite and in the box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DesignStatus {
+    /// The stopping test held after an accepted step: a predicted decrease below `FTOL·J`
+    /// (at least `8ε·J`) or a step below 1e-12, and for a grasp the constraints within
+    /// [`DesignSettings::feasibility`].
+    Converged,
+    /// The iteration cap of one Levenberg–Marquardt solve was reached.
+    IterationCap,
+    /// No step decreased `J` although the model predicted one: the damping `λ` passed 1e16.
+    NoDecrease,
+    /// `J` or the model's predicted decrease was not finite.
+    NonFinite,
+    /// A grasp whose best point still penetrates the disc beyond the feasibility tolerance.
+    Infeasible,
+}
+
+impl DesignStatus {
+    /// Whether this is a success.
+    pub fn converged(self) -> bool {
+        self == Self::Converged
+    }
+
+    /// The status's name in CSV and JSON: `converged`, `iteration-cap`, `no-decrease`,
+    /// `non-finite`, `infeasible`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::IterationCap => "iteration-cap",
+            Self::NoDecrease => "no-decrease",
+            Self::NonFinite => "non-finite",
+            Self::Infeasible => "infeasible",
+        }
+    }
+}
+
 /// Settings of [`design`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignSettings {
@@ -74,8 +111,8 @@ pub struct DesignSummary<T> {
     pub iterations: u32,
     /// Evaluations of the matching condition.
     pub evaluations: u32,
-    /// See [`Design::converged`].
-    pub converged: bool,
+    /// See [`Design::status`].
+    pub status: DesignStatus,
     /// See [`Design::matching_converged`].
     pub matching_converged: bool,
 }
@@ -95,9 +132,8 @@ pub struct Design<T, const N: usize> {
     pub iterations: u32,
     /// Evaluations of the matching condition.
     pub evaluations: u32,
-    /// Whether the best start's optimiser met its stopping test (and, for a grasp, the
-    /// constraints to [`DesignSettings::feasibility`]).
-    pub converged: bool,
+    /// How the best start's optimisation ended.
+    pub status: DesignStatus,
     /// Whether the matching condition converged at every point of the final design.
     pub matching_converged: bool,
 }
@@ -270,13 +306,12 @@ fn project<T: Real>(x: &mut SVector<T, 12>) {
 }
 
 /// Box-constrained Levenberg–Marquardt from `x`; returns the point, its value, the iterations
-/// and whether it met its stopping test (a predicted decrease below `FTOL·J`, or a step below
-/// 1e-12, after an accepted step).
+/// and how it ended (see [`DesignStatus`]).
 fn minimise<T: Real, const N: usize>(
     p: &mut Problem<'_, T, N>,
     mut x: SVector<T, 12>,
     max_iterations: u32,
-) -> (SVector<T, 12>, T, u32, bool) {
+) -> (SVector<T, 12>, T, u32, DesignStatus) {
     project(&mut x);
     let mut f = p.value(&x.into());
     let (mut g, mut h) = p.derivatives(&x.into());
@@ -301,8 +336,11 @@ fn minimise<T: Real, const N: usize>(
         }
         let d = SVector::from(model.solve(&[T::zero(); 12], &qp_settings).x);
         let predicted = -(g.dot(&d) + T::lit(0.5) * d.dot(&(h * d)));
-        if !predicted.is_finite() || predicted <= ftol * f.abs() || d.amax() <= T::lit(1e-12) {
-            return (x, f, it, true);
+        if !(predicted.is_finite() && f.is_finite()) {
+            return (x, f, it, DesignStatus::NonFinite);
+        }
+        if predicted <= ftol * f.abs() || d.amax() <= T::lit(1e-12) {
+            return (x, f, it, DesignStatus::Converged);
         }
         let mut trial = x + d;
         project(&mut trial);
@@ -324,11 +362,11 @@ fn minimise<T: Real, const N: usize>(
             p.value(&x.into());
             lambda *= T::lit(4.0);
             if lambda > T::lit(1e16) {
-                return (x, f, it + 1, true);
+                return (x, f, it + 1, DesignStatus::NoDecrease);
             }
         }
     }
-    (x, f, max_iterations, false)
+    (x, f, max_iterations, DesignStatus::IterationCap)
 }
 
 /// xorshift64*: the multi-start's deterministic pseudo-random points.
@@ -369,7 +407,7 @@ pub fn design_in<T: Real, const N: usize>(
         evaluation: s.evaluation,
         iterations: s.iterations,
         evaluations: s.evaluations,
-        converged: s.converged,
+        status: s.status,
         matching_converged: s.matching_converged,
     }
 }
@@ -396,7 +434,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
     let mut seed = settings.seed | 1;
     let grasp = matches!(task, Task::Grasp { .. });
     let feasibility = T::lit(settings.feasibility);
-    let mut best: Option<(SVector<T, 12>, Evaluation<T>, bool)> = None;
+    let mut best: Option<(SVector<T, 12>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
     for start in 0..settings.starts.clamp(1, 16) {
         let x0 = match start {
@@ -406,7 +444,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
         };
         p.ws.multipliers = [T::zero(); N];
         p.penalty = T::lit(1e6);
-        let (mut x, _, it, mut converged) = minimise(&mut p, x0, settings.max_iterations);
+        let (mut x, _, it, mut status) = minimise(&mut p, x0, settings.max_iterations);
         iterations += it;
         if grasp {
             let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
@@ -432,7 +470,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
                 let (nx, _, it, c) = minimise(&mut p, x, settings.max_iterations);
                 iterations += it;
                 x = nx;
-                converged = c;
+                status = c;
             }
         }
         p.shape(&x.into());
@@ -446,13 +484,17 @@ pub fn design_summary_in<T: Real, const N: usize>(
             }
         };
         if better {
-            best = Some((x, eval, converged && feasible));
+            let status = match status {
+                DesignStatus::Converged if !feasible => DesignStatus::Infeasible,
+                s => s,
+            };
+            best = Some((x, eval, status));
         }
     }
-    let (x, evaluation, converged) = best.unwrap_or((
+    let (x, evaluation, status) = best.unwrap_or((
         SVector::zeros(),
         task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
-        false,
+        DesignStatus::IterationCap,
     ));
     // The final design from rest, in the workspace, so that the result is the only copy.
     let alpha: [T; 12] = x.into();
@@ -467,7 +509,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
         evaluation,
         iterations,
         evaluations: p.evaluations,
-        converged,
+        status,
         matching_converged,
     }
 }
@@ -525,5 +567,41 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A task whose cost is not finite (a target at 1e308 m, which the harness refuses before
+    /// designing) ends as `NonFinite`, not as converged; the point returned is still in the box.
+    #[test]
+    fn a_non_finite_cost_is_a_failure() {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let task = Task::Reach {
+            target: [1e308, -1e308],
+        };
+        let d = design(&model, task, &DesignSettings::default());
+        assert_eq!(d.status, DesignStatus::NonFinite);
+        assert!(!d.status.converged());
+        assert!(d.alpha.iter().all(|a| (0.0..=1.0).contains(a)));
+    }
+
+    /// One iteration is not enough for the reach: the design says it hit the cap.
+    #[test]
+    fn the_iteration_cap_is_reported() {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let settings = DesignSettings {
+            max_iterations: 1,
+            starts: 1,
+            ..DesignSettings::default()
+        };
+        let task = Task::Reach {
+            target: [0.1, 0.12],
+        };
+        assert_eq!(
+            design(&model, task, &settings).status,
+            DesignStatus::IterationCap
+        );
+        assert_eq!(
+            design(&model, task, &DesignSettings::default()).status,
+            DesignStatus::Converged
+        );
     }
 }

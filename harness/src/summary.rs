@@ -1,0 +1,159 @@
+//! `summary.json`: what a run reports, as typed records. Every number is finite (a run whose
+//! numbers are not has failed and says so before this is written); distances are in metres,
+//! times in seconds unless a key says otherwise.
+
+use serde::Serialize;
+
+/// The whole run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// The scenario's name.
+    pub scenario: String,
+    /// `hil` or `in-process`.
+    pub mode: &'static str,
+    /// Whether the plant was paced to the wall clock (`--realtime`).
+    pub realtime: bool,
+    /// One record per phase, in order.
+    pub phases: Vec<PhaseSummary>,
+    /// Wall time of the closed loop, s.
+    pub wall_s: f64,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Plant steps taken.
+    pub plant_steps: u64,
+    /// Control steps (exchanges) taken.
+    pub control_steps: u64,
+    /// Wall time from sending a state to receiving its answer, µs.
+    pub latency_us: Latency,
+    /// Answers that came later than the deadline (`--deadline-ms`, default one control
+    /// period of wall time).
+    pub deadline_misses: u64,
+    /// The deadline the misses are counted against, ms.
+    pub deadline_ms: f64,
+    /// Realtime runs: control periods whose state went out more than one period after its
+    /// wall-clock slot, because the plant itself fell behind (0 otherwise).
+    pub pacing_overruns: u64,
+    /// Answers the plant rejected (wrong sequence number, non-finite or out-of-range
+    /// activations).
+    pub rejected_messages: u64,
+    /// Grasp: the largest penetration of the arm into the disc over the run, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_penetration: Option<f64>,
+    /// Grasp: the last phase's [`PhaseSummary::distal_to_design_max`], m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distal_to_design_max: Option<f64>,
+    /// Wall time of the whole command (designs, loop, figures), s.
+    pub total_wall_s: f64,
+}
+
+/// The answer latencies' distribution, µs.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Latency {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Latency {
+    /// The distribution of `samples` (sorted in place); all zero for no samples.
+    pub fn of(samples: &mut [f64]) -> Self {
+        samples.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            let last = samples.len().saturating_sub(1);
+            samples
+                .get((last as f64 * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        Self {
+            p50: at(0.5),
+            p99: at(0.99),
+            max: at(1.0),
+        }
+    }
+}
+
+/// A phase's task, as the scenario gave it.
+#[derive(Clone, Copy, Debug, Serialize)]
+#[serde(untagged)]
+pub enum Target {
+    /// A tip target `[x, y]`, m.
+    Reach([f64; 2]),
+    /// The disc to grasp.
+    Grasp {
+        /// Centre, m.
+        centre: [f64; 2],
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+/// One phase: its design and where the arm ended.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseSummary {
+    /// Start time, s.
+    pub start: f64,
+    /// The task.
+    pub target: Target,
+    /// The design's activations α.
+    pub alpha: [f64; 12],
+    /// The designed tip, m.
+    pub design_tip: [f64; 2],
+    /// The design's distance from the target (reach) or from the disc's boundary (grasp), m.
+    pub design_tip_distance: f64,
+    /// Grasp: the design's smallest clearance from the disc, m; `null` for a reach.
+    pub design_min_clearance: Option<f64>,
+    /// Whether the design's optimiser met its stopping test (see `design_status`).
+    pub design_converged: bool,
+    /// The design's exit: `converged`, `iteration-cap`, `no-decrease`, `non-finite` or
+    /// `infeasible`.
+    pub design_status: &'static str,
+    /// Reach: whether the design brings the tip within [`REACHED`] of the target (absent for
+    /// a grasp).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_reached: Option<bool>,
+    /// The tip at the end of the phase, m.
+    pub final_tip: [f64; 2],
+    /// As `design_tip_distance`, for the arm at the end of the phase, m.
+    pub final_tip_distance: f64,
+    /// The tip's distance from the design's tip at the end of the phase, m.
+    pub final_to_design_distance: f64,
+    /// The largest distance of a node beyond 0.4 L0 from its designed place, m.
+    pub distal_to_design_max: f64,
+    /// `‖e‖/‖e(0)‖` at the end of the phase.
+    pub error_ratio_end: f64,
+}
+
+/// The design-to-target distance under which a reach target counts as reached, m.
+pub const REACHED: f64 = 1e-3;
+
+/// The keys of `summary` whose numbers are not finite (serde would write them as `null`).
+pub fn non_finite(summary: &Summary) -> Vec<String> {
+    let value = serde_json::to_value(summary).unwrap_or_default();
+    let mut bad = Vec::new();
+    walk(&value, "", &mut bad);
+    bad
+}
+
+/// Collects the paths of `null`s under `value`, except the documented ones.
+fn walk(value: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Null if !path.ends_with("design_min_clearance") => {
+            bad.push(path.to_owned());
+        }
+        serde_json::Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                walk(v, &format!("{path}[{i}]"), bad);
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                walk(v, &format!("{path}.{k}"), bad);
+            }
+        }
+        _ => {}
+    }
+}

@@ -1,0 +1,193 @@
+//! `cargo xtask`: the project's tasks, in Rust so that they run wherever cargo does.
+//!
+//! - `cargo xtask setup`: installs what the full test suite needs and is missing — the
+//!   `thumbv7em-none-eabihf` target and the rustfmt, clippy and llvm-tools components (rustup),
+//!   and QEMU's `qemu-system-arm` and valgrind (apt-get on Debian or Ubuntu, through `sudo`
+//!   when not root).
+//! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
+//!   host and on the firmware, `cargo test --workspace` (the firmware's QEMU check among the
+//!   tests), the firmware as the README runs it, and its flash and RAM sizes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// The firmware's target.
+const THUMB: &str = "thumbv7em-none-eabihf";
+
+/// System commands the tests run, and the Debian package of each.
+const SYSTEM: [(&str, &str); 2] = [
+    ("qemu-system-arm", "qemu-system-arm"),
+    ("valgrind", "valgrind"),
+];
+
+type Result<T = ()> = std::result::Result<T, String>;
+
+fn main() -> ExitCode {
+    let task = std::env::args().nth(1);
+    let result = match task.as_deref() {
+        Some("setup") => setup(),
+        Some("test") => setup().and_then(|()| test()),
+        _ => Err("usage: cargo xtask setup | cargo xtask test".into()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root (this crate's parent folder).
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
+/// Runs `program args` in the workspace root; fails unless it succeeds.
+fn run(program: &str, args: &[&str]) -> Result {
+    eprintln!("xtask: {program} {}", args.join(" "));
+    let status = Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .status()
+        .map_err(|e| format!("cannot run {program}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{program} {} failed ({status})", args.join(" ")))
+    }
+}
+
+/// Whether `program` is on the PATH.
+fn found(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+}
+
+/// Whether this process runs as root.
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| o.stdout.starts_with(b"0\n"))
+}
+
+fn setup() -> Result {
+    if found("rustup") {
+        run("rustup", &["target", "add", THUMB])?;
+        run(
+            "rustup",
+            &["component", "add", "rustfmt", "clippy", "llvm-tools"],
+        )?;
+    } else {
+        eprintln!("xtask: no rustup; the {THUMB} target and llvm-tools must already be installed");
+    }
+    let missing: Vec<&str> = SYSTEM
+        .iter()
+        .filter(|(program, _)| !found(program))
+        .map(|&(_, package)| package)
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    if !found("apt-get") {
+        return Err(format!(
+            "missing {}; install them with your system's package manager (no apt-get here)",
+            missing.join(", ")
+        ));
+    }
+    let sudo = !is_root();
+    let apt = |args: &[&str]| -> Result {
+        let mut full = vec!["apt-get"];
+        full.extend_from_slice(args);
+        if sudo {
+            run("sudo", &full)
+        } else {
+            run(full[0], &full[1..])
+        }
+    };
+    // A fresh machine's package lists may be empty or stale; an offline mirror may refuse the
+    // update and still install.
+    let _ = apt(&["update", "-qq"]);
+    let mut install = vec![
+        "install",
+        "-y",
+        "-qq",
+        "--no-install-recommends",
+        "-o",
+        "DPkg::Lock::Timeout=120",
+    ];
+    install.extend(&missing);
+    apt(&install)
+}
+
+fn test() -> Result {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let cargo = cargo.as_str();
+    run(cargo, &["fmt", "--all", "--check"])?;
+    run(
+        cargo,
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    run(
+        cargo,
+        &[
+            "clippy",
+            "-p",
+            "controller",
+            "--example",
+            "firmware",
+            "--target",
+            THUMB,
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    run(cargo, &["test", "--workspace"])?;
+    run(
+        cargo,
+        &[
+            "run",
+            "--release",
+            "-p",
+            "controller",
+            "--example",
+            "firmware",
+            "--target",
+            THUMB,
+        ],
+    )?;
+    firmware_size()
+}
+
+/// Prints the firmware's flash and RAM sections (llvm-size from rustup's llvm-tools).
+fn firmware_size() -> Result {
+    let sysroot = Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .output()
+        .map_err(|e| format!("cannot run rustc: {e}"))?;
+    let sysroot = String::from_utf8_lossy(&sysroot.stdout).trim().to_owned();
+    let size = Path::new(&sysroot).join("lib/rustlib");
+    let tool = std::fs::read_dir(&size)
+        .map_err(|e| format!("cannot read {}: {e}", size.display()))?
+        .filter_map(|entry| entry.ok().map(|e| e.path().join("bin/llvm-size")))
+        .find(|p| p.is_file());
+    let firmware = format!("target/{THUMB}/release/examples/firmware");
+    match tool {
+        Some(tool) => run(&tool.to_string_lossy(), &[&firmware]),
+        None => {
+            eprintln!("xtask: no llvm-size (rustup component add llvm-tools); size not shown");
+            Ok(())
+        }
+    }
+}
