@@ -67,7 +67,8 @@ fn run(hill: bool, seconds: f64, start_at_design: bool) -> (f64, [f64; 2], [f64;
 }
 
 /// Proposition 4.2: with Hill off, e ≡ 0 along the closed loop, so u(t) ≡ α from the straight
-/// arm on; the arm settles on the design (MODEL.md §5: within 2 mm by about 1.1 s).
+/// arm on; the arm settles on the design (docs/MODEL.md §5: within 2 mm by about 1.1 s, within
+/// 1 mm at 2 s).
 #[test]
 fn hill_off_closed_loop_holds_u_at_alpha() {
     let (worst, tip, design_tip) = run(false, 2.0, false);
@@ -75,17 +76,21 @@ fn hill_off_closed_loop_holds_u_at_alpha() {
     println!(
         "max |u − α| over 2 s: {worst:.2e}; tip {tip:?}, design {design_tip:?}, miss {miss:.2e} m"
     );
-    assert!(worst <= 1e-6, "u left α by {worst}");
-    assert!(miss < 2e-3, "tip {miss} m from the design after 2 s");
+    // Measured 3.0e-15: e ≡ 0 exactly, so only the QP's round-off moves u; 3e-14 is 10× that.
+    assert!(worst <= 3e-14, "u left α by {worst}");
+    // Measured 0.14 mm: the damped transient still settling at 2 s; 1 mm is 7× that.
+    assert!(miss < 1e-3, "tip {miss} m from the design after 2 s");
 }
 
 /// The design is an exact equilibrium of the discrete closed loop, Hill on: started on it, the
-/// arm stays (tip within 1 µm after 0.5 s) and the law keeps returning α.
+/// arm stays (tip within 1e-14 m after 0.5 s) and the law keeps returning α.
 #[test]
 fn hill_on_design_is_an_equilibrium_of_the_closed_loop() {
     let (worst, tip, design_tip) = run(true, 0.5, true);
     let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
     println!("max |u − α| over 0.5 s: {worst:.2e}; tip moved {miss:.2e} m");
-    assert!(worst <= 1e-6, "u left α by {worst}");
-    assert!(miss < 1e-6, "tip drifted {miss} m");
+    // Measured 1.9e-12 and 8.9e-16 m: round-off of the plant's step accumulated over 5e4
+    // steps, fed back through the law; 2e-11 and 1e-14 m are about 10× those.
+    assert!(worst <= 2e-11, "u left α by {worst}");
+    assert!(miss < 1e-14, "tip drifted {miss} m");
 }

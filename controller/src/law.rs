@@ -621,7 +621,9 @@ mod tests {
                 "hill {hill}: max |u − α| = {worst:.2e}, ‖e‖ = {:.2e} (‖e(0)‖ = {zero:.2e})",
                 act.error_norm
             );
-            assert!(worst <= 1e-6, "hill {hill}: |u − α| = {worst}");
+            // Measured 1.4e-15 (Hill off) and 4.3e-15 (on): the QP's round-off at e = 0;
+            // 3e-14 is 7× the larger.
+            assert!(worst <= 3e-14, "hill {hill}: |u − α| = {worst}");
             assert!(act.error_norm <= 1e-9 * zero);
         }
     }
@@ -632,7 +634,9 @@ mod tests {
         let act = c.step(&state);
         let worst = deviation(&act.activations, &alpha);
         println!("f32: max |u − α| = {worst:.2e}, status {:?}", act.status);
-        assert!(worst <= 1e-4, "|u − α| = {worst}");
+        // Measured 2.3e-6: the f32 QP's tolerance (1e-6) over single-precision forces; 1e-5 is
+        // 4× that.
+        assert!(worst <= 1e-5, "|u − α| = {worst}");
     }
 
     #[test]

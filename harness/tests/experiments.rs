@@ -76,23 +76,30 @@ fn reach_closed_loop_over_shared_memory() {
             p["design_tip_distance"].as_f64().unwrap(),
             p["error_ratio_end"].as_f64().unwrap()
         );
+        // Measured 0.13 mm and 0.03 mm: the arm still settling 2 s after a switch; 0.5 mm
+        // is 4× the larger.
         assert!(
-            to_design < 2e-3,
+            to_design < 5e-4,
             "phase {i}: tip {to_design} m from the design"
         );
+        // Measured 4.5e-4 and 1.6e-4; 2e-3 is 4× the larger.
         assert!(
-            p["error_ratio_end"].as_f64().unwrap() < 0.05,
+            p["error_ratio_end"].as_f64().unwrap() < 2e-3,
             "phase {i}: the error did not decay"
         );
     }
+    // Measured 0.13 mm (the design itself is 8e-8 m from the target).
     assert!(
-        phases[0]["final_tip_distance"].as_f64().unwrap() < 2e-3,
+        phases[0]["final_tip_distance"].as_f64().unwrap() < 5e-4,
         "the first target is reachable"
     );
+    // Golden value: the design ends 30.7 mm from the mouth; 5 mm says only "out of reach".
     assert!(
         phases[1]["design_tip_distance"].as_f64().unwrap() > 5e-3,
         "the mouth is not"
     );
+    assert_eq!(phases[0]["target_reached"], true);
+    assert_eq!(phases[1]["target_reached"], false);
     for key in ["p50", "p99", "max"] {
         assert!(s["latency_us"][key].as_f64().unwrap() > 0.0);
     }
@@ -150,7 +157,7 @@ fn reach_closed_loop_over_shared_memory() {
     );
 }
 
-/// Grasp: no penetration beyond 0.5 mm; the settled distal arm within 3 mm of the design.
+/// Grasp: no penetration beyond 10 µm; the settled distal arm within 5 µm of the design.
 #[test]
 fn grasp_wraps_the_disc() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -173,8 +180,10 @@ fn grasp_wraps_the_disc() {
     let pen = s["max_penetration"].as_f64().unwrap();
     let distal = s["distal_to_design_max"].as_f64().unwrap();
     println!("grasp: max penetration {pen:.2e} m, distal arm to design {distal:.2e} m");
-    assert!(pen < 5e-4, "penetration {pen} m");
-    assert!(distal < 3e-3, "distal arm {distal} m from the design");
+    // Measured 2.1 µm: the penalty contact's f/k overlap (k = 1e6 Pa); 10 µm is 5× that.
+    assert!(pen < 1e-5, "penetration {pen} m");
+    // Measured 0.57 µm after 4 s: the settled arm; 5 µm is 9× that.
+    assert!(distal < 5e-6, "distal arm {distal} m from the design");
 }
 
 #[test]
