@@ -9,7 +9,7 @@ use controller::qp::QpStatus;
 use harness::{ELEMENTS, state};
 use plant::{PlantConfig, Rod, RodState};
 
-/// Plant steps per control step (MODEL.md §4: a 1 ms control period at Δt = 1e-5 s).
+/// Plant steps per control step (docs/MODEL.md §4: a 1 ms control period at Δt = 1e-5 s).
 const HOLD: u64 = 100;
 
 fn arm(hill: bool) -> ArmParams {

@@ -1,4 +1,4 @@
-//! The energy-shaping control law (MODEL.md §4, eqs. 15–17).
+//! The energy-shaping control law (docs/MODEL.md §4, eqs. 15–17).
 //!
 //! Each step, from a measured state `q, p` and the desired strains `w^d`:
 //!
@@ -11,7 +11,7 @@
 //!
 //! `⟨g, h⟩ = ∫ (g_x h_x + g_y h_y + w_θ g_θ h_θ) ds` over force densities (node force over its
 //! arm length `ℓ_i`) and couple densities (element torque over `Δs`); `w_θ` in m⁻² (default
-//! 1e4: equal weights in cm, MODEL.md §4). `‖e‖` is then in N/√m.
+//! 1e4: equal weights in cm, docs/MODEL.md §4). `‖e‖` is then in N/√m.
 //!
 //! Each muscle's force vanishes outside its profile's support ([`muscle::PROFILE_CUTOFF`]),
 //! so `G_i` and the products are only formed on that window of segments.
@@ -334,7 +334,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         dot(flat, flat).fast_sqrt()
     }
 
-    /// Re-designs for `task` (MODEL.md §4) on this controller's model and, if the design is
+    /// Re-designs for `task` (docs/MODEL.md §4) on this controller's model and, if the design is
     /// finite, makes its desired strains the target; the strains and shape stay in
     /// `workspace` ([`DesignWorkspace::strains`], [`DesignWorkspace::shape`]).
     ///

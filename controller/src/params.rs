@@ -1,12 +1,12 @@
 //! Physical parameters of the arm and its muscles, with the paper's defaults
-//! (Chang et al. 2020, Table I; MODEL.md §1 and §3), and their validation.
+//! (Chang et al. 2020, Table I; docs/MODEL.md §1 and §3), and their validation.
 //!
 //! Parameters are plain `f64` data: they are read once, validated by [`ArmParams::validate`],
 //! and turned into the working precision by the model's constructors.
 
 use core::fmt;
 
-/// Geometry and material of the arm (MODEL.md §1). SI units.
+/// Geometry and material of the arm (docs/MODEL.md §1). SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmParams {
     /// Rest length `L0`, m. Default 0.20.
@@ -26,7 +26,7 @@ pub struct ArmParams {
     pub muscles: MuscleParams,
 }
 
-/// The muscle model (MODEL.md §3): four top longitudinal (LMt), four bottom longitudinal (LMb)
+/// The muscle model (docs/MODEL.md §3): four top longitudinal (LMt), four bottom longitudinal (LMb)
 /// and four transverse (TM) muscles with Gaussian profiles centred at the same points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MuscleParams {

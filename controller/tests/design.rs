@@ -1,4 +1,4 @@
-//! The static design on the paper's tasks (MODEL.md §4, §6): α, J, tip distance and clearance
+//! The static design on the paper's tasks (docs/MODEL.md §4, §6): α, J, tip distance and clearance
 //! are printed; our J is compared with a seeded random multi-start search.
 
 use std::time::Instant;
@@ -209,7 +209,7 @@ fn reach_the_unreachable_mouth_as_close_as_the_muscles_allow() {
     assert!(d.evaluation.cost <= random);
 }
 
-/// Grasp the disc of MODEL.md §6.2 (diameter 0.04 m at (0.06, 0.05) m): no penetration, the
+/// Grasp the disc of docs/MODEL.md §6.2 (diameter 0.04 m at (0.06, 0.05) m): no penetration, the
 /// distal arm hugging the disc where the muscles allow.
 #[test]
 fn grasp_the_disc_without_penetrating_it() {

@@ -1,4 +1,4 @@
-//! `harness design reach|grasp`: the static design of MODEL.md §4 from the command line.
+//! `harness design reach|grasp`: the static design of docs/MODEL.md §4 from the command line.
 
 use std::time::Instant;
 

@@ -14,5 +14,5 @@ pub mod state;
 pub mod summary;
 pub mod wire;
 
-/// Elements of the arm the harness runs (the controller's compile-time `N`, MODEL.md §1).
+/// Elements of the arm the harness runs (the controller's compile-time `N`, docs/MODEL.md §1).
 pub const ELEMENTS: usize = 100;

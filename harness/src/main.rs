@@ -24,7 +24,7 @@ struct Cli {
 enum Command {
     /// Run an experiment end to end (default: the paper's reach experiment).
     Run(RunArgs),
-    /// Static design (MODEL.md §4): the activations α for a task, and w^d, q^d.
+    /// Static design (docs/MODEL.md §4): the activations α for a task, and w^d, q^d.
     #[command(subcommand)]
     Design(DesignCommand),
     /// The plant side of a HIL run, waiting for a controller node started on its own.

@@ -25,7 +25,7 @@ use std::path::Path;
 use controller::design::Task;
 use serde::{Deserialize, Serialize};
 
-/// The reach experiment of MODEL.md §6.1, the default of `harness run`.
+/// The reach experiment of docs/MODEL.md §6.1, the default of `harness run`.
 pub const REACH: &str = include_str!("../../scenarios/reach.toml");
 
 /// The longest scenario, s of simulated time: the run keeps its trace (about 120 bytes a

@@ -1,4 +1,4 @@
-//! Penalty contact of the arm with a rigid static disc (the grasp experiment, MODEL.md §6.2).
+//! Penalty contact of the arm with a rigid static disc (the grasp experiment, docs/MODEL.md §6.2).
 //!
 //! Each free node `i`, of radius `φ_i` and arm length `ℓ_i`, that overlaps the disc by
 //! `δ = R + φ_i − |r_i − c| > 0` gets the outward normal force `ℓ_i·max(0, k δ − c_n v·n̂)`.

@@ -1,4 +1,4 @@
-//! Damping (MODEL.md §5), integrated exactly over a step: `v ← v·e^(−γ_i Δt)` per node and
+//! Damping (docs/MODEL.md §5), integrated exactly over a step: `v ← v·e^(−γ_i Δt)` per node and
 //! `ω ← ω·e^(−γ_j Δt)` per element.
 
 /// The dissipation model.

@@ -1,5 +1,5 @@
 //! The plant: a planar Cosserat rod simulator of the CyberOctopus muscular arm
-//! (MODEL.md §2, §3 and §5).
+//! (docs/MODEL.md §2, §3 and §5).
 //!
 //! The rod's model (geometry, strains, muscles and the stress → generalised-force operator) is
 //! the controller crate's [`controller::model`], so plant and controller evaluate the same

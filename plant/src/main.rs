@@ -32,7 +32,7 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum DampingForm {
-    /// `--damping` is the decay rate γ in s⁻¹ (MODEL.md §5).
+    /// `--damping` is the decay rate γ in s⁻¹ (docs/MODEL.md §5).
     Uniform,
     /// `--damping` is the paper's literal per-length coefficient (N·s/m² and N·s).
     PerLength,

@@ -413,7 +413,7 @@ fn hill_on_rest_shape_matches_the_continuum_matching_condition() {
         )
     });
     let misses = [50, 100].map(|n| {
-        let tip = settled_tip(arm.clone(), n, alpha);
+        let tip = settled_tip(arm, n, alpha);
         (tip[0] - y[0]).hypot(tip[1] - y[1])
     });
     let hill_effect = (y[0] - y_off[0]).hypot(y[1] - y_off[1]);

@@ -1,4 +1,4 @@
-//! The static design (MODEL.md §4): from activations α to the desired strains `w^d(α)` and the
+//! The static design (docs/MODEL.md §4): from activations α to the desired strains `w^d(α)` and the
 //! shape `q^d(α)`, task costs `J(α)`, and our own optimiser of α over `[0, 1]¹²`.
 //!
 //! - [`matching`]: the matching condition (eq. 11) on the discretisation's own points, with

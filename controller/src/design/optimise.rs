@@ -377,7 +377,7 @@ fn next_unit(state: &mut u64) -> f64 {
     (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Designs α for `task` on `model` (MODEL.md §4), with its work arrays on the stack (see
+/// Designs α for `task` on `model` (docs/MODEL.md §4), with its work arrays on the stack (see
 /// [`design_in`], and `Controller::redesign`, for static storage). An unreachable target is
 /// not an error: the result gets as close as the muscles allow and reports the distance.
 pub fn design<T: Real, const N: usize>(

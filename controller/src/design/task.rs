@@ -1,10 +1,10 @@
-//! Task costs `J(α)` (MODEL.md §4, eq. 14), evaluated on the discrete design.
+//! Task costs `J(α)` (docs/MODEL.md §4, eq. 14), evaluated on the discrete design.
 //!
 //! `J = V(w^d) + Σ_i ℓ_i μ_grasp(s_i) Φ_grasp(r_i) + μ_tip Φ_tip(r_tip)` with
 //! - reach: `Φ_tip = ½|r* − r_tip|²`, `μ_tip = 1e5` (J/m²), `μ_grasp = 0`;
 //! - grasp a disc (centre `c`, radius `R`): `Φ_grasp = ||r − c| − R|` with `μ_grasp = 1e5`
 //!   (J/m², per metre of arm) on `s ≥ 0.4 L0`, subject to no penetration at every free node,
-//!   `R + φ_i − |r_i − c| ≤ 0` (m; MODEL.md's `Ψ` in the form of a clearance).
+//!   `R + φ_i − |r_i − c| ≤ 0` (m; docs/MODEL.md's `Ψ` in the form of a clearance).
 
 use crate::Real;
 use crate::law::{ArmState, Strains};

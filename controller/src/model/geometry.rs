@@ -1,4 +1,4 @@
-//! Sections, stiffnesses, masses and inertias of the discrete tapered rod (MODEL.md §1–2).
+//! Sections, stiffnesses, masses and inertias of the discrete tapered rod (docs/MODEL.md §1–2).
 //!
 //! Each quantity is evaluated pointwise at its own index space's rest arclength, so that the
 //! plant (run-time element count) and the controller (compile-time count) agree exactly.

@@ -1,4 +1,4 @@
-//! The discrete planar Cosserat arm (MODEL.md §2–3), shared by the plant and the controller.
+//! The discrete planar Cosserat arm (docs/MODEL.md §2–3), shared by the plant and the controller.
 //!
 //! - [`geometry`]: tapered sections, stiffnesses, masses and inertias on each index space;
 //! - [`strain`]: strains and strain rates of a state, the elastic stress and energy;

@@ -1,4 +1,4 @@
-//! The twelve muscles (MODEL.md §3): profiles, stretches and Hill's law.
+//! The twelve muscles (docs/MODEL.md §3): profiles, stretches and Hill's law.
 //!
 //! Order: LMt (top longitudinal, at `+φ_LM b`) at the four centres, then LMb (bottom, at
 //! `−φ_LM b`), then TM (transverse, on the centre line). At unit activation muscle `i` adds the

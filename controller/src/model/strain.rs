@@ -1,4 +1,4 @@
-//! Strains and strain rates of a state, and the elastic stress and energy (MODEL.md §2).
+//! Strains and strain rates of a state, and the elastic stress and energy (docs/MODEL.md §2).
 //!
 //! For element `j` with edge `e_j = r_{j+1} − r_j` (node 0 at the origin) and director
 //! `a_j = (cos θ_j, sin θ_j)`, `b_j = (−sin θ_j, cos θ_j)`:
