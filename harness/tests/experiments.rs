@@ -44,6 +44,27 @@ fn rows(dir: &Path) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// A 0.3 s reach of the first target, for tests that need a run but not the experiment.
+const SHORT: &str =
+    "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+
+/// Writes scenario `text` to `dir/file` (creating `dir`); returns the file's path.
+fn scenario_file(dir: &Path, file: &str, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(file);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Fails with the command's standard error unless it succeeded.
+fn assert_ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Reach, HIL: at the end of each 2 s phase the tip is within 2 mm of the design's tip; the
 /// normalised error decays after each switch; every activation is in [0, 1]; and the HIL
 /// trajectory equals the in-process one bit for bit.
@@ -59,11 +80,7 @@ fn reach_closed_loop_over_shared_memory() {
         "--out",
         hil.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let s = summary(&hil);
     assert_eq!(s["mode"], "hil");
     let phases = s["phases"].as_array().unwrap();
@@ -171,11 +188,7 @@ fn grasp_wraps_the_disc() {
         "--out",
         dir.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let s = summary(&dir);
     let pen = s["max_penetration"].as_f64().unwrap();
     let distal = s["distal_to_design_max"].as_f64().unwrap();
@@ -237,12 +250,11 @@ fn a_scenario_name_cannot_escape_the_output_root() {
     let dir = out_dir("escape");
     let cwd = dir.join("a/b/c");
     std::fs::create_dir_all(&cwd).unwrap();
-    let path = dir.join("escape.toml");
-    std::fs::write(
-        &path,
-        "name = \"../../../escaped\"\nduration = 0.1\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
-    )
-    .unwrap();
+    let path = scenario_file(
+        &dir,
+        "escape.toml",
+        &SHORT.replace("short", "../../../escaped"),
+    );
     let out = Command::new(env!("CARGO_BIN_EXE_harness"))
         .args([
             "run",
@@ -266,13 +278,11 @@ fn a_scenario_name_cannot_escape_the_output_root() {
 #[test]
 fn an_unreachable_target_runs_with_finite_numbers() {
     let dir = out_dir("far");
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("far.toml");
-    std::fs::write(
-        &path,
-        "name = \"far\"\nduration = 0.2\n[[phases]]\nstart = 0.0\nreach = [0.5, 0.5]",
-    )
-    .unwrap();
+    let path = scenario_file(
+        &dir,
+        "far.toml",
+        &SHORT.replace("[0.10, 0.12]", "[0.5, 0.5]"),
+    );
     let o = dir.join("o");
     let out = harness(&[
         "run",
@@ -283,11 +293,7 @@ fn an_unreachable_target_runs_with_finite_numbers() {
         "--out",
         o.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let text = std::fs::read_to_string(o.join("summary.json")).unwrap();
     let s: Value = serde_json::from_str(&text).unwrap();
     let phase = &s["phases"][0];
@@ -411,13 +417,7 @@ fn killing_the_plant_makes_the_controller_exit() {
 fn nodes_started_on_their_own_run_the_experiment() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("separate-nodes");
-    std::fs::create_dir_all(&dir).unwrap();
-    let short = dir.join("short.toml");
-    std::fs::write(
-        &short,
-        "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n",
-    )
-    .unwrap();
+    let short = scenario_file(&dir, "short.toml", SHORT);
     let prefix = format!("cyberoctopus-test/separate-{}", std::process::id());
     let mut controller = Command::new(env!("CARGO_BIN_EXE_harness"))
         .args([
@@ -439,11 +439,7 @@ fn nodes_started_on_their_own_run_the_experiment() {
         "--out",
         dir.join("o").to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let s = summary(&dir.join("o"));
     assert_eq!(s["control_steps"], 300);
     assert!(
@@ -587,13 +583,7 @@ fn rows_on_disk(dir: &Path) -> u64 {
 fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("realtime");
-    std::fs::create_dir_all(&dir).unwrap();
-    let short = dir.join("short.toml");
-    std::fs::write(
-        &short,
-        "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n",
-    )
-    .unwrap();
+    let short = scenario_file(&dir, "short.toml", SHORT);
     let paced = dir.join("paced");
     let out = harness(&[
         "run",
@@ -603,11 +593,7 @@ fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
         "--out",
         paced.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let s = summary(&paced);
     let wall = s["wall_s"].as_f64().unwrap();
     println!(
