@@ -35,7 +35,7 @@ fn main() {
     let mut lat = Vec::with_capacity(trips as usize);
     for seq in 0..trips {
         let t = Instant::now();
-        link.exchange(|m| m.fill(seq, 0.0, false, &state), seq)
+        link.exchange_with(|m| m.fill(seq, 0.0, false, &state), seq)
             .unwrap();
         lat.push(t.elapsed().as_secs_f64() * 1e6);
     }

@@ -5,19 +5,20 @@
 //! (controller → plant, [`ActuationMsg`]), and the events `{prefix}/state-ready` and
 //! `{prefix}/actuation-ready` that wake a waiting peer.
 //!
-//! **Spin, then wait.** A busy-poll round trip takes 1.5–1.9 µs at the median on these
-//! machines, while a blocking event wait costs 50–85 µs (the VM's vCPU wake-up; a Unix socket
-//! pays the same), several times the controller's whole step (≈ 15 µs). So each receive first
-//! spins on the subscriber for a bounded time, and only then waits on the event in slices of
-//! at most [`SLICE`], checking the peer's health between slices. The plant spins for
-//! [`PLANT_SPIN`], a few controller steps; the controller spins for [`CONTROLLER_SPIN`], more
-//! than the plant's wall time for one control period (≈ 0.5–1 ms for 100 steps), so that in a
+//! **Spin, then wait.** A busy-poll round trip is a few microseconds, while a blocking event
+//! wait pays a scheduler wake-up (tens of microseconds on a VM), more than the controller's
+//! whole step (the README's Speed section has the figures, `cargo bench -p harness --bench hil`
+//! measures them). So each receive first spins on the subscriber for a bounded time, and only
+//! then waits on the event in slices of at most [`SLICE`], checking the peer's health between
+//! slices. The plant spins for [`PLANT_SPIN`], a few controller steps; the controller spins for
+//! [`CONTROLLER_SPIN`], more than the plant's wall time for one control period, so that in a
 //! running loop neither side pays the wake-up. Every receive ends: with an answer, a dead peer,
 //! or the stall timeout.
 
 use std::process::Child;
 use std::time::{Duration, Instant};
 
+use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -26,8 +27,9 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
-use crate::brain::Brain;
-use crate::scenario::Scenario;
+use plant::RodState;
+
+use crate::link::{Ending, Link, LinkError, LinkReport};
 use crate::wire::{ActuationMsg, Rejection, StateMsg};
 
 /// How long the plant busy-polls for an answer before it blocks on the event.
@@ -42,39 +44,6 @@ pub const NODE_HEALTH: Duration = Duration::from_millis(20);
 
 type Ipc = ipc::Service;
 
-/// A transport failure.
-#[derive(Debug)]
-pub enum LinkError {
-    /// iceoryx2 refused an operation.
-    Ipc(String),
-    /// The peer did not answer within the stall timeout.
-    Stalled {
-        /// The state that went unanswered.
-        seq: u64,
-        /// The stall timeout, s.
-        after: f64,
-    },
-    /// The controller process exited.
-    PeerDied(String),
-}
-
-impl std::fmt::Display for LinkError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Ipc(e) => write!(f, "shared-memory transport: {e}"),
-            Self::Stalled { seq, after } => write!(
-                f,
-                "the controller did not answer state {seq} within {:.1} ms (the stall \
-                 timeout, --stall-timeout-ms): it stalled",
-                after * 1e3
-            ),
-            Self::PeerDied(status) => write!(f, "the controller process died ({status})"),
-        }
-    }
-}
-
-impl std::error::Error for LinkError {}
-
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LinkError {
     move |e| LinkError::Ipc(format!("{what}: {e:?}"))
 }
@@ -84,11 +53,32 @@ fn node() -> Result<Node<Ipc>, LinkError> {
     // Only errors: the default configuration is what these nodes are meant to use.
     set_log_level(LogLevel::Error);
     let node = NodeBuilder::new()
+        .config(&per_user_config()?)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Ipc>()
         .map_err(ipc("create node"))?;
     node.try_cleanup_dead_nodes();
     Ok(node)
+}
+
+/// iceoryx2's configuration with a root folder and file prefix of this user's own, where the
+/// configuration leaves iceoryx2's default (`/tmp/iceoryx2/`): the first user to create that
+/// folder owns it (mode 0750), and every other user's nodes would fail to start. Both nodes of
+/// a run belong to one user, so they still meet.
+fn per_user_config() -> Result<Config, LinkError> {
+    let mut config = Config::global_config().clone();
+    if config.global.root_path().as_bytes() != b"/tmp/iceoryx2/" {
+        return Ok(config);
+    }
+    let uid = std::fs::metadata("/proc/self").map_or(0, |m| {
+        use std::os::unix::fs::MetadataExt;
+        m.uid()
+    });
+    let root = Path::new(format!("/tmp/iceoryx2-u{uid}/").as_bytes()).map_err(ipc("root path"))?;
+    config.global.set_root_path(&root);
+    config.global.prefix =
+        FileName::new(format!("iox2_u{uid}_").as_bytes()).map_err(ipc("file prefix"))?;
+    Ok(config)
 }
 
 fn name(prefix: &str, what: &str) -> Result<ServiceName, LinkError> {
@@ -248,10 +238,10 @@ impl PlantLink {
         })
     }
 
-    /// Sends the state `seq` and waits for its answer: a spin, then event waits, until the
-    /// answer comes, the controller is found dead, or the stall timeout passes. Rejected
-    /// answers are counted and skipped.
-    pub fn exchange(
+    /// Sends the state `fill` writes (numbered `seq`) and waits for its answer: a spin, then
+    /// event waits, until the answer comes, the controller is found dead, or the stall timeout
+    /// passes. Rejected answers are counted and skipped.
+    pub fn exchange_with(
         &mut self,
         fill: impl FnOnce(&mut StateMsg),
         seq: u64,
@@ -324,7 +314,7 @@ impl PlantLink {
     }
 
     /// Tells the controller the run is over and reaps it (killing it if it lingers).
-    pub fn finish(mut self, state: &plant::RodState, seq: u64, time: f64) {
+    pub fn finish(mut self, state: &RodState, seq: u64, time: f64) {
         let _ = send_state(&self.publisher, |m| m.fill(seq, time, true, state));
         let _ = self.notifier.notify();
         let Some(mut child) = self.child.take() else {
@@ -356,6 +346,29 @@ impl PlantLink {
     }
 }
 
+impl Link for PlantLink {
+    fn exchange(
+        &mut self,
+        seq: u64,
+        time: f64,
+        state: &RodState,
+    ) -> Result<ActuationMsg, LinkError> {
+        self.exchange_with(|m| m.fill(seq, time, false, state), seq)
+    }
+
+    fn close(self: Box<Self>, ending: Ending<'_>) -> LinkReport {
+        let report = LinkReport {
+            rejected: self.rejected,
+            last_rejection: self.last_rejection.clone(),
+        };
+        match ending {
+            Ending::Completed { state, seq, time } => self.finish(state, seq, time),
+            Ending::Failed => self.abort(),
+        }
+        report
+    }
+}
+
 /// The exit status of the controller process, if it has exited.
 fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
     match child.as_mut() {
@@ -367,47 +380,10 @@ fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
     }
 }
 
-/// The controller node: designs the scenario's phases, then answers states until the plant
-/// sends its last one or goes away (it exits cleanly, with `Ok`, in both cases).
-pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
-    let mut brain = Brain::new(scenario);
-    serve(prefix, |msg| [brain.answer(msg)])
-}
-
-/// A loopback peer for transport tests and latency benchmarks: answers each state `seq` with
-/// every activation set to `(seq mod 1000)/1000` (and the state's time as `error_norm`). With
-/// `faulty = K > 0`, every K-th state is first answered wrongly three times — a NaN activation,
-/// an activation of 2, and the previous state's sequence number — before the right answer, so
-/// that the plant's rejection of bad messages can be tested.
-pub fn echo_node(prefix: &str, faulty: u64) -> Result<u64, LinkError> {
-    serve(prefix, |msg| {
-        let good = ActuationMsg {
-            seq: msg.seq,
-            activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
-            error_norm: msg.time,
-            status: 0,
-            iterations: 0,
-        };
-        if faulty > 0 && msg.seq % faulty == faulty - 1 {
-            let mut nan = good;
-            nan.activations[5] = f64::NAN;
-            let mut high = good;
-            high.activations[0] = 2.0;
-            let stale = ActuationMsg {
-                seq: msg.seq.wrapping_sub(1),
-                ..good
-            };
-            vec![nan, high, stale, good]
-        } else {
-            vec![good]
-        }
-    })
-}
-
 /// The controller's end of the link: answers each state (read in place in shared memory)
 /// with the messages `answer` returns, in order, until the plant's stop message or the plant's
 /// disappearance; returns the number of states answered.
-fn serve<R: IntoIterator<Item = ActuationMsg>>(
+pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
     prefix: &str,
     mut answer: impl FnMut(&StateMsg) -> R,
 ) -> Result<u64, LinkError> {

@@ -8,6 +8,8 @@ pub mod brain;
 pub mod design;
 pub mod figures;
 pub mod hil;
+pub mod link;
+pub mod nodes;
 pub mod run;
 pub mod scenario;
 pub mod state;

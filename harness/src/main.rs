@@ -9,7 +9,7 @@ use controller::design::{DesignSettings, Task};
 use harness::run::{self, MissPolicy, Mode, RunOptions};
 use harness::scenario::Scenario;
 use harness::summary::Summary;
-use harness::{design, hil};
+use harness::{design, nodes};
 use plant::args::{Switch, parse_list};
 use std::time::Duration;
 
@@ -142,7 +142,7 @@ fn main() -> ExitCode {
             prefix,
             count_file,
             faulty,
-        } => hil::echo_node(&prefix, faulty)
+        } => nodes::echo_node(&prefix, faulty)
             .map_err(Into::into)
             .and_then(|n| match count_file {
                 Some(p) => std::fs::write(p, n.to_string()).map_err(Into::into),
@@ -241,7 +241,7 @@ fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
 
 fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
-    hil::controller_node(&args.prefix, &scenario)?;
+    nodes::controller_node(&args.prefix, &scenario)?;
     Ok(())
 }
 

@@ -18,15 +18,16 @@ use std::time::{Duration, Instant};
 
 use controller::design::{Design, Task};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use plant::{Disc, PlantConfig, Rod, RodState};
+use plant::{Disc, PlantConfig, Rod};
 
 use crate::ELEMENTS;
 use crate::brain::{self, Brain};
 use crate::figures::{self, Snapshot, Trace};
-use crate::hil::{LinkError, PlantLink};
+use crate::hil::PlantLink;
+use crate::link::{self, Ending, Link, LinkError};
 use crate::scenario::Scenario;
 use crate::summary::{self, Latency, PhaseSummary, Summary, Target};
-use crate::wire::{ActuationMsg, StateMsg, status_name};
+use crate::wire::{ActuationMsg, status_name};
 
 /// Where the controller runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -171,52 +172,6 @@ fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     move |e| RunError::Io(format!("cannot write {}: {e}", what.display()))
 }
 
-enum Link {
-    InProcess(Box<Brain>, Box<StateMsg>),
-    Hil(Box<PlantLink>),
-}
-
-impl Link {
-    fn exchange(
-        &mut self,
-        seq: u64,
-        time: f64,
-        state: &RodState,
-    ) -> Result<ActuationMsg, LinkError> {
-        match self {
-            Link::InProcess(brain, msg) => {
-                msg.fill(seq, time, false, state);
-                Ok(brain.answer(msg))
-            }
-            Link::Hil(link) => link.exchange(|m| m.fill(seq, time, false, state), seq),
-        }
-    }
-
-    /// Ends the link and returns the number of rejected answers. After a completed run the
-    /// controller node is told to stop; after a failure a node this run started is killed.
-    fn close(self, rod: &Rod, completed: bool, periods: u64) -> u64 {
-        let Link::Hil(l) = self else {
-            return 0;
-        };
-        let rejected = l.rejected;
-        if rejected > 0 {
-            eprintln!(
-                "warning: {rejected} controller answers were rejected (last: {})",
-                l.last_rejection
-                    .as_ref()
-                    .map(ToString::to_string)
-                    .unwrap_or_default()
-            );
-        }
-        if completed {
-            l.finish(rod.state(), periods, rod.time());
-        } else {
-            l.abort();
-        }
-        rejected
-    }
-}
-
 /// The distance between two points, m.
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
@@ -249,9 +204,29 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
     let mut link = connect(scenario, opts, &designs, &scenario_path)?;
     let mut recorder = Recorder::create(scenario, &opts.out)?;
-    let looped = closed_loop(scenario, opts, &mut rod, &mut link, &mut recorder);
+    let looped = closed_loop(scenario, opts, &mut rod, link.as_mut(), &mut recorder);
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
-    let rejected = link.close(&rod, looped.is_ok(), scenario.periods());
+    let ending = match looped {
+        Ok(()) => Ending::Completed {
+            state: rod.state(),
+            seq: scenario.periods(),
+            time: rod.time(),
+        },
+        Err(_) => Ending::Failed,
+    };
+    let report = link.close(ending);
+    if report.rejected > 0 {
+        eprintln!(
+            "warning: {} controller answers were rejected (last: {})",
+            report.rejected,
+            report
+                .last_rejection
+                .as_ref()
+                .map(ToString::to_string)
+                .unwrap_or_default()
+        );
+    }
+    let rejected = report.rejected;
     recorder.finish(&rod)?;
     looped?;
     let mut summary = recorder.summarise(scenario, opts, &designs, &rod, loop_wall, rejected);
@@ -300,12 +275,10 @@ fn connect(
     opts: &RunOptions,
     designs: &[Design<f64, ELEMENTS>],
     scenario_path: &Path,
-) -> Result<Link, RunError> {
+) -> Result<Box<dyn Link>, RunError> {
     if opts.mode == Mode::InProcess {
-        return Ok(Link::InProcess(
-            Box::new(Brain::with_designs(scenario, designs.to_vec())),
-            Box::new(StateMsg::ZERO),
-        ));
+        let brain = Brain::with_designs(scenario, designs.to_vec());
+        return Ok(Box::new(link::InProcess::new(brain)));
     }
     let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);
     let child = if opts.spawn {
@@ -331,7 +304,7 @@ fn connect(
         let path = opts.out.join("controller.pid");
         std::fs::write(&path, pid.to_string()).map_err(io(&path))?;
     }
-    Ok(Link::Hil(Box::new(link)))
+    Ok(Box::new(link))
 }
 
 /// The lock-step loop over the scenario's control periods. On a failure the muscles are
@@ -340,7 +313,7 @@ fn closed_loop(
     scenario: &Scenario,
     opts: &RunOptions,
     rod: &mut Rod,
-    link: &mut Link,
+    link: &mut dyn Link,
     recorder: &mut Recorder,
 ) -> Result<(), RunError> {
     let periods = scenario.periods();

@@ -37,7 +37,7 @@ fn states_round_trip_between_two_processes() {
     for seq in 0..trips {
         let start = std::time::Instant::now();
         let answer = link
-            .exchange(|m| m.fill(seq, seq as f64 * 1e-3, false, &state), seq)
+            .exchange_with(|m| m.fill(seq, seq as f64 * 1e-3, false, &state), seq)
             .expect("an answer");
         latencies.push(start.elapsed().as_secs_f64() * 1e6);
         assert_eq!(answer.seq, seq);
@@ -74,7 +74,7 @@ fn bad_answers_are_rejected_and_reported() {
     let state = RodState::straight(&controller::ArmParams::default(), harness::ELEMENTS);
     for seq in 0..100u64 {
         let answer = link
-            .exchange(|m| m.fill(seq, 0.0, false, &state), seq)
+            .exchange_with(|m| m.fill(seq, 0.0, false, &state), seq)
             .expect("an answer");
         assert_eq!(answer.seq, seq);
         assert!(answer.activations.iter().all(|u| (0.0..=1.0).contains(u)));

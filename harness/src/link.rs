@@ -1,0 +1,118 @@
+//! The lock-step exchange between the plant and a controller, whatever carries it: the plant
+//! sends a state and waits for its answer, once per control period, and closes the link with a
+//! report at the end. [`InProcess`] calls the controller directly; [`crate::hil::PlantLink`]
+//! reaches a controller node over iceoryx2 shared memory. An emulated or a real board plugs in
+//! here as one more implementation.
+
+use plant::RodState;
+
+use crate::brain::Brain;
+use crate::wire::{ActuationMsg, Rejection, StateMsg};
+
+/// One end of the exchange, on the plant's side.
+pub trait Link {
+    /// Sends the state `seq` (simulated time `time`, s) and returns the controller's answer to
+    /// it; answers that fail [`ActuationMsg::check`] are counted and skipped.
+    fn exchange(
+        &mut self,
+        seq: u64,
+        time: f64,
+        state: &RodState,
+    ) -> Result<ActuationMsg, LinkError>;
+
+    /// Ends the link. After a completed run the controller is told to stop (the last state,
+    /// numbered `seq`, goes with the stop flag); after a failure a controller this link
+    /// started is stopped by force.
+    fn close(self: Box<Self>, ending: Ending<'_>) -> LinkReport;
+}
+
+/// How a run ended, for [`Link::close`].
+#[derive(Clone, Copy, Debug)]
+pub enum Ending<'a> {
+    /// Every period was exchanged; the plant's last state, its number and time (s).
+    Completed {
+        /// The plant's state after the last period.
+        state: &'a RodState,
+        /// The number the stop message carries (the count of periods).
+        seq: u64,
+        /// Simulated time, s.
+        time: f64,
+    },
+    /// The run stopped early.
+    Failed,
+}
+
+/// What a link saw of the controller's answers.
+#[derive(Clone, Debug, Default)]
+pub struct LinkReport {
+    /// Answers rejected (wrong sequence number, non-finite or out-of-range activations).
+    pub rejected: u64,
+    /// The last rejection's reason.
+    pub last_rejection: Option<Rejection>,
+}
+
+/// A transport failure.
+#[derive(Debug)]
+pub enum LinkError {
+    /// The transport refused an operation.
+    Ipc(String),
+    /// The controller did not answer within the stall timeout.
+    Stalled {
+        /// The state that went unanswered.
+        seq: u64,
+        /// The stall timeout, s.
+        after: f64,
+    },
+    /// The controller died.
+    PeerDied(String),
+}
+
+impl std::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Ipc(e) => write!(f, "shared-memory transport: {e}"),
+            Self::Stalled { seq, after } => write!(
+                f,
+                "the controller did not answer state {seq} within {:.1} ms (the stall \
+                 timeout, --stall-timeout-ms): it stalled",
+                after * 1e3
+            ),
+            Self::PeerDied(status) => write!(f, "the controller process died ({status})"),
+        }
+    }
+}
+
+impl std::error::Error for LinkError {}
+
+/// The controller in this process, called directly (the message is filled as the transport
+/// would fill it, so that both paths compute the same bits).
+pub struct InProcess {
+    brain: Box<Brain>,
+    msg: Box<StateMsg>,
+}
+
+impl InProcess {
+    /// A link to `brain`.
+    pub fn new(brain: Brain) -> Self {
+        Self {
+            brain: Box::new(brain),
+            msg: Box::new(StateMsg::ZERO),
+        }
+    }
+}
+
+impl Link for InProcess {
+    fn exchange(
+        &mut self,
+        seq: u64,
+        time: f64,
+        state: &RodState,
+    ) -> Result<ActuationMsg, LinkError> {
+        self.msg.fill(seq, time, false, state);
+        Ok(self.brain.answer(&self.msg))
+    }
+
+    fn close(self: Box<Self>, _: Ending<'_>) -> LinkReport {
+        LinkReport::default()
+    }
+}
