@@ -19,74 +19,10 @@
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, Task};
+pub use crate::model::{ArmState, Strains};
 use crate::model::{MUSCLES, Model, MuscleFields, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
 use crate::{ArmParams, ParamError, Real};
-
-/// A measured state of the arm (see the crate docs for the index spaces).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ArmState<T, const N: usize> {
-    /// Free-node positions, m (lab frame, base at the origin).
-    pub positions: [[T; 2]; N],
-    /// Free-node velocities, m/s.
-    pub velocities: [[T; 2]; N],
-    /// Element angles θ, rad (counter-clockwise from lab x).
-    pub thetas: [T; N],
-    /// Element angular velocities, rad/s.
-    pub omegas: [T; N],
-}
-
-impl<T: Real, const N: usize> ArmState<T, N> {
-    /// All zero: every node at the base, at rest (a placeholder for static storage).
-    pub const ZERO: Self = Self {
-        positions: [[T::ZERO; 2]; N],
-        velocities: [[T::ZERO; 2]; N],
-        thetas: [T::ZERO; N],
-        omegas: [T::ZERO; N],
-    };
-
-    /// Whether every entry is finite.
-    pub fn is_finite(&self) -> bool {
-        self.positions
-            .iter()
-            .chain(&self.velocities)
-            .flatten()
-            .chain(&self.thetas)
-            .chain(&self.omegas)
-            .all(|v| v.is_finite())
-    }
-}
-
-/// Desired strains `w^d`: `(ν1d, ν2d)` per element and `κd` (m⁻¹) per Voronoi point.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Strains<T, const N: usize> {
-    /// `(ν1, ν2)` per element.
-    pub nu: [[T; 2]; N],
-    /// `κ` per Voronoi point, m⁻¹.
-    pub kappa: [T; N],
-}
-
-impl<T: Real, const N: usize> Strains<T, N> {
-    /// All zero (a placeholder for static storage; not a physical state).
-    pub const ZERO: Self = Self {
-        nu: [[T::ZERO; 2]; N],
-        kappa: [T::ZERO; N],
-    };
-
-    /// The rest strains (straight, unstretched).
-    pub fn rest() -> Self {
-        Self {
-            nu: [[T::one(), T::zero()]; N],
-            kappa: [T::zero(); N],
-        }
-    }
-
-    /// Sets the rest strains in place.
-    pub fn set_rest(&mut self) {
-        self.nu.fill([T::one(), T::zero()]);
-        self.kappa.fill(T::zero());
-    }
-}
 
 /// Settings of the law.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -406,32 +342,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &mut self.nu_rate,
             &mut self.kappa_rate,
         );
+        let field = muscle::StrainField {
+            nu: &self.nu,
+            kappa: &self.kappa,
+            nu_rate: &self.nu_rate,
+            kappa_rate: &self.kappa_rate,
+        };
         for j in 0..N {
             let lever = self.model.elements[j].muscle_lever;
-            let stretch = muscle::element_stretches(
-                lever,
-                self.nu[j],
-                strain::kappa_at_element(&self.kappa, j),
-            );
-            let rate = muscle::element_stretch_rates(
-                lever,
-                self.nu[j],
-                self.nu_rate[j],
-                strain::kappa_at_element(&self.kappa_rate, j),
-            );
-            self.element_factors[j] = core::array::from_fn(|g| hill.factor(stretch[g], rate[g]));
+            self.element_factors[j] = muscle::element_factors(&hill, lever, &field, j, [true; 3]);
             let lever = self.model.voronoi[j].muscle_lever;
-            let stretch = muscle::voronoi_stretches(
-                lever,
-                strain::nu1_at_voronoi(&self.nu, j),
-                self.kappa[j],
-            );
-            let rate = muscle::voronoi_stretches(
-                lever,
-                strain::nu1_at_voronoi(&self.nu_rate, j),
-                self.kappa_rate[j],
-            );
-            self.voronoi_factors[j] = core::array::from_fn(|g| hill.factor(stretch[g], rate[g]));
+            self.voronoi_factors[j] = muscle::voronoi_factors(&hill, lever, &field, j, [true; 2]);
         }
     }
 
@@ -586,15 +507,15 @@ mod tests {
     const N: usize = 100;
 
     /// `max_i |u_i − α_i|`.
-    fn deviation<T: Real>(u: &[T; 12], alpha: &[T; 12]) -> T {
+    fn deviation<T: Real>(u: &[T; MUSCLES], alpha: &[T; MUSCLES]) -> T {
         u.iter()
             .zip(alpha)
             .fold(T::zero(), |m, (&u, &a)| m.max((u - a).abs()))
     }
 
-    const ALPHA: [f64; 12] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+    const ALPHA: [f64; MUSCLES] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
-    fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, [T; 12]) {
+    fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, [T; MUSCLES]) {
         let mut p = ArmParams::default();
         p.muscles.hill.enabled = hill;
         let mut c = Controller::<T, N>::new(&p, LawSettings::default()).unwrap();
@@ -616,7 +537,7 @@ mod tests {
             let act = c.step(&state);
             assert_eq!(act.status, QpStatus::Converged);
             let worst = deviation(&act.activations, &alpha);
-            let zero = c.error_norm(&[0.0; 12]);
+            let zero = c.error_norm(&[0.0; MUSCLES]);
             println!(
                 "hill {hill}: max |u − α| = {worst:.2e}, ‖e‖ = {:.2e} (‖e(0)‖ = {zero:.2e})",
                 act.error_norm
@@ -675,7 +596,7 @@ mod tests {
         let (mut built, state, _) = at_design::<f32>(true);
         let mut placed = std::boxed::Box::new(Controller::<f32, N>::EMPTY);
         let idle = placed.step(&state);
-        assert_eq!(idle.activations, [0.0; 12]);
+        assert_eq!(idle.activations, [0.0; MUSCLES]);
         assert_eq!(idle.status, QpStatus::NonFiniteInput);
         let mut p = ArmParams::default();
         p.muscles.hill.enabled = true;

@@ -46,4 +46,8 @@ pub mod qp;
 pub mod real;
 
 pub use params::{ArmParams, HillParams, MuscleParams, ParamError};
+
+/// The arm's default number of elements N (docs/MODEL.md §1): the plant's default, the
+/// harness's controller and the firmware's.
+pub const ELEMENTS: usize = 100;
 pub use real::Real;

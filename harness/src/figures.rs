@@ -10,14 +10,14 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use controller::ArmParams;
-use controller::model::muscle;
+use controller::model::{MUSCLES, muscle};
 
 use crate::ELEMENTS;
 use crate::brain;
 use crate::scenario::Scenario;
 
 /// Muscle names in the controller's order.
-pub const MUSCLE_NAMES: [&str; 12] = [
+pub const MUSCLE_NAMES: [&str; MUSCLES] = [
     "LMt1", "LMt2", "LMt3", "LMt4", "LMb1", "LMb2", "LMb3", "LMb4", "TM1", "TM2", "TM3", "TM4",
 ];
 
@@ -30,12 +30,12 @@ pub struct Snapshot {
     /// Node positions, base first, m.
     pub nodes: Vec<[f64; 2]>,
     /// The activations.
-    pub activations: [f64; 12],
+    pub activations: [f64; MUSCLES],
 }
 
 impl Snapshot {
     /// The rod's current shape.
-    pub fn of(rod: &plant::Rod, phase: usize, activations: [f64; 12]) -> Self {
+    pub fn of(rod: &plant::Rod, phase: usize, activations: [f64; MUSCLES]) -> Self {
         let mut nodes = vec![[0.0, 0.0]];
         nodes.extend_from_slice(&rod.state().positions);
         Self {
@@ -53,7 +53,7 @@ pub struct Trace {
     /// Control times, s.
     pub t: Vec<f64>,
     /// Activations at each control time.
-    pub u: Vec<[f64; 12]>,
+    pub u: Vec<[f64; MUSCLES]>,
     /// `‖e‖/‖e(0)‖` at each control time (per phase).
     pub ratio: Vec<f64>,
     /// Shapes every 0.25 s and at the end.
@@ -62,7 +62,7 @@ pub struct Trace {
 
 impl Trace {
     /// Records one control step.
-    pub fn push(&mut self, t: f64, u: [f64; 12], ratio: f64) {
+    pub fn push(&mut self, t: f64, u: [f64; MUSCLES], ratio: f64) {
         self.t.push(t);
         self.u.push(u);
         self.ratio.push(ratio);
@@ -116,7 +116,7 @@ const PHASE_COLOURS: [RGBColor; 3] = [
 
 /// Local activation level of each group at rest arclength `s` (m), for shading: the
 /// activation-weighted profiles over the group's full-activation force there, capped at 1.
-fn shading(arm: &ArmParams, u: &[f64; 12], s: f64) -> [f64; 3] {
+fn shading(arm: &ArmParams, u: &[f64; MUSCLES], s: f64) -> [f64; 3] {
     let weights = muscle::group_weights(&muscle::profile::<f64>(arm, s), u);
     let r = arm.radius_at(s);
     let area = arm.muscles.area_fraction * std::f64::consts::PI * r * r;

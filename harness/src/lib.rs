@@ -17,4 +17,4 @@ pub mod summary;
 pub mod wire;
 
 /// Elements of the arm the harness runs (the controller's compile-time `N`, docs/MODEL.md §1).
-pub const ELEMENTS: usize = 100;
+pub use controller::ELEMENTS;

@@ -1,6 +1,8 @@
 //! The peers a plant talks to over a transport, apart from the transport itself: the
 //! controller node, and a loopback echo node for transport tests and latency benchmarks.
 
+use controller::model::MUSCLES;
+
 use crate::brain::Brain;
 use crate::hil;
 use crate::link::LinkError;
@@ -28,7 +30,7 @@ pub fn echo_node(prefix: &str, faulty: u64) -> Result<u64, LinkError> {
 fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
     let good = ActuationMsg {
         seq: msg.seq,
-        activations: [(msg.seq % 1000) as f64 / 1000.0; 12],
+        activations: [(msg.seq % 1000) as f64 / 1000.0; MUSCLES],
         error_norm: msg.time,
         status: 0,
         iterations: 0,

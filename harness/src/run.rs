@@ -17,6 +17,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use controller::design::{Design, Task};
+use controller::model::MUSCLES;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant::{Disc, PlantConfig, Rod};
 
@@ -355,7 +356,7 @@ fn closed_loop(
 
 /// Safe activations: the muscles relax. Returns `error` for the caller to report.
 fn relax(rod: &mut Rod, error: RunError) -> RunError {
-    let _ = rod.set_activations([0.0; 12]);
+    let _ = rod.set_activations([0.0; MUSCLES]);
     error
 }
 

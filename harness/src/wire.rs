@@ -3,6 +3,7 @@
 //!
 //! Units and index spaces are the controller's (SI; free nodes, elements).
 
+use controller::model::MUSCLES;
 use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
@@ -39,7 +40,7 @@ pub struct ActuationMsg {
     /// The sequence number of the state this answers.
     pub seq: u64,
     /// The twelve activations, in [0, 1].
-    pub activations: [f64; 12],
+    pub activations: [f64; MUSCLES],
     /// `‖e(u)‖`, N/√m.
     pub error_norm: f64,
     /// The QP's status ([`status_code`]).
@@ -153,7 +154,7 @@ mod tests {
     fn answers_are_checked() {
         let ok = ActuationMsg {
             seq: 7,
-            activations: [0.5; 12],
+            activations: [0.5; MUSCLES],
             error_norm: 1.0,
             status: 0,
             iterations: 3,

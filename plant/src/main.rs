@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use controller::model::MUSCLES;
 use plant::args::{Switch, parse_list};
 use plant::{Damping, Disc, PlantConfig, Rod};
 
@@ -41,7 +42,7 @@ enum DampingForm {
 #[derive(clap::Args)]
 struct SimulateArgs {
     /// Number of elements N.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = controller::ELEMENTS)]
     elements: usize,
     /// Simulated duration, s.
     #[arg(long, default_value_t = 1.0)]
@@ -51,7 +52,7 @@ struct SimulateArgs {
     dt: f64,
     /// The twelve activations in [0, 1]: LMt×4, LMb×4, TM×4 (centres 0.2…0.8 L0).
     #[arg(long, value_parser = parse_activations, default_value = "0,0,0,0,0,0,0,0,0,0,0,0")]
-    activations: [f64; 12],
+    activations: [f64; MUSCLES],
     /// Hill's force–length–velocity law.
     #[arg(long, value_enum, default_value_t = Switch::On)]
     hill: Switch,
@@ -75,8 +76,8 @@ struct SimulateArgs {
     every: u64,
 }
 
-fn parse_activations(text: &str) -> Result<[f64; 12], String> {
-    let u = parse_list::<12>(text)?;
+fn parse_activations(text: &str) -> Result<[f64; MUSCLES], String> {
+    let u = parse_list::<MUSCLES>(text)?;
     match u.iter().position(|a| !(0.0..=1.0).contains(a)) {
         Some(i) => Err(format!(
             "activation {} is {}: it must be in [0, 1]",

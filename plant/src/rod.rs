@@ -38,7 +38,7 @@ impl Default for PlantConfig {
     fn default() -> Self {
         Self {
             arm: ArmParams::default(),
-            elements: 100,
+            elements: controller::ELEMENTS,
             dt: 1e-5,
             damping: Damping::default(),
             tip_force: [0.0; 2],
@@ -480,28 +480,18 @@ impl Rod {
             );
         }
         let n = self.config.elements;
-        let (nu, kappa) = (&self.nu[..n], &self.kappa[..n]);
-        let (nu_rate, kappa_rate) = (&self.nu_rate[..n], &self.kappa_rate[..n]);
+        let field = muscle::StrainField {
+            nu: &self.nu[..n],
+            kappa: &self.kappa[..n],
+            nu_rate: &self.nu_rate[..n],
+            kappa_rate: &self.kappa_rate[..n],
+        };
         for j in 0..n {
+            // A group without activation at a point contributes nothing: its factor is skipped.
             let w = self.element_weights[j];
             let factors = if hill.enabled {
                 let lever = self.elements[j].muscle_lever;
-                let stretch =
-                    muscle::element_stretches(lever, nu[j], strain::kappa_at_element(kappa, j));
-                let rate = muscle::element_stretch_rates(
-                    lever,
-                    nu[j],
-                    nu_rate[j],
-                    strain::kappa_at_element(kappa_rate, j),
-                );
-                // A group without activation here contributes nothing: skip its factor.
-                core::array::from_fn(|g| {
-                    if w[g] == 0.0 {
-                        0.0
-                    } else {
-                        hill.factor(stretch[g], rate[g])
-                    }
-                })
+                muscle::element_factors(&hill, lever, &field, j, w.map(|w| w != 0.0))
             } else {
                 [1.0; 3]
             };
@@ -510,20 +500,7 @@ impl Rod {
             let w = self.voronoi_weights[j];
             let lever = self.voronoi[j].muscle_lever;
             let factors = if hill.enabled {
-                let stretch =
-                    muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
-                let rate = muscle::voronoi_stretches(
-                    lever,
-                    strain::nu1_at_voronoi(nu_rate, j),
-                    kappa_rate[j],
-                );
-                core::array::from_fn(|g| {
-                    if w[g] == 0.0 {
-                        0.0
-                    } else {
-                        hill.factor(stretch[g], rate[g])
-                    }
-                })
+                muscle::voronoi_factors(&hill, lever, &field, j, [w[0] != 0.0, w[1] != 0.0])
             } else {
                 [1.0; 2]
             };

@@ -6,7 +6,7 @@ use controller::model::Model;
 use controller::{ArmParams, Real};
 
 /// Elements of the benchmarked arm.
-pub const N: usize = 100;
+pub const N: usize = controller::ELEMENTS;
 
 /// A controller targeting the reach design, and a measured state near (not on) the design, in
 /// motion (κ at 80 % of the design's, uniform ω), so that the QP has work to do.

@@ -23,7 +23,7 @@ use controller::law::{Controller, LawSettings};
 use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
 
 /// Elements of the arm (the table's N).
-pub const ELEMENTS: usize = 100;
+pub const ELEMENTS: usize = controller::ELEMENTS;
 
 /// The controller the firmware runs.
 pub type Law = Controller<f32, ELEMENTS>;

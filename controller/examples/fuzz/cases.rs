@@ -10,7 +10,7 @@ use controller::law::{ArmState, Controller, LawSettings, Strains};
 use controller::qp::QpStatus;
 
 /// Elements of the arm (the firmware's N).
-pub const N: usize = 100;
+pub const N: usize = controller::ELEMENTS;
 
 /// The kinds of state, in the order of [`Kind::ALL`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

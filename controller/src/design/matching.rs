@@ -18,7 +18,7 @@
 //! theorem), used by the optimiser's gradients.
 
 use crate::Real;
-use crate::law::Strains;
+use crate::model::Strains;
 use crate::model::{Group, MUSCLES, Model, MuscleFields, muscle, strain};
 
 /// Iteration cap of Newton's method.
@@ -273,7 +273,7 @@ mod tests {
     use crate::ArmParams;
 
     const N: usize = 50;
-    const ALPHA: [f64; 12] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+    const ALPHA: [f64; MUSCLES] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
     fn model(hill: bool) -> Model<f64, N> {
         let mut p = ArmParams::default();

@@ -24,7 +24,7 @@ use super::matching;
 use super::shooting;
 use super::task::{Evaluation, Task, TaskWeights};
 use crate::Real;
-use crate::law::{ArmState, Strains};
+use crate::model::{ArmState, Strains};
 use crate::model::{MUSCLES, Model, MuscleFields};
 use crate::qp::{BoxQp, QpSettings};
 
@@ -104,7 +104,7 @@ impl Default for DesignSettings {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignSummary<T> {
     /// The activations α.
-    pub alpha: [T; 12],
+    pub alpha: [T; MUSCLES],
     /// `J` and the task's distances at α.
     pub evaluation: Evaluation<T>,
     /// Levenberg–Marquardt iterations over all starts and multiplier updates.
@@ -121,7 +121,7 @@ pub struct DesignSummary<T> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Design<T, const N: usize> {
     /// The activations α.
-    pub alpha: [T; 12],
+    pub alpha: [T; MUSCLES],
     /// The desired strains `w^d(α)`.
     pub strains: Strains<T, N>,
     /// The designed shape `q^d(α)`, at rest.
@@ -185,7 +185,7 @@ struct Problem<'a, T: Real, const N: usize> {
 }
 
 impl<T: Real, const N: usize> Problem<'_, T, N> {
-    fn shape(&mut self, alpha: &[T; 12]) -> bool {
+    fn shape(&mut self, alpha: &[T; MUSCLES]) -> bool {
         self.evaluations += 1;
         let ok = matching::solve(self.model, alpha, &mut self.ws.w).all_converged();
         shooting::shoot(
@@ -197,7 +197,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         ok
     }
 
-    fn value(&mut self, alpha: &[T; 12]) -> T {
+    fn value(&mut self, alpha: &[T; MUSCLES]) -> T {
         self.shape(alpha);
         let mut f = self
             .task
@@ -222,7 +222,10 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
 
     /// The gradient of [`Problem::value`] and its Gauss–Newton Hessian at the α of the last
     /// call.
-    fn derivatives(&mut self, alpha: &[T; 12]) -> (SVector<T, 12>, SMatrix<T, 12, 12>) {
+    fn derivatives(
+        &mut self,
+        alpha: &[T; MUSCLES],
+    ) -> (SVector<T, MUSCLES>, SMatrix<T, MUSCLES, MUSCLES>) {
         let model = self.model;
         let ds = model.rest_length;
         matching::sensitivities(model, alpha, &self.ws.w, self.fields);
@@ -298,7 +301,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
     }
 }
 
-fn project<T: Real>(x: &mut SVector<T, 12>) {
+fn project<T: Real>(x: &mut SVector<T, MUSCLES>) {
     for v in x.iter_mut() {
         *v = if *v > T::zero() { *v } else { T::zero() };
         *v = if *v < T::one() { *v } else { T::one() };
@@ -309,9 +312,9 @@ fn project<T: Real>(x: &mut SVector<T, 12>) {
 /// and how it ended (see [`DesignStatus`]).
 fn minimise<T: Real, const N: usize>(
     p: &mut Problem<'_, T, N>,
-    mut x: SVector<T, 12>,
+    mut x: SVector<T, MUSCLES>,
     max_iterations: u32,
-) -> (SVector<T, 12>, T, u32, DesignStatus) {
+) -> (SVector<T, MUSCLES>, T, u32, DesignStatus) {
     project(&mut x);
     let mut f = p.value(&x.into());
     let (mut g, mut h) = p.derivatives(&x.into());
@@ -331,10 +334,10 @@ fn minimise<T: Real, const N: usize>(
             hi: SVector::repeat(T::one()) - x,
         };
         let floor = (h.diagonal().amax() + T::one()) * T::default_epsilon();
-        for i in 0..12 {
+        for i in 0..MUSCLES {
             model.h[(i, i)] += lambda * h[(i, i)] + floor;
         }
-        let d = SVector::from(model.solve(&[T::zero(); 12], &qp_settings).x);
+        let d = SVector::from(model.solve(&[T::zero(); MUSCLES], &qp_settings).x);
         let predicted = -(g.dot(&d) + T::lit(0.5) * d.dot(&(h * d)));
         if !(predicted.is_finite() && f.is_finite()) {
             return (x, f, it, DesignStatus::NonFinite);
@@ -434,7 +437,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
     let mut seed = settings.seed | 1;
     let grasp = matches!(task, Task::Grasp { .. });
     let feasibility = T::lit(settings.feasibility);
-    let mut best: Option<(SVector<T, 12>, Evaluation<T>, DesignStatus)> = None;
+    let mut best: Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
     for start in 0..settings.starts.clamp(1, 16) {
         let x0 = match start {
@@ -497,7 +500,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
         DesignStatus::IterationCap,
     ));
     // The final design from rest, in the workspace, so that the result is the only copy.
-    let alpha: [T; 12] = x.into();
+    let alpha: [T; MUSCLES] = x.into();
     let ws = p.ws;
     ws.w.set_rest();
     let matching_converged = matching::solve(model, &alpha, &mut ws.w).all_converged();
@@ -555,7 +558,7 @@ mod tests {
             let h = 1e-6;
             // Central differences carry the matching solve's round-off, 64ε·J/h.
             let noise = 1e-5 * g.amax();
-            for i in 0..12 {
+            for i in 0..MUSCLES {
                 let (mut up, mut down) = (alpha, alpha);
                 up[i] += h;
                 down[i] -= h;

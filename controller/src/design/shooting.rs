@@ -6,8 +6,8 @@
 //! [`crate::model::strain::strains`].
 
 use crate::Real;
-use crate::law::{ArmState, Strains};
 use crate::model::Model;
+use crate::model::{ArmState, Strains};
 
 /// Writes the shape of strains `w` into `positions` (free nodes, m) and `thetas` (rad).
 pub fn shoot<T: Real, const N: usize>(

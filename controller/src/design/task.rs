@@ -7,7 +7,7 @@
 //!   `R + φ_i − |r_i − c| ≤ 0` (m; docs/MODEL.md's `Ψ` in the form of a clearance).
 
 use crate::Real;
-use crate::law::{ArmState, Strains};
+use crate::model::{ArmState, Strains};
 use crate::model::{Model, strain};
 
 /// What the design is for.

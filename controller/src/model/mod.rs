@@ -12,10 +12,12 @@
 pub mod geometry;
 pub mod muscle;
 pub mod operator;
+pub mod state;
 pub mod strain;
 
 pub use geometry::{ElementProps, NodeProps, VoronoiProps};
 pub use muscle::{Group, Hill, MUSCLES};
+pub use state::{ArmState, Strains};
 
 use crate::{ArmParams, ParamError, Real};
 
@@ -67,8 +69,8 @@ impl<T: Real, const N: usize> Model<T, N> {
     /// Validates the parameters and precomputes the model in place (no large temporaries, for
     /// a model in static storage). On error `self` is left unchanged.
     pub fn init(&mut self, params: &ArmParams) -> Result<(), ParamError> {
+        const { assert!(N >= 2, "a rod needs at least 2 elements") };
         params.validate()?;
-        geometry::check_elements(N)?;
         self.rest_length = T::lit(geometry::rest_length(params, N));
         for j in 0..N {
             self.nodes[j] = geometry::node_props(params, N, j);

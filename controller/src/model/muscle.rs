@@ -16,6 +16,7 @@
 //! All muscles of one group share their stretch `ν_m` at a point, hence their Hill factor: the
 //! kernels compute three factors per point, not twelve.
 
+use super::strain;
 use crate::{ArmParams, HillParams, Real};
 
 /// Number of muscles.
@@ -181,6 +182,74 @@ pub fn element_stretch_rates<T: Real>(
 #[inline]
 pub fn voronoi_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
     [nu1 - lever * kappa, nu1 + lever * kappa]
+}
+
+/// The strains of a rod and their rates, over its points: `(ν1, ν2)` and `(ν̇1, ν̇2)` per
+/// element, `κ` and `κ̇` (m⁻¹, s⁻¹·m⁻¹) per Voronoi point. The law's fixed-size arrays and the
+/// plant's run-time-sized ones both lend themselves as one.
+#[derive(Clone, Copy, Debug)]
+pub struct StrainField<'a, T> {
+    /// `(ν1, ν2)` per element.
+    pub nu: &'a [[T; 2]],
+    /// `κ` per Voronoi point, m⁻¹.
+    pub kappa: &'a [T],
+    /// `(ν̇1, ν̇2)` per element, s⁻¹.
+    pub nu_rate: &'a [[T; 2]],
+    /// `κ̇` per Voronoi point, m⁻¹·s⁻¹.
+    pub kappa_rate: &'a [T],
+}
+
+/// Hill's factors `Fl(ν_m)·Fv(ν̇_m)` of the three groups at element `j` (stretches from its own
+/// strains and the curvature carried to it, lever arm `lever` in m). A group whose `active`
+/// entry is false gets 0 without evaluating its `exp` and `tanh` (the plant skips the groups
+/// with no activation at the point).
+#[inline(always)]
+pub fn element_factors<T: Real>(
+    hill: &Hill<T>,
+    lever: T,
+    field: &StrainField<'_, T>,
+    j: usize,
+    active: [bool; 3],
+) -> [T; 3] {
+    let stretch = element_stretches(lever, field.nu[j], strain::kappa_at_element(field.kappa, j));
+    let rate = element_stretch_rates(
+        lever,
+        field.nu[j],
+        field.nu_rate[j],
+        strain::kappa_at_element(field.kappa_rate, j),
+    );
+    core::array::from_fn(|g| {
+        if active[g] {
+            hill.factor(stretch[g], rate[g])
+        } else {
+            T::zero()
+        }
+    })
+}
+
+/// Hill's factors of the two longitudinal groups at Voronoi point `j` (the axial strain
+/// carried to it, its own curvature); `active` as in [`element_factors`].
+#[inline(always)]
+pub fn voronoi_factors<T: Real>(
+    hill: &Hill<T>,
+    lever: T,
+    field: &StrainField<'_, T>,
+    j: usize,
+    active: [bool; 2],
+) -> [T; 2] {
+    let stretch = voronoi_stretches(lever, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
+    let rate = voronoi_stretches(
+        lever,
+        strain::nu1_at_voronoi(field.nu_rate, j),
+        field.kappa_rate[j],
+    );
+    core::array::from_fn(|g| {
+        if active[g] {
+            hill.factor(stretch[g], rate[g])
+        } else {
+            T::zero()
+        }
+    })
 }
 
 /// The muscles' axial stress `n1` (N) at an element from group weights and Hill factors.
