@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use harness::hil::PlantLink;
 use harness::run::{self, Mode, RunOptions};
 use harness::scenario::Scenario;
+use harness::wire::Fill;
 
 fn percentiles(mut v: Vec<f64>) -> (f64, f64, f64, f64) {
     v.sort_by(f64::total_cmp);

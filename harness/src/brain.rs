@@ -4,7 +4,7 @@
 
 use controller::ArmParams;
 use controller::design::{self, Design, DesignSettings};
-use controller::law::{ArmState, Controller, LawSettings};
+use controller::law::{Controller, LawSettings};
 use controller::model::Model;
 
 use crate::ELEMENTS;
@@ -32,7 +32,6 @@ pub struct Brain {
     designs: Vec<Design<f64, ELEMENTS>>,
     law: Controller<f64, ELEMENTS>,
     phase: Option<usize>,
-    state: Box<ArmState<f64, ELEMENTS>>,
 }
 
 impl Brain {
@@ -53,12 +52,6 @@ impl Brain {
             scenario: scenario.clone(),
             law,
             phase: None,
-            state: Box::new(ArmState {
-                positions: [[0.0; 2]; ELEMENTS],
-                velocities: [[0.0; 2]; ELEMENTS],
-                thetas: [0.0; ELEMENTS],
-                omegas: [0.0; ELEMENTS],
-            }),
         }
     }
 
@@ -79,11 +72,8 @@ impl Brain {
             let _ = self.law.set_target(&self.designs[phase].strains);
             self.phase = Some(phase);
         }
-        self.state.positions = msg.positions;
-        self.state.velocities = msg.velocities;
-        self.state.thetas = msg.thetas;
-        self.state.omegas = msg.omegas;
-        let act = self.law.step(&self.state);
+        // The state is read in place, in the controller's own layout.
+        let act = self.law.step(&msg.state);
         ActuationMsg {
             seq: msg.seq,
             activations: act.activations,

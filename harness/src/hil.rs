@@ -30,7 +30,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use plant::RodState;
 
 use crate::link::{Ending, Link, LinkError, LinkReport};
-use crate::wire::{ActuationMsg, Rejection, StateMsg};
+use crate::wire::{ActuationMsg, Fill, LAYOUT_VERSION, Rejection, StateMsg};
 
 /// How long the plant busy-polls for an answer before it blocks on the event.
 pub const PLANT_SPIN: Duration = Duration::from_micros(200);
@@ -416,7 +416,13 @@ pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
     loop {
         if let Some(sample) = subscriber.receive().map_err(ipc("receive"))? {
             let msg = sample.payload();
-            if msg.stop != 0 {
+            if msg.version != LAYOUT_VERSION {
+                return Err(LinkError::Ipc(format!(
+                    "the plant sends message layout {}, this controller reads {LAYOUT_VERSION}",
+                    msg.version
+                )));
+            }
+            if msg.is_stop() {
                 return Ok(answered);
             }
             let replies = answer(msg);

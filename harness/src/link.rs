@@ -7,7 +7,7 @@
 use plant::RodState;
 
 use crate::brain::Brain;
-use crate::wire::{ActuationMsg, Rejection, StateMsg};
+use crate::wire::{ActuationMsg, Fill, Rejection, StateMsg};
 
 /// One end of the exchange, on the plant's side.
 pub trait Link {

@@ -1,15 +1,33 @@
-//! The plant's state as the controller measures it.
+//! The plant's state as the controller measures it: the one conversion from the plant's
+//! run-time-sized vectors to the controller's fixed-size layout.
 
 use controller::law::ArmState;
 use plant::RodState;
 
-/// Copies a plant state of `N` elements into the controller's fixed-size state; `None` if the
-/// sizes differ.
-pub fn measure<const N: usize>(state: &RodState) -> Option<ArmState<f64, N>> {
-    Some(ArmState {
-        positions: state.positions.as_slice().try_into().ok()?,
-        velocities: state.velocities.as_slice().try_into().ok()?,
-        thetas: state.thetas.as_slice().try_into().ok()?,
-        omegas: state.omegas.as_slice().try_into().ok()?,
-    })
+/// Copies a plant state of `N` elements into the controller's layout.
+///
+/// # Panics
+/// If the plant's state does not have `N` elements (the harness builds both with
+/// [`crate::ELEMENTS`]; [`measure`] checks first).
+pub fn copy_into<const N: usize>(from: &RodState, to: &mut ArmState<f64, N>) {
+    to.positions.copy_from_slice(&from.positions);
+    to.velocities.copy_from_slice(&from.velocities);
+    to.thetas.copy_from_slice(&from.thetas);
+    to.omegas.copy_from_slice(&from.omegas);
+}
+
+/// The plant state of `N` elements in the controller's layout; `None` if the sizes differ.
+pub fn measure<const N: usize>(from: &RodState) -> Option<ArmState<f64, N>> {
+    let sizes = [
+        from.positions.len(),
+        from.velocities.len(),
+        from.thetas.len(),
+        from.omegas.len(),
+    ];
+    if sizes != [N; 4] {
+        return None;
+    }
+    let mut to = ArmState::ZERO;
+    copy_into(from, &mut to);
+    Some(to)
 }

@@ -17,7 +17,7 @@ use harness::ELEMENTS;
 use harness::brain::Brain;
 use harness::run;
 use harness::scenario::Scenario;
-use harness::wire::StateMsg;
+use harness::wire::{Fill, StateMsg};
 
 /// The first control period of each recorded window: early in the first reach, settled on
 /// it, early in the second, settled on it.
@@ -135,7 +135,7 @@ fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
          {ELEMENTS}>; COUNT] = ["
     );
     for r in records {
-        let m = &r.state;
+        let m = &r.state.state;
         let _ = writeln!(
             s,
             "    ArmState {{\n        positions: [{}],\n        velocities: [{}],\n        \

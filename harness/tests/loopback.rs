@@ -5,6 +5,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use harness::hil::PlantLink;
+use harness::wire::Fill;
 use plant::RodState;
 
 /// Starts `harness loopback-echo` under a fresh prefix named `tag`, with `args`, and connects

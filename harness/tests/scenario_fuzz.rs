@@ -8,7 +8,7 @@ use std::collections::HashSet;
 use harness::brain::Brain;
 use harness::run;
 use harness::scenario::{Scenario, ScenarioError};
-use harness::wire::StateMsg;
+use harness::wire::{Fill, StateMsg};
 
 const SHIPPED: [&str; 2] = [
     include_str!("../../scenarios/reach.toml"),

@@ -5,8 +5,9 @@
 //!   and QEMU's `qemu-system-arm` and valgrind (apt-get on Debian or Ubuntu, through `sudo`
 //!   when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
-//!   host and on the firmware, `cargo test --workspace` (the firmware's QEMU check among the
-//!   tests), the firmware as the README runs it, and its flash and RAM sizes.
+//!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
+//!   --workspace` (the firmware's QEMU check among the tests), the firmware as the README runs
+//!   it, and its flash and RAM sizes.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -151,6 +152,13 @@ fn test() -> Result {
             "--",
             "-D",
             "warnings",
+        ],
+    )?;
+    // The messages are no_std too: they build for the board.
+    run(
+        cargo,
+        &[
+            "clippy", "-p", "wire", "--target", THUMB, "--", "-D", "warnings",
         ],
     )?;
     run(cargo, &["test", "--workspace"])?;

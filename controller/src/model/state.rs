@@ -3,8 +3,10 @@
 
 use crate::Real;
 
-/// A measured state of the arm (see the crate docs for the index spaces).
+/// A measured state of the arm (see the crate docs for the index spaces). `#[repr(C)]`: its
+/// four arrays in order, no padding, so that a message can carry it as bytes.
 #[derive(Clone, Debug, PartialEq)]
+#[repr(C)]
 pub struct ArmState<T, const N: usize> {
     /// Free-node positions, m (lab frame, base at the origin).
     pub positions: [[T; 2]; N],

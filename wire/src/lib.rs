@@ -1,0 +1,234 @@
+//! The messages between the plant and a controller, the same for every transport and every
+//! controller: the harness's controller node, a bridge, a board. `#![no_std]`, no allocator.
+//!
+//! Both are `#[repr(C)]` structs of plain numbers with a stable layout: a transport may copy
+//! them as bytes or hand out a reference into shared memory, and a controller reads the state
+//! in place (its [`ArmState`] is the controller's own type). The layout carries a version
+//! ([`LAYOUT_VERSION`], in every [`StateMsg`]) and its size is fixed by construction
+//! ([`StateMsg::SIZE`], [`ActuationMsg::SIZE`], checked at compile time). With the `iceoryx2`
+//! feature both implement iceoryx2's zero-copy traits under stable type names.
+//!
+//! Units and index spaces are the controller's (SI; free nodes, elements; see the
+//! `controller` crate).
+
+#![no_std]
+
+use controller::model::{ArmState, MUSCLES};
+use controller::qp::QpStatus;
+#[cfg(feature = "iceoryx2")]
+use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
+
+/// The version of these messages' layout: a peer that reads another version must refuse it.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// Plant → controller: the measured state at `time`, for an arm of `N` elements.
+#[derive(Debug, Clone, PartialEq)]
+#[repr(C)]
+pub struct StateMsg<const N: usize> {
+    /// Sequence number, 0, 1, 2, … one per control period.
+    pub seq: u64,
+    /// Simulated time of the state, s.
+    pub time: f64,
+    /// 1 on the last message of a run (the controller then exits), else 0.
+    pub stop: u32,
+    /// [`LAYOUT_VERSION`] of the sender.
+    pub version: u32,
+    /// The state, in the controller's layout: free-node positions (m) and velocities (m/s),
+    /// element angles (rad) and angular velocities (rad/s).
+    pub state: ArmState<f64, N>,
+}
+
+impl<const N: usize> StateMsg<N> {
+    /// Bytes of the message: the header and 6 numbers per element, no padding.
+    pub const SIZE: usize = {
+        let size = 24 + 6 * 8 * N;
+        assert!(core::mem::size_of::<Self>() == size);
+        size
+    };
+
+    /// All zero but the version: sequence 0 at t = 0, every node at the base.
+    pub const ZERO: Self = Self {
+        seq: 0,
+        time: 0.0,
+        stop: 0,
+        version: LAYOUT_VERSION,
+        state: ArmState::ZERO,
+    };
+
+    /// Whether this is the last message of a run.
+    pub fn is_stop(&self) -> bool {
+        self.stop != 0
+    }
+}
+
+/// Controller → plant: the activations answering state `seq`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[cfg_attr(feature = "iceoryx2", type_name("cyberoctopus::ActuationMsg"))]
+#[repr(C)]
+pub struct ActuationMsg {
+    /// The sequence number of the state this answers.
+    pub seq: u64,
+    /// The twelve activations, in [0, 1].
+    pub activations: [f64; MUSCLES],
+    /// `‖e(u)‖`, N/√m.
+    pub error_norm: f64,
+    /// The QP's status ([`status_code`]).
+    pub status: u32,
+    /// The QP's iterations.
+    pub iterations: u32,
+}
+
+impl ActuationMsg {
+    /// Bytes of the message.
+    pub const SIZE: usize = {
+        let size = 8 + 8 * MUSCLES + 8 + 8;
+        assert!(core::mem::size_of::<Self>() == size);
+        size
+    };
+
+    /// Checks that this answers state `expected` with finite activations in [0, 1].
+    pub fn check(&self, expected: u64) -> Result<(), Rejection> {
+        if self.seq != expected {
+            return Err(Rejection::Sequence {
+                expected,
+                got: self.seq,
+            });
+        }
+        for (i, &u) in self.activations.iter().enumerate() {
+            if !u.is_finite() {
+                return Err(Rejection::NonFinite(i));
+            }
+            if !(0.0..=1.0).contains(&u) {
+                return Err(Rejection::OutOfRange(i, u));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The wire code of a QP status: 0 converged, 1 iteration cap, 2 non-finite input.
+pub fn status_code(s: QpStatus) -> u32 {
+    match s {
+        QpStatus::Converged => 0,
+        QpStatus::IterationCap => 1,
+        _ => 2,
+    }
+}
+
+/// The name of a wire status code, for the CSV.
+pub fn status_name(code: u32) -> &'static str {
+    match code {
+        0 => QpStatus::Converged.name(),
+        1 => QpStatus::IterationCap.name(),
+        2 => QpStatus::NonFiniteInput.name(),
+        _ => "unknown",
+    }
+}
+
+/// Why an answer was rejected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Rejection {
+    /// It answers another state.
+    Sequence {
+        /// The state it should answer.
+        expected: u64,
+        /// The one it answers.
+        got: u64,
+    },
+    /// An activation is NaN or infinite.
+    NonFinite(usize),
+    /// An activation lies outside [0, 1].
+    OutOfRange(usize, f64),
+}
+
+impl core::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Sequence { expected, got } => {
+                write!(
+                    f,
+                    "answer to state {got} while waiting for state {expected}"
+                )
+            }
+            Self::NonFinite(i) => write!(f, "activation {i} is not finite"),
+            Self::OutOfRange(i, v) => write!(f, "activation {i} = {v} lies outside [0, 1]"),
+        }
+    }
+}
+
+#[cfg(feature = "iceoryx2")]
+mod zero_copy {
+    //! iceoryx2's traits for [`StateMsg`], by hand: its state is the controller's type, which
+    //! knows nothing of iceoryx2.
+
+    use super::{PlacementDefault, StateMsg, ZeroCopySend};
+
+    // SAFETY: `StateMsg` is `#[repr(C)]` with a fixed size (`StateMsg::SIZE`), and holds only
+    // integers and floats (its `ArmState` is `#[repr(C)]` arrays of `f64`): no pointers, no
+    // references, nothing that depends on the process. Its type name is stable.
+    #[allow(unsafe_code)]
+    unsafe impl<const N: usize> ZeroCopySend for StateMsg<N> {
+        unsafe fn type_name() -> &'static str {
+            "cyberoctopus::StateMsg"
+        }
+    }
+
+    impl<const N: usize> PlacementDefault for StateMsg<N> {
+        #[allow(unsafe_code)]
+        unsafe fn placement_default(ptr: *mut Self) {
+            // SAFETY: the caller guarantees that `ptr` is valid and aligned for a `StateMsg`;
+            // writing a whole value initialises it.
+            unsafe { ptr.write(Self::ZERO) };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn answers_are_checked() {
+        let ok = ActuationMsg {
+            seq: 7,
+            activations: [0.5; MUSCLES],
+            error_norm: 1.0,
+            status: 0,
+            iterations: 3,
+        };
+        assert_eq!(ok.check(7), Ok(()));
+        assert_eq!(
+            ok.check(8),
+            Err(Rejection::Sequence {
+                expected: 8,
+                got: 7
+            })
+        );
+        let mut bad = ok;
+        bad.activations[3] = f64::NAN;
+        assert_eq!(bad.check(7), Err(Rejection::NonFinite(3)));
+        bad.activations[3] = 1.5;
+        assert_eq!(bad.check(7), Err(Rejection::OutOfRange(3, 1.5)));
+    }
+
+    /// The layout is what the version promises: the header, then the state's four arrays in
+    /// order, with no padding anywhere.
+    #[test]
+    fn the_layout_is_fixed() {
+        assert_eq!(StateMsg::<100>::SIZE, 4824);
+        assert_eq!(ActuationMsg::SIZE, 120);
+        let m = StateMsg::<100>::ZERO;
+        let base = core::ptr::addr_of!(m) as usize;
+        let at = |p: *const u8| p as usize - base;
+        assert_eq!(at(core::ptr::addr_of!(m.version).cast()), 20);
+        assert_eq!(at(core::ptr::addr_of!(m.state.positions).cast()), 24);
+        assert_eq!(
+            at(core::ptr::addr_of!(m.state.velocities).cast()),
+            24 + 1600
+        );
+        assert_eq!(at(core::ptr::addr_of!(m.state.thetas).cast()), 24 + 3200);
+        assert_eq!(at(core::ptr::addr_of!(m.state.omegas).cast()), 24 + 4000);
+        assert_eq!(m.version, LAYOUT_VERSION);
+    }
+}
