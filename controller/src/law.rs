@@ -306,10 +306,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
         let ds = self.model.rest_length;
-        for (d, &theta) in self.directors.iter_mut().zip(&state.thetas) {
-            let (s, c) = theta.fast_sin_cos();
-            *d = [c, s];
-        }
+        strain::directors(&state.thetas, &mut self.directors);
         strain::strains(
             ds,
             &self.model.voronoi,

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use controller::ArmParams;
-use controller::model::{MUSCLES, muscle};
+use controller::model::{MUSCLES, geometry, muscle};
 
 use crate::ELEMENTS;
 use crate::brain;
@@ -118,8 +118,7 @@ const PHASE_COLOURS: [RGBColor; 3] = [
 /// activation-weighted profiles over the group's full-activation force there, capped at 1.
 fn shading(arm: &ArmParams, u: &[f64; MUSCLES], s: f64) -> [f64; 3] {
     let weights = muscle::group_weights(&muscle::profile::<f64>(arm, s), u);
-    let r = arm.radius_at(s);
-    let area = arm.muscles.area_fraction * std::f64::consts::PI * r * r;
+    let area = arm.muscles.area_fraction * geometry::area_at(arm, s);
     let full = [
         arm.muscles.longitudinal_max_stress,
         arm.muscles.longitudinal_max_stress,

@@ -24,8 +24,7 @@ use super::matching;
 use super::shooting;
 use super::task::{Evaluation, Task, TaskWeights};
 use crate::Real;
-use crate::model::{ArmState, Strains};
-use crate::model::{MUSCLES, Model, MuscleFields};
+use crate::model::{ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
 
 /// Relative predicted decrease of `J` below which a solve stops (at least `8ε`).
@@ -229,14 +228,11 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         let model = self.model;
         let ds = model.rest_length;
         matching::sensitivities(model, alpha, &self.ws.w, self.fields);
-        for (d, &theta) in self.ws.directors.iter_mut().zip(&self.ws.state.thetas) {
-            let (s, c) = theta.fast_sin_cos();
-            *d = [c, s];
-        }
+        strain::directors(&self.ws.state.thetas, &mut self.ws.directors);
         let tip = self.ws.state.positions[N - 1];
         let from = T::lit(self.weights.grasp_from) * ds * T::lit(N as f64);
-        let mut g = SVector::<T, 12>::zeros();
-        let mut dtip = [SVector::<T, 12>::zeros(); 2];
+        let mut g = SVector::<T, MUSCLES>::zeros();
+        let mut dtip = [SVector::<T, MUSCLES>::zeros(); 2];
         for (i, dw) in self.fields.iter_mut().enumerate() {
             let mut dtheta = T::zero();
             let mut dr = [T::zero(); 2];
@@ -279,8 +275,8 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J.
         let mut h = SMatrix::<T, 12, 12>::zeros();
         for j in 0..N {
-            let a = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][1]);
-            let b = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][0]);
+            let a = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][1]);
+            let b = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][0]);
             let ka = ds * model.elements[j].axial_stiffness;
             let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
             h.ger(ka, &a, &a, T::one());
@@ -288,7 +284,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
             if matches!(self.task, Task::Grasp { .. })
                 && self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty > T::zero()
             {
-                let dd = SVector::<T, 12>::from_fn(|i, _| self.fields[i][j][2]);
+                let dd = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][2]);
                 h.ger(self.penalty, &dd, &dd, T::one());
             }
         }
@@ -441,7 +437,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
     let mut iterations = 0;
     for start in 0..settings.starts.clamp(1, 16) {
         let x0 = match start {
-            0 => SVector::<T, 12>::repeat(T::lit(0.25)),
+            0 => SVector::<T, MUSCLES>::repeat(T::lit(0.25)),
             1 => SVector::zeros(),
             _ => SVector::from_fn(|_, _| T::lit(next_unit(&mut seed))),
         };

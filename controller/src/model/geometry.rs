@@ -115,8 +115,8 @@ pub fn node_s(p: &ArmParams, n: usize, i: usize) -> f64 {
     (i + 1) as f64 * rest_length(p, n)
 }
 
-/// Cross-section area `A = πφ²` at `s`, m².
-fn area_at(p: &ArmParams, s: f64) -> f64 {
+/// Cross-section area `A = πφ²` at rest arclength `s` (m), m².
+pub fn area_at(p: &ArmParams, s: f64) -> f64 {
     let r = p.radius_at(s);
     PI * r * r
 }

@@ -16,7 +16,7 @@
 //! All muscles of one group share their stretch `ν_m` at a point, hence their Hill factor: the
 //! kernels compute three factors per point, not twelve.
 
-use super::strain;
+use super::{geometry, strain};
 use crate::{ArmParams, HillParams, Real};
 
 /// Number of muscles.
@@ -120,8 +120,7 @@ pub const PROFILE_CUTOFF: f64 = 6.0;
 /// twelve muscles at rest arclength `s` (m); zero past [`PROFILE_CUTOFF`] widths.
 pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
     let m = &p.muscles;
-    let r = p.radius_at(s);
-    let area = m.area_fraction * core::f64::consts::PI * r * r;
+    let area = m.area_fraction * geometry::area_at(p, s);
     core::array::from_fn(|i| {
         let (max_stress, width) = match Group::of(i) {
             Group::Top | Group::Bottom => (m.longitudinal_max_stress, m.longitudinal_width),
