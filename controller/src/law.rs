@@ -18,7 +18,7 @@
 
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
-use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, Task};
+use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
 pub use crate::model::{ArmState, Strains};
 use crate::model::{MUSCLES, Model, MuscleFields, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
@@ -277,9 +277,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// The design's sensitivities use the controller's muscle-force buffer, so a board needs
     /// no second one; [`Controller::error_norm`] reads NaN until the next step refills it.
     #[inline(never)]
-    pub fn redesign(
+    pub fn redesign<K: TaskCost<T>>(
         &mut self,
-        task: Task<T>,
+        task: K,
         settings: &DesignSettings,
         workspace: &mut DesignWorkspace<T, N>,
     ) -> DesignSummary<T> {

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use controller::ArmParams;
-use controller::design::{self, Design, DesignSettings, Task, shooting};
+use controller::design::{self, Design, DesignSettings, Task, TaskCost, shooting};
 use controller::law::Strains;
 use controller::model::Model;
 

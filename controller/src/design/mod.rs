@@ -6,13 +6,17 @@
 //!   that the design is an exact equilibrium of the discrete closed loop;
 //! - [`shooting`]: eq. (1) integrated from the clamp on the discrete points.
 
+pub mod grasp;
 pub mod matching;
 pub mod optimise;
+pub mod reach;
 pub mod shooting;
 pub mod task;
 
+pub use grasp::Grasp;
 pub use optimise::{
     Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, design, design_in,
     design_summary_in,
 };
-pub use task::{Evaluation, Task, TaskWeights};
+pub use reach::Reach;
+pub use task::{Evaluation, NodeGradient, Task, TaskCost, TaskWeights};

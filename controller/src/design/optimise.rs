@@ -22,7 +22,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::matching;
 use super::shooting;
-use super::task::{Evaluation, Task, TaskWeights};
+use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
 use crate::model::{ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
@@ -172,18 +172,18 @@ impl<T: Real, const N: usize> DesignWorkspace<T, N> {
 }
 
 /// The objective with the augmented-Lagrangian terms, on a workspace.
-struct Problem<'a, T: Real, const N: usize> {
+struct Problem<'a, T: Real, K, const N: usize> {
     model: &'a Model<T, N>,
-    task: Task<T>,
+    task: K,
     weights: TaskWeights,
     penalty: T,
     evaluations: u32,
     ws: &'a mut DesignWorkspace<T, N>,
-    /// Per muscle and point: `∂κ/∂α_i`, `∂ν1/∂α_i` and (grasp) `∂|r_j − c|/∂α_i`.
+    /// Per muscle and point: `∂κ/∂α_i`, `∂ν1/∂α_i` and (constrained tasks) `∂c_j/∂α_i`.
     fields: &'a mut MuscleFields<T, N>,
 }
 
-impl<T: Real, const N: usize> Problem<'_, T, N> {
+impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
     fn shape(&mut self, alpha: &[T; MUSCLES]) -> bool {
         self.evaluations += 1;
         let ok = matching::solve(self.model, alpha, &mut self.ws.w).all_converged();
@@ -202,7 +202,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
             .task
             .evaluate(self.model, &self.weights, &self.ws.w, &self.ws.state)
             .cost;
-        if matches!(self.task, Task::Grasp { .. }) {
+        if self.task.constrained() {
             self.task
                 .constraints(self.model, &self.ws.state, &mut self.ws.constraints);
             let rho = self.penalty;
@@ -230,7 +230,7 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
         matching::sensitivities(model, alpha, &self.ws.w, self.fields);
         strain::directors(&self.ws.state.thetas, &mut self.ws.directors);
         let tip = self.ws.state.positions[N - 1];
-        let from = T::lit(self.weights.grasp_from) * ds * T::lit(N as f64);
+        let constrained = self.task.constrained();
         let mut g = SVector::<T, MUSCLES>::zeros();
         let mut dtip = [SVector::<T, MUSCLES>::zeros(); 2];
         for (i, dw) in self.fields.iter_mut().enumerate() {
@@ -247,26 +247,26 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
                 let [c, s] = self.ws.directors[j];
                 dr[0] += ds * (dnu1 * c - nu1 * s * dtheta);
                 dr[1] += ds * (dnu1 * s + nu1 * c * dtheta);
-                if let Task::Grasp { centre, radius } = self.task {
-                    let r = self.ws.state.positions[j];
-                    let off = [r[0] - centre[0], r[1] - centre[1]];
-                    let dist = (off[0] * off[0] + off[1] * off[1]).fast_sqrt();
-                    let dd = (off[0] * dr[0] + off[1] * dr[1]) / dist;
-                    dw[j][2] = dd;
-                    let node = &model.nodes[j];
-                    if node.s >= from {
-                        let sign = if dist >= radius { T::one() } else { -T::one() };
-                        dj += T::lit(self.weights.grasp) * node.length * sign * dd;
-                    }
+                let node = self.task.node_gradient(
+                    model,
+                    &self.weights,
+                    j,
+                    self.ws.state.positions[j],
+                    dr,
+                );
+                if let Some(cost) = node.cost {
+                    dj += cost;
+                }
+                if constrained {
+                    dw[j][2] = node.constraint;
                     let shifted = self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty;
                     if shifted > T::zero() {
-                        dj -= self.penalty * shifted * dd;
+                        dj += self.penalty * shifted * node.constraint;
                     }
                 }
             }
-            if let Task::Reach { target } = self.task {
-                dj -= T::lit(self.weights.tip)
-                    * ((target[0] - tip[0]) * dr[0] + (target[1] - tip[1]) * dr[1]);
+            if let Some(tip_term) = self.task.tip_gradient(&self.weights, tip, dr) {
+                dj += tip_term;
             }
             dtip[0][i] = dr[0];
             dtip[1][i] = dr[1];
@@ -281,15 +281,14 @@ impl<T: Real, const N: usize> Problem<'_, T, N> {
             let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
             h.ger(ka, &a, &a, T::one());
             h.ger(kb, &b, &b, T::one());
-            if matches!(self.task, Task::Grasp { .. })
+            if constrained
                 && self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty > T::zero()
             {
-                let dd = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][2]);
-                h.ger(self.penalty, &dd, &dd, T::one());
+                let dc = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][2]);
+                h.ger(self.penalty, &dc, &dc, T::one());
             }
         }
-        if matches!(self.task, Task::Reach { .. }) {
-            let mu = T::lit(self.weights.tip);
+        if let Some(mu) = self.task.tip_curvature(&self.weights) {
             h.ger(mu, &dtip[0], &dtip[0], T::one());
             h.ger(mu, &dtip[1], &dtip[1], T::one());
         }
@@ -306,8 +305,8 @@ fn project<T: Real>(x: &mut SVector<T, MUSCLES>) {
 
 /// Box-constrained Levenberg–Marquardt from `x`; returns the point, its value, the iterations
 /// and how it ended (see [`DesignStatus`]).
-fn minimise<T: Real, const N: usize>(
-    p: &mut Problem<'_, T, N>,
+fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
+    p: &mut Problem<'_, T, K, N>,
     mut x: SVector<T, MUSCLES>,
     max_iterations: u32,
 ) -> (SVector<T, MUSCLES>, T, u32, DesignStatus) {
@@ -379,9 +378,9 @@ fn next_unit(state: &mut u64) -> f64 {
 /// Designs α for `task` on `model` (docs/MODEL.md §4), with its work arrays on the stack (see
 /// [`design_in`], and `Controller::redesign`, for static storage). An unreachable target is
 /// not an error: the result gets as close as the muscles allow and reports the distance.
-pub fn design<T: Real, const N: usize>(
+pub fn design<T: Real, K: TaskCost<T>, const N: usize>(
     model: &Model<T, N>,
-    task: Task<T>,
+    task: K,
     settings: &DesignSettings,
 ) -> Design<T, N> {
     let mut workspace = DesignWorkspace::EMPTY;
@@ -391,9 +390,9 @@ pub fn design<T: Real, const N: usize>(
 
 /// [`design`] on the caller's work arrays: the workspace and a muscle-field buffer for the
 /// sensitivities (on a board, the controller's own, see `Controller::redesign`).
-pub fn design_in<T: Real, const N: usize>(
+pub fn design_in<T: Real, K: TaskCost<T>, const N: usize>(
     model: &Model<T, N>,
-    task: Task<T>,
+    task: K,
     settings: &DesignSettings,
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
@@ -413,9 +412,9 @@ pub fn design_in<T: Real, const N: usize>(
 
 /// [`design_in`] without copying the strains and shape out: they stay in the workspace
 /// ([`DesignWorkspace::strains`], [`DesignWorkspace::shape`]), so that a board holds them once.
-pub fn design_summary_in<T: Real, const N: usize>(
+pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
     model: &Model<T, N>,
-    task: Task<T>,
+    task: K,
     settings: &DesignSettings,
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
@@ -431,7 +430,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
         fields,
     };
     let mut seed = settings.seed | 1;
-    let grasp = matches!(task, Task::Grasp { .. });
+    let constrained = p.task.constrained();
     let feasibility = T::lit(settings.feasibility);
     let mut best: Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
@@ -445,7 +444,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
         p.penalty = T::lit(1e6);
         let (mut x, _, it, mut status) = minimise(&mut p, x0, settings.max_iterations);
         iterations += it;
-        if grasp {
+        if constrained {
             let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
             for _ in 0..settings.outer_iterations {
                 p.shape(&x.into());
@@ -473,7 +472,9 @@ pub fn design_summary_in<T: Real, const N: usize>(
             }
         }
         p.shape(&x.into());
-        let eval = task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state);
+        let eval = p
+            .task
+            .evaluate(model, &settings.weights, &p.ws.w, &p.ws.state);
         let feasible = eval.min_clearance.is_none_or(|c| c >= -feasibility);
         let better = match &best {
             None => true,
@@ -492,7 +493,8 @@ pub fn design_summary_in<T: Real, const N: usize>(
     }
     let (x, evaluation, status) = best.unwrap_or((
         SVector::zeros(),
-        task.evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
+        p.task
+            .evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
         DesignStatus::IterationCap,
     ));
     // The final design from rest, in the workspace, so that the result is the only copy.
@@ -517,6 +519,7 @@ pub fn design_summary_in<T: Real, const N: usize>(
 mod tests {
     use super::*;
     use crate::ArmParams;
+    use crate::design::Task;
 
     const N: usize = 40;
 

@@ -1,4 +1,6 @@
-//! Task costs `J(α)` (docs/MODEL.md §4, eq. 14), evaluated on the discrete design.
+//! Task costs `J(α)` (docs/MODEL.md §4, eq. 14), evaluated on the discrete design, and the
+//! trait through which the optimiser sees a task ([`TaskCost`]; one file per task:
+//! [`super::reach`], [`super::grasp`]).
 //!
 //! `J = V(w^d) + Σ_i ℓ_i μ_grasp(s_i) Φ_grasp(r_i) + μ_tip Φ_tip(r_tip)` with
 //! - reach: `Φ_tip = ½|r* − r_tip|²`, `μ_tip = 1e5` (J/m²), `μ_grasp = 0`;
@@ -6,11 +8,13 @@
 //!   (J/m², per metre of arm) on `s ≥ 0.4 L0`, subject to no penetration at every free node,
 //!   `R + φ_i − |r_i − c| ≤ 0` (m; docs/MODEL.md's `Ψ` in the form of a clearance).
 
+use super::grasp::Grasp;
+use super::reach::Reach;
 use crate::Real;
-use crate::model::{ArmState, Strains};
-use crate::model::{Model, strain};
+use crate::model::{ArmState, Model, Strains, strain};
 
-/// What the design is for.
+/// What the design is for: the tasks this crate defines, as one value (a new task implements
+/// [`TaskCost`] and may join this enum).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Task<T> {
     /// Bring the tip to `target` (m).
@@ -65,9 +69,63 @@ pub struct Evaluation<T> {
     pub min_clearance: Option<T>,
 }
 
-impl<T: Real> Task<T> {
+/// A design task as the optimiser sees it: the part of `J` beyond the stored energy, its
+/// report, its share of the gradient and of the Gauss–Newton model, and optional inequality
+/// constraints `c_j ≤ 0` (m, one per free node) that the augmented Lagrangian enforces.
+pub trait TaskCost<T: Real> {
+    /// Whether the task has constraints (the augmented Lagrangian runs only then).
+    fn constrained(&self) -> bool {
+        false
+    }
+
+    /// `J = energy + ` the task's term, and the task's distances, at the shape `state`.
+    fn assess<const N: usize>(
+        &self,
+        model: &Model<T, N>,
+        weights: &TaskWeights,
+        energy: T,
+        state: &ArmState<T, N>,
+    ) -> Evaluation<T>;
+
+    /// The constraints at `state` into `out` (all zero without constraints).
+    fn constraints<const N: usize>(
+        &self,
+        _model: &Model<T, N>,
+        _state: &ArmState<T, N>,
+        out: &mut [T; N],
+    ) {
+        *out = [T::zero(); N];
+    }
+
+    /// Free node `j`'s share of `∂J/∂α_i`, given its position `r` and `dr = ∂r/∂α_i`, and
+    /// `∂c_j/∂α_i` (zero without constraints).
+    fn node_gradient<const N: usize>(
+        &self,
+        _model: &Model<T, N>,
+        _weights: &TaskWeights,
+        _j: usize,
+        _r: [T; 2],
+        _dr: [T; 2],
+    ) -> NodeGradient<T> {
+        NodeGradient {
+            cost: None,
+            constraint: T::zero(),
+        }
+    }
+
+    /// The tip's share of `∂J/∂α_i`, given the tip `tip` and `dtip = ∂r_tip/∂α_i`.
+    fn tip_gradient(&self, _weights: &TaskWeights, _tip: [T; 2], _dtip: [T; 2]) -> Option<T> {
+        None
+    }
+
+    /// The weight `μ` of a Gauss–Newton term `μ (∂r_tip/∂α)(∂r_tip/∂α)ᵀ`, if the task's term
+    /// is a square of the tip's position.
+    fn tip_curvature(&self, _weights: &TaskWeights) -> Option<T> {
+        None
+    }
+
     /// Evaluates `J` for strains `w` with shape `state` (from [`super::shooting`]).
-    pub fn evaluate<const N: usize>(
+    fn evaluate<const N: usize>(
         &self,
         model: &Model<T, N>,
         weights: &TaskWeights,
@@ -81,62 +139,89 @@ impl<T: Real> Task<T> {
             &w.nu,
             &w.kappa,
         );
-        let tip = state.positions[N - 1];
+        self.assess(model, weights, energy, state)
+    }
+}
+
+/// A free node's share of the gradient: of the task's own term (`None` where it has none) and
+/// of the node's constraint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeGradient<T> {
+    /// `∂(task term)/∂α_i` at this node.
+    pub cost: Option<T>,
+    /// `∂c_j/∂α_i`, m.
+    pub constraint: T,
+}
+
+impl<T: Real> TaskCost<T> for Task<T> {
+    fn constrained(&self) -> bool {
+        matches!(self, Task::Grasp { .. })
+    }
+
+    fn assess<const N: usize>(
+        &self,
+        model: &Model<T, N>,
+        weights: &TaskWeights,
+        energy: T,
+        state: &ArmState<T, N>,
+    ) -> Evaluation<T> {
         match *self {
-            Task::Reach { target } => {
-                let d = [target[0] - tip[0], target[1] - tip[1]];
-                let d2 = d[0] * d[0] + d[1] * d[1];
-                Evaluation {
-                    cost: energy + T::lit(0.5 * weights.tip) * d2,
-                    energy,
-                    tip,
-                    tip_distance: d2.fast_sqrt(),
-                    min_clearance: None,
-                }
-            }
+            Task::Reach { target } => Reach { target }.assess(model, weights, energy, state),
             Task::Grasp { centre, radius } => {
-                let from = T::lit(weights.grasp_from) * model.rest_length * T::lit(N as f64);
-                let mut grasp = T::zero();
-                let mut clearance = T::max_value().unwrap_or(T::lit(f64::MAX));
-                for (r, node) in state.positions.iter().zip(&model.nodes) {
-                    let d = distance(*r, centre);
-                    if node.s >= from {
-                        grasp += node.length * (d - radius).abs();
-                    }
-                    let c = d - radius - node.radius;
-                    clearance = if c < clearance { c } else { clearance };
-                }
-                Evaluation {
-                    cost: energy + T::lit(weights.grasp) * grasp,
-                    energy,
-                    tip,
-                    tip_distance: (distance(tip, centre) - radius).abs(),
-                    min_clearance: Some(clearance),
-                }
+                Grasp { centre, radius }.assess(model, weights, energy, state)
             }
         }
     }
 
-    /// The no-penetration constraints `R + φ_i − |r_i − c| ≤ 0` (m), one per free node, into
-    /// `out`; all zero for a reach.
-    pub fn constraints<const N: usize>(
+    fn constraints<const N: usize>(
         &self,
         model: &Model<T, N>,
         state: &ArmState<T, N>,
         out: &mut [T; N],
     ) {
         match *self {
-            Task::Reach { .. } => *out = [T::zero(); N],
+            Task::Reach { target } => Reach { target }.constraints(model, state, out),
             Task::Grasp { centre, radius } => {
-                for ((o, r), node) in out.iter_mut().zip(&state.positions).zip(&model.nodes) {
-                    *o = radius + node.radius - distance(*r, centre);
-                }
+                Grasp { centre, radius }.constraints(model, state, out);
             }
+        }
+    }
+
+    fn node_gradient<const N: usize>(
+        &self,
+        model: &Model<T, N>,
+        weights: &TaskWeights,
+        j: usize,
+        r: [T; 2],
+        dr: [T; 2],
+    ) -> NodeGradient<T> {
+        match *self {
+            Task::Reach { target } => Reach { target }.node_gradient(model, weights, j, r, dr),
+            Task::Grasp { centre, radius } => {
+                Grasp { centre, radius }.node_gradient(model, weights, j, r, dr)
+            }
+        }
+    }
+
+    fn tip_gradient(&self, weights: &TaskWeights, tip: [T; 2], dtip: [T; 2]) -> Option<T> {
+        match *self {
+            Task::Reach { target } => Reach { target }.tip_gradient(weights, tip, dtip),
+            Task::Grasp { centre, radius } => {
+                Grasp { centre, radius }.tip_gradient(weights, tip, dtip)
+            }
+        }
+    }
+
+    fn tip_curvature(&self, weights: &TaskWeights) -> Option<T> {
+        match *self {
+            Task::Reach { target } => Reach { target }.tip_curvature(weights),
+            Task::Grasp { centre, radius } => Grasp { centre, radius }.tip_curvature(weights),
         }
     }
 }
 
-fn distance<T: Real>(a: [T; 2], b: [T; 2]) -> T {
+/// The distance between two points, m.
+pub(super) fn distance<T: Real>(a: [T; 2], b: [T; 2]) -> T {
     let d = [a[0] - b[0], a[1] - b[1]];
     (d[0] * d[0] + d[1] * d[1]).fast_sqrt()
 }
