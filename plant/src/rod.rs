@@ -2,7 +2,7 @@
 
 use controller::ArmParams;
 use controller::model::{
-    ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle, operator, strain,
+    self, ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle, operator, strain,
 };
 
 use crate::rotation::rotate;
@@ -160,11 +160,21 @@ impl Rod {
             ));
         }
         let (arm, n, dt) = (&config.arm, config.elements, config.dt);
-        let nodes: Vec<NodeProps<f64>> = (0..n).map(|i| geometry::node_props(arm, n, i)).collect();
-        let elements: Vec<ElementProps<f64>> =
-            (0..n).map(|j| geometry::element_props(arm, n, j)).collect();
-        let voronoi: Vec<VoronoiProps<f64>> =
-            (0..n).map(|k| geometry::voronoi_props(arm, n, k)).collect();
+        let mut nodes = vec![NodeProps::ZERO; n];
+        let mut elements = vec![ElementProps::ZERO; n];
+        let mut voronoi = vec![VoronoiProps::ZERO; n];
+        let mut element_profiles = vec![[0.0; MUSCLES]; n];
+        let mut voronoi_profiles = vec![[0.0; MUSCLES]; n];
+        model::fill_fields(
+            arm,
+            model::FieldsMut {
+                nodes: &mut nodes,
+                elements: &mut elements,
+                voronoi: &mut voronoi,
+                element_profiles: &mut element_profiles,
+                voronoi_profiles: &mut voronoi_profiles,
+            },
+        );
         let ds = geometry::rest_length(arm, n);
         let node_decay = nodes
             .iter()
@@ -183,12 +193,8 @@ impl Rod {
             node_decay,
             element_decay,
             stable_dt,
-            element_profiles: (0..n)
-                .map(|j| muscle::profile(arm, geometry::element_s(arm, n, j)))
-                .collect(),
-            voronoi_profiles: (0..n)
-                .map(|k| muscle::profile(arm, geometry::voronoi_s(arm, n, k)))
-                .collect(),
+            element_profiles,
+            voronoi_profiles,
             hill: Hill::new(&arm.muscles.hill),
             nodes,
             elements,

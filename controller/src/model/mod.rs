@@ -72,14 +72,46 @@ impl<T: Real, const N: usize> Model<T, N> {
         const { assert!(N >= 2, "a rod needs at least 2 elements") };
         params.validate()?;
         self.rest_length = T::lit(geometry::rest_length(params, N));
-        for j in 0..N {
-            self.nodes[j] = geometry::node_props(params, N, j);
-            self.elements[j] = geometry::element_props(params, N, j);
-            self.voronoi[j] = geometry::voronoi_props(params, N, j);
-            self.element_profiles[j] = muscle::profile(params, geometry::element_s(params, N, j));
-            self.voronoi_profiles[j] = muscle::profile(params, geometry::voronoi_s(params, N, j));
-        }
+        fill_fields(
+            params,
+            FieldsMut {
+                nodes: &mut self.nodes,
+                elements: &mut self.elements,
+                voronoi: &mut self.voronoi,
+                element_profiles: &mut self.element_profiles,
+                voronoi_profiles: &mut self.voronoi_profiles,
+            },
+        );
         self.hill = Hill::new(&params.muscles.hill);
         Ok(())
+    }
+}
+
+/// The model's per-point fields, borrowed for filling: a [`Model`]'s arrays, or the plant's
+/// run-time-sized vectors. All slices have the rod's element count.
+pub struct FieldsMut<'a, T> {
+    /// Per free node.
+    pub nodes: &'a mut [NodeProps<T>],
+    /// Per element.
+    pub elements: &'a mut [ElementProps<T>],
+    /// Per Voronoi point.
+    pub voronoi: &'a mut [VoronoiProps<T>],
+    /// Muscle profiles at the element centres (see [`Model::element_profiles`]).
+    pub element_profiles: &'a mut [[T; MUSCLES]],
+    /// Muscle profiles at the Voronoi points.
+    pub voronoi_profiles: &'a mut [[T; MUSCLES]],
+}
+
+/// Fills the per-point fields of a rod of `fields.nodes.len()` elements from validated
+/// parameters: the one definition of the discrete arm, for the controller's model and the
+/// plant alike.
+pub fn fill_fields<T: Real>(params: &ArmParams, fields: FieldsMut<'_, T>) {
+    let n = fields.nodes.len();
+    for j in 0..n {
+        fields.nodes[j] = geometry::node_props(params, n, j);
+        fields.elements[j] = geometry::element_props(params, n, j);
+        fields.voronoi[j] = geometry::voronoi_props(params, n, j);
+        fields.element_profiles[j] = muscle::profile(params, geometry::element_s(params, n, j));
+        fields.voronoi_profiles[j] = muscle::profile(params, geometry::voronoi_s(params, n, j));
     }
 }
