@@ -200,73 +200,72 @@ impl Scenario {
     }
 
     fn validate(&self) -> Result<(), ScenarioError> {
-        let bad = |msg: String| Err(ScenarioError::Invalid(msg));
         check_name(&self.name)?;
-        let positive = |name: &str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(ScenarioError::Invalid(format!(
-                    "`{name}` must be positive, got {x}"
-                )))
-            }
-        };
+        self.validate_numbers()?;
+        self.validate_timing()?;
+        self.validate_phases()
+    }
+
+    /// Every rate, weight and stiffness positive (or non-negative) and finite.
+    fn validate_numbers(&self) -> Result<(), ScenarioError> {
         positive("duration", self.duration)?;
         positive("dt", self.dt)?;
         positive("control_period", self.control_period)?;
         positive("couple_weight", self.couple_weight)?;
         positive("contact_stiffness", self.contact_stiffness)?;
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return bad(format!(
-                "`damping` must be non-negative, got {}",
-                self.damping
-            ));
-        }
-        if !(self.contact_damping.is_finite() && self.contact_damping >= 0.0) {
-            return bad("`contact_damping` must be non-negative".into());
-        }
+        non_negative("damping", self.damping)?;
+        non_negative("contact_damping", self.contact_damping)
+    }
+
+    /// The run's length within its limits, and the control period a whole number of steps.
+    fn validate_timing(&self) -> Result<(), ScenarioError> {
         if self.duration > MAX_DURATION {
-            return bad(format!(
+            return invalid(format!(
                 "`duration` = {} s is longer than the limit of {MAX_DURATION} s",
                 self.duration
             ));
         }
         if self.duration / self.dt > MAX_PLANT_STEPS {
-            return bad(format!(
+            return invalid(format!(
                 "`duration` / `dt` = {:.3e} plant steps is more than the limit of \
                  {MAX_PLANT_STEPS:.0e}",
                 self.duration / self.dt
             ));
         }
         if self.duration < self.control_period {
-            return bad(format!(
+            return invalid(format!(
                 "`duration` ({} s) must be at least one control period ({} s)",
                 self.duration, self.control_period
             ));
         }
         let hold = self.control_period / self.dt;
         if (hold - hold.round()).abs() > 1e-6 * hold || hold.round() < 1.0 {
-            return bad(format!(
+            return invalid(format!(
                 "`control_period` ({} s) must be a whole number of time steps `dt` ({} s)",
                 self.control_period, self.dt
             ));
         }
+        Ok(())
+    }
+
+    /// The phases in order from 0, each with one task the arm can be asked for, and the disc.
+    fn validate_phases(&self) -> Result<(), ScenarioError> {
         if self.phases.is_empty() {
-            return bad("at least one `[[phases]]` entry is needed".into());
+            return invalid("at least one `[[phases]]` entry is needed".into());
         }
         if self.phases[0].start != 0.0 {
-            return bad("the first phase must start at 0".into());
+            return invalid("the first phase must start at 0".into());
         }
         let arm = controller::ArmParams::default();
         for (i, p) in self.phases.iter().enumerate() {
             if !(p.start.is_finite() && p.start >= 0.0 && p.start < self.duration) {
-                return bad(format!(
+                return invalid(format!(
                     "phase {i}: `start` must lie in [0, duration), got {}",
                     p.start
                 ));
             }
             if i > 0 && p.start < self.phases[i - 1].start + self.control_period {
-                return bad(format!(
+                return invalid(format!(
                     "phase {i}: phases must start in increasing order, at least one control \
                      period apart"
                 ));
@@ -275,9 +274,11 @@ impl Scenario {
                 (Some(t), None) => crate::design::check_target(&arm, t)
                     .map_err(|e| ScenarioError::Invalid(format!("phase {i}: {e}")))?,
                 (None, Some(true)) if self.disc.is_some() => {}
-                (None, Some(true)) => return bad(format!("phase {i}: `grasp` needs a `[disc]`")),
+                (None, Some(true)) => {
+                    return invalid(format!("phase {i}: `grasp` needs a `[disc]`"));
+                }
                 _ => {
-                    return bad(format!(
+                    return invalid(format!(
                         "phase {i}: give exactly one of `reach = [x, y]` or `grasp = true`"
                     ));
                 }
@@ -289,6 +290,29 @@ impl Scenario {
                 .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
         }
         Ok(())
+    }
+}
+
+/// A refusal with `msg`.
+fn invalid(msg: String) -> Result<(), ScenarioError> {
+    Err(ScenarioError::Invalid(msg))
+}
+
+/// Checks that `x` is finite and positive.
+fn positive(name: &str, x: f64) -> Result<(), ScenarioError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        invalid(format!("`{name}` must be positive, got {x}"))
+    }
+}
+
+/// Checks that `x` is finite and not negative.
+fn non_negative(name: &str, x: f64) -> Result<(), ScenarioError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        invalid(format!("`{name}` must be non-negative, got {x}"))
     }
 }
 
