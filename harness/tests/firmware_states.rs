@@ -1,4 +1,4 @@
-//! The firmware example's input table, `controller/examples/firmware/reach_states.rs`: arm
+//! The firmware example's input table, `firmware/common/src/reach_states.rs`: arm
 //! states recorded from the plant during the reach experiment (in process, Hill on), rounded
 //! to f32, with the first phase's desired strains and both tip targets.
 //!
@@ -160,8 +160,8 @@ fn firmware_states_table_is_current() {
         "the table covers both phases"
     );
     let text = render(&scenario, &brain, &records);
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../controller/examples/firmware/reach_states.rs");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../firmware/common/src/reach_states.rs");
     if std::env::var_os("UPDATE_FIRMWARE_STATES").is_some() {
         std::fs::write(&path, &text).expect("the controller's examples folder is writable");
         return;

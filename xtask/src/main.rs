@@ -144,9 +144,7 @@ fn test() -> Result {
         &[
             "clippy",
             "-p",
-            "controller",
-            "--example",
-            "firmware",
+            "firmware-stm32f405",
             "--target",
             THUMB,
             "--",
@@ -168,9 +166,7 @@ fn test() -> Result {
             "run",
             "--release",
             "-p",
-            "controller",
-            "--example",
-            "firmware",
+            "firmware-stm32f405",
             "--target",
             THUMB,
         ],
@@ -190,7 +186,7 @@ fn firmware_size() -> Result {
         .map_err(|e| format!("cannot read {}: {e}", size.display()))?
         .filter_map(|entry| entry.ok().map(|e| e.path().join("bin/llvm-size")))
         .find(|p| p.is_file());
-    let firmware = format!("target/{THUMB}/release/examples/firmware");
+    let firmware = format!("target/{THUMB}/release/firmware-stm32f405");
     match tool {
         Some(tool) => run(&tool.to_string_lossy(), &[&firmware]),
         None => {

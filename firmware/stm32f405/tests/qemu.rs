@@ -13,17 +13,13 @@
 //!   Cortex-M4F's FPU rounds to nearest with subnormals by default), so nothing is allowed to
 //!   differ.
 //!
-//! Needs `qemu-system-arm` (Debian's package of that name; `.ci/run` installs it) and the
+//! Needs `qemu-system-arm` (Debian's package of that name; `cargo xtask setup` installs it) and the
 //! `thumbv7em-none-eabihf` target (`rustup target add thumbv7em-none-eabihf`).
 
-#[path = "../examples/firmware/reach_states.rs"]
-#[rustfmt::skip]
-mod reach_states;
-// The host reads no instruction counts, so the summary's count fields go unused here.
-#[allow(dead_code)]
-#[path = "../examples/firmware/sequence.rs"]
-mod sequence;
+#[path = "../../../controller/tests/support/mod.rs"]
 mod support;
+
+use firmware_common::{reach_states, sequence};
 
 use serde_json::Value;
 
@@ -46,9 +42,7 @@ fn run_on_qemu() -> Vec<Value> {
             "--release",
             "-q",
             "-p",
-            "controller",
-            "--example",
-            "firmware",
+            "firmware-stm32f405",
             "--target",
             "thumbv7em-none-eabihf",
         ],

@@ -6,23 +6,21 @@
 //! range.
 //!
 //! ```sh
-//! cargo run --release -p controller --example firmware --target thumbv7em-none-eabihf
+//! cargo run --release -p firmware-stm32f405 --target thumbv7em-none-eabihf
 //! ```
 //!
-//! The runner (`.cargo/config.toml`) is QEMU's `netduinoplus2` with `-icount shift=0`: one
+//! The runner (`firmware/qemu-run`, with this board's options in `qemu.args`) is QEMU's
+//! `netduinoplus2` with `-icount shift=0`: one
 //! instruction per virtual nanosecond, so SysTick at the core clock (168 MHz) counts
 //! instructions deterministically. (QEMU's DWT cycle counter reads 0.) The stack is painted at
 //! reset (cortex-m-rt's `paint-stack`) and scanned at the end for its high-water mark.
 //!
 //! On the host the same sequence runs against the host's controller and prints the same lines
-//! with zero instruction counts: `cargo run --release -p controller --example firmware`.
+//! with zero instruction counts: `cargo run --release -p firmware-stm32f405`. The memory map
+//! is this crate's `memory.x`; the control sequence is `firmware-common`'s.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
-#[cfg(target_os = "none")]
-mod lines;
-#[rustfmt::skip]
-mod reach_states;
-mod sequence;
+use firmware_common::sequence;
 
 #[cfg(not(target_os = "none"))]
 fn main() {
@@ -72,7 +70,8 @@ mod board {
     use cortex_m_rt::{entry, exception};
     use cortex_m_semihosting::{debug, hio};
 
-    use crate::lines::Lines;
+    use firmware_common::lines::Lines;
+
     use crate::sequence;
 
     /// The core clock SysTick counts, Hz (the STM32F405's, as QEMU models it).
