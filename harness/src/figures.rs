@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use controller::design::{Design, Task};
+use controller::design::Design;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -14,6 +14,7 @@ use controller::model::{MUSCLES, geometry, muscle};
 
 use crate::ELEMENTS;
 use crate::brain;
+use crate::report::TaskReport;
 use crate::scenario::Scenario;
 
 /// Muscle names in the controller's order.
@@ -238,7 +239,7 @@ fn arm_shapes(
         let design = std::iter::once((0.0, 0.0))
             .chain(designs[p].shape.positions.iter().map(|r| (r[0], r[1])));
         chart.draw_series(DashedLineSeries::new(design, 6, 4, BLACK.stroke_width(1)))?;
-        if let Task::Reach { target } = scenario.task(p) {
+        if let Some(target) = scenario.task(p).marker() {
             chart.draw_series(std::iter::once(Cross::new(
                 (target[0], target[1]),
                 8,

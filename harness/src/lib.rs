@@ -10,6 +10,7 @@ pub mod figures;
 pub mod hil;
 pub mod link;
 pub mod nodes;
+pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod state;

@@ -25,9 +25,10 @@ use crate::ELEMENTS;
 use crate::brain::{self, Brain};
 use crate::figures::{self, Snapshot, Trace};
 use crate::hil::PlantLink;
-use crate::link::{self, Ending, Link, LinkError};
+use crate::link::{self, Ending, Link, LinkError, LinkReport};
+use crate::report::{TaskReport, distance};
 use crate::scenario::Scenario;
-use crate::summary::{self, Latency, PhaseSummary, Summary, Target};
+use crate::summary::{self, Latency, PhaseSummary, Summary};
 use crate::wire::{ActuationMsg, status_name};
 
 /// Where the controller runs.
@@ -173,11 +174,6 @@ fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     move |e| RunError::Io(format!("cannot write {}: {e}", what.display()))
 }
 
-/// The distance between two points, m.
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 /// The plant a scenario runs: its arm, step, damping and disc, straight at rest.
 pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
     Rod::new(PlantConfig {
@@ -216,21 +212,11 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
         Err(_) => Ending::Failed,
     };
     let report = link.close(ending);
-    if report.rejected > 0 {
-        eprintln!(
-            "warning: {} controller answers were rejected (last: {})",
-            report.rejected,
-            report
-                .last_rejection
-                .as_ref()
-                .map(ToString::to_string)
-                .unwrap_or_default()
-        );
-    }
-    let rejected = report.rejected;
+    warn_rejections(&report);
     recorder.finish(&rod)?;
     looped?;
-    let mut summary = recorder.summarise(scenario, opts, &designs, &rod, loop_wall, rejected);
+    let mut summary =
+        recorder.summarise(scenario, opts, &designs, &rod, loop_wall, report.rejected);
     figures::draw(&opts.out, scenario, &designs, &recorder.trace)
         .map_err(|e| RunError::Io(format!("figures: {e}")))?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
@@ -242,6 +228,22 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Io(e.to_string()))?;
     std::fs::write(&path, text).map_err(io(&path))?;
     Ok(summary)
+}
+
+/// Says on standard error how many of the controller's answers the link rejected, and why
+/// the last one was.
+fn warn_rejections(report: &LinkReport) {
+    if report.rejected > 0 {
+        eprintln!(
+            "warning: {} controller answers were rejected (last: {})",
+            report.rejected,
+            report
+                .last_rejection
+                .as_ref()
+                .map(ToString::to_string)
+                .unwrap_or_default()
+        );
+    }
 }
 
 /// Creates the output folder and writes the scenario that runs into it; returns its path.
@@ -592,13 +594,6 @@ fn phase_summary(
     arm: &controller::ArmParams,
 ) -> PhaseSummary {
     let design_tip = d.evaluation.tip;
-    let (target, final_tip_distance) = match task {
-        Task::Reach { target } => (Target::Reach(target), dist(end.tip, target)),
-        Task::Grasp { centre, radius } => (
-            Target::Grasp { centre, radius },
-            (dist(end.tip, centre) - radius).abs(),
-        ),
-    };
     let ds = arm.rest_length / ELEMENTS as f64;
     let distal_to_design_max = end
         .positions
@@ -606,22 +601,21 @@ fn phase_summary(
         .zip(&d.shape.positions)
         .enumerate()
         .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
-        .map(|(_, (r, q))| dist(*r, *q))
+        .map(|(_, (r, q))| distance(*r, *q))
         .fold(0.0, f64::max);
     PhaseSummary {
         start,
-        target,
+        target: task.target(),
         alpha: d.alpha,
         design_tip,
         design_tip_distance: d.evaluation.tip_distance,
         design_min_clearance: d.evaluation.min_clearance,
         design_converged: d.status.converged(),
         design_status: d.status.name(),
-        target_reached: matches!(task, Task::Reach { .. })
-            .then_some(d.evaluation.tip_distance <= summary::REACHED),
+        target_reached: task.reached(d.evaluation.tip_distance),
         final_tip: end.tip,
-        final_tip_distance,
-        final_to_design_distance: dist(end.tip, design_tip),
+        final_tip_distance: task.tip_distance(end.tip),
+        final_to_design_distance: distance(end.tip, design_tip),
         distal_to_design_max,
         error_ratio_end: end.error_ratio,
     }
