@@ -430,7 +430,6 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
         fields,
     };
     let mut seed = settings.seed | 1;
-    let constrained = p.task.constrained();
     let feasibility = T::lit(settings.feasibility);
     let mut best: Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
@@ -444,46 +443,15 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
         p.penalty = T::lit(1e6);
         let (mut x, _, it, mut status) = minimise(&mut p, x0, settings.max_iterations);
         iterations += it;
-        if constrained {
-            let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
-            for _ in 0..settings.outer_iterations {
-                p.shape(&x.into());
-                p.task
-                    .constraints(model, &p.ws.state, &mut p.ws.constraints);
-                let violation =
-                    p.ws.constraints
-                        .iter()
-                        .fold(T::zero(), |m, &c| if c > m { c } else { m });
-                for (l, &c) in p.ws.multipliers.iter_mut().zip(&p.ws.constraints) {
-                    let next = *l + p.penalty * c;
-                    *l = if next > T::zero() { next } else { T::zero() };
-                }
-                if violation <= feasibility {
-                    break;
-                }
-                if violation > T::lit(0.25) * previous && p.penalty < T::lit(1e12) {
-                    p.penalty *= T::lit(10.0);
-                }
-                previous = violation;
-                let (nx, _, it, c) = minimise(&mut p, x, settings.max_iterations);
-                iterations += it;
-                x = nx;
-                status = c;
-            }
+        if p.task.constrained() {
+            (x, status) = enforce_constraints(&mut p, x, status, settings, &mut iterations);
         }
         p.shape(&x.into());
         let eval = p
             .task
             .evaluate(model, &settings.weights, &p.ws.w, &p.ws.state);
         let feasible = eval.min_clearance.is_none_or(|c| c >= -feasibility);
-        let better = match &best {
-            None => true,
-            Some((_, b, _)) => {
-                let b_feasible = b.min_clearance.is_none_or(|c| c >= -feasibility);
-                (feasible && !b_feasible) || (feasible == b_feasible && eval.cost < b.cost)
-            }
-        };
-        if better {
+        if better_than(&best, &eval, feasible, feasibility) {
             let status = match status {
                 DesignStatus::Converged if !feasible => DesignStatus::Infeasible,
                 s => s,
@@ -497,22 +465,90 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
             .evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
         DesignStatus::IterationCap,
     ));
-    // The final design from rest, in the workspace, so that the result is the only copy.
     let alpha: [T; MUSCLES] = x.into();
-    let ws = p.ws;
-    ws.w.set_rest();
-    let matching_converged = matching::solve(model, &alpha, &mut ws.w).all_converged();
-    shooting::shoot(model, &ws.w, &mut ws.state.positions, &mut ws.state.thetas);
-    ws.state.velocities.fill([T::zero(); 2]);
-    ws.state.omegas.fill(T::zero());
+    let evaluations = p.evaluations;
+    let matching_converged = final_design(model, &alpha, p.ws);
     DesignSummary {
         alpha,
         evaluation,
         iterations,
-        evaluations: p.evaluations,
+        evaluations,
         status,
         matching_converged,
     }
+}
+
+/// The augmented Lagrangian's outer loop from `x`: multiplier updates, the penalty raised
+/// when the violation does not fall fast enough, a solve after each; until the constraints
+/// hold to the feasibility tolerance or the cap of outer iterations. Returns the point and the
+/// last solve's status; adds the solves' iterations to `iterations`.
+fn enforce_constraints<T: Real, K: TaskCost<T>, const N: usize>(
+    p: &mut Problem<'_, T, K, N>,
+    mut x: SVector<T, MUSCLES>,
+    mut status: DesignStatus,
+    settings: &DesignSettings,
+    iterations: &mut u32,
+) -> (SVector<T, MUSCLES>, DesignStatus) {
+    let feasibility = T::lit(settings.feasibility);
+    let mut previous = T::max_value().unwrap_or(T::lit(f64::MAX));
+    for _ in 0..settings.outer_iterations {
+        p.shape(&x.into());
+        p.task
+            .constraints(p.model, &p.ws.state, &mut p.ws.constraints);
+        let violation =
+            p.ws.constraints
+                .iter()
+                .fold(T::zero(), |m, &c| if c > m { c } else { m });
+        for (l, &c) in p.ws.multipliers.iter_mut().zip(&p.ws.constraints) {
+            let next = *l + p.penalty * c;
+            *l = if next > T::zero() { next } else { T::zero() };
+        }
+        if violation <= feasibility {
+            break;
+        }
+        if violation > T::lit(0.25) * previous && p.penalty < T::lit(1e12) {
+            p.penalty *= T::lit(10.0);
+        }
+        previous = violation;
+        let (nx, _, it, c) = minimise(p, x, settings.max_iterations);
+        *iterations += it;
+        x = nx;
+        status = c;
+    }
+    (x, status)
+}
+
+/// Whether a start's result (`eval`, feasible or not) beats the best so far: a feasible one
+/// beats an infeasible one, then the lower `J` wins.
+fn better_than<T: Real>(
+    best: &Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)>,
+    eval: &Evaluation<T>,
+    feasible: bool,
+    feasibility: T,
+) -> bool {
+    match best {
+        None => true,
+        Some((_, b, _)) => {
+            let b_feasible = b.min_clearance.is_none_or(|c| c >= -feasibility);
+            (feasible && !b_feasible) || (feasible == b_feasible && eval.cost < b.cost)
+        }
+    }
+}
+
+/// The final design at `alpha`, from rest, into the workspace (so that the result is the only
+/// copy): its strains and its shape at rest. Returns whether the matching condition converged
+/// at every point.
+fn final_design<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    alpha: &[T; MUSCLES],
+    ws: &mut DesignWorkspace<T, N>,
+) -> bool {
+    ws.w.set_rest();
+    let matching_converged = matching::solve(model, alpha, &mut ws.w).all_converged();
+    shooting::shoot(model, &ws.w, &mut ws.state.positions, &mut ws.state.thetas);
+    ws.state.velocities.fill([T::zero(); 2]);
+    ws.state.omegas.fill(T::zero());
+    matching_converged
 }
 
 #[cfg(test)]
