@@ -15,7 +15,7 @@ use controller::model::{MUSCLES, geometry, muscle};
 use crate::ELEMENTS;
 use crate::brain;
 use crate::report::TaskReport;
-use crate::scenario::Scenario;
+use crate::scenario::{DiscSpec, Scenario};
 
 /// Muscle names in the controller's order.
 pub const MUSCLE_NAMES: [&str; MUSCLES] = [
@@ -164,17 +164,8 @@ fn arm_shapes(
         .draw()?;
 
     if let Some(d) = scenario.disc {
-        let circle: Vec<(f64, f64)> = (0..=96)
-            .map(|k| {
-                let a = k as f64 / 96.0 * std::f64::consts::TAU;
-                (
-                    d.centre[0] + d.radius * a.cos(),
-                    d.centre[1] + d.radius * a.sin(),
-                )
-            })
-            .collect();
         chart.draw_series(std::iter::once(Polygon::new(
-            circle,
+            disc_outline(&d),
             RGBColor(200, 200, 200).filled(),
         )))?;
     }
@@ -191,32 +182,7 @@ fn arm_shapes(
         let Some(s) = trace.snapshots.iter().rev().find(|s| s.phase == p) else {
             continue;
         };
-        let n = s.nodes.len();
-        let ds = arm.rest_length / (n - 1) as f64;
-        let radius = |i: usize| arm.radius_at(i as f64 * ds);
-        let normal = |i: usize| {
-            let (a, b) = (s.nodes[i.saturating_sub(1)], s.nodes[(i + 1).min(n - 1)]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let l = dx.hypot(dy).max(1e-12);
-            [-dy / l, dx / l]
-        };
-        for i in 0..n - 1 {
-            let level = shading(arm, &s.activations, (i as f64 + 0.5) * ds);
-            let (na, nb) = (normal(i), normal(i + 1));
-            let (ra, rb) = (s.nodes[i], s.nodes[i + 1]);
-            let (pa, pb) = (radius(i), radius(i + 1));
-            let top = vec![
-                (ra[0], ra[1]),
-                (rb[0], rb[1]),
-                (rb[0] + pb * nb[0], rb[1] + pb * nb[1]),
-                (ra[0] + pa * na[0], ra[1] + pa * na[1]),
-            ];
-            let bottom = vec![
-                (ra[0], ra[1]),
-                (rb[0], rb[1]),
-                (rb[0] - pb * nb[0], rb[1] - pb * nb[1]),
-                (ra[0] - pa * na[0], ra[1] - pa * na[1]),
-            ];
+        for Section { top, bottom, level } in shaded_sections(arm, s) {
             chart.draw_series(std::iter::once(Polygon::new(
                 top,
                 mix(RGBColor(220, 40, 40), level[0]).filled(),
@@ -254,6 +220,61 @@ fn arm_shapes(
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+/// The disc's outline, m: 97 points round it.
+fn disc_outline(d: &DiscSpec) -> Vec<(f64, f64)> {
+    (0..=96)
+        .map(|k| {
+            let a = k as f64 / 96.0 * std::f64::consts::TAU;
+            (
+                d.centre[0] + d.radius * a.cos(),
+                d.centre[1] + d.radius * a.sin(),
+            )
+        })
+        .collect()
+}
+
+/// One element of the drawn arm: the quadrilaterals of its top and bottom halves (m) and the
+/// groups' shading levels there (see [`shading`]).
+struct Section {
+    top: Vec<(f64, f64)>,
+    bottom: Vec<(f64, f64)>,
+    level: [f64; 3],
+}
+
+/// The arm's surface at snapshot `s`, element by element: the centre line offset by the
+/// local radius along the normal, to each side.
+fn shaded_sections(arm: &ArmParams, s: &Snapshot) -> Vec<Section> {
+    let n = s.nodes.len();
+    let ds = arm.rest_length / (n - 1) as f64;
+    let radius = |i: usize| arm.radius_at(i as f64 * ds);
+    let normal = |i: usize| {
+        let (a, b) = (s.nodes[i.saturating_sub(1)], s.nodes[(i + 1).min(n - 1)]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy).max(1e-12);
+        [-dy / l, dx / l]
+    };
+    (0..n - 1)
+        .map(|i| {
+            let (na, nb) = (normal(i), normal(i + 1));
+            let (ra, rb) = (s.nodes[i], s.nodes[i + 1]);
+            let (pa, pb) = (radius(i), radius(i + 1));
+            let side = |sign: f64| {
+                vec![
+                    (ra[0], ra[1]),
+                    (rb[0], rb[1]),
+                    (rb[0] + sign * pb * nb[0], rb[1] + sign * pb * nb[1]),
+                    (ra[0] + sign * pa * na[0], ra[1] + sign * pa * na[1]),
+                ]
+            };
+            Section {
+                top: side(1.0),
+                bottom: side(-1.0),
+                level: shading(arm, &s.activations, (i as f64 + 0.5) * ds),
+            }
+        })
+        .collect()
 }
 
 fn activations(path: &Path, trace: &Trace) -> Result<(), Error> {
