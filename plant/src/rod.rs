@@ -91,16 +91,47 @@ impl Energy {
     }
 }
 
-/// The simulated arm.
+/// The discrete arm's per-point fields at the plant's run-time size: the owned counterpart
+/// of a `controller::model::Model`'s arrays, built by the same `model::fill_fields`.
 #[derive(Clone, Debug)]
-pub struct Rod {
-    config: PlantConfig,
-    ds: f64,
+struct Fields {
     nodes: Vec<NodeProps<f64>>,
     elements: Vec<ElementProps<f64>>,
     voronoi: Vec<VoronoiProps<f64>>,
     element_profiles: Vec<[f64; MUSCLES]>,
     voronoi_profiles: Vec<[f64; MUSCLES]>,
+}
+
+impl Fields {
+    /// The fields of an `n`-element rod with the (validated) parameters `arm`.
+    fn new(arm: &ArmParams, n: usize) -> Self {
+        let mut f = Self {
+            nodes: vec![NodeProps::ZERO; n],
+            elements: vec![ElementProps::ZERO; n],
+            voronoi: vec![VoronoiProps::ZERO; n],
+            element_profiles: vec![[0.0; MUSCLES]; n],
+            voronoi_profiles: vec![[0.0; MUSCLES]; n],
+        };
+        model::fill_fields(
+            arm,
+            model::FieldsMut {
+                nodes: &mut f.nodes,
+                elements: &mut f.elements,
+                voronoi: &mut f.voronoi,
+                element_profiles: &mut f.element_profiles,
+                voronoi_profiles: &mut f.voronoi_profiles,
+            },
+        );
+        f
+    }
+}
+
+/// The simulated arm.
+#[derive(Clone, Debug)]
+pub struct Rod {
+    config: PlantConfig,
+    ds: f64,
+    fields: Fields,
     hill: Hill<f64>,
     /// `Δt/m` per free node and `Δt/J` per element.
     node_kick: Vec<f64>,
@@ -160,21 +191,8 @@ impl Rod {
             ));
         }
         let (arm, n, dt) = (&config.arm, config.elements, config.dt);
-        let mut nodes = vec![NodeProps::ZERO; n];
-        let mut elements = vec![ElementProps::ZERO; n];
-        let mut voronoi = vec![VoronoiProps::ZERO; n];
-        let mut element_profiles = vec![[0.0; MUSCLES]; n];
-        let mut voronoi_profiles = vec![[0.0; MUSCLES]; n];
-        model::fill_fields(
-            arm,
-            model::FieldsMut {
-                nodes: &mut nodes,
-                elements: &mut elements,
-                voronoi: &mut voronoi,
-                element_profiles: &mut element_profiles,
-                voronoi_profiles: &mut voronoi_profiles,
-            },
-        );
+        let fields = Fields::new(arm, n);
+        let (nodes, elements) = (&fields.nodes, &fields.elements);
         let ds = geometry::rest_length(arm, n);
         let node_decay = nodes
             .iter()
@@ -184,7 +202,7 @@ impl Rod {
             .iter()
             .map(|e| (-config.damping.rate(e.inertia, ds) * dt).exp())
             .collect();
-        let stable_dt = stable_dt(ds, &nodes, &elements, &voronoi, config.disc.as_ref());
+        let stable_dt = stable_dt(ds, nodes, elements, &fields.voronoi, config.disc.as_ref());
         let state = RodState::straight(arm, n);
         Ok(Self {
             ds,
@@ -193,12 +211,8 @@ impl Rod {
             node_decay,
             element_decay,
             stable_dt,
-            element_profiles,
-            voronoi_profiles,
             hill: Hill::new(&arm.muscles.hill),
-            nodes,
-            elements,
-            voronoi,
+            fields,
             directors: vec![[1.0, 0.0]; n],
             directors_valid: false,
             time: 0.0,
@@ -309,10 +323,18 @@ impl Rod {
         }
         self.activations = u;
         self.active = u.iter().any(|&a| a > 0.0);
-        for (w, p) in self.element_weights.iter_mut().zip(&self.element_profiles) {
+        for (w, p) in self
+            .element_weights
+            .iter_mut()
+            .zip(&self.fields.element_profiles)
+        {
             *w = muscle::group_weights(p, &u);
         }
-        for (w, p) in self.voronoi_weights.iter_mut().zip(&self.voronoi_profiles) {
+        for (w, p) in self
+            .voronoi_weights
+            .iter_mut()
+            .zip(&self.fields.voronoi_profiles)
+        {
             *w = muscle::group_weights(p, &u);
         }
         Ok(())
@@ -324,16 +346,22 @@ impl Rod {
         let kinetic = 0.5
             * (s.velocities
                 .iter()
-                .zip(&self.nodes)
+                .zip(&self.fields.nodes)
                 .map(|(v, p)| p.mass * (v[0] * v[0] + v[1] * v[1]))
                 .sum::<f64>()
                 + s.omegas
                     .iter()
-                    .zip(&self.elements)
+                    .zip(&self.fields.elements)
                     .map(|(w, e)| e.inertia * w * w)
                     .sum::<f64>());
         let (nu, kappa) = self.strains();
-        let elastic = strain::elastic_energy(self.ds, &self.elements, &self.voronoi, &nu, &kappa);
+        let elastic = strain::elastic_energy(
+            self.ds,
+            &self.fields.elements,
+            &self.fields.voronoi,
+            &nu,
+            &kappa,
+        );
         Energy { kinetic, elastic }
     }
 
@@ -345,7 +373,7 @@ impl Rod {
         strain::directors(&self.state.thetas, &mut directors);
         strain::strains(
             self.ds,
-            &self.voronoi,
+            &self.fields.voronoi,
             &self.state.positions,
             &directors,
             &self.state.thetas,
@@ -423,7 +451,7 @@ impl Rod {
     fn compute_forces(&mut self) {
         strain::strains(
             self.ds,
-            &self.voronoi,
+            &self.fields.voronoi,
             &self.state.positions,
             &self.directors,
             &self.state.thetas,
@@ -431,8 +459,8 @@ impl Rod {
             &mut self.kappa,
         );
         strain::elastic_stress(
-            &self.elements,
-            &self.voronoi,
+            &self.fields.elements,
+            &self.fields.voronoi,
             &self.nu,
             &self.kappa,
             &mut self.stress,
@@ -459,7 +487,7 @@ impl Rod {
             for ((f, p), (r, v)) in self
                 .force
                 .iter_mut()
-                .zip(&self.nodes)
+                .zip(&self.fields.nodes)
                 .zip(s.positions.iter().zip(&s.velocities))
             {
                 let (fc, depth) = disc.force(*r, *v, p.radius, p.length);
@@ -476,7 +504,7 @@ impl Rod {
         if hill.enabled {
             strain::strain_rates(
                 self.ds,
-                &self.voronoi,
+                &self.fields.voronoi,
                 &self.state.velocities,
                 &self.directors,
                 &self.state.omegas,
@@ -496,7 +524,7 @@ impl Rod {
             // A group without activation at a point contributes nothing: its factor is skipped.
             let w = self.element_weights[j];
             let factors = if hill.enabled {
-                let lever = self.elements[j].muscle_lever;
+                let lever = self.fields.elements[j].muscle_lever;
                 muscle::element_factors(&hill, lever, &field, j, w.map(|w| w != 0.0))
             } else {
                 [1.0; 3]
@@ -504,7 +532,7 @@ impl Rod {
             self.stress[j][0] += muscle::tension(w, factors);
 
             let w = self.voronoi_weights[j];
-            let lever = self.voronoi[j].muscle_lever;
+            let lever = self.fields.voronoi[j].muscle_lever;
             let factors = if hill.enabled {
                 muscle::voronoi_factors(&hill, lever, &field, j, [w[0] != 0.0, w[1] != 0.0])
             } else {
