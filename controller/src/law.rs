@@ -19,6 +19,7 @@
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
+use crate::math::{Rotation, Vector, Wrench};
 pub use crate::model::{ArmState, Strains};
 use crate::model::{MUSCLES, Model, MuscleFields, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
@@ -85,16 +86,16 @@ pub struct Controller<T: Real, const N: usize> {
     /// Segments `[start, end)` where `G_i` may be non-zero: the profile's window and the
     /// segment before it (the operator puts an element's force on the node before).
     windows: [(usize, usize); MUSCLES],
-    desired_stress: [[T; 2]; N],
+    desired_stress: [Vector<T>; N],
     desired_couple: [T; N],
-    directors: [[T; 2]; N],
-    nu: [[T; 2]; N],
+    directors: [Rotation<T>; N],
+    nu: [Vector<T>; N],
     kappa: [T; N],
-    nu_rate: [[T; 2]; N],
+    nu_rate: [Vector<T>; N],
     kappa_rate: [T; N],
     element_factors: [[T; 3]; N],
     voronoi_factors: [[T; 2]; N],
-    offset: [[T; 3]; N],
+    offset: [Wrench<T>; N],
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
     fields: MuscleFields<T, N>,
@@ -421,8 +422,8 @@ struct MuscleKernel<'a, T: Real, const N: usize> {
     element_factors: &'a [[T; 3]; N],
     voronoi_factors: &'a [[T; 2]; N],
     sqrt_weights: &'a [[T; 3]; N],
-    directors: &'a [[T; 2]; N],
-    nu: &'a [[T; 2]; N],
+    directors: &'a [Rotation<T>; N],
+    nu: &'a [Vector<T>; N],
 }
 
 impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
@@ -431,7 +432,7 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
     #[inline(always)]
     fn fill(
         &self,
-        field: &mut [[T; 3]; N],
+        field: &mut [Wrench<T>; N],
         a: usize,
         b: usize,
         unit: impl Fn([T; 3], [T; 2], T) -> (T, T),
@@ -488,7 +489,7 @@ fn dot<T: Real>(a: &[T], b: &[T]) -> T {
 }
 
 /// Multiplies each segment's entries by its weights' square roots.
-fn scale<T: Real>(values: &mut [[T; 3]], sqrt_weights: &[[T; 3]]) {
+fn scale<T: Real>(values: &mut [Wrench<T>], sqrt_weights: &[[T; 3]]) {
     for (v, w) in values.iter_mut().zip(sqrt_weights) {
         v[0] *= w[0];
         v[1] *= w[1];

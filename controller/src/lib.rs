@@ -40,6 +40,7 @@ extern crate std;
 
 pub mod design;
 pub mod law;
+pub mod math;
 pub mod model;
 pub mod params;
 pub mod qp;

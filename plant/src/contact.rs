@@ -8,11 +8,13 @@
 //! disc of radius `R` by at most `Δs²/(8R)` (0.025 mm for `Δs` = 2 mm, `R` = 20 mm).
 //! The stiffness limits the time step: `Δt < 2/√(kℓ/m)` (≈ 1e-4 s at `N = 100`).
 
+use controller::math::Vector;
+
 /// A rigid disc fixed in the plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disc {
     /// Centre, m (lab frame).
-    pub centre: [f64; 2],
+    pub centre: Vector<f64>,
     /// Radius, m.
     pub radius: f64,
     /// Normal stiffness per unit length of arm, N/m² (Pa). Default 1e6.
@@ -23,7 +25,7 @@ pub struct Disc {
 
 impl Disc {
     /// A disc with the default contact stiffness and damping.
-    pub fn new(centre: [f64; 2], radius: f64) -> Self {
+    pub fn new(centre: Vector<f64>, radius: f64) -> Self {
         Self {
             centre,
             radius,
@@ -35,7 +37,7 @@ impl Disc {
     /// Overlap `δ` (m, positive inside) of a node at `r` with radius `node_radius`, and the
     /// outward unit normal.
     #[inline]
-    pub fn penetration(&self, r: [f64; 2], node_radius: f64) -> (f64, [f64; 2]) {
+    pub fn penetration(&self, r: Vector<f64>, node_radius: f64) -> (f64, Vector<f64>) {
         let d = [r[0] - self.centre[0], r[1] - self.centre[1]];
         let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let normal = if dist > 0.0 {
@@ -51,11 +53,11 @@ impl Disc {
     #[inline]
     pub fn force(
         &self,
-        r: [f64; 2],
-        v: [f64; 2],
+        r: Vector<f64>,
+        v: Vector<f64>,
         node_radius: f64,
         length: f64,
-    ) -> ([f64; 2], f64) {
+    ) -> (Vector<f64>, f64) {
         let (delta, n) = self.penetration(r, node_radius);
         if delta <= 0.0 {
             return ([0.0; 2], 0.0);

@@ -1,6 +1,7 @@
 //! The rod: state, configuration and position-Verlet time stepping.
 
 use controller::ArmParams;
+use controller::math::{Rotation, Vector, Wrench};
 use controller::model::{
     self, ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle, operator, strain,
 };
@@ -27,7 +28,7 @@ pub struct PlantConfig {
     /// Dissipation. Default a uniform decay rate of 8 s⁻¹.
     pub damping: Damping,
     /// External force on the tip node, N (lab frame). Default zero.
-    pub tip_force: [f64; 2],
+    pub tip_force: Vector<f64>,
     /// External couple on the last element, N·m (counter-clockwise positive). Default zero.
     pub tip_couple: f64,
     /// A rigid disc to touch (the grasp). Default none.
@@ -52,9 +53,9 @@ impl Default for PlantConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub struct RodState {
     /// Positions of the free nodes (node 1 … N), m.
-    pub positions: Vec<[f64; 2]>,
+    pub positions: Vec<Vector<f64>>,
     /// Velocities of the free nodes, m/s.
-    pub velocities: Vec<[f64; 2]>,
+    pub velocities: Vec<Vector<f64>>,
     /// Element angles θ (rad, counter-clockwise from lab x).
     pub thetas: Vec<f64>,
     /// Element angular velocities, rad/s.
@@ -143,7 +144,7 @@ pub struct Rod {
 
     state: RodState,
     /// Directors at the last force evaluation (half step); see [`Rod::step`].
-    directors: Vec<[f64; 2]>,
+    directors: Vec<Rotation<f64>>,
     /// Whether `directors` hold the previous half step's angles, so that the next one is a
     /// rotation by `Δt ω` away; false after construction or a new state.
     directors_valid: bool,
@@ -155,13 +156,13 @@ pub struct Rod {
     voronoi_weights: Vec<[f64; 3]>,
     max_penetration: f64,
 
-    nu: Vec<[f64; 2]>,
+    nu: Vec<Vector<f64>>,
     kappa: Vec<f64>,
-    nu_rate: Vec<[f64; 2]>,
+    nu_rate: Vec<Vector<f64>>,
     kappa_rate: Vec<f64>,
-    stress: Vec<[f64; 2]>,
+    stress: Vec<Vector<f64>>,
     couple: Vec<f64>,
-    force: Vec<[f64; 3]>,
+    force: Vec<Wrench<f64>>,
 }
 
 impl Rod {
@@ -260,7 +261,7 @@ impl Rod {
     }
 
     /// Tip position (last node), m.
-    pub fn tip(&self) -> [f64; 2] {
+    pub fn tip(&self) -> Vector<f64> {
         self.state.positions[self.config.elements - 1]
     }
 
@@ -366,7 +367,7 @@ impl Rod {
     }
 
     /// Strains of the current state: `(ν1, ν2)` per element and `κ` (m⁻¹) per Voronoi point.
-    pub fn strains(&self) -> (Vec<[f64; 2]>, Vec<f64>) {
+    pub fn strains(&self) -> (Vec<Vector<f64>>, Vec<f64>) {
         let n = self.config.elements;
         let (mut nu, mut kappa) = (vec![[0.0; 2]; n], vec![0.0; n]);
         let mut directors = vec![[0.0; 2]; n];

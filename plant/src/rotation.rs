@@ -1,5 +1,7 @@
 //! Rotation of element directors by small angles, without a call to `sin`/`cos` per element.
 
+use controller::math::Rotation;
+
 /// Rotates the director `d = (cos θ, sin θ)` by `delta` (rad): returns `(cos(θ+δ), sin(θ+δ))`.
 ///
 /// For `|δ| ≤ 0.05` (every element of a run at the default Δt = 1e-5 s up to ω = 5000 rad/s)
@@ -16,7 +18,7 @@ fn poly<const K: usize>(x: f64, c: &[f64; K]) -> f64 {
 }
 
 #[inline(always)]
-pub fn rotate(d: [f64; 2], delta: f64) -> [f64; 2] {
+pub fn rotate(d: Rotation<f64>, delta: f64) -> Rotation<f64> {
     let (s, c) = if delta.abs() <= 0.05 {
         // Horner in x = δ² with the factorials' reciprocals (multiplications, not divisions).
         let x = delta * delta;

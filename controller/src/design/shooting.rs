@@ -6,6 +6,7 @@
 //! [`crate::model::strain::strains`].
 
 use crate::Real;
+use crate::math::Vector;
 use crate::model::Model;
 use crate::model::{ArmState, Strains};
 
@@ -13,7 +14,7 @@ use crate::model::{ArmState, Strains};
 pub fn shoot<T: Real, const N: usize>(
     model: &Model<T, N>,
     w: &Strains<T, N>,
-    positions: &mut [[T; 2]; N],
+    positions: &mut [Vector<T>; N],
     thetas: &mut [T; N],
 ) {
     let ds = model.rest_length;

@@ -23,7 +23,8 @@ use crate::{ArmParams, ParamError, Real};
 
 /// Three scalars per point for each of the twelve muscles: the law's weighted muscle forces
 /// `G_i` per segment (`F_x`, `F_y`, `τ`), or the design's sensitivities per point
-/// (`∂κ/∂α_i`, `∂ν1/∂α_i`, `∂|r − c|/∂α_i`). One buffer serves both on a board.
+/// (`∂κ/∂α_i`, `∂ν1/∂α_i` and a constrained task's `∂c_j/∂α_i`). One buffer serves both on a
+/// board.
 pub type MuscleFields<T, const N: usize> = [[[T; 3]; N]; MUSCLES];
 
 /// The precomputed arm of `N` elements in precision `T`: every field that does not depend on

@@ -17,6 +17,7 @@
 //! kernels compute three factors per point, not twelve.
 
 use super::{geometry, strain};
+use crate::math::Vector;
 use crate::{ArmParams, HillParams, Real};
 
 /// Number of muscles.
@@ -149,7 +150,7 @@ pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3
 /// Stretches `ν_m` of the three groups at an element, from its strains `ν = (ν1, ν2)`, the
 /// curvature carried to it `κ̄` (m⁻¹) and the lever arm `φ_LM` (m).
 #[inline]
-pub fn element_stretches<T: Real>(lever: T, nu: [T; 2], kappa: T) -> [T; 3] {
+pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; 3] {
     let norm = (nu[0] * nu[0] + nu[1] * nu[1]).fast_sqrt();
     [
         nu[0] - lever * kappa,
@@ -163,8 +164,8 @@ pub fn element_stretches<T: Real>(lever: T, nu: [T; 2], kappa: T) -> [T; 3] {
 #[inline]
 pub fn element_stretch_rates<T: Real>(
     lever: T,
-    nu: [T; 2],
-    nu_rate: [T; 2],
+    nu: Vector<T>,
+    nu_rate: Vector<T>,
     kappa_rate: T,
 ) -> [T; 3] {
     let sq = nu[0] * nu[0] + nu[1] * nu[1];
@@ -189,11 +190,11 @@ pub fn voronoi_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
 #[derive(Clone, Copy, Debug)]
 pub struct StrainField<'a, T> {
     /// `(ν1, ν2)` per element.
-    pub nu: &'a [[T; 2]],
+    pub nu: &'a [Vector<T>],
     /// `κ` per Voronoi point, m⁻¹.
     pub kappa: &'a [T],
     /// `(ν̇1, ν̇2)` per element, s⁻¹.
-    pub nu_rate: &'a [[T; 2]],
+    pub nu_rate: &'a [Vector<T>],
     /// `κ̇` per Voronoi point, m⁻¹·s⁻¹.
     pub kappa_rate: &'a [T],
 }

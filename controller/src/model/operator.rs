@@ -15,17 +15,18 @@
 //! holds exactly.
 
 use crate::Real;
+use crate::math::{Rotation, Vector, Wrench};
 
 /// Writes the generalised force of the stress field into `out`, one `[Fx, Fy, τ]` per segment
 /// (N, N, N·m; see the crate docs). `directors`, `nu` and `stress` are per element, `couple` per
 /// Voronoi point; all slices have the rod's element count.
 pub fn generalised_force<T: Real>(
     rest_length: T,
-    directors: &[[T; 2]],
-    nu: &[[T; 2]],
-    stress: &[[T; 2]],
+    directors: &[Rotation<T>],
+    nu: &[Vector<T>],
+    stress: &[Vector<T>],
     couple: &[T],
-    out: &mut [[T; 3]],
+    out: &mut [Wrench<T>],
 ) {
     let n = out
         .len()

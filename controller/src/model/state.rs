@@ -2,6 +2,7 @@
 //! time (see the crate docs for the index spaces).
 
 use crate::Real;
+use crate::math::Vector;
 
 /// A measured state of the arm (see the crate docs for the index spaces). `#[repr(C)]`: its
 /// four arrays in order, no padding, so that a message can carry it as bytes.
@@ -9,9 +10,9 @@ use crate::Real;
 #[repr(C)]
 pub struct ArmState<T, const N: usize> {
     /// Free-node positions, m (lab frame, base at the origin).
-    pub positions: [[T; 2]; N],
+    pub positions: [Vector<T>; N],
     /// Free-node velocities, m/s.
-    pub velocities: [[T; 2]; N],
+    pub velocities: [Vector<T>; N],
     /// Element angles θ, rad (counter-clockwise from lab x).
     pub thetas: [T; N],
     /// Element angular velocities, rad/s.
@@ -43,7 +44,7 @@ impl<T: Real, const N: usize> ArmState<T, N> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Strains<T, const N: usize> {
     /// `(ν1, ν2)` per element.
-    pub nu: [[T; 2]; N],
+    pub nu: [Vector<T>; N],
     /// `κ` per Voronoi point, m⁻¹.
     pub kappa: [T; N],
 }

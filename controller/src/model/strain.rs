@@ -12,10 +12,11 @@
 
 use super::{ElementProps, VoronoiProps};
 use crate::Real;
+use crate::math::{Rotation, Vector};
 
 /// Directors `(cos θ, sin θ)` of each element from its angle `θ` (rad, counter-clockwise from
 /// lab x).
-pub fn directors<T: Real>(thetas: &[T], out: &mut [[T; 2]]) {
+pub fn directors<T: Real>(thetas: &[T], out: &mut [Rotation<T>]) {
     for (d, &theta) in out.iter_mut().zip(thetas) {
         let (s, c) = theta.fast_sin_cos();
         *d = [c, s];
@@ -27,10 +28,10 @@ pub fn directors<T: Real>(thetas: &[T], out: &mut [[T; 2]]) {
 pub fn strains<T: Real>(
     rest_length: T,
     voronoi: &[VoronoiProps<T>],
-    positions: &[[T; 2]],
-    directors: &[[T; 2]],
+    positions: &[Vector<T>],
+    directors: &[Rotation<T>],
     thetas: &[T],
-    nu: &mut [[T; 2]],
+    nu: &mut [Vector<T>],
     kappa: &mut [T],
 ) {
     let inv_ds = T::one() / rest_length;
@@ -56,11 +57,11 @@ pub fn strains<T: Real>(
 pub fn strain_rates<T: Real>(
     rest_length: T,
     voronoi: &[VoronoiProps<T>],
-    velocities: &[[T; 2]],
-    directors: &[[T; 2]],
+    velocities: &[Vector<T>],
+    directors: &[Rotation<T>],
     omegas: &[T],
-    nu: &[[T; 2]],
-    nu_rate: &mut [[T; 2]],
+    nu: &[Vector<T>],
+    nu_rate: &mut [Vector<T>],
     kappa_rate: &mut [T],
 ) {
     let inv_ds = T::one() / rest_length;
@@ -98,7 +99,7 @@ pub fn kappa_at_element<T: Real>(kappa: &[T], j: usize) -> T {
 
 /// Axial strain carried to Voronoi point `k`: `ν̄1_k = (ν1_{k−1} + ν1_k)/2`, `ν̄1_0 = ν1_0`.
 #[inline]
-pub fn nu1_at_voronoi<T: Real>(nu: &[[T; 2]], k: usize) -> T {
+pub fn nu1_at_voronoi<T: Real>(nu: &[Vector<T>], k: usize) -> T {
     match (k.checked_sub(1).and_then(|p| nu.get(p)), nu.get(k)) {
         (Some(a), Some(b)) => T::lit(0.5) * (a[0] + b[0]),
         (None, Some(b)) => b[0],
@@ -111,9 +112,9 @@ pub fn nu1_at_voronoi<T: Real>(nu: &[[T; 2]], k: usize) -> T {
 pub fn elastic_stress<T: Real>(
     elements: &[ElementProps<T>],
     voronoi: &[VoronoiProps<T>],
-    nu: &[[T; 2]],
+    nu: &[Vector<T>],
     kappa: &[T],
-    stress: &mut [[T; 2]],
+    stress: &mut [Vector<T>],
     couple: &mut [T],
 ) {
     for ((n, e), &[nu1, nu2]) in stress.iter_mut().zip(elements).zip(nu) {
@@ -132,7 +133,7 @@ pub fn elastic_energy<T: Real>(
     rest_length: T,
     elements: &[ElementProps<T>],
     voronoi: &[VoronoiProps<T>],
-    nu: &[[T; 2]],
+    nu: &[Vector<T>],
     kappa: &[T],
 ) -> T {
     let half = T::lit(0.5);
