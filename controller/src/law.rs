@@ -20,8 +20,8 @@ use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
 use crate::math::{Rotation, Vector, Wrench};
+use crate::model::{Activations, MUSCLES, Model, MuscleFields, muscle, operator, strain};
 pub use crate::model::{ArmState, Strains};
-use crate::model::{MUSCLES, Model, MuscleFields, muscle, operator, strain};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
 use crate::{ArmParams, ParamError, Real};
 
@@ -47,7 +47,7 @@ impl<T: Real> Default for LawSettings<T> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Actuation<T> {
     /// The activations, finite and in [0, 1].
-    pub activations: [T; MUSCLES],
+    pub activations: Activations<T>,
     /// `‖e(u)‖` at these activations, N/√m (the last good value if the input was bad).
     pub error_norm: T,
     /// The QP's status (`NonFiniteInput` if the state was not finite).
@@ -70,9 +70,9 @@ impl<T: Real> Actuation<T> {
 ///
 /// Holds every state-independent field (the model, the product weights, each muscle's window)
 /// and its work arrays, so that [`Controller::step`] neither allocates nor copies large
-/// matrices. Its size is about `(12·3 + 63)·N` scalars (≈ 39 KB for `f32`, `N = 100`), of which
-/// the model takes about 16 KB; [`Controller::EMPTY`] and [`Controller::init`] keep it out of the
-/// stack on a board.
+/// matrices. Its size is about `(12·3 + 63)·N` scalars, the model's fields among them (the
+/// firmware reports it as `controller_bytes`); [`Controller::EMPTY`] and [`Controller::init`]
+/// keep it out of the stack on a board.
 #[derive(Clone, Debug)]
 pub struct Controller<T: Real, const N: usize> {
     model: Model<T, N>,
@@ -255,7 +255,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m: the weighted
     /// residual `b + Σ_i u_i G_i` itself (no cancellation).
-    pub fn error_norm(&self, u: &[T; MUSCLES]) -> T {
+    pub fn error_norm(&self, u: &Activations<T>) -> T {
         if !self.forces_current {
             return T::lit(f64::NAN);
         }
@@ -292,7 +292,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// The activations of the last good step (zero before the first): the next QP's warm
     /// start.
-    pub fn last_activations(&self) -> [T; MUSCLES] {
+    pub fn last_activations(&self) -> Activations<T> {
         self.last.activations
     }
 
@@ -302,8 +302,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// Directors, strains, rates and the offset `b = operator(σ^d)` at the state.
-    // Kept out of `step` (as are the two below): inlined, the step grows by about 8,000
-    // instructions on the Cortex-M4F (register pressure).
+    // Kept out of `step` (as are the two below): inlined, the step costs more on the
+    // Cortex-M4F, from register pressure (measured in the README's Firmware section).
     #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
         let ds = self.model.rest_length;
@@ -505,15 +505,15 @@ mod tests {
     const N: usize = 100;
 
     /// `max_i |u_i − α_i|`.
-    fn deviation<T: Real>(u: &[T; MUSCLES], alpha: &[T; MUSCLES]) -> T {
+    fn deviation<T: Real>(u: &Activations<T>, alpha: &Activations<T>) -> T {
         u.iter()
             .zip(alpha)
             .fold(T::zero(), |m, (&u, &a)| m.max((u - a).abs()))
     }
 
-    const ALPHA: [f64; MUSCLES] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+    const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
-    fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, [T; MUSCLES]) {
+    fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, Activations<T>) {
         let mut p = ArmParams::default();
         p.muscles.hill.enabled = hill;
         let mut c = Controller::<T, N>::new(&p, LawSettings::default()).unwrap();

@@ -1,8 +1,8 @@
 //! The one scalar trait: `f32` on the microcontroller, `f64` on the host.
 //!
 //! The hot path of the control law needs `exp`, `tanh` and `sin_cos`. On a Cortex-M4F `libm`'s
-//! `f32` versions cost about 1,500 instructions each (they compute in software `f64`), so the
-//! `f32` implementation uses the approximations of [`fast`] instead, whose error bounds a test
+//! `f32` versions compute in software `f64` (the README's Firmware section has their cost), so
+//! the `f32` implementation uses the approximations of [`fast`] instead, whose error bounds a test
 //! checks against `libm`. The `f64` implementation uses the double-precision versions of
 //! [`fast`] for `exp` and `tanh` (within a few ulps, vectorisable, no calls: the plant evaluates
 //! a thousand Hill factors a step) and `libm` for `sin_cos`.
@@ -29,7 +29,7 @@ pub trait Real: RealField + Copy {
     /// `(sin x, cos x)` for the hot path (see [`fast::sin_cos`]).
     fn fast_sin_cos(self) -> (Self, Self);
     /// `√x`, correctly rounded like `libm`'s (see [`fast::sqrt`]: the FPU's instruction on a
-    /// Cortex-M4F, where `libm`'s is about 50 instructions of integer arithmetic).
+    /// Cortex-M4F, where `libm`'s is integer arithmetic).
     fn fast_sqrt(self) -> Self;
 }
 

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use controller::ArmParams;
-use controller::model::{MUSCLES, geometry, muscle};
+use controller::model::{Activations, MUSCLES, geometry, muscle};
 
 use crate::ELEMENTS;
 use crate::brain;
@@ -31,12 +31,12 @@ pub struct Snapshot {
     /// Node positions, base first, m.
     pub nodes: Vec<[f64; 2]>,
     /// The activations.
-    pub activations: [f64; MUSCLES],
+    pub activations: Activations<f64>,
 }
 
 impl Snapshot {
     /// The rod's current shape.
-    pub fn of(rod: &plant::Rod, phase: usize, activations: [f64; MUSCLES]) -> Self {
+    pub fn of(rod: &plant::Rod, phase: usize, activations: Activations<f64>) -> Self {
         let mut nodes = vec![[0.0, 0.0]];
         nodes.extend_from_slice(&rod.state().positions);
         Self {
@@ -54,7 +54,7 @@ pub struct Trace {
     /// Control times, s.
     pub t: Vec<f64>,
     /// Activations at each control time.
-    pub u: Vec<[f64; MUSCLES]>,
+    pub u: Vec<Activations<f64>>,
     /// `‖e‖/‖e(0)‖` at each control time (per phase).
     pub ratio: Vec<f64>,
     /// Shapes every 0.25 s and at the end.
@@ -63,7 +63,7 @@ pub struct Trace {
 
 impl Trace {
     /// Records one control step.
-    pub fn push(&mut self, t: f64, u: [f64; MUSCLES], ratio: f64) {
+    pub fn push(&mut self, t: f64, u: Activations<f64>, ratio: f64) {
         self.t.push(t);
         self.u.push(u);
         self.ratio.push(ratio);
@@ -117,7 +117,7 @@ const PHASE_COLOURS: [RGBColor; 3] = [
 
 /// Local activation level of each group at rest arclength `s` (m), for shading: the
 /// activation-weighted profiles over the group's full-activation force there, capped at 1.
-fn shading(arm: &ArmParams, u: &[f64; MUSCLES], s: f64) -> [f64; 3] {
+fn shading(arm: &ArmParams, u: &Activations<f64>, s: f64) -> [f64; 3] {
     let weights = muscle::group_weights(&muscle::profile::<f64>(arm, s), u);
     let area = arm.muscles.area_fraction * geometry::area_at(arm, s);
     let full = [

@@ -2,7 +2,7 @@
 //! numbers are not has failed and says so before this is written); distances are in metres,
 //! times in seconds unless a key says otherwise.
 
-use controller::model::MUSCLES;
+use controller::model::Activations;
 use serde::Serialize;
 
 /// The whole run.
@@ -100,7 +100,7 @@ pub struct PhaseSummary {
     /// The task.
     pub target: Target,
     /// The design's activations α.
-    pub alpha: [f64; MUSCLES],
+    pub alpha: Activations<f64>,
     /// The designed tip, m.
     pub design_tip: [f64; 2],
     /// The design's distance from the target (reach) or from the disc's boundary (grasp), m.

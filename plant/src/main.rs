@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use controller::model::MUSCLES;
+use controller::model::{Activations, MUSCLES};
 use plant::args::{Switch, parse_list};
 use plant::{Damping, Disc, PlantConfig, Rod};
 
@@ -52,7 +52,7 @@ struct SimulateArgs {
     dt: f64,
     /// The twelve activations in [0, 1]: LMt×4, LMb×4, TM×4 (centres 0.2…0.8 L0).
     #[arg(long, value_parser = parse_activations, default_value = "0,0,0,0,0,0,0,0,0,0,0,0")]
-    activations: [f64; MUSCLES],
+    activations: Activations<f64>,
     /// Hill's force–length–velocity law.
     #[arg(long, value_enum, default_value_t = Switch::On)]
     hill: Switch,
@@ -76,7 +76,7 @@ struct SimulateArgs {
     every: u64,
 }
 
-fn parse_activations(text: &str) -> Result<[f64; MUSCLES], String> {
+fn parse_activations(text: &str) -> Result<Activations<f64>, String> {
     let u = parse_list::<MUSCLES>(text)?;
     match u.iter().position(|a| !(0.0..=1.0).contains(a)) {
         Some(i) => Err(format!(

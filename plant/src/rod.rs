@@ -3,7 +3,8 @@
 use controller::ArmParams;
 use controller::math::{Rotation, Vector, Wrench};
 use controller::model::{
-    self, ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle, operator, strain,
+    self, Activations, ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle,
+    operator, strain,
 };
 
 use crate::rotation::rotate;
@@ -150,7 +151,7 @@ pub struct Rod {
     directors_valid: bool,
     time: f64,
     steps: u64,
-    activations: [f64; MUSCLES],
+    activations: Activations<f64>,
     active: bool,
     element_weights: Vec<[f64; 3]>,
     voronoi_weights: Vec<[f64; 3]>,
@@ -266,7 +267,7 @@ impl Rod {
     }
 
     /// The activations in force.
-    pub fn activations(&self) -> [f64; MUSCLES] {
+    pub fn activations(&self) -> Activations<f64> {
         self.activations
     }
 
@@ -314,7 +315,7 @@ impl Rod {
 
     /// Sets the twelve activations (held until the next call). Each must be finite and in
     /// [0, 1]; on error nothing changes.
-    pub fn set_activations(&mut self, u: [f64; MUSCLES]) -> Result<(), PlantError> {
+    pub fn set_activations(&mut self, u: Activations<f64>) -> Result<(), PlantError> {
         if let Some((index, &value)) = u
             .iter()
             .enumerate()

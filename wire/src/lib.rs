@@ -13,7 +13,7 @@
 
 #![no_std]
 
-use controller::model::{ArmState, MUSCLES};
+use controller::model::{Activations, ArmState, MUSCLES};
 use controller::qp::QpStatus;
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
@@ -70,7 +70,7 @@ pub struct ActuationMsg {
     /// The sequence number of the state this answers.
     pub seq: u64,
     /// The twelve activations, in [0, 1].
-    pub activations: [f64; MUSCLES],
+    pub activations: Activations<f64>,
     /// `‖e(u)‖`, N/√m.
     pub error_norm: f64,
     /// The QP's status ([`status_code`]).

@@ -19,7 +19,7 @@
 
 use crate::Real;
 use crate::model::Strains;
-use crate::model::{Group, MUSCLES, Model, MuscleFields, muscle, strain};
+use crate::model::{Activations, Group, Model, MuscleFields, muscle, strain};
 
 /// Iteration cap of Newton's method.
 const MAX_ITERATIONS: u32 = 50;
@@ -67,7 +67,7 @@ fn slope<T: Real>(hill: &muscle::Hill<T>, stretch: T, factor: T) -> T {
 /// `j`) and `2j + 1` (element `j`), `[sub, diag, super]`.
 fn residual<T: Real, const N: usize>(
     model: &Model<T, N>,
-    alpha: &[T; MUSCLES],
+    alpha: &Activations<T>,
     w: &Strains<T, N>,
     scaled: &mut [[T; 2]; N],
     mut jacobian: Option<&mut [[[T; 3]; 2]; N]>,
@@ -163,7 +163,7 @@ fn solve_tridiagonal<T: Real, const N: usize>(jac: &[[[T; 3]; 2]; N], rhs: &mut 
 /// starting guess (the rest strains, or a neighbouring design's).
 pub fn solve<T: Real, const N: usize>(
     model: &Model<T, N>,
-    alpha: &[T; MUSCLES],
+    alpha: &Activations<T>,
     out: &mut Strains<T, N>,
 ) -> MatchReport<N> {
     for nu in out.nu.iter_mut() {
@@ -219,7 +219,7 @@ pub fn solve<T: Real, const N: usize>(
 /// muscles make no shear.
 pub fn sensitivities<T: Real, const N: usize>(
     model: &Model<T, N>,
-    alpha: &[T; MUSCLES],
+    alpha: &Activations<T>,
     w: &Strains<T, N>,
     out: &mut MuscleFields<T, N>,
 ) {
@@ -271,9 +271,10 @@ pub fn sensitivities<T: Real, const N: usize>(
 mod tests {
     use super::*;
     use crate::ArmParams;
+    use crate::model::MUSCLES;
 
     const N: usize = 50;
-    const ALPHA: [f64; MUSCLES] = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+    const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
     fn model(hill: bool) -> Model<f64, N> {
         let mut p = ArmParams::default();

@@ -24,7 +24,7 @@ use super::matching;
 use super::shooting;
 use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
-use crate::model::{ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
+use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
 
 /// Relative predicted decrease of `J` below which a solve stops (at least `8ε`).
@@ -103,7 +103,7 @@ impl Default for DesignSettings {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignSummary<T> {
     /// The activations α.
-    pub alpha: [T; MUSCLES],
+    pub alpha: Activations<T>,
     /// `J` and the task's distances at α.
     pub evaluation: Evaluation<T>,
     /// Levenberg–Marquardt iterations over all starts and multiplier updates.
@@ -120,7 +120,7 @@ pub struct DesignSummary<T> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Design<T, const N: usize> {
     /// The activations α.
-    pub alpha: [T; MUSCLES],
+    pub alpha: Activations<T>,
     /// The desired strains `w^d(α)`.
     pub strains: Strains<T, N>,
     /// The designed shape `q^d(α)`, at rest.
@@ -184,7 +184,7 @@ struct Problem<'a, T: Real, K, const N: usize> {
 }
 
 impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
-    fn shape(&mut self, alpha: &[T; MUSCLES]) -> bool {
+    fn shape(&mut self, alpha: &Activations<T>) -> bool {
         self.evaluations += 1;
         let ok = matching::solve(self.model, alpha, &mut self.ws.w).all_converged();
         shooting::shoot(
@@ -196,7 +196,7 @@ impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
         ok
     }
 
-    fn value(&mut self, alpha: &[T; MUSCLES]) -> T {
+    fn value(&mut self, alpha: &Activations<T>) -> T {
         self.shape(alpha);
         let mut f = self
             .task
@@ -223,7 +223,7 @@ impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
     /// call.
     fn derivatives(
         &mut self,
-        alpha: &[T; MUSCLES],
+        alpha: &Activations<T>,
     ) -> (SVector<T, MUSCLES>, SMatrix<T, MUSCLES, MUSCLES>) {
         let model = self.model;
         let ds = model.rest_length;
@@ -465,7 +465,7 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
             .evaluate(model, &settings.weights, &p.ws.w, &p.ws.state),
         DesignStatus::IterationCap,
     ));
-    let alpha: [T; MUSCLES] = x.into();
+    let alpha: Activations<T> = x.into();
     let evaluations = p.evaluations;
     let matching_converged = final_design(model, &alpha, p.ws);
     DesignSummary {
@@ -540,7 +540,7 @@ fn better_than<T: Real>(
 /// at every point.
 fn final_design<T: Real, const N: usize>(
     model: &Model<T, N>,
-    alpha: &[T; MUSCLES],
+    alpha: &Activations<T>,
     ws: &mut DesignWorkspace<T, N>,
 ) -> bool {
     ws.w.set_rest();

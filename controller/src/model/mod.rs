@@ -16,7 +16,7 @@ pub mod state;
 pub mod strain;
 
 pub use geometry::{ElementProps, NodeProps, VoronoiProps};
-pub use muscle::{Group, Hill, MUSCLES};
+pub use muscle::{Activations, Group, Hill, MUSCLES};
 pub use state::{ArmState, Strains};
 
 use crate::{ArmParams, ParamError, Real};

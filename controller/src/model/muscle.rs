@@ -23,6 +23,9 @@ use crate::{ArmParams, HillParams, Real};
 /// Number of muscles.
 pub const MUSCLES: usize = 12;
 
+/// One activation per muscle, in [0, 1], in the muscles' order (LMt 0–3, LMb 0–3, TM 0–3).
+pub type Activations<T> = [T; MUSCLES];
+
 /// A muscle group.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
