@@ -328,35 +328,17 @@ fn alive(pid: u32) -> bool {
 fn killing_the_controller_ends_the_run_cleanly() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("kill-controller");
-    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid_file = dir.join("controller.pid");
-    wait_for("the controller", Duration::from_secs(60), || {
-        pid_file.exists()
-    });
-    std::thread::sleep(Duration::from_millis(500));
-    let pid = std::fs::read_to_string(&pid_file).unwrap();
+    let (mut run, pid) = start_run(&[], &dir);
     let killed = Instant::now();
-    assert!(
-        Command::new("kill")
-            .args(["-9", pid.trim()])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let out = run.wait_with_output().unwrap();
+    signal("-9", &pid);
+    let status = run.wait().unwrap();
     let reaction = killed.elapsed();
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
     println!(
         "run ended {:.1} ms after the kill: {stderr}",
         reaction.as_secs_f64() * 1e3
     );
-    assert!(!out.status.success());
+    assert!(!status.success());
     // Detected as a death (the child's exit status), not as a stall: the stall timeout is 1 s.
     assert!(stderr.contains("controller fault"), "{stderr}");
     assert!(stderr.contains("died"), "{stderr}");
