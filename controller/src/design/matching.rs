@@ -19,7 +19,7 @@
 
 use crate::Real;
 use crate::model::Strains;
-use crate::model::{Activations, Group, Model, MuscleFields, muscle, strain};
+use crate::model::{Activations, Group, Model, MuscleFields, muscle};
 
 /// Iteration cap of Newton's method.
 const MAX_ITERATIONS: u32 = 50;
@@ -80,8 +80,7 @@ fn residual<T: Real, const N: usize>(
         let v = &model.voronoi[j];
         let wv = muscle::group_weights(&model.voronoi_profiles[j], alpha);
         let lever = v.muscle_lever;
-        let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
-        let f = [hill.static_factor(s[0]), hill.static_factor(s[1])];
+        let (s, f) = muscle::voronoi_static(&hill, lever, &w.nu, &w.kappa, j);
         let r = v.bend_stiffness * w.kappa[j] + muscle::couple(lever, wv, f);
         scaled[j][0] = r * lever / v.bend_stiffness;
         if let Some(jac) = jacobian.as_deref_mut() {
@@ -99,16 +98,8 @@ fn residual<T: Real, const N: usize>(
         let we = muscle::group_weights(&model.element_profiles[j], alpha);
         let lever = e.muscle_lever;
         let nu1 = w.nu[j][0];
-        let s = muscle::element_stretches(
-            lever,
-            [nu1, T::zero()],
-            strain::kappa_at_element(&w.kappa, j),
-        );
-        let f = [
-            hill.static_factor(s[0]),
-            hill.static_factor(s[1]),
-            hill.static_factor(s[2]),
-        ];
+        // The design's shape has no shear (ν2 = 0, set by `solve`).
+        let (s, f) = muscle::element_static(&hill, lever, &w.nu, &w.kappa, j);
         let r = e.axial_stiffness * (nu1 - T::one()) + muscle::tension(we, f);
         scaled[j][1] = r / e.axial_stiffness;
         if let Some(jac) = jacobian.as_deref_mut() {
@@ -232,21 +223,11 @@ pub fn sensitivities<T: Real, const N: usize>(
     let mut element_factors = [[T::zero(); 3]; N];
     for j in 0..N {
         let lever = model.voronoi[j].muscle_lever;
-        let s = muscle::voronoi_stretches(lever, strain::nu1_at_voronoi(&w.nu, j), w.kappa[j]);
-        voronoi_factors[j] = [
-            lever * hill.static_factor(s[0]),
-            -lever * hill.static_factor(s[1]),
-        ];
-        let s = muscle::element_stretches(
-            model.elements[j].muscle_lever,
-            [w.nu[j][0], T::zero()],
-            strain::kappa_at_element(&w.kappa, j),
-        );
-        element_factors[j] = [
-            -hill.static_factor(s[0]),
-            -hill.static_factor(s[1]),
-            hill.static_factor(s[2]),
-        ];
+        let (_, f) = muscle::voronoi_static(&hill, lever, &w.nu, &w.kappa, j);
+        voronoi_factors[j] = [lever * f[0], -lever * f[1]];
+        let lever = model.elements[j].muscle_lever;
+        let (_, f) = muscle::element_static(&hill, lever, &w.nu, &w.kappa, j);
+        element_factors[j] = [-f[0], -f[1], f[2]];
     }
     for (i, d) in out.iter_mut().enumerate() {
         let g = Group::of(i) as usize;
@@ -271,7 +252,7 @@ pub fn sensitivities<T: Real, const N: usize>(
 mod tests {
     use super::*;
     use crate::ArmParams;
-    use crate::model::MUSCLES;
+    use crate::model::{MUSCLES, strain};
 
     const N: usize = 50;
     const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];

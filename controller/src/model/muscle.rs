@@ -255,6 +255,39 @@ pub fn voronoi_factors<T: Real>(
     })
 }
 
+/// At rest (no rates, `Fv = 1`): the three groups' stretches at element `j` of the strains
+/// `nu`, `kappa` (the curvature carried to it), and their static Hill factors `Fl`.
+#[inline(always)]
+pub fn element_static<T: Real>(
+    hill: &Hill<T>,
+    lever: T,
+    nu: &[Vector<T>],
+    kappa: &[T],
+    j: usize,
+) -> ([T; 3], [T; 3]) {
+    let s = element_stretches(lever, nu[j], strain::kappa_at_element(kappa, j));
+    let f = [
+        hill.static_factor(s[0]),
+        hill.static_factor(s[1]),
+        hill.static_factor(s[2]),
+    ];
+    (s, f)
+}
+
+/// At rest: the two longitudinal groups' stretches at Voronoi point `j` (the axial strain
+/// carried to it) and their static Hill factors `Fl`.
+#[inline(always)]
+pub fn voronoi_static<T: Real>(
+    hill: &Hill<T>,
+    lever: T,
+    nu: &[Vector<T>],
+    kappa: &[T],
+    j: usize,
+) -> ([T; 2], [T; 2]) {
+    let s = voronoi_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
+    (s, [hill.static_factor(s[0]), hill.static_factor(s[1])])
+}
+
 /// The muscles' axial stress `n1` (N) at an element from group weights and Hill factors.
 #[inline]
 pub fn tension<T: Real>(weights: [T; 3], factors: [T; 3]) -> T {
