@@ -8,6 +8,7 @@ use controller::model::Model;
 use serde_json::{Value, json};
 
 use crate::ELEMENTS;
+use controller::math::Vector;
 
 /// Why a design request was refused.
 #[derive(Debug, PartialEq)]
@@ -20,7 +21,7 @@ pub enum RequestError {
     /// [`MAX_TARGET_LENGTHS`] rest lengths.
     Target {
         /// The point, m.
-        point: [f64; 2],
+        point: Vector<f64>,
         /// The largest distance accepted, m.
         limit: f64,
     },
@@ -61,7 +62,7 @@ pub const MAX_TARGET_LENGTHS: f64 = 10.0;
 
 /// Checks that `point` (a tip target or a disc's centre) is finite and within
 /// [`MAX_TARGET_LENGTHS`] rest lengths of the base.
-pub fn check_target(arm: &ArmParams, point: [f64; 2]) -> Result<(), RequestError> {
+pub fn check_target(arm: &ArmParams, point: Vector<f64>) -> Result<(), RequestError> {
     let limit = MAX_TARGET_LENGTHS * arm.rest_length;
     if point[0].hypot(point[1]) <= limit {
         Ok(())
@@ -79,7 +80,7 @@ pub fn check_task(arm: &ArmParams, task: &Task<f64>) -> Result<(), RequestError>
 }
 
 /// Checks a grasp request against the arm.
-pub fn check_disc(arm: &ArmParams, centre: [f64; 2], radius: f64) -> Result<(), RequestError> {
+pub fn check_disc(arm: &ArmParams, centre: Vector<f64>, radius: f64) -> Result<(), RequestError> {
     check_target(arm, centre)?;
     if !(radius > 0.0 && radius.is_finite()) {
         return Err(RequestError::Radius(radius));

@@ -16,6 +16,7 @@ use crate::ELEMENTS;
 use crate::brain;
 use crate::report::TaskReport;
 use crate::scenario::{DiscSpec, Scenario};
+use controller::math::Vector;
 
 /// Muscle names in the controller's order.
 pub const MUSCLE_NAMES: [&str; MUSCLES] = [
@@ -29,7 +30,7 @@ pub struct Snapshot {
     /// The phase in force.
     pub phase: usize,
     /// Node positions, base first, m.
-    pub nodes: Vec<[f64; 2]>,
+    pub nodes: Vec<Vector<f64>>,
     /// The activations.
     pub activations: Activations<f64>,
 }

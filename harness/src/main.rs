@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use controller::ArmParams;
 use controller::design::{DesignSettings, Task};
+use controller::math::Vector;
 use harness::run::{self, MissPolicy, Mode, RunOptions};
 use harness::scenario::Scenario;
 use harness::summary::Summary;
@@ -102,7 +103,7 @@ enum DesignCommand {
     Reach {
         /// The target, X,Y in m.
         #[arg(long, value_parser = parse_list::<2>)]
-        target: [f64; 2],
+        target: Vector<f64>,
         #[command(flatten)]
         common: Common,
     },
@@ -110,7 +111,7 @@ enum DesignCommand {
     Grasp {
         /// The disc's centre, X,Y in m.
         #[arg(long, value_parser = parse_list::<2>, default_value = "0.06,0.05")]
-        center: [f64; 2],
+        center: Vector<f64>,
         /// The disc's radius, m.
         #[arg(long, default_value_t = 0.02)]
         radius: f64,

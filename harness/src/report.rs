@@ -3,6 +3,7 @@
 //! the `Task` enum, one more arm here).
 
 use controller::design::Task;
+use controller::math::Vector;
 
 use crate::summary::{REACHED, Target};
 
@@ -13,14 +14,14 @@ pub trait TaskReport {
 
     /// How far a tip at `tip` is from the task's goal, m: the target (reach), the disc's
     /// boundary (grasp).
-    fn tip_distance(&self, tip: [f64; 2]) -> f64;
+    fn tip_distance(&self, tip: Vector<f64>) -> f64;
 
     /// Whether a design that ends `design_distance` (m) from the goal reaches it; `None` where
     /// the question does not apply (a grasp is judged by its clearance and shape).
     fn reached(&self, design_distance: f64) -> Option<bool>;
 
     /// A point to mark in the arm figure, m.
-    fn marker(&self) -> Option<[f64; 2]>;
+    fn marker(&self) -> Option<Vector<f64>>;
 }
 
 impl TaskReport for Task<f64> {
@@ -31,7 +32,7 @@ impl TaskReport for Task<f64> {
         }
     }
 
-    fn tip_distance(&self, tip: [f64; 2]) -> f64 {
+    fn tip_distance(&self, tip: Vector<f64>) -> f64 {
         match *self {
             Task::Reach { target } => distance(tip, target),
             Task::Grasp { centre, radius } => (distance(tip, centre) - radius).abs(),
@@ -45,7 +46,7 @@ impl TaskReport for Task<f64> {
         }
     }
 
-    fn marker(&self) -> Option<[f64; 2]> {
+    fn marker(&self) -> Option<Vector<f64>> {
         match *self {
             Task::Reach { target } => Some(target),
             Task::Grasp { .. } => None,
@@ -54,6 +55,6 @@ impl TaskReport for Task<f64> {
 }
 
 /// The distance between two points, m.
-pub fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+pub fn distance(a: Vector<f64>, b: Vector<f64>) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }

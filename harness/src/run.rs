@@ -17,6 +17,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use controller::design::{Design, Task};
+use controller::math::Vector;
 use controller::model::MUSCLES;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant::{Disc, PlantConfig, Rod};
@@ -570,8 +571,8 @@ fn fresh_prefix() -> String {
 
 /// The arm at the end of a phase.
 struct PhaseEnd {
-    tip: [f64; 2],
-    positions: Vec<[f64; 2]>,
+    tip: Vector<f64>,
+    positions: Vec<Vector<f64>>,
     error_ratio: f64,
 }
 

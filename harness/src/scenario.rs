@@ -23,6 +23,7 @@
 use std::path::Path;
 
 use controller::design::Task;
+use controller::math::Vector;
 use serde::{Deserialize, Serialize};
 
 /// The reach experiment of docs/MODEL.md §6.1, the default of `harness run`.
@@ -44,7 +45,7 @@ pub const MAX_NAME: usize = 64;
 #[serde(deny_unknown_fields)]
 pub struct DiscSpec {
     /// Centre, m.
-    pub centre: [f64; 2],
+    pub centre: Vector<f64>,
     /// Radius, m.
     pub radius: f64,
 }
@@ -57,7 +58,7 @@ pub struct Phase {
     pub start: f64,
     /// A tip target, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reach: Option<[f64; 2]>,
+    pub reach: Option<Vector<f64>>,
     /// Grasp the scenario's disc.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<bool>,

@@ -2,6 +2,7 @@
 //! numbers are not has failed and says so before this is written); distances are in metres,
 //! times in seconds unless a key says otherwise.
 
+use controller::math::Vector;
 use controller::model::Activations;
 use serde::Serialize;
 
@@ -82,11 +83,11 @@ impl Latency {
 #[serde(untagged)]
 pub enum Target {
     /// A tip target `[x, y]`, m.
-    Reach([f64; 2]),
+    Reach(Vector<f64>),
     /// The disc to grasp.
     Grasp {
         /// Centre, m.
-        centre: [f64; 2],
+        centre: Vector<f64>,
         /// Radius, m.
         radius: f64,
     },
@@ -102,7 +103,7 @@ pub struct PhaseSummary {
     /// The design's activations α.
     pub alpha: Activations<f64>,
     /// The designed tip, m.
-    pub design_tip: [f64; 2],
+    pub design_tip: Vector<f64>,
     /// The design's distance from the target (reach) or from the disc's boundary (grasp), m.
     pub design_tip_distance: f64,
     /// Grasp: the design's smallest clearance from the disc, m; `null` for a reach.
@@ -117,7 +118,7 @@ pub struct PhaseSummary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_reached: Option<bool>,
     /// The tip at the end of the phase, m.
-    pub final_tip: [f64; 2],
+    pub final_tip: Vector<f64>,
     /// As `design_tip_distance`, for the arm at the end of the phase, m.
     pub final_tip_distance: f64,
     /// The tip's distance from the design's tip at the end of the phase, m.

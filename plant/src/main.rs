@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use controller::math::Vector;
 use controller::model::{Activations, MUSCLES};
 use plant::args::{Switch, parse_list};
 use plant::{Damping, Disc, PlantConfig, Rod};
@@ -64,7 +65,7 @@ struct SimulateArgs {
     damping_form: DampingForm,
     /// External force on the tip, N, as FX,FY (lab frame, applied from t = 0).
     #[arg(long, value_parser = parse_list::<2>, default_value = "0,0")]
-    tip_force: [f64; 2],
+    tip_force: Vector<f64>,
     /// A rigid disc to touch, as X,Y,R in m.
     #[arg(long, value_parser = parse_list::<3>)]
     disc: Option<[f64; 3]>,

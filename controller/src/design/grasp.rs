@@ -3,13 +3,14 @@
 
 use super::task::{Evaluation, NodeGradient, TaskCost, TaskWeights, distance};
 use crate::Real;
+use crate::math::Vector;
 use crate::model::{ArmState, Model};
 
 /// Wrap the distal arm around a disc without penetrating it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grasp<T> {
     /// Disc centre, m.
-    pub centre: [T; 2],
+    pub centre: Vector<T>,
     /// Disc radius, m.
     pub radius: T,
 }
@@ -72,8 +73,8 @@ impl<T: Real> TaskCost<T> for Grasp<T> {
         model: &Model<T, N>,
         weights: &TaskWeights,
         j: usize,
-        r: [T; 2],
-        dr: [T; 2],
+        r: Vector<T>,
+        dr: Vector<T>,
     ) -> NodeGradient<T> {
         let off = [r[0] - self.centre[0], r[1] - self.centre[1]];
         let dist = (off[0] * off[0] + off[1] * off[1]).fast_sqrt();

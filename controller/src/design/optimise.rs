@@ -24,6 +24,7 @@ use super::matching;
 use super::shooting;
 use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
+use crate::math::Rotation;
 use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
 
@@ -147,7 +148,7 @@ pub struct DesignWorkspace<T, const N: usize> {
     state: ArmState<T, N>,
     constraints: [T; N],
     multipliers: [T; N],
-    directors: [[T; 2]; N],
+    directors: [Rotation<T>; N],
 }
 
 impl<T: Real, const N: usize> DesignWorkspace<T, N> {

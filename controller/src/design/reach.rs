@@ -2,13 +2,14 @@
 
 use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
+use crate::math::Vector;
 use crate::model::{ArmState, Model};
 
 /// Bring the tip to `target`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reach<T> {
     /// The tip target, m.
-    pub target: [T; 2],
+    pub target: Vector<T>,
 }
 
 impl<T: Real> TaskCost<T> for Reach<T> {
@@ -32,7 +33,7 @@ impl<T: Real> TaskCost<T> for Reach<T> {
     }
 
     /// `−μ_tip (r* − r_tip)·∂r_tip/∂α_i`.
-    fn tip_gradient(&self, weights: &TaskWeights, tip: [T; 2], dtip: [T; 2]) -> Option<T> {
+    fn tip_gradient(&self, weights: &TaskWeights, tip: Vector<T>, dtip: Vector<T>) -> Option<T> {
         let t = self.target;
         Some(-(T::lit(weights.tip) * ((t[0] - tip[0]) * dtip[0] + (t[1] - tip[1]) * dtip[1])))
     }

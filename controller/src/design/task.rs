@@ -11,6 +11,7 @@
 use super::grasp::Grasp;
 use super::reach::Reach;
 use crate::Real;
+use crate::math::Vector;
 use crate::model::{ArmState, Model, Strains, strain};
 
 /// What the design is for: the tasks this crate defines, as one value (a new task implements
@@ -20,12 +21,12 @@ pub enum Task<T> {
     /// Bring the tip to `target` (m).
     Reach {
         /// The tip target, m.
-        target: [T; 2],
+        target: Vector<T>,
     },
     /// Wrap the distal arm around a disc without penetrating it.
     Grasp {
         /// Disc centre, m.
-        centre: [T; 2],
+        centre: Vector<T>,
         /// Disc radius, m.
         radius: T,
     },
@@ -60,7 +61,7 @@ pub struct Evaluation<T> {
     /// The stored energy `V(w^d)`, J.
     pub energy: T,
     /// The designed tip, m.
-    pub tip: [T; 2],
+    pub tip: Vector<T>,
     /// Reach: `|r* − r_tip|`; grasp: the tip's distance from the disc's boundary
     /// `||r_tip − c| − R|`; m.
     pub tip_distance: T,
@@ -104,8 +105,8 @@ pub trait TaskCost<T: Real> {
         _model: &Model<T, N>,
         _weights: &TaskWeights,
         _j: usize,
-        _r: [T; 2],
-        _dr: [T; 2],
+        _r: Vector<T>,
+        _dr: Vector<T>,
     ) -> NodeGradient<T> {
         NodeGradient {
             cost: None,
@@ -114,7 +115,7 @@ pub trait TaskCost<T: Real> {
     }
 
     /// The tip's share of `∂J/∂α_i`, given the tip `tip` and `dtip = ∂r_tip/∂α_i`.
-    fn tip_gradient(&self, _weights: &TaskWeights, _tip: [T; 2], _dtip: [T; 2]) -> Option<T> {
+    fn tip_gradient(&self, _weights: &TaskWeights, _tip: Vector<T>, _dtip: Vector<T>) -> Option<T> {
         None
     }
 
@@ -192,8 +193,8 @@ impl<T: Real> TaskCost<T> for Task<T> {
         model: &Model<T, N>,
         weights: &TaskWeights,
         j: usize,
-        r: [T; 2],
-        dr: [T; 2],
+        r: Vector<T>,
+        dr: Vector<T>,
     ) -> NodeGradient<T> {
         match *self {
             Task::Reach { target } => Reach { target }.node_gradient(model, weights, j, r, dr),
@@ -203,7 +204,7 @@ impl<T: Real> TaskCost<T> for Task<T> {
         }
     }
 
-    fn tip_gradient(&self, weights: &TaskWeights, tip: [T; 2], dtip: [T; 2]) -> Option<T> {
+    fn tip_gradient(&self, weights: &TaskWeights, tip: Vector<T>, dtip: Vector<T>) -> Option<T> {
         match *self {
             Task::Reach { target } => Reach { target }.tip_gradient(weights, tip, dtip),
             Task::Grasp { centre, radius } => {
@@ -221,7 +222,7 @@ impl<T: Real> TaskCost<T> for Task<T> {
 }
 
 /// The distance between two points, m.
-pub(super) fn distance<T: Real>(a: [T; 2], b: [T; 2]) -> T {
+pub(super) fn distance<T: Real>(a: Vector<T>, b: Vector<T>) -> T {
     let d = [a[0] - b[0], a[1] - b[1]];
     (d[0] * d[0] + d[1] * d[1]).fast_sqrt()
 }
