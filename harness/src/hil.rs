@@ -30,7 +30,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use plant::RodState;
 
 use crate::link::{Ending, Link, LinkError, LinkReport};
-use crate::wire::{ActuationMsg, Fill, LAYOUT_VERSION, Rejection, StateMsg};
+use crate::wire::{ActuationMsg, Fill, LAYOUT_VERSION, StateMsg};
 
 /// How long the plant busy-polls for an answer before it blocks on the event.
 pub const PLANT_SPIN: Duration = Duration::from_micros(200);
@@ -157,10 +157,8 @@ pub struct PlantLink {
     services: Services,
     child: Option<Child>,
     stall: Duration,
-    /// Answers rejected so far, and the last reason.
-    pub rejected: u64,
-    /// The last rejection, for the report.
-    pub last_rejection: Option<Rejection>,
+    /// The answers rejected so far, and the last one's reason.
+    pub report: LinkReport,
 }
 
 impl PlantLink {
@@ -233,8 +231,7 @@ impl PlantLink {
             services,
             child,
             stall,
-            rejected: 0,
-            last_rejection: None,
+            report: LinkReport::default(),
         })
     }
 
@@ -280,10 +277,7 @@ impl PlantLink {
             let answer = *sample.payload();
             match answer.check(seq) {
                 Ok(()) => return Ok(Some(answer)),
-                Err(r) => {
-                    self.rejected += 1;
-                    self.last_rejection = Some(r);
-                }
+                Err(r) => self.report.reject(r),
             }
         }
         Ok(None)
@@ -357,10 +351,7 @@ impl Link for PlantLink {
     }
 
     fn close(self: Box<Self>, ending: Ending<'_>) -> LinkReport {
-        let report = LinkReport {
-            rejected: self.rejected,
-            last_rejection: self.last_rejection.clone(),
-        };
+        let report = self.report.clone();
         match ending {
             Ending::Completed { state, seq, time } => self.finish(state, seq, time),
             Ending::Failed => self.abort(),

@@ -51,6 +51,14 @@ pub struct LinkReport {
     pub last_rejection: Option<Rejection>,
 }
 
+impl LinkReport {
+    /// Counts one rejected answer.
+    pub fn reject(&mut self, why: Rejection) {
+        self.rejected += 1;
+        self.last_rejection = Some(why);
+    }
+}
+
 /// A transport failure.
 #[derive(Debug)]
 pub enum LinkError {

@@ -428,15 +428,7 @@ impl Recorder {
     fn create(scenario: &Scenario, out: &Path) -> Result<Self, RunError> {
         let csv_path = out.join("timeseries.csv");
         let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
-        let mut header = String::from("t,tip_x,tip_y");
-        for name in figures::MUSCLE_NAMES {
-            header.push_str(&format!(",u_{name}"));
-        }
-        writeln!(
-            csv,
-            "{header},error_ratio,error_norm,qp_status,qp_iterations"
-        )
-        .map_err(io(&csv_path))?;
+        write_header(&mut csv).map_err(io(&csv_path))?;
         Ok(Self {
             csv_path,
             csv,
@@ -489,20 +481,7 @@ impl Recorder {
             0.0
         };
         let t = rod.time();
-        let tip = rod.tip();
-        let mut line = format!("{t},{},{}", tip[0], tip[1]);
-        for u in act.activations {
-            line.push_str(&format!(",{u}"));
-        }
-        writeln!(
-            self.csv,
-            "{line},{},{},{},{}",
-            self.ratio,
-            act.error_norm,
-            status_name(act.status),
-            act.iterations
-        )
-        .map_err(io(&self.csv_path))?;
+        write_row(&mut self.csv, t, rod.tip(), act, self.ratio).map_err(io(&self.csv_path))?;
         self.trace.push(t, act.activations, self.ratio);
         if k % self.snapshot_every == 0 {
             self.trace
@@ -559,6 +538,37 @@ impl Recorder {
             total_wall_s: 0.0,
         }
     }
+}
+
+/// The time series' header: `t`, the tip, one column per muscle, the error and the QP's exit.
+fn write_header(csv: &mut impl Write) -> std::io::Result<()> {
+    write!(csv, "t,tip_x,tip_y")?;
+    for name in figures::MUSCLE_NAMES {
+        write!(csv, ",u_{name}")?;
+    }
+    writeln!(csv, ",error_ratio,error_norm,qp_status,qp_iterations")
+}
+
+/// One row of the time series: the answer `act` at time `t` (s), the tip (m) and the error
+/// ratio.
+fn write_row(
+    csv: &mut impl Write,
+    t: f64,
+    tip: Vector<f64>,
+    act: &ActuationMsg,
+    ratio: f64,
+) -> std::io::Result<()> {
+    write!(csv, "{t},{},{}", tip[0], tip[1])?;
+    for u in act.activations {
+        write!(csv, ",{u}")?;
+    }
+    writeln!(
+        csv,
+        ",{ratio},{},{},{}",
+        act.error_norm,
+        status_name(act.status),
+        act.iterations
+    )
 }
 
 /// A fresh service prefix for this run: process id and time, so that runs never cross-talk.

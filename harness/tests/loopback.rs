@@ -49,7 +49,7 @@ fn states_round_trip_between_two_processes() {
             "the echo read the state in place"
         );
     }
-    assert_eq!(link.rejected, 0);
+    assert_eq!(link.report.rejected, 0);
     link.finish(&state, trips, 0.0);
     let answered: u64 = std::fs::read_to_string(&count_file)
         .expect("count file")
@@ -80,9 +80,12 @@ fn bad_answers_are_rejected_and_reported() {
         assert_eq!(answer.seq, seq);
         assert!(answer.activations.iter().all(|u| (0.0..=1.0).contains(u)));
     }
-    assert_eq!(link.rejected, 30, "three bad answers to every tenth state");
+    assert_eq!(
+        link.report.rejected, 30,
+        "three bad answers to every tenth state"
+    );
     assert!(matches!(
-        link.last_rejection,
+        link.report.last_rejection,
         Some(harness::wire::Rejection::Sequence { .. })
     ));
     link.finish(&state, 100, 0.0);

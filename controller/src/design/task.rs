@@ -154,9 +154,25 @@ pub struct NodeGradient<T> {
     pub constraint: T,
 }
 
+/// Evaluates `$call` with `$t` bound to the task's own type ([`Reach`] or [`Grasp`]).
+macro_rules! dispatch {
+    ($task:expr, $t:ident => $call:expr) => {
+        match *$task {
+            Task::Reach { target } => {
+                let $t = Reach { target };
+                $call
+            }
+            Task::Grasp { centre, radius } => {
+                let $t = Grasp { centre, radius };
+                $call
+            }
+        }
+    };
+}
+
 impl<T: Real> TaskCost<T> for Task<T> {
     fn constrained(&self) -> bool {
-        matches!(self, Task::Grasp { .. })
+        dispatch!(self, t => t.constrained())
     }
 
     fn assess<const N: usize>(
@@ -166,12 +182,7 @@ impl<T: Real> TaskCost<T> for Task<T> {
         energy: T,
         state: &ArmState<T, N>,
     ) -> Evaluation<T> {
-        match *self {
-            Task::Reach { target } => Reach { target }.assess(model, weights, energy, state),
-            Task::Grasp { centre, radius } => {
-                Grasp { centre, radius }.assess(model, weights, energy, state)
-            }
-        }
+        dispatch!(self, t => t.assess(model, weights, energy, state))
     }
 
     fn constraints<const N: usize>(
@@ -180,12 +191,7 @@ impl<T: Real> TaskCost<T> for Task<T> {
         state: &ArmState<T, N>,
         out: &mut [T; N],
     ) {
-        match *self {
-            Task::Reach { target } => Reach { target }.constraints(model, state, out),
-            Task::Grasp { centre, radius } => {
-                Grasp { centre, radius }.constraints(model, state, out);
-            }
-        }
+        dispatch!(self, t => t.constraints(model, state, out));
     }
 
     fn node_gradient<const N: usize>(
@@ -196,28 +202,15 @@ impl<T: Real> TaskCost<T> for Task<T> {
         r: Vector<T>,
         dr: Vector<T>,
     ) -> NodeGradient<T> {
-        match *self {
-            Task::Reach { target } => Reach { target }.node_gradient(model, weights, j, r, dr),
-            Task::Grasp { centre, radius } => {
-                Grasp { centre, radius }.node_gradient(model, weights, j, r, dr)
-            }
-        }
+        dispatch!(self, t => t.node_gradient(model, weights, j, r, dr))
     }
 
     fn tip_gradient(&self, weights: &TaskWeights, tip: Vector<T>, dtip: Vector<T>) -> Option<T> {
-        match *self {
-            Task::Reach { target } => Reach { target }.tip_gradient(weights, tip, dtip),
-            Task::Grasp { centre, radius } => {
-                Grasp { centre, radius }.tip_gradient(weights, tip, dtip)
-            }
-        }
+        dispatch!(self, t => t.tip_gradient(weights, tip, dtip))
     }
 
     fn tip_curvature(&self, weights: &TaskWeights) -> Option<T> {
-        match *self {
-            Task::Reach { target } => Reach { target }.tip_curvature(weights),
-            Task::Grasp { centre, radius } => Grasp { centre, radius }.tip_curvature(weights),
-        }
+        dispatch!(self, t => t.tip_curvature(weights))
     }
 }
 

@@ -221,13 +221,7 @@ pub fn element_factors<T: Real>(
         field.nu_rate[j],
         strain::kappa_at_element(field.kappa_rate, j),
     );
-    core::array::from_fn(|g| {
-        if active[g] {
-            hill.factor(stretch[g], rate[g])
-        } else {
-            T::zero()
-        }
-    })
+    gated_factors(hill, stretch, rate, active)
 }
 
 /// Hill's factors of the two longitudinal groups at Voronoi point `j` (the axial strain
@@ -246,6 +240,18 @@ pub fn voronoi_factors<T: Real>(
         strain::nu1_at_voronoi(field.nu_rate, j),
         field.kappa_rate[j],
     );
+    gated_factors(hill, stretch, rate, active)
+}
+
+/// `Fl·Fv` of each group from its stretch and stretch rate, 0 for the inactive ones (whose
+/// `exp` and `tanh` are skipped).
+#[inline(always)]
+fn gated_factors<T: Real, const G: usize>(
+    hill: &Hill<T>,
+    stretch: [T; G],
+    rate: [T; G],
+    active: [bool; G],
+) -> [T; G] {
     core::array::from_fn(|g| {
         if active[g] {
             hill.factor(stretch[g], rate[g])
