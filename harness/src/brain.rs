@@ -80,6 +80,7 @@ impl Brain {
             error_norm: act.error_norm,
             status: status_code(act.status),
             iterations: act.iterations,
+            instructions: 0,
         }
     }
 }

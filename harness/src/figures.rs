@@ -58,16 +58,19 @@ pub struct Trace {
     pub u: Vec<Activations<f64>>,
     /// `‖e‖/‖e(0)‖` at each control time (per phase).
     pub ratio: Vec<f64>,
+    /// PIL: the board's instructions for each control step (empty otherwise).
+    pub instructions: Vec<u64>,
     /// Shapes every 0.25 s and at the end.
     pub snapshots: Vec<Snapshot>,
 }
 
 impl Trace {
-    /// Records one control step.
-    pub fn push(&mut self, t: f64, u: Activations<f64>, ratio: f64) {
+    /// Records one control step, with the board's instruction count if there is one.
+    pub fn push(&mut self, t: f64, u: Activations<f64>, ratio: f64, instructions: Option<u64>) {
         self.t.push(t);
         self.u.push(u);
         self.ratio.push(ratio);
+        self.instructions.extend(instructions);
     }
 }
 
@@ -90,7 +93,8 @@ fn font() -> Result<(), Error> {
     }
 }
 
-/// Draws `arm.png`, `activations.png` and `error.png` into `out`.
+/// Draws `arm.png`, `activations.png` and `error.png` into `out`, and `instructions.png` if
+/// the trace has a board's instruction counts.
 pub fn draw(
     out: &Path,
     scenario: &Scenario,
@@ -107,8 +111,15 @@ pub fn draw(
     )?;
     activations(&out.join("activations.png"), trace)?;
     error(&out.join("error.png"), scenario, trace)?;
+    if !trace.instructions.is_empty() {
+        instructions(&out.join("instructions.png"), scenario, trace)?;
+    }
     Ok(())
 }
+
+/// A 1 ms control period on a 168 MHz Cortex-M4F, in cycles: the budget a step's instruction
+/// count is drawn against (instructions understate cycles; see the README).
+pub const PERIOD_CYCLES_168MHZ: u64 = 168_000;
 
 const PHASE_COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
@@ -351,6 +362,60 @@ fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
     for p in scenario.phases.iter().skip(1) {
         chart.draw_series(LineSeries::new(
             vec![(p.start, floor), (p.start, 2.0)],
+            BLACK.mix(0.4),
+        ))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The board's instructions per control step over time, with the 1 ms period at 168 MHz.
+fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
+    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t1 = trace.t.last().copied().unwrap_or(1.0).max(1e-3);
+    let top = trace
+        .instructions
+        .iter()
+        .copied()
+        .max()
+        .unwrap_or(0)
+        .max(PERIOD_CYCLES_168MHZ) as f64
+        * 1.15e-3;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{}: instructions per control step on the board (dashed: 1 ms at 168 MHz)",
+                scenario.name
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t1, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("instructions (thousands)")
+        .draw()?;
+    chart.draw_series(
+        trace
+            .t
+            .iter()
+            .zip(&trace.instructions)
+            .map(|(&t, &n)| Circle::new((t, n as f64 * 1e-3), 1, PHASE_COLOURS[0].filled())),
+    )?;
+    let budget = PERIOD_CYCLES_168MHZ as f64 * 1e-3;
+    chart.draw_series(DashedLineSeries::new(
+        vec![(0.0, budget), (t1, budget)],
+        8,
+        5,
+        PHASE_COLOURS[1].stroke_width(2),
+    ))?;
+    for p in scenario.phases.iter().skip(1) {
+        chart.draw_series(LineSeries::new(
+            vec![(p.start, 0.0), (p.start, top)],
             BLACK.mix(0.4),
         ))?;
     }

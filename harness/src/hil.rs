@@ -1,9 +1,10 @@
 //! Plant and controller as two processes over iceoryx2 shared memory, lock-step.
 //!
-//! Four services under a per-run prefix (so that parallel runs never cross-talk):
+//! Five services under a per-run prefix (so that parallel runs never cross-talk):
 //! `{prefix}/state` (plant → controller, [`StateMsg`]), `{prefix}/actuation`
-//! (controller → plant, [`ActuationMsg`]), and the events `{prefix}/state-ready` and
-//! `{prefix}/actuation-ready` that wake a waiting peer.
+//! (controller → plant, [`ActuationMsg`]), `{prefix}/board` (a board's bridge → plant,
+//! [`BoardMsg`]: re-designs, memory, faults; a host controller sends none), and the events
+//! `{prefix}/state-ready` and `{prefix}/actuation-ready` that wake a waiting peer.
 //!
 //! **Spin, then wait.** A busy-poll round trip is a few microseconds, while a blocking event
 //! wait pays a scheduler wake-up (tens of microseconds on a VM), more than the controller's
@@ -30,7 +31,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use plant::RodState;
 
 use crate::link::{Ending, Link, LinkError, LinkReport};
-use crate::wire::{ActuationMsg, Fill, LAYOUT_VERSION, StateMsg};
+use crate::wire::{ActuationMsg, BoardMsg, Fill, LAYOUT_VERSION, StateMsg};
 
 /// How long the plant busy-polls for an answer before it blocks on the event.
 pub const PLANT_SPIN: Duration = Duration::from_micros(200);
@@ -85,10 +86,11 @@ fn name(prefix: &str, what: &str) -> Result<ServiceName, LinkError> {
     ServiceName::new(&format!("{prefix}/{what}")).map_err(ipc("service name"))
 }
 
-/// The four services, opened or created with the same settings on both sides.
+/// The five services, opened or created with the same settings on both sides.
 struct Services {
     state: PubSubFactory<Ipc, StateMsg, ()>,
     actuation: PubSubFactory<Ipc, ActuationMsg, ()>,
+    board: PubSubFactory<Ipc, BoardMsg, ()>,
     state_ready: EventFactory<Ipc>,
     actuation_ready: EventFactory<Ipc>,
 }
@@ -98,6 +100,7 @@ impl Services {
         Ok(Self {
             state: pubsub(node, prefix, "state")?,
             actuation: pubsub(node, prefix, "actuation")?,
+            board: pubsub(node, prefix, "board")?,
             state_ready: event(node, prefix, "state-ready")?,
             actuation_ready: event(node, prefix, "actuation-ready")?,
         })
@@ -105,7 +108,8 @@ impl Services {
 }
 
 /// A publish–subscribe service of one publisher and one subscriber, no history: lock-step
-/// needs no more than a few samples in flight.
+/// needs no more than a few samples in flight (a board's reports are drained at every
+/// exchange).
 fn pubsub<T: std::fmt::Debug + ZeroCopySend>(
     node: &Node<Ipc>,
     prefix: &str,
@@ -151,13 +155,14 @@ fn send_state(
 pub struct PlantLink {
     publisher: Publisher<Ipc, StateMsg, ()>,
     subscriber: Subscriber<Ipc, ActuationMsg, ()>,
+    board: Subscriber<Ipc, BoardMsg, ()>,
     notifier: Notifier<Ipc>,
     listener: Listener<Ipc>,
     node: Node<Ipc>,
     services: Services,
     child: Option<Child>,
     stall: Duration,
-    /// The answers rejected so far, and the last one's reason.
+    /// The answers rejected so far, the last one's reason, and a board's reports.
     pub report: LinkReport,
 }
 
@@ -184,6 +189,11 @@ impl PlantLink {
             .subscriber_builder()
             .create()
             .map_err(ipc("actuation subscriber"))?;
+        let board = services
+            .board
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("board subscriber"))?;
         let notifier = services
             .state_ready
             .notifier_builder()
@@ -225,6 +235,7 @@ impl PlantLink {
         Ok(Self {
             publisher,
             subscriber,
+            board,
             notifier,
             listener,
             node,
@@ -273,6 +284,7 @@ impl PlantLink {
     /// The first valid answer to `seq` waiting in the subscriber, if any; invalid ones are
     /// counted and dropped.
     fn receive(&mut self, seq: u64) -> Result<Option<ActuationMsg>, LinkError> {
+        self.drain_board()?;
         while let Some(sample) = self.subscriber.receive().map_err(ipc("receive"))? {
             let answer = *sample.payload();
             match answer.check(seq) {
@@ -283,11 +295,24 @@ impl PlantLink {
         Ok(None)
     }
 
+    /// Moves a board's reports into [`Self::report`].
+    fn drain_board(&mut self) -> Result<(), LinkError> {
+        while let Some(sample) = self.board.receive().map_err(ipc("receive board"))? {
+            self.report.board.push(*sample.payload());
+        }
+        Ok(())
+    }
+
     /// Fails if the controller is dead: a child process of this end that exited (checked on
     /// every call), or a controller node that iceoryx2 finds dead (every [`NODE_HEALTH`]).
+    /// A board's fault record, if it sent one, is the error's reason.
     fn check_alive(&mut self, last: &mut Instant) -> Result<(), LinkError> {
         if let Some(status) = exited(&mut self.child)? {
-            return Err(LinkError::PeerDied(status));
+            self.drain_board()?;
+            return Err(LinkError::PeerDied(match self.report.fault() {
+                Some(fault) => format!("{fault}; {status}"),
+                None => status,
+            }));
         }
         if self.child.is_none() && last.elapsed() >= NODE_HEALTH {
             *last = Instant::now();
@@ -307,8 +332,9 @@ impl PlantLink {
         Ok(())
     }
 
-    /// Tells the controller the run is over and reaps it (killing it if it lingers).
-    pub fn finish(mut self, state: &RodState, seq: u64, time: f64) {
+    /// Tells the controller the run is over and reaps it (killing it if it lingers); keeps
+    /// what a board's bridge reports on its way out.
+    pub fn finish(&mut self, state: &RodState, seq: u64, time: f64) {
         let _ = send_state(&self.publisher, |m| m.fill(seq, time, true, state));
         let _ = self.notifier.notify();
         let Some(mut child) = self.child.take() else {
@@ -317,17 +343,21 @@ impl PlantLink {
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(2) {
             if let Ok(Some(_)) = child.try_wait() {
-                return;
+                break;
             }
             std::thread::sleep(Duration::from_millis(1));
         }
-        let _ = child.kill();
-        let _ = child.wait();
+        if !matches!(child.try_wait(), Ok(Some(_))) {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        // What a board's bridge reported on its way out (its memory use).
+        let _ = self.drain_board();
     }
 
     /// Ends a failed run: a controller process this end started is killed and reaped (a hung
     /// one would otherwise linger; a dead one is only reaped).
-    pub fn abort(mut self) {
+    pub fn abort(&mut self) {
         if let Some(mut child) = self.child.take() {
             let _ = child.kill();
             let _ = child.wait();
@@ -350,13 +380,12 @@ impl Link for PlantLink {
         self.exchange_with(|m| m.fill(seq, time, false, state), seq)
     }
 
-    fn close(self: Box<Self>, ending: Ending<'_>) -> LinkReport {
-        let report = self.report.clone();
+    fn close(mut self: Box<Self>, ending: Ending<'_>) -> LinkReport {
         match ending {
             Ending::Completed { state, seq, time } => self.finish(state, seq, time),
             Ending::Failed => self.abort(),
         }
-        report
+        self.report
     }
 }
 
@@ -371,80 +400,127 @@ fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
     }
 }
 
-/// The controller's end of the link: answers each state (read in place in shared memory)
-/// with the messages `answer` returns, in order, until the plant's stop message or the plant's
-/// disappearance; returns the number of states answered.
+/// The controller's end of the link: the ports of a controller node, or of a board's bridge.
+pub struct Server {
+    node: Node<Ipc>,
+    services: Services,
+    subscriber: Subscriber<Ipc, StateMsg, ()>,
+    publisher: Publisher<Ipc, ActuationMsg, ()>,
+    board: Publisher<Ipc, BoardMsg, ()>,
+    listener: Listener<Ipc>,
+    notifier: Notifier<Ipc>,
+}
+
+impl Server {
+    /// Opens the services under `prefix` and this end's ports.
+    pub fn open(prefix: &str) -> Result<Self, LinkError> {
+        let node = node()?;
+        let services = Services::open(&node, prefix)?;
+        Ok(Self {
+            subscriber: services
+                .state
+                .subscriber_builder()
+                .create()
+                .map_err(ipc("state subscriber"))?,
+            publisher: services
+                .actuation
+                .publisher_builder()
+                .create()
+                .map_err(ipc("actuation publisher"))?,
+            board: services
+                .board
+                .publisher_builder()
+                .create()
+                .map_err(ipc("board publisher"))?,
+            listener: services
+                .state_ready
+                .listener_builder()
+                .create()
+                .map_err(ipc("listener"))?,
+            notifier: services
+                .actuation_ready
+                .notifier_builder()
+                .create()
+                .map_err(ipc("notifier"))?,
+            node,
+            services,
+        })
+    }
+
+    /// Sends a board's report to the plant (it reads them at its next exchange).
+    pub fn report(&self, msg: BoardMsg) -> Result<(), LinkError> {
+        let out = self.board.loan_uninit().map_err(ipc("loan board"))?;
+        out.write_payload(msg).send().map_err(ipc("send board"))?;
+        Ok(())
+    }
+
+    /// Answers each state (read in place in shared memory) with the messages `answer`
+    /// returns, in order, until the plant's stop message or the plant's disappearance;
+    /// returns the number of states answered. An error from `answer` ends the loop with it.
+    pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
+        &mut self,
+        mut answer: impl FnMut(&Self, &StateMsg) -> Result<R, LinkError>,
+    ) -> Result<u64, LinkError> {
+        let mut answered = 0;
+        let mut idle = Instant::now();
+        let mut health = Instant::now();
+        let mut seen_plant = false;
+        loop {
+            if let Some(sample) = self.subscriber.receive().map_err(ipc("receive"))? {
+                let msg = sample.payload();
+                if msg.version != LAYOUT_VERSION {
+                    return Err(LinkError::Ipc(format!(
+                        "the plant sends message layout {}, this controller reads \
+                         {LAYOUT_VERSION}",
+                        msg.version
+                    )));
+                }
+                if msg.is_stop() {
+                    return Ok(answered);
+                }
+                let replies = answer(self, msg)?;
+                drop(sample);
+                seen_plant = true;
+                for reply in replies {
+                    let out = self
+                        .publisher
+                        .loan_uninit()
+                        .map_err(ipc("loan actuation"))?;
+                    out.write_payload(reply)
+                        .send()
+                        .map_err(ipc("send actuation"))?;
+                }
+                self.notifier.notify().map_err(ipc("notify"))?;
+                answered += 1;
+                idle = Instant::now();
+                continue;
+            }
+            if idle.elapsed() < CONTROLLER_SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            // Is the plant still there? A killed plant's ports stay registered until its dead
+            // node is cleaned up, which this does.
+            if health.elapsed() > Duration::from_millis(100) {
+                health = Instant::now();
+                self.node.try_cleanup_dead_nodes();
+                let plant = self.services.state.dynamic_config().number_of_publishers() > 0;
+                if seen_plant && !plant {
+                    return Ok(answered);
+                }
+                seen_plant |= plant;
+            }
+            self.listener
+                .timed_wait(|_| {}, SLICE)
+                .map_err(ipc("wait"))?;
+        }
+    }
+}
+
+/// [`Server::serve`] on fresh ports under `prefix`, for an answer that needs nothing else.
 pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
     prefix: &str,
     mut answer: impl FnMut(&StateMsg) -> R,
 ) -> Result<u64, LinkError> {
-    let node = node()?;
-    let services = Services::open(&node, prefix)?;
-    let subscriber = services
-        .state
-        .subscriber_builder()
-        .create()
-        .map_err(ipc("state subscriber"))?;
-    let publisher = services
-        .actuation
-        .publisher_builder()
-        .create()
-        .map_err(ipc("actuation publisher"))?;
-    let listener = services
-        .state_ready
-        .listener_builder()
-        .create()
-        .map_err(ipc("listener"))?;
-    let notifier = services
-        .actuation_ready
-        .notifier_builder()
-        .create()
-        .map_err(ipc("notifier"))?;
-    let mut answered = 0;
-    let mut idle = Instant::now();
-    let mut health = Instant::now();
-    let mut seen_plant = false;
-    loop {
-        if let Some(sample) = subscriber.receive().map_err(ipc("receive"))? {
-            let msg = sample.payload();
-            if msg.version != LAYOUT_VERSION {
-                return Err(LinkError::Ipc(format!(
-                    "the plant sends message layout {}, this controller reads {LAYOUT_VERSION}",
-                    msg.version
-                )));
-            }
-            if msg.is_stop() {
-                return Ok(answered);
-            }
-            let replies = answer(msg);
-            drop(sample);
-            seen_plant = true;
-            for reply in replies {
-                let out = publisher.loan_uninit().map_err(ipc("loan actuation"))?;
-                out.write_payload(reply)
-                    .send()
-                    .map_err(ipc("send actuation"))?;
-            }
-            notifier.notify().map_err(ipc("notify"))?;
-            answered += 1;
-            idle = Instant::now();
-            continue;
-        }
-        if idle.elapsed() < CONTROLLER_SPIN {
-            std::hint::spin_loop();
-            continue;
-        }
-        // Is the plant still there? A killed plant's ports stay registered until its dead
-        // node is cleaned up, which this does.
-        if health.elapsed() > Duration::from_millis(100) {
-            health = Instant::now();
-            node.try_cleanup_dead_nodes();
-            let plant = services.state.dynamic_config().number_of_publishers() > 0;
-            if seen_plant && !plant {
-                return Ok(answered);
-            }
-            seen_plant |= plant;
-        }
-        listener.timed_wait(|_| {}, SLICE).map_err(ipc("wait"))?;
-    }
+    Server::open(prefix)?.serve(|_, msg| Ok(answer(msg)))
 }

@@ -1,18 +1,22 @@
 //! The experiments' side of the stack: the static-design command, the closed loop in process
-//! or as two processes over iceoryx2 shared memory, the scenarios, and the outputs (CSV,
-//! `summary.json`, figures).
+//! or as two processes over iceoryx2 shared memory, the firmware on an emulated board behind
+//! a bridge (processor in the loop), the scenarios, and the outputs (CSV, `summary.json`,
+//! figures).
 
 #![deny(missing_docs)]
 
+pub mod board;
 pub mod brain;
 pub mod design;
 pub mod figures;
 pub mod hil;
 pub mod link;
 pub mod nodes;
+pub mod pil;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod shared_ram;
 pub mod state;
 pub mod summary;
 pub mod wire;

@@ -7,7 +7,8 @@
 use plant::RodState;
 
 use crate::brain::Brain;
-use crate::wire::{ActuationMsg, Fill, Rejection, StateMsg};
+use crate::wire::{ActuationMsg, BoardMsg, Fill, Rejection, StateMsg};
+use wire::mailbox::Fault;
 
 /// One end of the exchange, on the plant's side.
 pub trait Link {
@@ -49,6 +50,8 @@ pub struct LinkReport {
     pub rejected: u64,
     /// The last rejection's reason.
     pub last_rejection: Option<Rejection>,
+    /// What a board in the loop reported (its re-designs, its memory, a fault), in order.
+    pub board: Vec<BoardMsg>,
 }
 
 impl LinkReport {
@@ -56,6 +59,14 @@ impl LinkReport {
     pub fn reject(&mut self, why: Rejection) {
         self.rejected += 1;
         self.last_rejection = Some(why);
+    }
+
+    /// The board's fault record, if it reported one.
+    pub fn fault(&self) -> Option<Fault> {
+        self.board
+            .iter()
+            .find(|m| m.kind == BoardMsg::FAULT)
+            .map(|m| m.fault)
     }
 }
 

@@ -10,7 +10,7 @@ use controller::math::Vector;
 use harness::run::{self, MissPolicy, Mode, RunOptions};
 use harness::scenario::Scenario;
 use harness::summary::Summary;
-use harness::{design, nodes};
+use harness::{design, nodes, pil};
 use plant::args::{Switch, parse_list};
 use std::time::Duration;
 
@@ -32,6 +32,9 @@ enum Command {
     PlantNode(NodeArgs),
     /// The controller side of a HIL run: answers the plant node's states.
     ControllerNode(NodeArgs),
+    /// The controller side of a PIL run: the firmware on QEMU's mps2-an386, bridged to the
+    /// plant node's services.
+    PilBridge(BridgeArgs),
     /// A loopback peer for transport tests: echoes each state's sequence number.
     #[command(hide = true)]
     LoopbackEcho {
@@ -59,6 +62,12 @@ struct RunArgs {
     out: Option<PathBuf>,
     #[command(flatten)]
     timing: TimingArgs,
+    /// PIL: the firmware's ELF (default: built from this source tree).
+    #[arg(long)]
+    firmware: Option<PathBuf>,
+    /// PIL, for tests: the board faults on purpose at this state.
+    #[arg(long, hide = true)]
+    pil_fault_at: Option<u64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -71,9 +80,10 @@ struct TimingArgs {
     /// with --realtime it is a real deadline (default: one control period).
     #[arg(long)]
     deadline_ms: Option<f64>,
-    /// How long the plant waits for an answer before it ends the run as stalled, ms.
-    #[arg(long, default_value_t = 1000.0)]
-    stall_timeout_ms: f64,
+    /// How long the plant waits for an answer before it ends the run as stalled, ms
+    /// (default: 1000; PIL: 30000, for the on-board re-design at a phase switch).
+    #[arg(long)]
+    stall_timeout_ms: Option<f64>,
     /// Pace the plant to the wall clock: one control period of simulated time per period.
     #[arg(long)]
     realtime: bool,
@@ -95,6 +105,25 @@ struct NodeArgs {
     /// Plant node: the clock and the stall timeout.
     #[command(flatten)]
     timing: TimingArgs,
+    /// Plant node: the controller is a board behind `harness pil-bridge` (its instruction
+    /// counts go into the CSV and the summary).
+    #[arg(long)]
+    pil: bool,
+}
+
+#[derive(clap::Args)]
+struct BridgeArgs {
+    /// The TOML scenario (default: the reach experiment, built in).
+    scenario: Option<PathBuf>,
+    /// The service-name prefix the plant node uses.
+    #[arg(long)]
+    prefix: String,
+    /// The firmware's ELF (default: built from this source tree).
+    #[arg(long)]
+    firmware: Option<PathBuf>,
+    /// For tests: the board faults on purpose at this state.
+    #[arg(long, hide = true)]
+    fault_at: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -139,6 +168,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_experiment(args),
         Command::PlantNode(args) => plant_node(args),
         Command::ControllerNode(args) => controller_node(args),
+        Command::PilBridge(args) => pil_bridge(args),
         Command::LoopbackEcho {
             prefix,
             count_file,
@@ -187,7 +217,11 @@ fn options(
     if let Some(d) = timing.deadline_ms {
         opts.deadline = ms("deadline-ms", d)?;
     }
-    opts.stall = ms("stall-timeout-ms", timing.stall_timeout_ms)?;
+    opts.stall = match timing.stall_timeout_ms {
+        Some(v) => ms("stall-timeout-ms", v)?,
+        None if mode == Mode::Pil => run::DEFAULT_PIL_STALL,
+        None => run::DEFAULT_STALL,
+    };
     opts.realtime = timing.realtime;
     opts.on_miss = timing.on_miss;
     opts.progress = true;
@@ -215,8 +249,23 @@ fn report(summary: &Summary, out: &std::path::Path) -> Result<(), Box<dyn std::e
         "latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {} answers later than {:.3} ms",
         l.p50, l.p99, l.max, summary.deadline_misses, summary.deadline_ms
     );
+    let mut figures = "arm.png, activations.png, error.png".to_owned();
+    if let Some(b) = &summary.board {
+        let i = &b.instructions;
+        eprintln!(
+            "board: instructions per step p50 {}, p99 {}, max {}; re-designs {:?}; stack {} B, \
+             RAM {} B",
+            i.p50,
+            i.p99,
+            i.max,
+            b.redesign_instructions,
+            b.stack_high_water_bytes,
+            b.ram_used_bytes
+        );
+        figures.push_str(", instructions.png");
+    }
     eprintln!(
-        "wrote {} (timeseries.csv, summary.json, arm.png, activations.png, error.png)",
+        "wrote {} (timeseries.csv, summary.json, {figures})",
         out.display()
     );
     println!("{}", serde_json::to_string(summary)?);
@@ -227,13 +276,16 @@ fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
     let mut opts = options(&scenario, args.mode, args.out, &args.timing)?;
     opts.progress = !args.quiet;
+    opts.firmware = args.firmware;
+    opts.fault_at = args.pil_fault_at;
     let summary = run::run(&scenario, &opts)?;
     report(&summary, &opts.out)
 }
 
 fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
-    let mut opts = options(&scenario, Mode::Hil, args.out, &args.timing)?;
+    let mode = if args.pil { Mode::Pil } else { Mode::Hil };
+    let mut opts = options(&scenario, mode, args.out, &args.timing)?;
     opts.spawn = false;
     opts.prefix = Some(args.prefix);
     let summary = run::run(&scenario, &opts)?;
@@ -243,6 +295,16 @@ fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
 fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
     nodes::controller_node(&args.prefix, &scenario)?;
+    Ok(())
+}
+
+fn pil_bridge(args: BridgeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let scenario = load(args.scenario.as_ref())?;
+    let opts = pil::BridgeOptions {
+        firmware: pil::firmware(args.firmware.as_deref())?,
+        fault_at: args.fault_at,
+    };
+    pil::bridge(&args.prefix, &scenario, &opts)?;
     Ok(())
 }
 

@@ -34,6 +34,7 @@ fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
         error_norm: msg.time,
         status: 0,
         iterations: 0,
+        instructions: 0,
     };
     if faulty == 0 || msg.seq % faulty != faulty - 1 {
         return vec![good];

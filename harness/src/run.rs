@@ -1,5 +1,6 @@
-//! `harness run`: a scenario end to end — designs, the closed loop (in process, or as two
-//! processes over iceoryx2), the CSV time series, `summary.json` and the figures.
+//! `harness run`: a scenario end to end — designs, the closed loop (in process, as two
+//! processes over iceoryx2, or with the firmware on an emulated board behind a bridge), the
+//! CSV time series, `summary.json` and the figures.
 //!
 //! **Time.** By default the loop runs in simulated time: the plant steps as fast as it can and
 //! waits for each answer, so a run has no wall-clock deadline to keep. An answer that takes
@@ -27,6 +28,7 @@ use crate::brain::{self, Brain};
 use crate::figures::{self, Snapshot, Trace};
 use crate::hil::PlantLink;
 use crate::link::{self, Ending, Link, LinkError, LinkReport};
+use crate::pil;
 use crate::report::{TaskReport, distance};
 use crate::scenario::Scenario;
 use crate::summary::{self, Latency, PhaseSummary, Summary};
@@ -39,6 +41,9 @@ pub enum Mode {
     Hil,
     /// In this process, called directly.
     InProcess,
+    /// The firmware on QEMU's emulated Cortex-M4F, behind a bridge process (processor in the
+    /// loop).
+    Pil,
 }
 
 impl Mode {
@@ -47,6 +52,7 @@ impl Mode {
         match self {
             Self::Hil => "hil",
             Self::InProcess => "in-process",
+            Self::Pil => "pil",
         }
     }
 }
@@ -85,6 +91,10 @@ pub struct RunOptions {
     /// HIL: the `harness` executable to start as the controller node (this executable if
     /// `None`, which is right for the `harness` command itself; a library user must name it).
     pub controller_exe: Option<PathBuf>,
+    /// PIL: the firmware's ELF (built from this source tree if `None`).
+    pub firmware: Option<PathBuf>,
+    /// PIL, for tests: the state of this number makes the board fault on purpose.
+    pub fault_at: Option<u64>,
 }
 
 impl RunOptions {
@@ -102,6 +112,8 @@ impl RunOptions {
             spawn: true,
             prefix: None,
             controller_exe: None,
+            firmware: None,
+            fault_at: None,
         }
     }
 }
@@ -109,6 +121,10 @@ impl RunOptions {
 /// The default stall timeout: far above any scheduling delay of a loaded desktop, and short
 /// enough that a hung controller ends the run promptly.
 pub const DEFAULT_STALL: Duration = Duration::from_secs(1);
+
+/// The default stall timeout of a PIL run: its answer at a phase switch includes the
+/// on-board re-design, seconds of emulated work (the README's PIL section has the figures).
+pub const DEFAULT_PIL_STALL: Duration = Duration::from_secs(30);
 
 /// Why a run stopped early. Whatever was recorded up to then is on disk.
 #[derive(Debug)]
@@ -132,6 +148,8 @@ pub enum RunError {
         /// The deadline, s.
         deadline: f64,
     },
+    /// The controller could not be set up (the firmware, the emulator).
+    Setup(String),
     /// The plant blew up.
     Plant(plant::PlantError),
     /// The run's results hold non-finite numbers (the keys are named); nothing is reported.
@@ -159,6 +177,7 @@ impl std::fmt::Display for RunError {
                 latency * 1e3,
                 deadline * 1e3
             ),
+            Self::Setup(e) => write!(f, "{e}"),
             Self::Plant(e) => write!(f, "plant: {e}"),
             Self::NonFinite(keys) => write!(
                 f,
@@ -197,11 +216,16 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
     let scenario_path = write_scenario(scenario, &opts.out)?;
-    let designs = brain::designs(scenario);
+    // A board in the loop makes its own designs, on board.
+    let designs = if opts.mode == Mode::Pil {
+        Vec::new()
+    } else {
+        brain::designs(scenario)
+    };
     warn_failed_designs(&designs);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
     let mut link = connect(scenario, opts, &designs, &scenario_path)?;
-    let mut recorder = Recorder::create(scenario, &opts.out)?;
+    let mut recorder = Recorder::create(scenario, &opts.out, opts.mode == Mode::Pil)?;
     let looped = closed_loop(scenario, opts, &mut rod, link.as_mut(), &mut recorder);
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
     let ending = match looped {
@@ -216,8 +240,17 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     warn_rejections(&report);
     recorder.finish(&rod)?;
     looped?;
+    let (designs, board) = if opts.mode == Mode::Pil {
+        let steps = recorder.instructions.as_mut_slice();
+        let board = crate::board::collect(scenario, &report, steps).map_err(RunError::Setup)?;
+        warn_failed_designs(&board.designs);
+        (board.designs, Some(board.summary))
+    } else {
+        (designs, None)
+    };
     let mut summary =
         recorder.summarise(scenario, opts, &designs, &rod, loop_wall, report.rejected);
+    summary.board = board;
     figures::draw(&opts.out, scenario, &designs, &recorder.trace)
         .map_err(|e| RunError::Io(format!("figures: {e}")))?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
@@ -290,8 +323,17 @@ fn connect(
             Some(exe) => exe.clone(),
             None => std::env::current_exe().map_err(|e| RunError::Io(e.to_string()))?,
         };
-        let child = Command::new(exe)
-            .arg("controller-node")
+        let mut command = Command::new(exe);
+        if opts.mode == Mode::Pil {
+            let firmware = pil::firmware(opts.firmware.as_deref()).map_err(RunError::Setup)?;
+            command.arg("pil-bridge").arg("--firmware").arg(firmware);
+            if let Some(k) = opts.fault_at {
+                command.args(["--fault-at", &k.to_string()]);
+            }
+        } else {
+            command.arg("controller-node");
+        }
+        let child = command
             .arg(scenario_path)
             .args(["--prefix", &prefix])
             .stdin(Stdio::null())
@@ -412,6 +454,10 @@ struct Recorder {
     csv: BufWriter<File>,
     trace: Trace,
     latencies_us: Vec<f64>,
+    /// PIL: whether the answers carry instruction counts (a CSV column, a figure).
+    board: bool,
+    /// PIL: each control step's instructions on the board.
+    instructions: Vec<u64>,
     misses: u64,
     overruns: u64,
     phase_ends: Vec<PhaseEnd>,
@@ -424,16 +470,19 @@ struct Recorder {
 }
 
 impl Recorder {
-    /// Opens `out/timeseries.csv` and writes its header.
-    fn create(scenario: &Scenario, out: &Path) -> Result<Self, RunError> {
+    /// Opens `out/timeseries.csv` and writes its header (with the `instructions` column for
+    /// a `board` in the loop).
+    fn create(scenario: &Scenario, out: &Path, board: bool) -> Result<Self, RunError> {
         let csv_path = out.join("timeseries.csv");
         let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
-        write_header(&mut csv).map_err(io(&csv_path))?;
+        write_header(&mut csv, board).map_err(io(&csv_path))?;
         Ok(Self {
             csv_path,
             csv,
             trace: Trace::default(),
             latencies_us: Vec::new(),
+            board,
+            instructions: Vec::new(),
             misses: 0,
             overruns: 0,
             phase_ends: Vec::new(),
@@ -481,8 +530,12 @@ impl Recorder {
             0.0
         };
         let t = rod.time();
-        write_row(&mut self.csv, t, rod.tip(), act, self.ratio).map_err(io(&self.csv_path))?;
-        self.trace.push(t, act.activations, self.ratio);
+        let instructions = self.board.then_some(act.instructions);
+        write_row(&mut self.csv, t, rod.tip(), act, self.ratio, instructions)
+            .map_err(io(&self.csv_path))?;
+        self.trace
+            .push(t, act.activations, self.ratio, instructions);
+        self.instructions.extend(instructions);
         if k % self.snapshot_every == 0 {
             self.trace
                 .snapshots
@@ -535,40 +588,48 @@ impl Recorder {
             rejected_messages: rejected,
             max_penetration: scenario.disc.map(|_| rod.max_penetration()),
             distal_to_design_max: distal,
+            board: None,
             total_wall_s: 0.0,
         }
     }
 }
 
-/// The time series' header: `t`, the tip, one column per muscle, the error and the QP's exit.
-fn write_header(csv: &mut impl Write) -> std::io::Result<()> {
+/// The time series' header: `t`, the tip, one column per muscle, the error and the QP's exit;
+/// with a `board` in the loop, the step's instructions last.
+fn write_header(csv: &mut impl Write, board: bool) -> std::io::Result<()> {
     write!(csv, "t,tip_x,tip_y")?;
     for name in figures::MUSCLE_NAMES {
         write!(csv, ",u_{name}")?;
     }
-    writeln!(csv, ",error_ratio,error_norm,qp_status,qp_iterations")
+    write!(csv, ",error_ratio,error_norm,qp_status,qp_iterations")?;
+    writeln!(csv, "{}", if board { ",instructions" } else { "" })
 }
 
-/// One row of the time series: the answer `act` at time `t` (s), the tip (m) and the error
-/// ratio.
+/// One row of the time series: the answer `act` at time `t` (s), the tip (m), the error
+/// ratio, and a board's instruction count.
 fn write_row(
     csv: &mut impl Write,
     t: f64,
     tip: Vector<f64>,
     act: &ActuationMsg,
     ratio: f64,
+    instructions: Option<u64>,
 ) -> std::io::Result<()> {
     write!(csv, "{t},{},{}", tip[0], tip[1])?;
     for u in act.activations {
         write!(csv, ",{u}")?;
     }
-    writeln!(
+    write!(
         csv,
         ",{ratio},{},{},{}",
         act.error_norm,
         status_name(act.status),
         act.iterations
-    )
+    )?;
+    match instructions {
+        Some(n) => writeln!(csv, ",{n}"),
+        None => writeln!(csv),
+    }
 }
 
 /// A fresh service prefix for this run: process id and time, so that runs never cross-talk.

@@ -11,7 +11,7 @@ use serde::Serialize;
 pub struct Summary {
     /// The scenario's name.
     pub scenario: String,
-    /// `hil` or `in-process`.
+    /// `hil`, `in-process` or `pil`.
     pub mode: &'static str,
     /// Whether the plant was paced to the wall clock (`--realtime`).
     pub realtime: bool,
@@ -44,8 +44,56 @@ pub struct Summary {
     /// Grasp: the last phase's [`PhaseSummary::distal_to_design_max`], m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distal_to_design_max: Option<f64>,
+    /// PIL: what the board measured of itself (absent in other modes).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub board: Option<BoardSummary>,
     /// Wall time of the whole command (designs, loop, figures), s.
     pub total_wall_s: f64,
+}
+
+/// PIL: the board's costs, in the summary's top level.
+#[derive(Clone, Debug, Serialize)]
+pub struct BoardSummary {
+    /// Instructions per control step over the run.
+    pub instructions: Instructions,
+    /// Instructions of each on-board re-design, one per phase, in order.
+    pub redesign_instructions: Vec<u64>,
+    /// The deepest the board's stack has been, bytes.
+    pub stack_high_water_bytes: u32,
+    /// The board's statics plus its stack's high-water mark, bytes.
+    pub ram_used_bytes: u32,
+}
+
+/// A distribution of instruction counts.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Instructions {
+    /// Median.
+    pub p50: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// Largest.
+    pub max: u64,
+}
+
+impl Instructions {
+    /// The distribution of `samples` (sorted in place); all zero for no samples.
+    pub fn of(samples: &mut [u64]) -> Self {
+        samples.sort_unstable();
+        Self {
+            p50: quantile(samples, 0.5),
+            p99: quantile(samples, 0.99),
+            max: quantile(samples, 1.0),
+        }
+    }
+}
+
+/// The `q`-quantile of `sorted` (the sample nearest rank `q·(n − 1)`); zero if empty.
+fn quantile<T: Copy + Default>(sorted: &[T], q: f64) -> T {
+    let last = sorted.len().saturating_sub(1);
+    sorted
+        .get((last as f64 * q).round() as usize)
+        .copied()
+        .unwrap_or_default()
 }
 
 /// The answer latencies' distribution, µs.
@@ -63,17 +111,10 @@ impl Latency {
     /// The distribution of `samples` (sorted in place); all zero for no samples.
     pub fn of(samples: &mut [f64]) -> Self {
         samples.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            let last = samples.len().saturating_sub(1);
-            samples
-                .get((last as f64 * q).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
         Self {
-            p50: at(0.5),
-            p99: at(0.99),
-            max: at(1.0),
+            p50: quantile(samples, 0.5),
+            p99: quantile(samples, 0.99),
+            max: quantile(samples, 1.0),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use plant::RodState;
 
-pub use wire::{ActuationMsg, LAYOUT_VERSION, Rejection, status_code, status_name};
+pub use wire::{ActuationMsg, BoardMsg, LAYOUT_VERSION, Rejection, status_code, status_name};
 
 use crate::ELEMENTS;
 use crate::state;

@@ -13,13 +13,16 @@
 
 #![no_std]
 
+pub mod mailbox;
+
+use controller::design::DesignStatus;
 use controller::model::{Activations, ArmState, MUSCLES};
 use controller::qp::QpStatus;
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// Plant → controller: the measured state at `time`, for an arm of `N` elements.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,12 +80,15 @@ pub struct ActuationMsg {
     pub status: u32,
     /// The QP's iterations.
     pub iterations: u32,
+    /// The instructions the control step took on the processor that ran it, if it counts
+    /// them (a board in the loop); 0 if not counted.
+    pub instructions: u64,
 }
 
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -107,6 +113,57 @@ impl ActuationMsg {
     }
 }
 
+/// Bridge → plant: what a board in the loop reports beside its answers, on a service of its
+/// own (a host controller sends none): a re-design it ran, the memory it used, or its fault.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[cfg_attr(feature = "iceoryx2", type_name("cyberoctopus::BoardMsg"))]
+#[repr(C)]
+pub struct BoardMsg {
+    /// [`BoardMsg::DESIGN`], [`BoardMsg::USAGE`] or [`BoardMsg::FAULT`].
+    pub kind: u32,
+    /// The scenario's phase of a re-design.
+    pub phase: u32,
+    /// The state whose step followed the re-design.
+    pub seq: u64,
+    /// [`BoardMsg::DESIGN`]: the re-design.
+    pub design: mailbox::DesignMsg,
+    /// [`BoardMsg::USAGE`]: the memory used.
+    pub usage: mailbox::UsageMsg,
+    /// [`BoardMsg::FAULT`]: the fault record.
+    pub fault: mailbox::Fault,
+}
+
+impl BoardMsg {
+    /// A re-design before the step of state `seq`.
+    pub const DESIGN: u32 = 1;
+    /// The memory used, at the end of a run.
+    pub const USAGE: u32 = 2;
+    /// The board hard-faulted.
+    pub const FAULT: u32 = 3;
+
+    /// A report of `kind` with everything else zero.
+    pub const fn empty(kind: u32) -> Self {
+        Self {
+            kind,
+            phase: 0,
+            seq: 0,
+            design: mailbox::DesignMsg::NONE,
+            usage: mailbox::UsageMsg {
+                stack_high_water_bytes: 0,
+                ram_used_bytes: 0,
+            },
+            fault: mailbox::Fault {
+                pc: 0,
+                lr: 0,
+                xpsr: 0,
+                cfsr: 0,
+                hfsr: 0,
+            },
+        }
+    }
+}
+
 /// The wire code of a QP status: 0 converged, 1 iteration cap, 2 non-finite input.
 pub fn status_code(s: QpStatus) -> u32 {
     match s {
@@ -125,6 +182,29 @@ pub fn status_name(code: u32) -> &'static str {
         _ => "unknown",
     }
 }
+
+/// The wire code of a design status: its place in [`DesignStatus`]'s declaration (0
+/// converged, 1 iteration cap, 2 no decrease, 3 non-finite, 4 infeasible).
+pub fn design_status_code(s: DesignStatus) -> u32 {
+    DESIGN_STATUSES.iter().position(|&d| d == s).unwrap_or(3) as u32
+}
+
+/// The design status of a wire code (non-finite for an unknown code).
+pub fn design_status(code: u32) -> DesignStatus {
+    DESIGN_STATUSES
+        .get(code as usize)
+        .copied()
+        .unwrap_or(DesignStatus::NonFinite)
+}
+
+/// Every design status, in code order.
+const DESIGN_STATUSES: [DesignStatus; 5] = [
+    DesignStatus::Converged,
+    DesignStatus::IterationCap,
+    DesignStatus::NoDecrease,
+    DesignStatus::NonFinite,
+    DesignStatus::Infeasible,
+];
 
 /// Why an answer was rejected.
 #[derive(Clone, Debug, PartialEq)]
@@ -196,6 +276,7 @@ mod tests {
             error_norm: 1.0,
             status: 0,
             iterations: 3,
+            instructions: 0,
         };
         assert_eq!(ok.check(7), Ok(()));
         assert_eq!(
@@ -212,12 +293,21 @@ mod tests {
         assert_eq!(bad.check(7), Err(Rejection::OutOfRange(3, 1.5)));
     }
 
+    #[test]
+    fn design_statuses_round_trip() {
+        for (i, s) in DESIGN_STATUSES.iter().enumerate() {
+            assert_eq!(design_status_code(*s), i as u32);
+            assert_eq!(design_status(i as u32), *s);
+        }
+        assert_eq!(design_status(99), DesignStatus::NonFinite);
+    }
+
     /// The layout is what the version promises: the header, then the state's four arrays in
     /// order, with no padding anywhere.
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824);
-        assert_eq!(ActuationMsg::SIZE, 120);
+        assert_eq!(ActuationMsg::SIZE, 128);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

@@ -15,8 +15,8 @@ pub mod task;
 
 pub use grasp::Grasp;
 pub use optimise::{
-    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, design, design_in,
-    design_summary_in,
+    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, design, design_at,
+    design_in, design_summary_in,
 };
 pub use reach::Reach;
 pub use task::{Evaluation, NodeGradient, Task, TaskCost, TaskWeights};

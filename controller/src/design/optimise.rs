@@ -411,6 +411,32 @@ pub fn design_in<T: Real, K: TaskCost<T>, const N: usize>(
     }
 }
 
+/// The design at activations `alpha` made elsewhere (on a board, or in another precision):
+/// its strains, shape and evaluation for `task` under `weights`, carrying the `status` and
+/// `iterations` it was made with.
+pub fn design_at<T: Real, K: TaskCost<T>, const N: usize>(
+    model: &Model<T, N>,
+    task: K,
+    weights: &TaskWeights,
+    alpha: Activations<T>,
+    status: DesignStatus,
+    iterations: u32,
+) -> Design<T, N> {
+    let mut ws = DesignWorkspace::EMPTY;
+    let matching_converged = final_design(model, &alpha, &mut ws);
+    let evaluation = task.evaluate(model, weights, &ws.w, &ws.state);
+    Design {
+        alpha,
+        strains: ws.w,
+        shape: ws.state,
+        evaluation,
+        iterations,
+        evaluations: 1,
+        status,
+        matching_converged,
+    }
+}
+
 /// [`design_in`] without copying the strains and shape out: they stay in the workspace
 /// ([`DesignWorkspace::strains`], [`DesignWorkspace::shape`]), so that a board holds them once.
 pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
@@ -559,6 +585,38 @@ mod tests {
     use crate::design::Task;
 
     const N: usize = 40;
+
+    /// A design rebuilt from its activations is the design: the same strains and shape, bit
+    /// for bit (the same kernels on the same α from the rest state). Its evaluation matches to
+    /// rounding: the optimiser evaluates the shape its last matching solve reached from the
+    /// previous point, not from rest (measured: tip 1.3e-15 m, cost 1e-18 J apart).
+    #[test]
+    fn a_design_is_rebuilt_from_its_activations() {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let task = Task::Reach { target: [0.1, 0.1] };
+        let settings = DesignSettings {
+            starts: 1,
+            ..DesignSettings::default()
+        };
+        let d = design(&model, task, &settings);
+        let again = design_at(
+            &model,
+            task,
+            &settings.weights,
+            d.alpha,
+            d.status,
+            d.iterations,
+        );
+        assert_eq!(again.strains, d.strains);
+        assert_eq!(again.shape, d.shape);
+        let tip = distance_between(again.evaluation.tip, d.evaluation.tip);
+        assert!(tip < 1e-13, "tips {tip:e} m apart");
+        assert!((again.evaluation.cost - d.evaluation.cost).abs() < 1e-12 * d.evaluation.cost);
+    }
+
+    fn distance_between(a: [f64; 2], b: [f64; 2]) -> f64 {
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    }
 
     /// The analytic gradient matches central differences of the objective, for both tasks,
     /// Hill on, with active augmented-Lagrangian terms.

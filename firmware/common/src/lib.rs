@@ -1,12 +1,16 @@
-//! The firmware's work, the same on every board and on the host: the controller
+//! The CyberOctopus firmware's board-independent part: the controller
 //! (`Controller<f32, 100>`, Hill on) stepped on arm states recorded from the plant during the
 //! reach experiment, with one on-board re-design, every result one JSON line
-//! ([`sequence`]); the recorded states ([`reach_states`]); and whole-line output for a
-//! semihosting console ([`lines`]). A board crate (`firmware/<board>/`) adds its clock, its
-//! instruction counter, its memory map and its output.
+//! ([`sequence`]); the recorded states ([`reach_states`]); whole-line output for a
+//! semihosting console ([`lines`]); and, on bare-metal targets, what every Cortex-M board
+//! shares ([`cortex`]: the instruction counter, RAM use, exit). A board crate
+//! (`firmware/<board>/`) adds its clock, its memory map and its main loop.
 #![no_std]
 
+#[cfg(target_os = "none")]
+pub mod cortex;
 pub mod lines;
+pub mod pil;
 #[rustfmt::skip]
 pub mod reach_states;
 pub mod sequence;

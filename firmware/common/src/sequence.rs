@@ -31,10 +31,14 @@ pub type Law = Controller<f32, ELEMENTS>;
 /// The re-design's work arrays.
 pub type Workspace = DesignWorkspace<f32, ELEMENTS>;
 
-/// A monotone count of executed instructions.
+/// A count of executed instructions.
 pub trait Counter {
-    /// Instructions executed so far.
+    /// Instructions executed since the start or the last [`Counter::restart`].
     fn instructions(&mut self) -> u64;
+
+    /// Restarts the count, where that makes later counts independent of what ran before
+    /// (see `firmware_common::cortex`); a monotone counter may ignore it.
+    fn restart(&mut self) {}
 }
 
 /// What the run found, for the last line.

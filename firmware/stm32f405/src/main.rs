@@ -60,112 +60,21 @@ fn main() {
 
 #[cfg(target_os = "none")]
 mod board {
-    //! The board's side: clocks, output, stack measurement, exit.
+    //! The board's side: its clock, output and memory; the counter, RAM use and exit are
+    //! `firmware-common`'s.
 
     use core::fmt::Write;
-    use core::sync::atomic::{AtomicU32, Ordering};
 
-    use cortex_m::peripheral::syst::SystClkSource;
-    use cortex_m::peripheral::{SCB, SYST};
-    use cortex_m_rt::{entry, exception};
-    use cortex_m_semihosting::{debug, hio};
+    use cortex_m_rt::entry;
+    use cortex_m_semihosting::hio;
 
+    use firmware_common::cortex::{self, SysTickCounter, exit};
     use firmware_common::lines::Lines;
 
     use crate::sequence;
 
     /// The core clock SysTick counts, Hz (the STM32F405's, as QEMU models it).
     const CORE_HZ: u64 = 168_000_000;
-    /// SysTick's reload value: its full 24 bits.
-    const RELOAD: u32 = 0x00ff_ffff;
-
-    /// SysTick wrap-arounds so far.
-    static WRAPS: AtomicU32 = AtomicU32::new(0);
-
-    #[exception]
-    fn SysTick() {
-        WRAPS.fetch_add(1, Ordering::Relaxed);
-    }
-
-    /// Instructions from SysTick: with `-icount shift=0` QEMU runs one instruction per
-    /// nanosecond, so ticks = instructions × `CORE_HZ` / 1e9.
-    struct SysTickCounter;
-
-    impl SysTickCounter {
-        fn start(mut syst: SYST) -> Self {
-            syst.set_clock_source(SystClkSource::Core);
-            syst.set_reload(RELOAD);
-            syst.clear_current();
-            syst.enable_interrupt();
-            syst.enable_counter();
-            Self
-        }
-
-        fn ticks() -> u64 {
-            cortex_m::interrupt::free(|_| {
-                let mut current = SYST::get_current();
-                let mut wraps = WRAPS.load(Ordering::Relaxed);
-                // A wrap the handler has not counted yet (interrupts are masked here): count
-                // it, and read the counter again so that the reading is after the wrap.
-                if SCB::is_pendst_pending() {
-                    wraps += 1;
-                    current = SYST::get_current();
-                }
-                u64::from(wraps) * (u64::from(RELOAD) + 1) + u64::from(RELOAD - current)
-            })
-        }
-    }
-
-    impl sequence::Counter for SysTickCounter {
-        fn instructions(&mut self) -> u64 {
-            Self::ticks() * 1_000_000_000 / CORE_HZ
-        }
-    }
-
-    /// The value cortex-m-rt paints the stack with at reset.
-    const PAINT: u32 = 0xcccc_cccc;
-
-    // The linker script's symbols; only their addresses are used.
-    #[allow(unsafe_code)]
-    unsafe extern "C" {
-        /// Start of `.data`, the first static in RAM.
-        static __sdata: u32;
-        /// Top of the stack (the end of RAM).
-        static _stack_start: u32;
-        /// Bottom of the stack: the end of the statics.
-        static _stack_end: u32;
-    }
-
-    /// Bytes of RAM the statics take (`.data`, `.bss`).
-    fn static_ram() -> usize {
-        (&raw const _stack_end) as usize - (&raw const __sdata) as usize
-    }
-
-    /// Bytes of the stack ever used: from its top down to the lowest word that lost its
-    /// paint.
-    #[allow(unsafe_code)]
-    fn stack_high_water() -> usize {
-        let top = (&raw const _stack_start) as usize;
-        let mut p = (&raw const _stack_end) as usize;
-        // SAFETY: [_stack_end, _stack_start) is the stack region the linker script reserves;
-        // every word of it is mapped RAM, and reading a word has no side effect.
-        while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
-            p += 4;
-        }
-        top - p
-    }
-
-    fn exit(ok: bool) -> ! {
-        debug::exit(if ok {
-            debug::EXIT_SUCCESS
-        } else {
-            debug::EXIT_FAILURE
-        });
-        // Semihosting exit returns only without a debugger attached.
-        loop {
-            cortex_m::asm::wfi();
-        }
-    }
 
     /// The controller and the re-design's work arrays, in `.bss` (all zero until set up in
     /// place), so that neither is ever a stack temporary.
@@ -186,14 +95,14 @@ mod board {
         // (Through raw pointers: a direct `&mut LAW` is a reference to a `static mut`.)
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
-        let mut counter = SysTickCounter::start(core.SYST);
+        let mut counter = SysTickCounter::start(core.SYST, CORE_HZ, 0);
         if !sequence::init(law) {
             let _ = writeln!(out, "{{\"error\":\"invalid parameters\",\"ok\":false}}");
             let _ = out.flush();
             exit(false)
         }
         let summary = sequence::run(law, workspace, &mut counter, &mut out);
-        let (statics, stack) = (static_ram(), stack_high_water());
+        let (statics, stack) = (cortex::static_ram(), cortex::stack_high_water());
         let _ = writeln!(
             out,
             "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\

@@ -1,0 +1,144 @@
+//! The controller as firmware in the loop: `Controller<f32, 100>` on QEMU's `mps2-an386`
+//! (a Cortex-M4 with FPU), answering the host's plant through a mailbox in the board's PSRAM
+//! (`wire::mailbox`), which the host maps from a file. `harness run --mode pil` builds it,
+//! starts QEMU with it and bridges the mailbox to the plant.
+//!
+//! The board announces itself in the mailbox, then handles each request in place
+//! (`firmware_common::pil`): set-up, control steps (with an on-board re-design at each phase
+//! switch), and the stop, at which it measures its stack's high-water mark and exits. A
+//! HardFault writes a fault record into the mailbox and exits with a failure.
+//!
+//! **Instruction counts.** The runner's options (`qemu.args`) include `-icount shift=6`: one
+//! instruction per 64 ns of virtual time, while this board's SysTick runs at its 25 MHz
+//! system clock, so a tick is 0.625 instructions (measured: 2·10⁶ instructions of a
+//! two-instruction loop read 3,200,0xx ticks). At `shift=0` a tick would be 40 instructions.
+//!
+//! On the host this binary does nothing: the board's logic is `firmware-common`'s, tested
+//! there.
+#![cfg_attr(target_os = "none", no_std, no_main)]
+
+#[cfg(not(target_os = "none"))]
+fn main() {
+    eprintln!(
+        "firmware-mps2-an386 runs on QEMU's mps2-an386 with a host bridge: use \
+         `harness run --mode pil`"
+    );
+}
+
+#[cfg(target_os = "none")]
+mod board {
+    //! The board's side: the mailbox's address, the clock, the main loop, the fault handler.
+
+    use cortex_m_rt::{ExceptionFrame, entry, exception};
+
+    use firmware_common::cortex::{self, SysTickCounter, exit};
+    use firmware_common::pil::{Board, Next};
+    use firmware_common::sequence::{ELEMENTS, Law, Workspace};
+    use wire::mailbox::{Answer, Fault, Mailbox, Request, UsageMsg, code};
+
+    /// Where the shared PSRAM starts (offset 0 of the host's file).
+    const MAILBOX: usize = 0x2100_0000;
+    /// The clock SysTick counts, Hz: the board's system clock as QEMU models it.
+    const SYSCLK_HZ: u64 = 25_000_000;
+    /// The `-icount` shift of `qemu.args`.
+    const ICOUNT_SHIFT: u32 = 6;
+
+    // Both sides agree on the request's size at this arm's N (checked at compile time).
+    const _: usize = Request::<ELEMENTS>::SIZE + Answer::SIZE;
+
+    /// The mailbox, in the shared PSRAM.
+    fn mailbox() -> &'static Mailbox<ELEMENTS> {
+        // SAFETY: the PSRAM at `MAILBOX` is mapped RAM, 16 MiB, aligned, and holds nothing but
+        // the mailbox; all zero (a valid `Mailbox`: every field is plain numbers and atomics)
+        // until the host or this board writes it, and every access goes through its atomics
+        // and seqlocks.
+        #[allow(unsafe_code)]
+        unsafe {
+            &*(MAILBOX as *const Mailbox<ELEMENTS>)
+        }
+    }
+
+    /// The controller and the re-design's work arrays, in `.bss`, never stack temporaries.
+    static mut LAW: Law = Law::EMPTY;
+    static mut WORKSPACE: Workspace = Workspace::EMPTY;
+
+    #[entry]
+    fn main() -> ! {
+        let Some(core) = cortex_m::Peripherals::take() else {
+            exit(false)
+        };
+        // SAFETY: `main` runs once and never returns, no interrupt handler touches these
+        // statics, and these are the only references ever taken to them.
+        #[allow(unsafe_code, clippy::deref_addrof)]
+        let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
+        let mut counter = SysTickCounter::start(core.SYST, SYSCLK_HZ, ICOUNT_SHIFT);
+        let mut board = Board::new(law, workspace);
+        let mailbox = mailbox();
+        mailbox.announce();
+        let mut seen = mailbox.request.seq();
+        loop {
+            let handled = mailbox
+                .request
+                .read_new(seen, |request| board.handle(request, &mut counter, usage));
+            let (answer, next) = match handled {
+                Ok(None) => continue,
+                Ok(Some((seq, reply))) => {
+                    seen = seq;
+                    reply
+                }
+                Err(seq) => {
+                    seen = seq;
+                    let torn = Answer {
+                        code: code::TORN,
+                        ..Answer::EMPTY
+                    };
+                    (torn, Next::Wait)
+                }
+            };
+            // SAFETY: the board is the answer slot's only writer.
+            #[allow(unsafe_code)]
+            unsafe {
+                mailbox.answer.write(|a| *a = answer);
+            }
+            match next {
+                Next::Wait => {}
+                Next::Stop => exit(true),
+                Next::Fault => cortex_m::asm::udf(),
+            }
+        }
+    }
+
+    /// The memory used so far.
+    fn usage() -> UsageMsg {
+        let stack = cortex::stack_high_water();
+        UsageMsg {
+            stack_high_water_bytes: stack as u32,
+            ram_used_bytes: (cortex::static_ram() + stack) as u32,
+        }
+    }
+
+    #[exception]
+    #[allow(unsafe_code)]
+    unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+        // SAFETY: reading the System Control Block's fault status registers has no side
+        // effect.
+        let scb = unsafe { &*cortex_m::peripheral::SCB::PTR };
+        let fault = Fault {
+            pc: frame.pc(),
+            lr: frame.lr(),
+            xpsr: frame.xpsr(),
+            cfsr: scb.cfsr.read(),
+            hfsr: scb.hfsr.read(),
+        };
+        // SAFETY: the fault handler is the fault slot's only writer, and it runs once.
+        unsafe { mailbox().fault.write(|f| *f = fault) };
+        exit(false)
+    }
+
+    #[panic_handler]
+    fn panic(_: &core::panic::PanicInfo) -> ! {
+        // Never reached: the controller does not panic on data (its tests fuzz it). A panic
+        // stops the board the way a fault does, with the record of an undefined instruction.
+        cortex_m::asm::udf()
+    }
+}

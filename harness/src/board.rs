@@ -1,0 +1,69 @@
+//! What a board in the loop reported beside its answers ([`crate::wire::BoardMsg`]), as a
+//! run's summary and figures take it: each phase's on-board design, rebuilt on the host in
+//! double precision from the board's α (so that "its own design" is where the plant settles
+//! for the activations the board chose), and the board's costs.
+
+use controller::design::{self, Design, DesignSettings};
+use controller::model::Model;
+
+use crate::ELEMENTS;
+use crate::brain;
+use crate::link::LinkReport;
+use crate::scenario::Scenario;
+use crate::summary::{BoardSummary, Instructions};
+use crate::wire::BoardMsg;
+
+/// The board's part of a run.
+pub struct BoardRun {
+    /// Each phase's design, as the board made it.
+    pub designs: Vec<Design<f64, ELEMENTS>>,
+    /// The board's costs.
+    pub summary: BoardSummary,
+}
+
+/// Collects the board's reports in `report` for `scenario`; `steps` are the control steps'
+/// instruction counts (sorted in place). Fails if a phase has no design or the board sent
+/// no memory use (a run that did not end normally).
+pub fn collect(
+    scenario: &Scenario,
+    report: &LinkReport,
+    steps: &mut [u64],
+) -> Result<BoardRun, String> {
+    let model = Model::<f64, ELEMENTS>::new(&brain::arm(scenario))
+        .map_err(|e| format!("the scenario's arm: {e:?}"))?;
+    let weights = DesignSettings::default().weights;
+    let mut designs = Vec::new();
+    let mut redesign_instructions = Vec::new();
+    for p in 0..scenario.phases.len() {
+        let d = report
+            .board
+            .iter()
+            .rfind(|m| m.kind == BoardMsg::DESIGN && m.phase as usize == p)
+            .ok_or(format!("the board reported no design for phase {}", p + 1))?
+            .design;
+        designs.push(design::design_at(
+            &model,
+            scenario.task(p),
+            &weights,
+            d.alpha.map(f64::from),
+            wire::design_status(d.status),
+            d.iterations,
+        ));
+        redesign_instructions.push(u64::from(d.instructions));
+    }
+    let usage = report
+        .board
+        .iter()
+        .rfind(|m| m.kind == BoardMsg::USAGE)
+        .ok_or("the board reported no memory use")?
+        .usage;
+    Ok(BoardRun {
+        designs,
+        summary: BoardSummary {
+            instructions: Instructions::of(steps),
+            redesign_instructions,
+            stack_high_water_bytes: usage.stack_high_water_bytes,
+            ram_used_bytes: usage.ram_used_bytes,
+        },
+    })
+}

@@ -1,0 +1,391 @@
+//! Processor in the loop: the firmware (`firmware/mps2-an386`, `Controller<f32, 100>`) on
+//! QEMU's `mps2-an386`, bridged to the plant.
+//!
+//! ```text
+//! plant node ⇄ iceoryx2 ⇄ bridge (this module) ⇄ shared RAM (the mailbox) ⇄ firmware on QEMU
+//! ```
+//!
+//! The bridge is a controller node to the plant (the same services, [`Server`]) and the
+//! host's end of the board's mailbox ([`wire::mailbox`]) to the firmware: it starts QEMU with
+//! the board's PSRAM backed by a file it maps ([`SharedRam`]), sets the controller up, and
+//! then turns each state into a request (single precision, with the phase's task) and each
+//! answer into an [`ActuationMsg`] with the step's instruction count. A re-design the board ran
+//! and, at the end, its memory use go to the plant as [`BoardMsg`]s. A real board would sit
+//! behind another bridge (serial, USB) that keeps the same two ends.
+//!
+//! **Faults.** If QEMU exits or is killed, the bridge reports the board's fault record (if the
+//! firmware's HardFault handler wrote one) and exits with an error; the plant sees its
+//! controller die. QEMU dies with the bridge (`PR_SET_PDEATHSIG`), so that a killed or stalled
+//! run leaves no emulator behind.
+
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use controller::design::Task;
+use controller::model::ArmState;
+use wire::mailbox::{
+    Answer, MAILBOX_VERSION, Mailbox, Request, SettingsMsg, TaskMsg, code, command,
+};
+
+use crate::ELEMENTS;
+use crate::hil::Server;
+use crate::link::LinkError;
+use crate::scenario::Scenario;
+use crate::shared_ram::{self, SharedRam};
+use crate::wire::{ActuationMsg, BoardMsg};
+
+/// The board's QEMU options besides the firmware and the shared RAM (those of the cargo
+/// runner, `firmware/mps2-an386/qemu.args`).
+const QEMU_ARGS: &str = include_str!("../../firmware/mps2-an386/qemu.args");
+
+/// The emulator the board runs on.
+pub const QEMU: &str = "qemu-system-arm";
+
+/// How long the board may take to boot and announce itself.
+const BOOT: Duration = Duration::from_secs(20);
+
+/// How long the bridge busy-polls the mailbox for an answer before it sleeps between looks:
+/// about two control steps of the emulated board.
+const SPIN: Duration = Duration::from_millis(2);
+
+/// What the bridge runs.
+#[derive(Clone, Debug)]
+pub struct BridgeOptions {
+    /// The firmware's ELF file.
+    pub firmware: PathBuf,
+    /// Fault injection, for tests: the state of this number is answered by a deliberate
+    /// fault on the board instead of a step.
+    pub fault_at: Option<u64>,
+}
+
+/// The firmware's ELF: `firmware` if given, else built from this source tree with cargo
+/// (`firmware-mps2-an386` for `thumbv7em-none-eabihf`, in `target/pil`, its own folder, so
+/// that the build never waits for an outer cargo's lock). A no-op build when up to date.
+pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
+    if let Some(path) = firmware {
+        return if path.is_file() {
+            Ok(path.to_path_buf())
+        } else {
+            Err(format!("no firmware at {}", path.display()))
+        };
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .filter(|r| r.join("firmware/mps2-an386/Cargo.toml").is_file())
+        .ok_or("the firmware's source is not here: pass --firmware ELF")?;
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let target_dir = root.join("target/pil");
+    let status = Command::new(cargo)
+        .current_dir(root)
+        .args(["build", "--release", "-q", "-p", "firmware-mps2-an386"])
+        .args(["--target", "thumbv7em-none-eabihf", "--target-dir"])
+        .arg(&target_dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .status()
+        .map_err(|e| format!("cannot run cargo to build the firmware: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "building the firmware failed ({status}); it needs the thumbv7em-none-eabihf \
+             target (rustup target add thumbv7em-none-eabihf, or cargo xtask setup)"
+        ));
+    }
+    Ok(target_dir.join("thumbv7em-none-eabihf/release/firmware-mps2-an386"))
+}
+
+/// The bridge: starts the board, sets it up for `scenario` and serves the plant under
+/// `prefix` until its last state; returns the number of states answered.
+pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
+    let tag = prefix.replace('/', "-");
+    let ram = SharedRam::create(&tag)
+        .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
+    let emulator = Emulator::start(&opts.firmware, ram.path())?;
+    let mut board = BoardLink::new(ram.mailbox(), emulator);
+    let booted = board.boot();
+    // QEMU has the file open, or is gone: either way its name is no longer needed.
+    ram.unlink();
+    booted?;
+    board.configure(scenario)?;
+    let mut server = Server::open(prefix)?;
+    let mut request = Box::new(Request::EMPTY);
+    let answered = server.serve(|server, msg| {
+        let phase = scenario.phase_at(msg.time);
+        if opts.fault_at == Some(msg.seq) {
+            request.command = command::FAULT;
+        } else {
+            request.command = command::STEP;
+        }
+        request.seq = msg.seq;
+        request.phase = phase as u32;
+        request.task = task_msg(scenario.task(phase));
+        to_single(&msg.state, &mut request.state);
+        let answer = match board.exchange(&request) {
+            Ok(a) => a,
+            Err(e) => {
+                if let Some(fault) = board.fault() {
+                    let _ = server.report(fault);
+                }
+                return Err(e);
+            }
+        };
+        if answer.design.done != 0 {
+            server.report(BoardMsg {
+                phase: request.phase,
+                seq: msg.seq,
+                design: answer.design,
+                ..BoardMsg::empty(BoardMsg::DESIGN)
+            })?;
+        }
+        Ok([actuation(&answer)])
+    })?;
+    request.command = command::STOP;
+    let answer = board.exchange(&request)?;
+    server.report(BoardMsg {
+        usage: answer.usage,
+        ..BoardMsg::empty(BoardMsg::USAGE)
+    })?;
+    board.emulator.wait(Duration::from_secs(2));
+    Ok(answered)
+}
+
+/// The answer as the plant reads it.
+fn actuation(answer: &Answer) -> ActuationMsg {
+    ActuationMsg {
+        seq: answer.seq,
+        activations: answer.activations.map(f64::from),
+        error_norm: f64::from(answer.error_norm),
+        status: answer.status,
+        iterations: answer.iterations,
+        instructions: u64::from(answer.instructions),
+    }
+}
+
+/// A task as the board receives it, in single precision.
+fn task_msg(task: Task<f64>) -> TaskMsg {
+    match task {
+        Task::Reach { target } => TaskMsg {
+            kind: TaskMsg::REACH,
+            point: target.map(|v| v as f32),
+            radius: 0.0,
+        },
+        Task::Grasp { centre, radius } => TaskMsg {
+            kind: TaskMsg::GRASP,
+            point: centre.map(|v| v as f32),
+            radius: radius as f32,
+        },
+    }
+}
+
+/// `from` rounded to single precision into `to`, as a sensor with `f32` output would give it.
+fn to_single(from: &ArmState<f64, ELEMENTS>, to: &mut ArmState<f32, ELEMENTS>) {
+    let round = |v: [f64; 2]| v.map(|x| x as f32);
+    for (t, f) in to.positions.iter_mut().zip(&from.positions) {
+        *t = round(*f);
+    }
+    for (t, f) in to.velocities.iter_mut().zip(&from.velocities) {
+        *t = round(*f);
+    }
+    for (t, f) in to.thetas.iter_mut().zip(&from.thetas) {
+        *t = *f as f32;
+    }
+    for (t, f) in to.omegas.iter_mut().zip(&from.omegas) {
+        *t = *f as f32;
+    }
+}
+
+/// QEMU running the firmware.
+struct Emulator {
+    child: Child,
+}
+
+impl Emulator {
+    /// Starts QEMU on `firmware` with the board's PSRAM backed by the file `ram`.
+    fn start(firmware: &Path, ram: &Path) -> Result<Self, LinkError> {
+        let mut args: Vec<String> = QEMU_ARGS.split_whitespace().map(String::from).collect();
+        // The machine's main RAM (the PSRAM) is the shared file.
+        if let Some(i) = args.iter().position(|a| a == "-machine") {
+            if let Some(machine) = args.get_mut(i + 1) {
+                machine.push_str(",memory-backend=ram0");
+            }
+        }
+        let backend = format!(
+            "memory-backend-file,id=ram0,size={}M,mem-path={},share=on",
+            shared_ram::SIZE >> 20,
+            ram.display()
+        );
+        let mut command = Command::new(QEMU);
+        command
+            .args(&args)
+            .args(["-object", &backend, "-kernel"])
+            .arg(firmware)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null());
+        // SAFETY: `prctl` is async-signal-safe and touches no memory of this process; it asks
+        // the kernel to kill the emulator when the bridge dies.
+        #[allow(unsafe_code)]
+        unsafe {
+            command.pre_exec(|| {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+        let child = command.spawn().map_err(|e| {
+            LinkError::Ipc(format!(
+                "cannot start {QEMU}: {e} (Debian's package qemu-system-arm; cargo xtask setup \
+                 installs it)"
+            ))
+        })?;
+        Ok(Self { child })
+    }
+
+    /// How QEMU ended, if it has.
+    fn exited(&mut self) -> Option<String> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => Some(status.to_string()),
+            Ok(None) => None,
+            Err(e) => Some(e.to_string()),
+        }
+    }
+
+    /// Waits up to `patience` for QEMU to exit, then kills it.
+    fn wait(&mut self, patience: Duration) {
+        let start = Instant::now();
+        while start.elapsed() < patience {
+            if self.exited().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        if self.exited().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// The host's end of the mailbox.
+struct BoardLink<'a> {
+    mailbox: &'a Mailbox<ELEMENTS>,
+    emulator: Emulator,
+    /// The answer slot's sequence number last read.
+    seen: u32,
+}
+
+impl<'a> BoardLink<'a> {
+    fn new(mailbox: &'a Mailbox<ELEMENTS>, emulator: Emulator) -> Self {
+        Self {
+            mailbox,
+            emulator,
+            seen: 0,
+        }
+    }
+
+    /// Waits until the board announces itself; checks its mailbox version.
+    fn boot(&mut self) -> Result<(), LinkError> {
+        let start = Instant::now();
+        loop {
+            if let Some(version) = self.mailbox.board_version() {
+                if version != MAILBOX_VERSION {
+                    return Err(LinkError::Ipc(format!(
+                        "the board's mailbox is version {version}, this bridge reads \
+                         {MAILBOX_VERSION}"
+                    )));
+                }
+                return Ok(());
+            }
+            if let Some(status) = self.emulator.exited() {
+                return Err(LinkError::PeerDied(format!(
+                    "{QEMU} exited before the board started: {status}"
+                )));
+            }
+            if start.elapsed() > BOOT {
+                return Err(LinkError::Ipc(format!(
+                    "the board did not start within {} s",
+                    BOOT.as_secs()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Sets the controller up: Hill's law and the couple weight of `scenario`.
+    fn configure(&mut self, scenario: &Scenario) -> Result<(), LinkError> {
+        let mut request = Box::new(Request::EMPTY);
+        request.command = command::CONFIGURE;
+        request.settings = SettingsMsg {
+            hill: u32::from(scenario.hill),
+            _pad: 0,
+            couple_weight: scenario.couple_weight,
+        };
+        self.exchange(&request).map(|_| ())
+    }
+
+    /// Writes `request` and waits for its answer (spinning briefly, then sleeping between
+    /// looks), until the board answers or QEMU exits.
+    fn exchange(&mut self, request: &Request<ELEMENTS>) -> Result<Answer, LinkError> {
+        // SAFETY: the bridge is the request slot's only writer, and the board reads it only
+        // after it is published.
+        #[allow(unsafe_code)]
+        unsafe {
+            self.mailbox.request.write(|r| r.clone_from(request));
+        }
+        let start = Instant::now();
+        loop {
+            if let Ok(Some((seq, answer))) = self.mailbox.answer.read_new(self.seen, |a| *a) {
+                self.seen = seq;
+                return match answer.code {
+                    code::OK => Ok(answer),
+                    c => Err(LinkError::Ipc(format!(
+                        "the board refused request {} ({})",
+                        request.seq,
+                        refusal(c)
+                    ))),
+                };
+            }
+            if start.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            if let Some(status) = self.emulator.exited() {
+                let fault = self.fault().map(|f| format!("{}; ", f.fault));
+                return Err(LinkError::PeerDied(format!(
+                    "{}{QEMU} exited: {status}",
+                    fault.unwrap_or_default()
+                )));
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+
+    /// The board's fault record, if its HardFault handler wrote one.
+    fn fault(&self) -> Option<BoardMsg> {
+        match self.mailbox.fault.read_new(0, |f| *f) {
+            Ok(Some((_, fault))) => Some(BoardMsg {
+                fault,
+                ..BoardMsg::empty(BoardMsg::FAULT)
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// What an answer code means.
+fn refusal(c: u32) -> &'static str {
+    match c {
+        code::INVALID_SETTINGS => "invalid settings",
+        code::UNKNOWN_COMMAND => "unknown command, or a step before the set-up",
+        code::TORN => "the request changed while the board read it",
+        _ => "unknown answer code",
+    }
+}

@@ -1,0 +1,431 @@
+//! The mailbox a board shares with its host-side bridge, in memory both see: on QEMU's
+//! `mps2-an386`, the board's PSRAM, which the host maps from a file (processor in the loop).
+//! The layout is `#[repr(C)]` of fixed-size integers and `f32` only (no `usize`, no pointers),
+//! so that the 32-bit board and the 64-bit host agree on every offset; it carries its own
+//! version ([`MAILBOX_VERSION`]).
+//!
+//! **The exchange, lock-step.** The host writes a [`Request`] into [`Mailbox::request`]; the
+//! board sees the slot's sequence number change, handles the request (a control step reads
+//! the state in place) and writes its [`Answer`] into [`Mailbox::answer`], echoing the
+//! request's `seq`; the host waits for that answer before it writes the next request. Each
+//! slot is a seqlock ([`Slot`]) with one writer, so that a reader never takes a half-written
+//! value for a whole one, even if a peer broke the lock-step.
+//!
+//! **Faults.** The board's HardFault handler writes a [`Fault`] record into
+//! [`Mailbox::fault`] before it stops; the host reads it when the board goes away.
+//!
+//! (`heapless`'s lock-free queues would need the same layout on both sides, and their indices
+//! are `usize`, whose size differs between the board and the host.)
+
+use core::cell::UnsafeCell;
+use core::sync::atomic::{AtomicU32, Ordering, fence};
+
+use controller::model::{Activations, ArmState, MUSCLES};
+#[cfg(feature = "iceoryx2")]
+use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
+
+/// The version of this layout: a bridge that finds another one refuses the board.
+pub const MAILBOX_VERSION: u32 = 1;
+
+/// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
+pub const BOARD_READY: u32 = 0x4f43_544f;
+
+/// A value with one writer and readers that check it whole: a seqlock.
+///
+/// The writer makes the sequence number odd, writes the value and makes it even again, so an
+/// even number that is the same before and after a read means the read saw one whole value.
+/// The number starts at 0 and grows by 2 per write.
+#[repr(C)]
+pub struct Slot<T> {
+    seq: AtomicU32,
+    _pad: u32,
+    value: UnsafeCell<T>,
+}
+
+// SAFETY: every access to `value` goes through the seqlock protocol: one writer (the side
+// that owns the slot's direction) and readers that discard a read the writer overlapped.
+#[allow(unsafe_code)]
+unsafe impl<T: Send> Sync for Slot<T> {}
+
+impl<T> Slot<T> {
+    /// A slot holding `value`, sequence number 0.
+    pub const fn new(value: T) -> Self {
+        Self {
+            seq: AtomicU32::new(0),
+            _pad: 0,
+            value: UnsafeCell::new(value),
+        }
+    }
+
+    /// The sequence number: even when no write is under way, 2 × the writes so far.
+    pub fn seq(&self) -> u32 {
+        self.seq.load(Ordering::Acquire)
+    }
+
+    /// Writes the value in place with `fill`, then publishes it.
+    ///
+    /// # Safety
+    /// The caller is the slot's only writer: no other write to this slot, from this side or
+    /// the peer, may overlap this one.
+    #[allow(unsafe_code)]
+    pub unsafe fn write(&self, fill: impl FnOnce(&mut T)) {
+        let s = self.seq.load(Ordering::Relaxed);
+        self.seq.store(s.wrapping_add(1), Ordering::Relaxed);
+        fence(Ordering::Release);
+        // SAFETY: the caller is the only writer, and readers discard what they read while
+        // the number is odd or changes under them.
+        fill(unsafe { &mut *self.value.get() });
+        self.seq.store(s.wrapping_add(2), Ordering::Release);
+    }
+
+    /// Reads the value in place with `read` if a write newer than `seen` (a sequence number
+    /// from before) is complete; `Some((number, what read returned))` if the read saw one
+    /// whole value, `None` if nothing new is there yet. `Err(number)` if a write overlapped
+    /// the read: what `read` returned is then discarded.
+    #[allow(unsafe_code)]
+    pub fn read_new<R>(
+        &self,
+        seen: u32,
+        read: impl FnOnce(&T) -> R,
+    ) -> Result<Option<(u32, R)>, u32> {
+        let before = self.seq.load(Ordering::Acquire);
+        if before == seen || before % 2 == 1 {
+            return Ok(None);
+        }
+        // SAFETY: a shared reference for the duration of `read`; a concurrent write would be
+        // a broken protocol, which the second load detects, and the result is then dropped.
+        let r = read(unsafe { &*self.value.get() });
+        fence(Ordering::Acquire);
+        let after = self.seq.load(Ordering::Relaxed);
+        if after == before {
+            Ok(Some((before, r)))
+        } else {
+            Err(after)
+        }
+    }
+}
+
+/// What the host asks of the board ([`Request::command`]).
+pub mod command {
+    /// Set the controller up: Hill's law and the couple weight of [`super::Request::settings`].
+    pub const CONFIGURE: u32 = 1;
+    /// One control step on [`super::Request::state`], after a re-design for
+    /// [`super::Request::task`] if [`super::Request::phase`] is new.
+    pub const STEP: u32 = 2;
+    /// The run is over: report the memory used, then stop.
+    pub const STOP: u32 = 3;
+    /// Fault on purpose (an undefined instruction), to test the fault path.
+    pub const FAULT: u32 = 4;
+}
+
+/// What the board answers ([`Answer::code`]).
+pub mod code {
+    /// Done.
+    pub const OK: u32 = 0;
+    /// The settings were refused (the controller is not set up).
+    pub const INVALID_SETTINGS: u32 = 1;
+    /// The command is unknown, or a step came before the controller was set up.
+    pub const UNKNOWN_COMMAND: u32 = 2;
+    /// The request changed while the board read it (a broken lock-step).
+    pub const TORN: u32 = 3;
+}
+
+/// A design task as the board receives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct TaskMsg {
+    /// 1: reach `point`; 2: grasp the disc of centre `point` and radius `radius`.
+    pub kind: u32,
+    /// The target or the disc's centre, m.
+    pub point: [f32; 2],
+    /// The disc's radius, m (0 for a reach).
+    pub radius: f32,
+}
+
+impl TaskMsg {
+    /// Task kind: a reach.
+    pub const REACH: u32 = 1;
+    /// Task kind: a grasp.
+    pub const GRASP: u32 = 2;
+    /// No task.
+    pub const NONE: Self = Self {
+        kind: 0,
+        point: [0.0; 2],
+        radius: 0.0,
+    };
+}
+
+/// The controller's settings, for [`command::CONFIGURE`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct SettingsMsg {
+    /// 1: Hill's force–length law on; 0: off.
+    pub hill: u32,
+    /// Padding, 0.
+    pub _pad: u32,
+    /// The couple weight of the law's error (see `LawSettings::couple_weight`), as the host
+    /// has it.
+    pub couple_weight: f64,
+}
+
+/// Host → board.
+#[derive(Clone, Debug, PartialEq)]
+#[repr(C)]
+pub struct Request<const N: usize> {
+    /// The number of the state (one per control period), echoed by the answer.
+    pub seq: u64,
+    /// A [`command`].
+    pub command: u32,
+    /// The scenario's phase the state belongs to: when it changes, the board re-designs for
+    /// `task` before the step.
+    pub phase: u32,
+    /// The phase's task.
+    pub task: TaskMsg,
+    /// [`command::CONFIGURE`]'s settings.
+    pub settings: SettingsMsg,
+    /// The measured state, in the controller's layout and units, single precision.
+    pub state: ArmState<f32, N>,
+}
+
+impl<const N: usize> Request<N> {
+    /// Bytes of the request: 48 of header, then the state's 6 numbers per element, no padding
+    /// (checked at compile time for each `N` used, on the board as on the host).
+    pub const SIZE: usize = {
+        let size = 48 + 6 * 4 * N;
+        assert!(core::mem::size_of::<Self>() == size);
+        size
+    };
+
+    /// An empty request (command 0).
+    pub const EMPTY: Self = Self {
+        seq: 0,
+        command: 0,
+        phase: 0,
+        task: TaskMsg::NONE,
+        settings: SettingsMsg {
+            hill: 0,
+            _pad: 0,
+            couple_weight: 0.0,
+        },
+        state: ArmState::ZERO,
+    };
+}
+
+/// A re-design the board ran (all zero in an answer without one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[repr(C)]
+pub struct DesignMsg {
+    /// 1 if this answer follows a re-design, else 0.
+    pub done: u32,
+    /// The design's status code (`DesignStatus` in declaration order: 0 converged, 1
+    /// iteration cap, 2 no decrease, 3 non-finite, 4 infeasible).
+    pub status: u32,
+    /// Its activations α.
+    pub alpha: Activations<f32>,
+    /// Its tip's distance from the task (see `Evaluation::tip_distance`), m.
+    pub tip_distance: f32,
+    /// Its Levenberg–Marquardt iterations.
+    pub iterations: u32,
+    /// The instructions it took.
+    pub instructions: u32,
+}
+
+impl DesignMsg {
+    /// No re-design.
+    pub const NONE: Self = Self {
+        done: 0,
+        status: 0,
+        alpha: [0.0; MUSCLES],
+        tip_distance: 0.0,
+        iterations: 0,
+        instructions: 0,
+    };
+}
+
+/// The board's memory, measured when it stops.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[repr(C)]
+pub struct UsageMsg {
+    /// The deepest the stack has been, bytes.
+    pub stack_high_water_bytes: u32,
+    /// The statics plus the stack's high-water mark, bytes.
+    pub ram_used_bytes: u32,
+}
+
+/// Board → host.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Answer {
+    /// The `seq` of the request answered.
+    pub seq: u64,
+    /// A [`code`].
+    pub code: u32,
+    /// The QP's status, as [`crate::status_code`].
+    pub status: u32,
+    /// The activations, in [0, 1].
+    pub activations: Activations<f32>,
+    /// `‖e(u)‖`, N/√m.
+    pub error_norm: f32,
+    /// The QP's iterations.
+    pub iterations: u32,
+    /// The control step's instructions.
+    pub instructions: u32,
+    /// The re-design run before this step, if any.
+    pub design: DesignMsg,
+    /// [`command::STOP`]: the memory used.
+    pub usage: UsageMsg,
+}
+
+impl Answer {
+    /// Bytes of the answer, the same on the board and on the host (checked at compile time).
+    pub const SIZE: usize = {
+        let size = 152;
+        assert!(core::mem::size_of::<Self>() == size);
+        size
+    };
+
+    /// An empty answer.
+    pub const EMPTY: Self = Self {
+        seq: 0,
+        code: code::OK,
+        status: 0,
+        activations: [0.0; MUSCLES],
+        error_norm: 0.0,
+        iterations: 0,
+        instructions: 0,
+        design: DesignMsg::NONE,
+        usage: UsageMsg {
+            stack_high_water_bytes: 0,
+            ram_used_bytes: 0,
+        },
+    };
+}
+
+/// What the board's HardFault handler saw: the stacked registers and the fault status.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[repr(C)]
+pub struct Fault {
+    /// The faulting instruction's address.
+    pub pc: u32,
+    /// The link register at the fault.
+    pub lr: u32,
+    /// The program status register at the fault.
+    pub xpsr: u32,
+    /// The Configurable Fault Status Register (SCB `CFSR`).
+    pub cfsr: u32,
+    /// The HardFault Status Register (SCB `HFSR`).
+    pub hfsr: u32,
+}
+
+impl core::fmt::Display for Fault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "the board hard-faulted at pc {:#010x} (lr {:#010x}, xpsr {:#010x}, CFSR {:#010x}, \
+             HFSR {:#010x})",
+            self.pc, self.lr, self.xpsr, self.cfsr, self.hfsr
+        )
+    }
+}
+
+/// The shared region, from its first byte.
+#[repr(C)]
+pub struct Mailbox<const N: usize> {
+    /// [`BOARD_READY`] once the board runs and has written `version`.
+    pub ready: AtomicU32,
+    /// The board's [`MAILBOX_VERSION`].
+    pub version: AtomicU32,
+    /// Host → board.
+    pub request: Slot<Request<N>>,
+    /// Board → host.
+    pub answer: Slot<Answer>,
+    /// Board → host, once, from the HardFault handler.
+    pub fault: Slot<Fault>,
+}
+
+impl<const N: usize> Default for Mailbox<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Mailbox<N> {
+    /// All empty, no board yet (what an all-zero region reads as).
+    pub const fn new() -> Self {
+        Self {
+            ready: AtomicU32::new(0),
+            version: AtomicU32::new(0),
+            request: Slot::new(Request::EMPTY),
+            answer: Slot::new(Answer::EMPTY),
+            fault: Slot::new(Fault {
+                pc: 0,
+                lr: 0,
+                xpsr: 0,
+                cfsr: 0,
+                hfsr: 0,
+            }),
+        }
+    }
+
+    /// The board says it runs (version first, then the ready word).
+    pub fn announce(&self) {
+        self.version.store(MAILBOX_VERSION, Ordering::Relaxed);
+        self.ready.store(BOARD_READY, Ordering::Release);
+    }
+
+    /// The board's version once it runs, else `None`.
+    pub fn board_version(&self) -> Option<u32> {
+        (self.ready.load(Ordering::Acquire) == BOARD_READY)
+            .then(|| self.version.load(Ordering::Relaxed))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The offsets the board and the host must agree on, whatever their pointer size: the
+    /// header, then each slot at 8-byte alignment.
+    #[test]
+    fn the_layout_is_fixed() {
+        // seq, command, phase, task (16), settings (16), then the state's 6 numbers per
+        // element.
+        assert_eq!(core::mem::size_of::<Request<100>>(), 48 + 6 * 4 * 100);
+        // seq, code, status, 12 activations, error norm, iterations, instructions, the
+        // design (68), the usage (8).
+        assert_eq!(core::mem::size_of::<Answer>(), 152);
+        let m = Mailbox::<100>::new();
+        let base = core::ptr::addr_of!(m) as usize;
+        let at = |p: *const u8| p as usize - base;
+        assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 8);
+        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 8 + 8 + 2448);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2464 + 8 + 152);
+        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2624 + 8 + 20 + 4);
+    }
+
+    #[test]
+    fn a_slot_reads_only_new_whole_values() {
+        let slot = Slot::new(0u64);
+        assert_eq!(slot.read_new(0, |v| *v), Ok(None));
+        // SAFETY: this test is the only writer.
+        #[allow(unsafe_code)]
+        unsafe {
+            slot.write(|v| *v = 7)
+        };
+        assert_eq!(slot.read_new(0, |v| *v), Ok(Some((2, 7))));
+        assert_eq!(slot.read_new(2, |v| *v), Ok(None));
+        // A write that overlaps the read is detected (a peer's write, as its sequence number
+        // moving under the read).
+        let torn = slot.read_new(0, |v| {
+            slot.seq.fetch_add(2, Ordering::Relaxed);
+            *v
+        });
+        assert_eq!(torn, Err(4));
+        // A write under way reads as nothing new.
+        slot.seq.store(5, Ordering::Relaxed);
+        assert_eq!(slot.read_new(4, |v| *v), Ok(None));
+    }
+}
