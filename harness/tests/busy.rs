@@ -2,37 +2,13 @@
 //! machine has cores), `harness run` in HIL finishes every time, with its results and the
 //! count of answers that came later than one control period.
 
-use std::process::{Child, Command, Stdio};
+mod support;
+
+use std::process::{Command, Stdio};
 
 use serde_json::Value;
 
-/// CPU-bound processes, killed when dropped.
-struct Load(Vec<Child>);
-
-impl Load {
-    fn start(count: usize) -> Self {
-        Self(
-            (0..count)
-                .map(|_| {
-                    Command::new("yes")
-                        .stdin(Stdio::null())
-                        .stdout(Stdio::null())
-                        .spawn()
-                        .expect("start `yes`")
-                })
-                .collect(),
-        )
-    }
-}
-
-impl Drop for Load {
-    fn drop(&mut self) {
-        for child in &mut self.0 {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-}
+use support::Load;
 
 /// Runs `harness run --quiet --out DIR` plus `args`; returns DIR.
 fn run(name: &str, args: &[&str]) -> (std::path::PathBuf, std::process::Output) {

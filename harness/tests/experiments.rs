@@ -2,68 +2,26 @@
 //!
 //! The runs are serialised (each HIL run keeps both cores busy in lock-step).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+mod support;
+
+use support::{alive, assert_ok, harness, out_dir, rows, scenario_file, signal, summary, wait_for};
+
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cyberoctopus-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn harness(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run harness")
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"))
-        .expect("JSON")
-}
 
 fn scenario(name: &str) -> String {
     format!("{}/../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Columns of the time series: t, tip, 12 activations, error ratio, error, status, iterations.
-fn rows(dir: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(dir.join("timeseries.csv"))
-        .expect("timeseries.csv")
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_owned).collect())
-        .collect()
-}
-
 /// A 0.3 s reach of the first target, for tests that need a run but not the experiment.
 const SHORT: &str =
     "name = \"short\"\nduration = 0.3\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-
-/// Writes scenario `text` to `dir/file` (creating `dir`); returns the file's path.
-fn scenario_file(dir: &Path, file: &str, text: &str) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    let path = dir.join(file);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// Fails with the command's standard error unless it succeeded.
-fn assert_ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 /// Reach, HIL: at the end of each 2 s phase the tip is within 2 mm of the design's tip; the
 /// normalised error decays after each switch; every activation is in [0, 1]; and the HIL
@@ -307,21 +265,6 @@ fn an_unreachable_target_runs_with_finite_numbers() {
     assert!(phase["design_min_clearance"].is_null());
 }
 
-fn wait_for(what: &str, timeout: Duration, mut ready: impl FnMut() -> bool) {
-    let start = Instant::now();
-    while !ready() {
-        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn alive(pid: u32) -> bool {
-    // A zombie has exited; only a running process counts.
-    std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .map(|s| s.split_whitespace().nth(2).is_none_or(|st| st != "Z"))
-        .unwrap_or(false)
-}
-
 /// `kill -9` of the controller mid-run: the plant notices at once, goes to safe activations,
 /// ends with a clear error, and the data up to then are on disk.
 #[test]
@@ -450,16 +393,6 @@ fn start_run(args: &[&str], dir: &Path) -> (std::process::Child, String) {
     });
     std::thread::sleep(Duration::from_millis(500));
     (run, std::fs::read_to_string(&pid_file).unwrap())
-}
-
-fn signal(sig: &str, pid: &str) {
-    assert!(
-        Command::new("kill")
-            .args([sig, pid.trim()])
-            .status()
-            .unwrap()
-            .success()
-    );
 }
 
 /// A controller that stops answering (SIGSTOP) but stays alive ends the run as stalled after

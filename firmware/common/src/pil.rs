@@ -139,3 +139,113 @@ impl<'a> Board<'a> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use std::boxed::Box;
+
+    use controller::design::{DesignSettings, Task};
+    use controller::law::LawSettings;
+    use wire::mailbox::{SettingsMsg, TaskMsg, UsageMsg, code, command};
+
+    use super::{Board, BoardRequest, Next};
+    use crate::reach_states::STATES;
+    use crate::sequence::{Counter, Law, Workspace, init};
+
+    /// Counts calls: every region costs 10 "instructions", so a count shows a region ran.
+    struct Ticks(u64);
+
+    impl Counter for Ticks {
+        fn instructions(&mut self) -> u64 {
+            self.0 += 10;
+            self.0
+        }
+    }
+
+    fn settings(couple_weight: f64) -> SettingsMsg {
+        SettingsMsg {
+            hill: 1,
+            _pad: 0,
+            couple_weight,
+        }
+    }
+
+    fn request(command: u32, seq: u64, phase: u32) -> Box<BoardRequest> {
+        let mut r = Box::new(BoardRequest::EMPTY);
+        r.command = command;
+        r.seq = seq;
+        r.phase = phase;
+        r.settings = settings(LawSettings::<f32>::default().couple_weight);
+        r.task = TaskMsg {
+            kind: TaskMsg::REACH,
+            point: [0.10, 0.12],
+            radius: 0.0,
+        };
+        r.state = STATES[0].clone();
+        r
+    }
+
+    fn usage() -> UsageMsg {
+        UsageMsg {
+            stack_high_water_bytes: 7,
+            ram_used_bytes: 9,
+        }
+    }
+
+    /// The board's answers are the host's f32 controller's, bit for bit, with a re-design
+    /// exactly when the phase changes; set-up errors and unknown commands are refused.
+    #[test]
+    fn the_board_answers_as_the_host_controller() {
+        let (mut law, mut workspace) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        let mut board = Board::new(&mut law, &mut workspace);
+        let mut ticks = Ticks(0);
+        let (early, next) = board.handle(&request(command::STEP, 0, 0), &mut ticks, usage);
+        assert_eq!((early.code, next), (code::UNKNOWN_COMMAND, Next::Wait));
+        let mut bad = request(command::CONFIGURE, 0, 0);
+        bad.settings = settings(f64::NAN);
+        assert_eq!(
+            board.handle(&bad, &mut ticks, usage).0.code,
+            code::INVALID_SETTINGS
+        );
+        let configure = request(command::CONFIGURE, 0, 0);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, code::OK);
+
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let task = Task::Reach {
+            target: [0.10, 0.12],
+        };
+        let design = host.redesign(task, &DesignSettings::default(), &mut host_ws);
+        for (k, phase) in [(0, 0), (1, 0), (2, 1)] {
+            let mut step = request(command::STEP, k, phase);
+            step.state = STATES[k as usize].clone();
+            let (answer, next) = board.handle(&step, &mut ticks, usage);
+            assert_eq!((answer.code, answer.seq, next), (code::OK, k, Next::Wait));
+            // A new phase re-designs first (phase 1 asks for the same target here, so the
+            // host's one design still applies).
+            assert_eq!(answer.design.done, u32::from(k != 1), "state {k}");
+            if answer.design.done == 1 {
+                assert_eq!(answer.design.alpha, design.alpha);
+                assert_eq!(answer.design.instructions, 10);
+                if k == 2 {
+                    host.redesign(task, &DesignSettings::default(), &mut host_ws);
+                }
+            }
+            let act = host.step(&STATES[k as usize]);
+            assert_eq!(answer.activations, act.activations);
+            assert_eq!(answer.error_norm.to_bits(), act.error_norm.to_bits());
+            assert_eq!(answer.iterations, act.iterations);
+            assert_eq!(answer.instructions, 10);
+        }
+        let (stop, next) = board.handle(&request(command::STOP, 9, 0), &mut ticks, usage);
+        assert_eq!((stop.usage, next), (usage(), Next::Stop));
+        let fault = board.handle(&request(command::FAULT, 9, 0), &mut ticks, usage);
+        assert_eq!(fault.1, Next::Fault);
+        assert_eq!(
+            board.handle(&request(99, 9, 0), &mut ticks, usage).0.code,
+            code::UNKNOWN_COMMAND
+        );
+    }
+}

@@ -1,0 +1,331 @@
+//! Processor in the loop end to end: `harness run --mode pil`, the firmware
+//! (`Controller<f32, 100>`) on QEMU's mps2-an386 behind the bridge, against the f64 HIL run of
+//! the same scenario; and its faults (the emulator killed or stopped, the firmware
+//! hard-faulting).
+//!
+//! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target (`cargo xtask setup`); the
+//! firmware is built by the run itself. The runs are serialised: each keeps both cores busy
+//! (the emulator and the plant).
+
+mod support;
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::Duration;
+
+use serde_json::Value;
+
+use support::{
+    Load, alive, assert_ok, harness, out_dir, rows, scenario_file, signal, summary, wait_for,
+};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// 0.2 s of the reach, the second target from 0.1 s: two on-board re-designs, 200 steps.
+const SHORT: &str = "name = \"pil-short\"\nduration = 0.2\nhill = true\n\
+                     [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n\
+                     [[phases]]\nstart = 0.1\nreach = [0.00, 0.04]\n";
+
+/// A 1 ms period at 168 MHz, in cycles.
+const PERIOD_CYCLES: u64 = 168_000;
+
+fn run(mode: &str, scenario: &Path, dir: &Path) -> Value {
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--mode",
+        mode,
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_ok(&out);
+    summary(dir)
+}
+
+fn bundled(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name)
+}
+
+fn tip(phase: &Value, key: &str) -> [f64; 2] {
+    let v = &phase[key];
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+fn phases(s: &Value) -> &Vec<Value> {
+    s["phases"].as_array().unwrap()
+}
+
+/// Per phase: the PIL tip's distance from the HIL tip, and from its own design's tip, m.
+fn tip_gaps(pil: &Value, hil: &Value) -> Vec<(f64, f64)> {
+    phases(pil)
+        .iter()
+        .zip(phases(hil))
+        .map(|(p, h)| {
+            let to_hil = distance(tip(p, "final_tip"), tip(h, "final_tip"));
+            (to_hil, p["final_to_design_distance"].as_f64().unwrap())
+        })
+        .collect()
+}
+
+/// The instruction counts of the time series' last column.
+fn instructions(dir: &Path) -> Vec<u64> {
+    rows(dir)
+        .iter()
+        .map(|r| r.last().unwrap().parse().unwrap())
+        .collect()
+}
+
+/// Two PIL runs of the short reach, the second beside two CPU-bound processes (as many as this
+/// machine has cores), write the same time series, instruction counts included;
+/// the counts are those of a control step (and the summary's distribution is theirs); the tip
+/// follows the f64 HIL run's; the board reports its re-designs and memory.
+#[test]
+fn a_short_pil_run_is_deterministic_and_tracks_hil() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-short");
+    let scenario = scenario_file(&dir, "short.toml", SHORT);
+    let (a, b, hil) = (dir.join("a"), dir.join("b"), dir.join("hil"));
+    let pil = run("pil", &scenario, &a);
+    {
+        let _load = Load::start(2);
+        run("pil", &scenario, &b);
+    }
+    let h = run("hil", &scenario, &hil);
+    let csv = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(csv(&a) == csv(&b), "two PIL runs differ");
+    let header = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    assert!(header.lines().next().unwrap().ends_with(",instructions"));
+    assert!(a.join("instructions.png").is_file());
+
+    let counts = instructions(&a);
+    assert_eq!(counts.len(), 200);
+    // A step is the Gram matrix, the forces and the QP: at least tens of thousands of
+    // instructions, and (today) less than a 168 MHz period's worth more than once.
+    assert!(counts.iter().all(|&n| n > 50_000 && n < 2 * PERIOD_CYCLES));
+    assert_eq!(pil["mode"], "pil");
+    let stats = &pil["instructions"];
+    let (p50, p99, max) = (
+        stats["p50"].as_u64().unwrap(),
+        stats["p99"].as_u64().unwrap(),
+        stats["max"].as_u64().unwrap(),
+    );
+    assert!(p50 <= p99 && p99 <= max);
+    assert_eq!(max, *counts.iter().max().unwrap());
+    let redesigns = pil["redesign_instructions"].as_array().unwrap();
+    assert_eq!(redesigns.len(), 2);
+    assert!(redesigns.iter().all(|r| r.as_u64().unwrap() > 1_000_000));
+    let stack = pil["stack_high_water_bytes"].as_u64().unwrap();
+    let ram = pil["ram_used_bytes"].as_u64().unwrap();
+    assert!(
+        stack > 1024 && ram > stack && ram <= 128 * 1024,
+        "{stack} B, {ram} B"
+    );
+
+    // Measured 10.8 µm and 39.1 µm apart after 0.1 s of fast motion each (the tip moves tens
+    // of mm; single against double precision): the bound is 10× the worse, inside the 1 mm
+    // the full runs must meet.
+    let gaps = tip_gaps(&pil, &h);
+    for (p, (to_hil, _)) in gaps.iter().enumerate() {
+        println!("phase {}: PIL tip {:.3} µm from HIL", p + 1, to_hil * 1e6);
+    }
+    for (p, (to_hil, _)) in gaps.iter().enumerate() {
+        assert!(*to_hil < 4e-4, "phase {}: {to_hil:e} m from HIL", p + 1);
+    }
+}
+
+/// The full reach in PIL: at the end of each phase the tip is within 1 mm of the HIL run's
+/// and within 2 mm of its own (on-board) design's tip, and the error decays as in HIL.
+#[test]
+fn the_pil_reach_settles_with_hil() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-reach");
+    let scenario = bundled("reach.toml");
+    let pil = run("pil", &scenario, &dir.join("pil"));
+    let hil = run("hil", &scenario, &dir.join("hil"));
+    for (p, ((to_hil, to_design), (pp, hp))) in tip_gaps(&pil, &hil)
+        .into_iter()
+        .zip(phases(&pil).iter().zip(phases(&hil)))
+        .enumerate()
+    {
+        let (rp, rh) = (
+            pp["error_ratio_end"].as_f64().unwrap(),
+            hp["error_ratio_end"].as_f64().unwrap(),
+        );
+        println!(
+            "phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design; error ratio PIL \
+             {rp:.2e}, HIL {rh:.2e}",
+            p + 1,
+            to_hil * 1e6,
+            to_design * 1e6
+        );
+        // Measured 0.6 µm and 19.6 µm (the second target's designs differ by 19 µm between
+        // f32 and f64, as it is out of reach): 1 mm is the requirement, 0.2 mm 10× the worst.
+        assert!(to_hil < 2e-4, "phase {}: {to_hil:e} m from HIL", p + 1);
+        // Measured 135 µm and 31 µm (the same as HIL's): 2 mm required, 1.35 mm 10× the worst.
+        assert!(
+            to_design < 1.35e-3,
+            "phase {}: {to_design:e} m from design",
+            p + 1
+        );
+        // Measured 5.9e-4 and 2.7e-4 against HIL's 4.5e-4 and 1.6e-4.
+        assert!(rp < 3.0 * rh && rp < 2e-3, "phase {}: ratio {rp:e}", p + 1);
+    }
+}
+
+/// The grasp in PIL: the arm wraps the disc as in HIL, without penetrating it.
+#[test]
+fn the_pil_grasp_wraps_the_disc_with_hil() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-grasp");
+    let scenario = bundled("grasp.toml");
+    let pil = run("pil", &scenario, &dir.join("pil"));
+    let hil = run("hil", &scenario, &dir.join("hil"));
+    let (to_hil, to_design) = tip_gaps(&pil, &hil)[0];
+    let penetration = pil["max_penetration"].as_f64().unwrap();
+    let distal = pil["distal_to_design_max"].as_f64().unwrap();
+    let ratio = phases(&pil)[0]["error_ratio_end"].as_f64().unwrap();
+    println!(
+        "PIL tip {:.2} µm from HIL, {:.2} µm from its design; penetration {:.2} µm; distal \
+         {:.2} µm; error ratio {ratio:.2e}",
+        to_hil * 1e6,
+        to_design * 1e6,
+        penetration * 1e6,
+        distal * 1e6
+    );
+    // Measured 0.4 µm, 0.4 µm, 2.08 µm (as HIL), 0.4 µm and 2.1e-4 (single precision's floor
+    // of ‖e‖; HIL reaches 2e-6).
+    assert!(to_hil < 4e-6 && to_design < 4e-6);
+    assert!(penetration < 1e-5);
+    assert!(distal < 5e-6);
+    assert!(ratio < 2e-3);
+}
+
+/// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
+/// until it has written part of its time series, and returns it with its emulator's pid.
+fn start_pil(args: &[&str], dir: &Path) -> (Child, u32) {
+    std::fs::create_dir_all(dir).unwrap();
+    let stderr = std::fs::File::create(dir.join("stderr")).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args([
+            "run",
+            "--quiet",
+            "--mode",
+            "pil",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let csv = dir.join("timeseries.csv");
+    wait_for("the loop to run", Duration::from_secs(120), || {
+        std::fs::read_to_string(&csv).is_ok_and(|t| t.lines().count() > 20)
+    });
+    let bridge: u32 = std::fs::read_to_string(dir.join("controller.pid"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let qemu = child_of(bridge).expect("the bridge's emulator");
+    (run, qemu)
+}
+
+/// A child process of `parent`, from `/proc`.
+fn child_of(parent: u32) -> Option<u32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+        // pid (comm) state ppid …; the name may hold spaces, so count from its end.
+        let ppid: u32 = stat
+            .rsplit(')')
+            .next()?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        (ppid == parent).then_some(pid)
+    })
+}
+
+/// `kill -9` of QEMU mid-run: the plant relaxes the muscles and ends with a clear error that
+/// names the emulator, the data up to then on disk.
+#[test]
+fn a_killed_emulator_ends_the_run_safely() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-kill");
+    let (mut run, qemu) = start_pil(&[], &dir);
+    signal("-KILL", &qemu.to_string());
+    let status = run.wait().unwrap();
+    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
+    assert!(!status.success());
+    assert!(
+        stderr.contains("qemu-system-arm exited: signal: 9") && stderr.contains("safe (zero)"),
+        "{stderr}"
+    );
+    let table = rows(&dir);
+    assert!(table.len() > 20 && table.len() < 4000);
+    assert!(!dir.join("summary.json").exists());
+}
+
+/// A hard fault on the board (an undefined instruction, injected at state 30): the fault
+/// record reaches the plant's error, and the 30 states before it are on disk, then the
+/// relaxed muscles at the fault.
+#[test]
+fn a_hard_fault_is_reported() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-fault");
+    let scenario = scenario_file(&dir, "short.toml", SHORT);
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--mode",
+        "pil",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--pil-fault-at",
+        "30",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    // CFSR bit 16: UNDEFINSTR, the usage fault of an undefined instruction.
+    assert!(
+        stderr.contains("the board hard-faulted at pc 0x") && stderr.contains("CFSR 0x00010000"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("safe (zero)"), "{stderr}");
+    let table = rows(&dir);
+    assert_eq!(table.len(), 31, "{stderr}");
+    assert!(table[30][3..15].iter().all(|u| u == "0"));
+}
+
+/// A board that stops answering (QEMU stopped with SIGSTOP) ends the run as stalled after the
+/// stall timeout; the bridge is killed, and the emulator dies with it.
+#[test]
+fn a_stalled_board_ends_the_run_after_the_stall_timeout() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-stall");
+    let (mut run, qemu) = start_pil(&["--stall-timeout-ms", "500"], &dir);
+    signal("-STOP", &qemu.to_string());
+    let status = run.wait().unwrap();
+    let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
+    assert!(!status.success());
+    assert!(
+        stderr.contains("within 500.0 ms") && stderr.contains("stalled"),
+        "{stderr}"
+    );
+    wait_for("the emulator to die", Duration::from_secs(5), || {
+        !alive(qemu)
+    });
+}
