@@ -457,8 +457,11 @@ impl Server {
     /// Answers each state (read in place in shared memory) with the messages `answer`
     /// returns, in order, until the plant's stop message or the plant's disappearance;
     /// returns the number of states answered. An error from `answer` ends the loop with it.
+    /// Between states it busy-polls for `spin` (see [`CONTROLLER_SPIN`]), then waits on the
+    /// event.
     pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
         &mut self,
+        spin: Duration,
         mut answer: impl FnMut(&Self, &StateMsg) -> Result<R, LinkError>,
     ) -> Result<u64, LinkError> {
         let mut answered = 0;
@@ -495,7 +498,7 @@ impl Server {
                 idle = Instant::now();
                 continue;
             }
-            if idle.elapsed() < CONTROLLER_SPIN {
+            if idle.elapsed() < spin {
                 std::hint::spin_loop();
                 continue;
             }
@@ -522,5 +525,5 @@ pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
     prefix: &str,
     mut answer: impl FnMut(&StateMsg) -> R,
 ) -> Result<u64, LinkError> {
-    Server::open(prefix)?.serve(|_, msg| Ok(answer(msg)))
+    Server::open(prefix)?.serve(CONTROLLER_SPIN, |_, msg| Ok(answer(msg)))
 }

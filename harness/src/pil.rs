@@ -46,9 +46,14 @@ pub const QEMU: &str = "qemu-system-arm";
 /// How long the board may take to boot and announce itself.
 const BOOT: Duration = Duration::from_secs(20);
 
-/// How long the bridge busy-polls the mailbox for an answer before it sleeps between looks:
-/// about two control steps of the emulated board.
-const SPIN: Duration = Duration::from_millis(2);
+/// How long the bridge sleeps between looks at the mailbox: a control step takes the emulated
+/// board about 0.4 ms, and a busy-polling bridge would take a core from QEMU or the plant (this
+/// machine has two).
+const LOOK: Duration = Duration::from_micros(20);
+
+/// How long the bridge busy-polls for the plant's next state before it waits on the event:
+/// short, for the same reason.
+const STATE_SPIN: Duration = Duration::from_micros(20);
 
 /// What the bridge runs.
 #[derive(Clone, Debug)]
@@ -98,6 +103,7 @@ pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
 /// The bridge: starts the board, sets it up for `scenario` and serves the plant under
 /// `prefix` until its last state; returns the number of states answered.
 pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
+    tight_sleeps();
     let tag = prefix.replace('/', "-");
     let ram = SharedRam::create(&tag)
         .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
@@ -110,7 +116,7 @@ pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result
     board.configure(scenario)?;
     let mut server = Server::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
-    let answered = server.serve(|server, msg| {
+    let answered = server.serve(STATE_SPIN, |server, msg| {
         let phase = scenario.phase_at(msg.time);
         if opts.fault_at == Some(msg.seq) {
             request.command = command::FAULT;
@@ -148,6 +154,32 @@ pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result
     })?;
     board.emulator.wait(Duration::from_secs(2));
     Ok(answered)
+}
+
+/// The mailbox's own round trip: boots the board on `firmware` and times `trips` requests
+/// that it answers without work ([`command::ECHO`]); returns each trip's wall time, s.
+pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
+    tight_sleeps();
+    let ram = SharedRam::create(&format!("echo-{}", std::process::id()))
+        .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
+    let emulator = Emulator::start(firmware, ram.path())?;
+    let mut board = BoardLink::new(ram.mailbox(), emulator);
+    let booted = board.boot();
+    ram.unlink();
+    booted?;
+    let mut request = Box::new(Request::EMPTY);
+    request.command = command::ECHO;
+    let mut times = Vec::new();
+    for seq in 0..trips {
+        request.seq = seq;
+        let start = Instant::now();
+        board.exchange(&request)?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    request.command = command::STOP;
+    board.exchange(&request)?;
+    board.emulator.wait(Duration::from_secs(2));
+    Ok(times)
 }
 
 /// The answer as the plant reads it.
@@ -198,6 +230,16 @@ fn to_single(from: &ArmState<f64, ELEMENTS>, to: &mut ArmState<f32, ELEMENTS>) {
 /// QEMU running the firmware.
 struct Emulator {
     child: Child,
+}
+
+/// Asks the kernel to wake this process's short sleeps on time (1 µs of slack instead of the
+/// default 50 µs), so that the bridge's looks at the mailbox are [`LOOK`] apart.
+fn tight_sleeps() {
+    // SAFETY: `prctl(PR_SET_TIMERSLACK)` only sets this thread's timer slack.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1000 as libc::c_ulong);
+    }
 }
 
 impl Emulator {
@@ -340,7 +382,6 @@ impl<'a> BoardLink<'a> {
         unsafe {
             self.mailbox.request.write(|r| r.clone_from(request));
         }
-        let start = Instant::now();
         loop {
             if let Ok(Some((seq, answer))) = self.mailbox.answer.read_new(self.seen, |a| *a) {
                 self.seen = seq;
@@ -353,10 +394,6 @@ impl<'a> BoardLink<'a> {
                     ))),
                 };
             }
-            if start.elapsed() < SPIN {
-                std::hint::spin_loop();
-                continue;
-            }
             if let Some(status) = self.emulator.exited() {
                 let fault = self.fault().map(|f| format!("{}; ", f.fault));
                 return Err(LinkError::PeerDied(format!(
@@ -364,7 +401,7 @@ impl<'a> BoardLink<'a> {
                     fault.unwrap_or_default()
                 )));
             }
-            std::thread::sleep(Duration::from_micros(50));
+            std::thread::sleep(LOOK);
         }
     }
 

@@ -116,6 +116,8 @@ pub mod command {
     pub const STOP: u32 = 3;
     /// Fault on purpose (an undefined instruction), to test the fault path.
     pub const FAULT: u32 = 4;
+    /// Answer at once, doing nothing: the transport's own round trip, for benchmarks.
+    pub const ECHO: u32 = 5;
 }
 
 /// What the board answers ([`Answer::code`]).

@@ -6,7 +6,8 @@
 //!   when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
 //!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
-//!   --workspace` (the firmware's QEMU check among the tests), the firmware as the README runs
+//!   --workspace` (the firmware's QEMU check and the processor-in-the-loop runs among the
+//!   tests), the firmware as the README runs
 //!   it, and its flash and RAM sizes.
 
 use std::path::{Path, PathBuf};
@@ -145,6 +146,8 @@ fn test() -> Result {
             "clippy",
             "-p",
             "firmware-stm32f405",
+            "-p",
+            "firmware-mps2-an386",
             "--target",
             THUMB,
             "--",
@@ -174,7 +177,8 @@ fn test() -> Result {
     firmware_size()
 }
 
-/// Prints the firmware's flash and RAM sections (llvm-size from rustup's llvm-tools).
+/// Prints the replay firmware's flash and RAM sections (llvm-size from rustup's llvm-tools);
+/// the PIL firmware's are the PIL tests' build, in `target/pil`.
 fn firmware_size() -> Result {
     let sysroot = Command::new("rustc")
         .args(["--print", "sysroot"])
@@ -186,9 +190,14 @@ fn firmware_size() -> Result {
         .map_err(|e| format!("cannot read {}: {e}", size.display()))?
         .filter_map(|entry| entry.ok().map(|e| e.path().join("bin/llvm-size")))
         .find(|p| p.is_file());
-    let firmware = format!("target/{THUMB}/release/firmware-stm32f405");
+    let replay = format!("target/{THUMB}/release/firmware-stm32f405");
+    let pil = format!("target/pil/{THUMB}/release/firmware-mps2-an386");
+    let firmware: Vec<&str> = [replay.as_str(), pil.as_str()]
+        .into_iter()
+        .filter(|f| Path::new(f).is_file())
+        .collect();
     match tool {
-        Some(tool) => run(&tool.to_string_lossy(), &[&firmware]),
+        Some(tool) => run(&tool.to_string_lossy(), &firmware),
         None => {
             eprintln!("xtask: no llvm-size (rustup component add llvm-tools); size not shown");
             Ok(())

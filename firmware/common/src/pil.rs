@@ -77,6 +77,7 @@ impl<'a> Board<'a> {
                 Next::Stop
             }
             command::FAULT => Next::Fault,
+            command::ECHO => Next::Wait,
             _ => {
                 answer.code = code::UNKNOWN_COMMAND;
                 Next::Wait
