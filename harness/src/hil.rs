@@ -333,25 +333,32 @@ impl PlantLink {
     }
 
     /// Tells the controller the run is over and reaps it (killing it if it lingers); keeps
-    /// what a board's bridge reports on its way out.
+    /// what a board's bridge reports on its way out. A board in the loop (one that reported a
+    /// re-design) is given up to 2 s for its last report, the memory it used, whether this end
+    /// started its bridge or not.
     pub fn finish(&mut self, state: &RodState, seq: u64, time: f64) {
         let _ = send_state(&self.publisher, |m| m.fill(seq, time, true, state));
         let _ = self.notifier.notify();
-        let Some(mut child) = self.child.take() else {
-            return;
-        };
+        let board = self.report.board.iter().any(|m| m.kind == BoardMsg::DESIGN);
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(2) {
-            if let Ok(Some(_)) = child.try_wait() {
+            let _ = self.drain_board();
+            let reported = !board || self.report.board.iter().any(|m| m.kind == BoardMsg::USAGE);
+            let gone = match self.child.as_mut() {
+                Some(c) => matches!(c.try_wait(), Ok(Some(_))),
+                None => true,
+            };
+            if reported && gone {
                 break;
             }
             std::thread::sleep(Duration::from_millis(1));
         }
-        if !matches!(child.try_wait(), Ok(Some(_))) {
-            let _ = child.kill();
-            let _ = child.wait();
+        if let Some(mut child) = self.child.take() {
+            if !matches!(child.try_wait(), Ok(Some(_))) {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
         }
-        // What a board's bridge reported on its way out (its memory use).
         let _ = self.drain_board();
     }
 

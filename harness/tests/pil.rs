@@ -329,3 +329,36 @@ fn a_stalled_board_ends_the_run_after_the_stall_timeout() {
         !alive(qemu)
     });
 }
+
+/// The plant node serves a bridge started on its own as it serves a controller node: the
+/// time series equals `harness run --mode pil`'s, byte for byte.
+#[test]
+fn a_bridge_started_on_its_own_serves_the_plant_node() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-nodes");
+    let scenario = scenario_file(&dir, "short.toml", SHORT);
+    let scenario = scenario.to_str().unwrap();
+    let prefix = format!("cyberoctopus-test/pil-nodes-{}", std::process::id());
+    let mut bridge = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["pil-bridge", scenario, "--prefix", &prefix])
+        .stdin(Stdio::null())
+        .spawn()
+        .unwrap();
+    let nodes = dir.join("nodes");
+    let plant = harness(&[
+        "plant-node",
+        scenario,
+        "--prefix",
+        &prefix,
+        "--pil",
+        "--out",
+        nodes.to_str().unwrap(),
+    ]);
+    assert_ok(&plant);
+    assert!(bridge.wait().unwrap().success());
+    let together = dir.join("run");
+    run("pil", Path::new(scenario), &together);
+    let csv = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(csv(&nodes) == csv(&together));
+    assert!(summary(&nodes)["ram_used_bytes"].as_u64().unwrap() > 0);
+}
