@@ -1,6 +1,6 @@
-//! Link set-up for every board crate (each names this file as its `build`): puts the board's `memory.x` (which
-//! cortex-m-rt's `link.x` includes) where the linker finds it and links with `link.x`. Nothing
-//! happens on hosted targets, where the same binary runs the sequence on the host.
+//! Link set-up for every board crate (each names this file as its `build`): puts the board's
+//! `memory.x` (which cortex-m-rt's `link.x` includes) where the linker finds it and links with
+//! `link.x`. Nothing happens on hosted targets, where the same binaries build for the host.
 
 use std::env;
 use std::fs;

@@ -36,9 +36,9 @@ use crate::scenario::Scenario;
 use crate::shared_ram::{self, SharedRam};
 use crate::wire::{ActuationMsg, BoardMsg};
 
-/// The board's QEMU options besides the firmware and the shared RAM (those of the cargo
-/// runner, `firmware/mps2-an386/qemu.args`).
-const QEMU_ARGS: &str = include_str!("../../firmware/mps2-an386/qemu.args");
+/// The board's QEMU options besides the firmware and the shared RAM
+/// (`firmware/mps2-an386/pil.args`).
+const QEMU_ARGS: &str = include_str!("../../firmware/mps2-an386/pil.args");
 
 /// The emulator the board runs on.
 pub const QEMU: &str = "qemu-system-arm";

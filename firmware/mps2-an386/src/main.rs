@@ -8,7 +8,9 @@
 //! switch), and the stop, at which it measures its stack's high-water mark and exits. A
 //! HardFault writes a fault record into the mailbox and exits with a failure.
 //!
-//! **Instruction counts.** The runner's options (`qemu.args`) include `-icount shift=6`: one
+//! **Instruction counts.** The bridge's QEMU options (`pil.args`; not `qemu.args`, so that
+//! `cargo run` does not start a board that would wait for a host forever) include
+//! `-icount shift=6`: one
 //! instruction per 64 ns of virtual time, while this board's SysTick runs at its 25 MHz
 //! system clock, so a tick is 0.625 instructions (measured: 2·10⁶ instructions of a
 //! two-instruction loop read 3,200,0xx ticks). At `shift=0` a tick would be 40 instructions.
@@ -40,7 +42,7 @@ mod board {
     const MAILBOX: usize = 0x2100_0000;
     /// The clock SysTick counts, Hz: the board's system clock as QEMU models it.
     const SYSCLK_HZ: u64 = 25_000_000;
-    /// The `-icount` shift of `qemu.args`.
+    /// The `-icount` shift of `pil.args`.
     const ICOUNT_SHIFT: u32 = 6;
 
     // Both sides agree on the request's size at this arm's N (checked at compile time).
