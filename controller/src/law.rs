@@ -43,6 +43,48 @@ impl<T: Real> Default for LawSettings<T> {
     }
 }
 
+/// The parts of a control step, in the order [`Controller::step_probed`] runs them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepPart {
+    /// Directors, strains and the offset `b` (the desired stress through the operator).
+    Measure,
+    /// Strain rates and Hill's factors (none with Hill off).
+    Hill,
+    /// The muscles' weighted generalised forces `G_i` on their windows.
+    Forces,
+    /// The Gram matrix `Ĝ` and the linear term `z`.
+    Assemble,
+    /// The box QP.
+    Qp,
+    /// `‖e(u)‖` at the QP's answer.
+    ErrorNorm,
+}
+
+impl StepPart {
+    /// Every part, in order.
+    pub const ALL: [Self; 6] = [
+        Self::Measure,
+        Self::Hill,
+        Self::Forces,
+        Self::Assemble,
+        Self::Qp,
+        Self::ErrorNorm,
+    ];
+
+    /// The part's name in reports: `measure`, `hill`, `forces`, `assemble`, `qp`,
+    /// `error_norm`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Measure => "measure",
+            Self::Hill => "hill",
+            Self::Forces => "forces",
+            Self::Assemble => "assemble",
+            Self::Qp => "qp",
+            Self::ErrorNorm => "error_norm",
+        }
+    }
+}
+
 /// What one control step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Actuation<T> {
@@ -224,6 +266,18 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// [`Controller::init`]) returns the last good activations, zero at first, with status
     /// [`QpStatus::NonFiniteInput`].
     pub fn step(&mut self, state: &ArmState<T, N>) -> Actuation<T> {
+        self.step_probed(state, |_| {})
+    }
+
+    /// [`Controller::step`], calling `probe` after each of its parts (in [`StepPart`]'s order,
+    /// all of them on a finite state, none otherwise): where a firmware reads its instruction
+    /// counter to see where a step's time goes. With an empty `probe` it is `step`.
+    #[inline(always)]
+    pub fn step_probed(
+        &mut self,
+        state: &ArmState<T, N>,
+        mut probe: impl FnMut(StepPart),
+    ) -> Actuation<T> {
         if !self.configured || !state.is_finite() {
             return Actuation {
                 status: QpStatus::NonFiniteInput,
@@ -232,11 +286,18 @@ impl<T: Real, const N: usize> Controller<T, N> {
             };
         }
         self.measure(state);
+        probe(StepPart::Measure);
+        self.hill_factors(state);
+        probe(StepPart::Hill);
         self.muscle_forces();
         self.forces_current = true;
+        probe(StepPart::Forces);
         self.assemble();
+        probe(StepPart::Assemble);
         let solution = self.qp.solve(&self.last.activations, &self.settings.qp);
+        probe(StepPart::Qp);
         let error_norm = self.error_norm(&solution.x);
+        probe(StepPart::ErrorNorm);
         let actuation = Actuation {
             activations: solution.x,
             error_norm: if error_norm.is_finite() {
@@ -301,7 +362,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         &self.qp
     }
 
-    /// Directors, strains, rates and the offset `b = operator(σ^d)` at the state.
+    /// Directors, strains and the offset `b = operator(σ^d)` at the state.
     // Kept out of `step` (as are the two below): inlined, the step costs more on the
     // Cortex-M4F, from register pressure (measured in the README's Firmware section).
     #[inline(never)]
@@ -326,10 +387,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &mut self.offset,
         );
         scale(&mut self.offset, &self.sqrt_weights);
+    }
+
+    /// Hill's factors of every group at every element and Voronoi point: the strain rates,
+    /// then `Fl·Fv` (nothing with Hill off, where the factors stay 1).
+    #[inline(never)]
+    fn hill_factors(&mut self, state: &ArmState<T, N>) {
         let hill = self.model.hill;
         if !hill.enabled {
             return;
         }
+        let ds = self.model.rest_length;
         strain::strain_rates(
             ds,
             &self.model.voronoi,

@@ -5,7 +5,9 @@
 //! Lines, in order:
 //! - one per state: `{"state":k,"period":ms,"phase":p,"u":[12 f32 bit patterns],
 //!   "error_norm":bits,"status":"converged","iterations":n,"step_instructions":i,
-//!   "qp_instructions":i}`;
+//!   "parts":[i; 6],"qp_instructions":i}`, where `parts` splits the step by
+//!   `law::StepPart` (measure, hill, forces, assemble, qp, error_norm; each includes one read
+//!   of the counter);
 //! - one for the re-design (`Controller::redesign`, which also sets the new target), before
 //!   the first state of the second phase: `{"redesign":…}` with its α (bit patterns), tip
 //!   distance, iterations and instructions;
@@ -18,7 +20,7 @@ use core::fmt::{self, Write};
 
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
-use controller::law::{Controller, LawSettings};
+use controller::law::{Controller, LawSettings, StepPart};
 
 use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
 
@@ -30,6 +32,9 @@ pub type Law = Controller<f32, ELEMENTS>;
 
 /// The re-design's work arrays.
 pub type Workspace = DesignWorkspace<f32, ELEMENTS>;
+
+/// The parts of a step ([`StepPart::ALL`]).
+pub const PARTS: usize = StepPart::ALL.len();
 
 /// A count of executed instructions.
 pub trait Counter {
@@ -52,6 +57,10 @@ pub struct Summary {
     pub step_instructions_max: u64,
     /// Median instructions per QP solve (the step's QP, solved again on its own).
     pub qp_instructions: u64,
+    /// Per part of the step ([`StepPart::ALL`]'s order): the median over the states.
+    pub parts_median: [u64; PARTS],
+    /// Per part of the step: the largest over the states.
+    pub parts_max: [u64; PARTS],
     /// Instructions of the re-design.
     pub redesign_instructions: u64,
     /// Whether every activation and error norm was finite and every activation in [0, 1],
@@ -85,6 +94,18 @@ fn bits(out: &mut impl Write, values: &[f32]) -> fmt::Result {
     out.write_char(']')
 }
 
+/// Writes `values` as a JSON list.
+pub fn counts(out: &mut impl Write, values: impl IntoIterator<Item = u64>) -> fmt::Result {
+    out.write_char('[')?;
+    for (i, v) in values.into_iter().enumerate() {
+        if i > 0 {
+            out.write_char(',')?;
+        }
+        write!(out, "{v}")?;
+    }
+    out.write_char(']')
+}
+
 /// Runs the sequence on `law` (set up by [`init`]), writing the lines to `out`.
 pub fn run(
     law: &mut Law,
@@ -94,6 +115,7 @@ pub fn run(
 ) -> Summary {
     let mut step_counts = [0u64; COUNT];
     let mut qp_counts = [0u64; COUNT];
+    let mut part_counts = [[0u64; COUNT]; PARTS];
     let mut redesign_instructions = 0;
     let mut ok = law.set_target(&FIRST_STRAINS).is_ok();
     let mut phase = 0;
@@ -125,8 +147,16 @@ pub fn run(
         }
         let warm = law.last_activations();
         let start = counter.instructions();
-        let act = law.step(state);
+        let mut marks = [start; PARTS];
+        let act = law.step_probed(state, |part| {
+            marks[part as usize] = counter.instructions();
+        });
         step_counts[k] = counter.instructions() - start;
+        let mut previous = start;
+        for (counts, &mark) in part_counts.iter_mut().zip(&marks) {
+            counts[k] = mark - previous;
+            previous = mark;
+        }
         let qp_settings = LawSettings::<f32>::default().qp;
         let start = counter.instructions();
         let again = law.qp().solve(&warm, &qp_settings);
@@ -139,23 +169,27 @@ pub fn run(
             PERIODS[k]
         );
         let _ = bits(out, &act.activations);
-        let _ = writeln!(
+        let _ = write!(
             out,
             ",\"error_norm\":{},\"status\":\"{}\",\"iterations\":{},\"step_instructions\":{},\
-             \"qp_instructions\":{}}}",
+             \"parts\":",
             act.error_norm.to_bits(),
             act.status.name(),
             act.iterations,
             step_counts[k],
-            qp_counts[k]
         );
+        let _ = counts(out, part_counts.iter().map(|c| c[k]));
+        let _ = writeln!(out, ",\"qp_instructions\":{}}}", qp_counts[k]);
     }
     let step_instructions_max = step_counts.iter().copied().max().unwrap_or(0);
+    let parts_max = part_counts.map(|c| c.iter().copied().max().unwrap_or(0));
     Summary {
         steps: COUNT,
         step_instructions: median(&mut step_counts),
         step_instructions_max,
         qp_instructions: median(&mut qp_counts),
+        parts_median: part_counts.map(|mut c| median(&mut c)),
+        parts_max,
         redesign_instructions,
         ok,
     }

@@ -76,6 +76,9 @@ mod board {
     /// The core clock SysTick counts, Hz (the STM32F405's, as QEMU models it).
     const CORE_HZ: u64 = 168_000_000;
 
+    /// The step's parts, in the order of `parts_median` and `parts_max`.
+    const PART_NAMES: &str = "measure,hill,forces,assemble,qp,error_norm";
+
     /// The controller and the re-design's work arrays, in `.bss` (all zero until set up in
     /// place), so that neither is ever a stack temporary.
     static mut LAW: sequence::Law = sequence::Law::EMPTY;
@@ -108,7 +111,8 @@ mod board {
             "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\
              \"qp_instructions\":{},\"redesign_instructions\":{},\"stack_high_water_bytes\":\
              {stack},\"static_ram_bytes\":{statics},\"ram_used_bytes\":{},\"controller_bytes\":{},\
-             \"workspace_bytes\":{},\"core_hz\":{CORE_HZ},\"ok\":{}}}",
+             \"workspace_bytes\":{},\"core_hz\":{CORE_HZ},\"ok\":{},\"parts\":\"{}\",\
+             \"parts_median\":",
             summary.steps,
             summary.step_instructions,
             summary.step_instructions_max,
@@ -117,8 +121,13 @@ mod board {
             statics + stack,
             core::mem::size_of::<sequence::Law>(),
             core::mem::size_of::<sequence::Workspace>(),
-            summary.ok
+            summary.ok,
+            PART_NAMES,
         );
+        let _ = sequence::counts(&mut out, summary.parts_median);
+        let _ = write!(out, ",\"parts_max\":");
+        let _ = sequence::counts(&mut out, summary.parts_max);
+        let _ = writeln!(out, "}}");
         let _ = out.flush();
         exit(summary.ok)
     }

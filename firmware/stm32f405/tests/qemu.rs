@@ -33,7 +33,12 @@ const SUMMARY_KEYS: [&str; 5] = [
 ];
 
 /// Keys that only the board fills in (the host's counter reads zero).
-const BOARD_ONLY: [&str; 3] = ["step_instructions", "qp_instructions", "instructions"];
+const BOARD_ONLY: [&str; 4] = [
+    "step_instructions",
+    "qp_instructions",
+    "instructions",
+    "parts",
+];
 
 fn run_on_qemu() -> Vec<Value> {
     let (mut cargo, _) = support::cargo(
