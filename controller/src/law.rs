@@ -135,8 +135,12 @@ pub struct Controller<T: Real, const N: usize> {
     kappa: [T; N],
     nu_rate: [Vector<T>; N],
     kappa_rate: [T; N],
-    element_factors: [[T; 3]; N],
-    voronoi_factors: [[T; 2]; N],
+    /// Per element, each group's tension `n1` per unit profile: Hill's factor, negated for
+    /// the transverse group (top, bottom, transverse).
+    unit_tensions: [[T; 3]; N],
+    /// Per Voronoi point, each longitudinal group's couple `m` per unit profile: `∓φ` times
+    /// Hill's factor (top, bottom; the transverse muscles make none).
+    unit_couples: [[T; 2]; N],
     offset: [Wrench<T>; N],
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
@@ -172,8 +176,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         kappa: [T::ZERO; N],
         nu_rate: [[T::ZERO; 2]; N],
         kappa_rate: [T::ZERO; N],
-        element_factors: [[T::ZERO; 3]; N],
-        voronoi_factors: [[T::ZERO; 2]; N],
+        unit_tensions: [[T::ZERO; 3]; N],
+        unit_couples: [[T::ZERO; 2]; N],
         offset: [[T::ZERO; 3]; N],
         fields: [[[T::ZERO; 3]; N]; MUSCLES],
         forces_current: false,
@@ -222,8 +226,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.settings = settings;
         self.qp.hi = SVector::repeat(T::one());
         // Hill off: the factors stay 1.
-        self.element_factors = [[T::one(); 3]; N];
-        self.voronoi_factors = [[T::one(); 2]; N];
+        for j in 0..N {
+            let lever = self.model.voronoi[j].muscle_lever;
+            (self.unit_tensions[j], self.unit_couples[j]) =
+                unit_stresses(lever, [T::one(); 3], [T::one(); 2]);
+        }
         // The rest strains' elastic stress is zero: the initial target is the straight arm.
         self.desired_stress = [[T::zero(); 2]; N];
         self.desired_couple = [T::zero(); N];
@@ -315,13 +322,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m: the weighted
-    /// residual `b + Σ_i u_i G_i` itself (no cancellation).
+    /// residual `b + Σ_i u_i G_i` itself (no cancellation). Muscles at zero activation add
+    /// exactly nothing and are skipped.
     pub fn error_norm(&self, u: &Activations<T>) -> T {
         if !self.forces_current {
             return T::lit(f64::NAN);
         }
         let mut e = self.offset;
         for ((g, &(a, b)), &ui) in self.fields.iter().zip(&self.windows).zip(u) {
+            if ui == T::zero() {
+                continue;
+            }
             for (ej, gj) in e[a..b].iter_mut().zip(&g[a..b]) {
                 ej[0] += ui * gj[0];
                 ej[1] += ui * gj[1];
@@ -416,9 +427,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
         };
         for j in 0..N {
             let lever = self.model.elements[j].muscle_lever;
-            self.element_factors[j] = muscle::element_factors(&hill, lever, &field, j, [true; 3]);
+            let element = muscle::element_factors(&hill, lever, &field, j, [true; 3]);
             let lever = self.model.voronoi[j].muscle_lever;
-            self.voronoi_factors[j] = muscle::voronoi_factors(&hill, lever, &field, j, [true; 2]);
+            let voronoi = muscle::voronoi_factors(&hill, lever, &field, j, [true; 2]);
+            (self.unit_tensions[j], self.unit_couples[j]) = unit_stresses(lever, element, voronoi);
         }
     }
 
@@ -428,29 +440,22 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// tension `n1` on elements `j`, `j + 1` and couple `m` on Voronoi points `j`, `j + 1`
     /// (muscles make no shear stress, `n2 = 0`) give on segment `j`
     /// `[n1_{j+1} a_{j+1} − n1_j a_j, m_{j+1} − m_j − Δs ν2_j n1_j]`, weighted. A muscle's `n1`
-    /// and `m` are its profile times its group's Hill factor (and lever arm, and sign); those
-    /// of point `j + 1` carry over to the next segment.
+    /// and `m` are its profile times its group's unit stress; those of point `j + 1` carry over
+    /// to the next segment, and past the tip both are zero.
     #[inline(never)]
     fn muscle_forces(&mut self) {
         for (i, field) in self.fields.iter_mut().enumerate() {
-            let (a, b) = self.windows[i];
             let k = MuscleKernel {
                 model: &self.model,
-                i,
-                element_factors: &self.element_factors,
-                voronoi_factors: &self.voronoi_factors,
                 sqrt_weights: &self.sqrt_weights,
                 directors: &self.directors,
                 nu: &self.nu,
             };
-            // Per unit profile: n1 from the element factors, m from the Voronoi factors and
-            // the lever arm (top: +n, −φn; bottom: +n, +φn; transverse: −n, 0).
-            match muscle::Group::of(i) {
-                muscle::Group::Top => k.fill(field, a, b, |e, v, lever| (e[0], -(lever * v[0]))),
-                muscle::Group::Bottom => k.fill(field, a, b, |e, v, lever| (e[1], lever * v[1])),
-                muscle::Group::Transverse => {
-                    k.fill(field, a, b, |e, _, _| (-e[2], T::zero()));
-                }
+            let window = self.windows[i];
+            match i / 4 {
+                0 => k.fill::<0, true>(field, i, window, &self.unit_tensions, &self.unit_couples),
+                1 => k.fill::<1, true>(field, i, window, &self.unit_tensions, &self.unit_couples),
+                _ => k.fill::<2, false>(field, i, window, &self.unit_tensions, &self.unit_couples),
             }
         }
     }
@@ -486,57 +491,81 @@ impl<T: Real, const N: usize> Controller<T, N> {
 /// What forming one muscle's `G_i` reads.
 struct MuscleKernel<'a, T: Real, const N: usize> {
     model: &'a Model<T, N>,
-    i: usize,
-    element_factors: &'a [[T; 3]; N],
-    voronoi_factors: &'a [[T; 2]; N],
     sqrt_weights: &'a [[T; 3]; N],
     directors: &'a [Rotation<T>; N],
     nu: &'a [Vector<T>; N],
 }
 
 impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
-    /// Fills `field[a..b]`; `unit` gives the group's `(n1, m)` per unit profile from a point's
-    /// element factors, Voronoi factors and lever arm.
+    /// Fills `field` on `window` for muscle `i` of group `G` (`COUPLE`: whether the group
+    /// makes a couple), in one pass over the window's points: each segment takes its end
+    /// point's `n1`, `m` and director from the segment before.
     #[inline(always)]
-    fn fill(
+    fn fill<const G: usize, const COUPLE: bool>(
         &self,
         field: &mut [Wrench<T>; N],
-        a: usize,
-        b: usize,
-        unit: impl Fn([T; 3], [T; 2], T) -> (T, T),
+        i: usize,
+        (a, b): (usize, usize),
+        tensions: &[[T; 3]; N],
+        couples: &[[T; 2]; N],
     ) {
-        let (model, i, zero) = (self.model, self.i, T::zero());
-        let ds = model.rest_length;
-        // n1 and m of the muscle at unit activation at point j (zero past the tip).
-        let stress = |j: usize| -> (T, T) {
-            match (
-                self.element_factors.get(j),
-                self.voronoi_factors.get(j),
-                model.voronoi.get(j),
-                model.element_profiles.get(j),
-                model.voronoi_profiles.get(j),
-            ) {
-                (Some(&e), Some(&v), Some(vp), Some(pe), Some(pv)) => {
-                    let (n, m) = unit(e, v, vp.muscle_lever);
-                    (pe[i % MUSCLES] * n, pv[i % MUSCLES] * m)
-                }
-                _ => (zero, zero),
-            }
+        let (model, i, ds) = (self.model, i % MUSCLES, self.model.rest_length);
+        let b = b.min(N);
+        if a >= b {
+            return;
+        }
+        let zero = T::zero();
+        let stress = |pe: &[T; MUSCLES], pv: &[T; MUSCLES], n: &[T; 3], c: &[T; 2]| {
+            let m = if COUPLE { pv[i] * c[G % 2] } else { zero };
+            (pe[i] * n[G], m)
         };
-        let (mut t0, mut m0) = stress(a);
-        for j in a..b.min(N) {
-            let (t1, m1) = stress(j + 1);
-            let w = self.sqrt_weights[j];
-            let [c0, s0] = self.directors[j];
-            let [c1, s1] = self.directors.get(j + 1).copied().unwrap_or([zero; 2]);
-            field[j] = [
+        let (mut t0, mut m0) = stress(
+            &model.element_profiles[a],
+            &model.voronoi_profiles[a],
+            &tensions[a],
+            &couples[a],
+        );
+        let mut d0 = self.directors[a];
+        // Segments whose end point is on the arm, then the tip's, whose end is past it.
+        let inner = b.min(N - 1);
+        let ends = model.element_profiles[a + 1..=inner]
+            .iter()
+            .zip(&model.voronoi_profiles[a + 1..=inner])
+            .zip(tensions[a + 1..=inner].iter().zip(&couples[a + 1..=inner]))
+            .zip(&self.directors[a + 1..=inner]);
+        let segments = field[a..inner]
+            .iter_mut()
+            .zip(self.sqrt_weights[a..inner].iter().zip(&self.nu[a..inner]));
+        for ((f, (w, nu)), (((pe, pv), (n, c)), &d1)) in segments.zip(ends) {
+            let (t1, m1) = stress(pe, pv, n, c);
+            let ([c0, s0], [c1, s1]) = (d0, d1);
+            *f = [
                 (t1 * c1 - t0 * c0) * w[0],
                 (t1 * s1 - t0 * s0) * w[1],
-                (m1 - m0 - ds * (self.nu[j][1] * t0)) * w[2],
+                (m1 - m0 - ds * (nu[1] * t0)) * w[2],
             ];
-            (t0, m0) = (t1, m1);
+            (t0, m0, d0) = (t1, m1, d1);
+        }
+        if b == N {
+            let (w, nu, [c0, s0]) = (self.sqrt_weights[N - 1], self.nu[N - 1], d0);
+            field[N - 1] = [
+                (zero * zero - t0 * c0) * w[0],
+                (zero * zero - t0 * s0) * w[1],
+                (zero - m0 - ds * (nu[1] * t0)) * w[2],
+            ];
         }
     }
+}
+
+/// Each group's tension and couple per unit profile at a point, from Hill's factors at its
+/// element and its Voronoi point, whose lever arm is `lever` (top: `+n`, `−φn`; bottom:
+/// `+n`, `+φn`; transverse: `−n`, no couple).
+#[inline(always)]
+fn unit_stresses<T: Real>(lever: T, element: [T; 3], voronoi: [T; 2]) -> ([T; 3], [T; 2]) {
+    (
+        [element[0], element[1], -element[2]],
+        [-(lever * voronoi[0]), lever * voronoi[1]],
+    )
 }
 
 /// `a·b` with four accumulators, so that the additions do not wait on each other.

@@ -106,7 +106,7 @@ mod board {
         }
         let summary = sequence::run(law, workspace, &mut counter, &mut out);
         let (statics, stack) = (cortex::static_ram(), cortex::stack_high_water());
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\
              \"qp_instructions\":{},\"redesign_instructions\":{},\"stack_high_water_bytes\":\
