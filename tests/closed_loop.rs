@@ -94,3 +94,60 @@ fn hill_on_design_is_an_equilibrium_of_the_closed_loop() {
     assert!(worst <= 2e-11, "u left α by {worst}");
     assert!(miss < 1e-14, "tip drifted {miss} m");
 }
+
+/// The experiments as the board runs them (`Controller<f32, 100>` on the plant's state rounded
+/// to single precision, re-designed for each phase with the host's settings): the QP's work per
+/// step stays well inside the law's caps, so the caps never change a trajectory; and every
+/// step converges.
+#[test]
+fn the_board_s_experiments_stay_inside_the_qp_caps() {
+    use harness::scenario::Scenario;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let caps = LawSettings::<f32>::default().qp;
+    for scenario in [
+        Scenario::reach(),
+        Scenario::load(&root.join("grasp.toml")).unwrap(),
+    ] {
+        let mut rod = harness::run::plant(&scenario).unwrap();
+        let mut law = Box::new(
+            Controller::<f32, ELEMENTS>::new(
+                &harness::brain::arm(&scenario),
+                LawSettings::default(),
+            )
+            .unwrap(),
+        );
+        let mut workspace = Box::new(design::DesignWorkspace::EMPTY);
+        let mut single = Box::new(controller::model::ArmState::ZERO);
+        let (mut phase, mut factorizations, mut iterations) = (None, 0, 0);
+        for _ in 0..scenario.periods() {
+            let p = scenario.phase_at(rod.time());
+            if phase != Some(p) {
+                let task = match scenario.task(p) {
+                    Task::Reach { target } => Task::Reach {
+                        target: target.map(|v| v as f32),
+                    },
+                    Task::Grasp { centre, radius } => Task::Grasp {
+                        centre: centre.map(|v| v as f32),
+                        radius: radius as f32,
+                    },
+                };
+                law.redesign(task, &DesignSettings::default(), &mut workspace);
+                phase = Some(p);
+            }
+            let measured = state::measure::<ELEMENTS>(rod.state()).unwrap();
+            state::to_single(&measured, &mut single);
+            let act = law.step(&single);
+            assert_eq!(act.status, QpStatus::Converged, "at t = {}", rod.time());
+            factorizations = factorizations.max(act.factorizations);
+            iterations = iterations.max(act.iterations);
+            rod.set_activations(act.activations.map(f64::from)).unwrap();
+            rod.advance(scenario.hold()).unwrap();
+        }
+        println!(
+            "{}: at most {factorizations} factorisations and {iterations} iterations a step \
+             (caps {} and {})",
+            scenario.name, caps.max_factorizations, caps.max_iterations
+        );
+        assert!(factorizations < caps.max_factorizations && iterations < caps.max_iterations);
+    }
+}

@@ -30,18 +30,34 @@ use crate::{ArmParams, ParamError, Real};
 pub struct LawSettings<T> {
     /// `w_θ`, the couple densities' weight in the L2 product, m⁻². Default 1e4.
     pub couple_weight: f64,
-    /// The QP's settings.
+    /// The QP's settings: by default with caps on its work, so that a step's worst case is
+    /// bounded (see [`crate::qp`]).
     pub qp: QpSettings<T>,
 }
 
 impl<T: Real> Default for LawSettings<T> {
+    /// `w_θ = 1e4`, and the QP with the law's real-time caps ([`QP_ITERATIONS`],
+    /// [`QP_FACTORIZATIONS`]).
     fn default() -> Self {
         Self {
             couple_weight: 1e4,
-            qp: QpSettings::for_precision(),
+            qp: QpSettings {
+                max_iterations: QP_ITERATIONS,
+                max_factorizations: QP_FACTORIZATIONS,
+                ..QpSettings::for_precision()
+            },
         }
     }
 }
+
+/// The law's cap of the QP's accelerated iterations a step. In the experiments a step takes
+/// at most 8 (`tests/closed_loop.rs` checks that they stay below the cap, so that it never
+/// changes a trajectory); the warm start's polish usually finishes at once.
+pub const QP_ITERATIONS: u32 = 16;
+
+/// The law's cap of the QP's Cholesky factorisations (active-set changes) a step; the
+/// experiments need at most 8.
+pub const QP_FACTORIZATIONS: u32 = 10;
 
 /// The parts of a control step, in the order [`Controller::step_probed`] runs them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,6 +112,8 @@ pub struct Actuation<T> {
     pub status: QpStatus,
     /// The QP's iterations.
     pub iterations: u32,
+    /// The QP's Cholesky factorisations (its active-set polish's changes).
+    pub factorizations: u32,
 }
 
 impl<T: Real> Actuation<T> {
@@ -105,6 +123,7 @@ impl<T: Real> Actuation<T> {
         error_norm: T::ZERO,
         status: QpStatus::Converged,
         iterations: 0,
+        factorizations: 0,
     };
 }
 
@@ -164,6 +183,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 max_iterations: 0,
                 tolerance: T::ZERO,
                 polish: false,
+                max_factorizations: 0,
             },
         },
         configured: false,
@@ -289,6 +309,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             return Actuation {
                 status: QpStatus::NonFiniteInput,
                 iterations: 0,
+                factorizations: 0,
                 ..self.last
             };
         }
@@ -314,6 +335,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             },
             status: solution.status,
             iterations: solution.iterations,
+            factorizations: solution.factorizations,
         };
         if solution.status != QpStatus::NonFiniteInput {
             self.last = actuation;
@@ -499,8 +521,10 @@ struct MuscleKernel<'a, T: Real, const N: usize> {
 impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
     /// Fills `field` on `window` for muscle `i` of group `G` (`COUPLE`: whether the group
     /// makes a couple), in one pass over the window's points: each segment takes its end
-    /// point's `n1`, `m` and director from the segment before.
-    #[inline(always)]
+    /// point's `n1`, `m` and director from the segment before. Out of line: its loop keeps its
+    /// pointers in registers whatever the caller's layout (inlined, the M4F build spilled them
+    /// in some layouts, 6k instructions a step more).
+    #[inline(never)]
     fn fill<const G: usize, const COUPLE: bool>(
         &self,
         field: &mut [Wrench<T>; N],

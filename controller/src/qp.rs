@@ -13,6 +13,15 @@
 //!    the polished point is kept only if it is feasible and no worse. This makes the answer
 //!    exact to round-off whenever the active set was identified.
 //!
+//! **Bounded work.** A solve takes at most [`QpSettings::max_iterations`] accelerated
+//! iterations (one product with `H` each) and at most [`QpSettings::max_factorizations`]
+//! Cholesky factorisations over all its polishes (one per change of the active set); a polish
+//! that would need more gives up, and the solve goes on from the accelerated iterates, which
+//! are always inside the box. Its cost is therefore bounded by construction, whatever `H` and
+//! `z`: about `(M + 2)` products for the set-up and the checks, plus the caps times a product
+//! and a factorisation of the full free set. A solve that stops at either cap says so
+//! ([`QpStatus::IterationCap`]).
+//!
 //! The result is always finite and inside the box, never worse than the (projected) start, and
 //! carries a [`QpStatus`] instead of panicking.
 
@@ -29,7 +38,8 @@ const POLISH_EVERY: u32 = 8;
 pub enum QpStatus {
     /// The scaled projected-gradient step is below the tolerance.
     Converged,
-    /// The iteration cap was reached first; the best point found is returned.
+    /// The iteration cap or the factorisation cap was reached first; the best point found is
+    /// returned.
     IterationCap,
     /// `H`, `z` or the bounds held a non-finite value (or the bounds cross); the projected
     /// start (or `lo` clamped to the box if the start is not finite) is returned.
@@ -57,6 +67,9 @@ pub struct QpSettings<T> {
     pub tolerance: T,
     /// Run the active-set polish. Default on.
     pub polish: bool,
+    /// Cap of the Cholesky factorisations over all of a solve's polishes. Default 500 (in
+    /// effect no cap); the control law sets its own (`LawSettings`).
+    pub max_factorizations: u32,
 }
 
 impl<T: Real> QpSettings<T> {
@@ -66,6 +79,7 @@ impl<T: Real> QpSettings<T> {
             max_iterations: 500,
             tolerance: T::default_epsilon() * T::lit(1e4),
             polish: true,
+            max_factorizations: 500,
         }
     }
 }
@@ -85,6 +99,8 @@ pub struct QpSolution<T, const M: usize> {
     pub status: QpStatus,
     /// Accelerated iterations taken (the polish's Cholesky solves are not counted).
     pub iterations: u32,
+    /// Cholesky factorisations taken, over all polishes.
+    pub factorizations: u32,
     /// The KKT residual of a box QP, `‖x − P(x − ∇f(x))‖∞` (units of `x`).
     pub kkt_residual: T,
     /// The objective `½ xᵀHx − zᵀx` at `x`.
@@ -134,10 +150,16 @@ fn cholesky_solve<T: Real, const M: usize>(
     r: &[T; M],
 ) -> Option<[T; M]> {
     let n = free.len().min(M);
+    // H_FF gathered once (lower triangle), then factorised in place.
     let mut l = [[T::zero(); M]; M];
+    for (i, &fi) in free[..n].iter().enumerate() {
+        for (j, &fj) in free[..=i].iter().enumerate() {
+            l[i][j] = h[(fi, fj)];
+        }
+    }
     for i in 0..n {
         for j in 0..=i {
-            let mut sum = h[(free[i], free[j])];
+            let mut sum = l[i][j];
             for k in 0..j {
                 sum -= l[i][k] * l[j][k];
             }
@@ -208,6 +230,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 x: x0.into(),
                 status: QpStatus::NonFiniteInput,
                 iterations: 0,
+                factorizations: 0,
                 kkt_residual: T::zero(),
                 cost: T::zero(),
             };
@@ -222,16 +245,19 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 T::one()
             }
         });
+        // The polish's factorisations left.
+        let mut budget = settings.max_factorizations;
         // The warm start first: from the last answer's active set the polish is often exact
         // already, and then neither the scaling nor any iteration is needed.
         if settings.polish {
-            if let Some(p) = self.polish(&x0) {
+            if let Some(p) = self.polish(&x0, &mut budget) {
                 let g = self.gradient(&p);
                 if step_of(&p, &g, &d, &self.lo, &self.hi) <= settings.tolerance {
                     return QpSolution {
                         x: p.into(),
                         status: QpStatus::Converged,
                         iterations: 0,
+                        factorizations: settings.max_factorizations - budget,
                         kkt_residual: self.kkt_residual_with(&p, &g),
                         cost: T::lit(0.5) * (p.dot(&g) - self.z.dot(&p)),
                     };
@@ -272,9 +298,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 break;
             }
             // Once the iterates have settled on an active set, the polish finishes exactly.
-            if settings.polish && iterations > 0 && iterations % POLISH_EVERY == 0 {
+            if settings.polish && budget > 0 && iterations > 0 && iterations % POLISH_EVERY == 0 {
                 let at = x.component_mul(&d);
-                if let Some(p) = self.polish(&at) {
+                if let Some(p) = self.polish(&at, &mut budget) {
                     if self.scaled_step(&p, &d) <= settings.tolerance
                         && self.cost(&p) <= self.cost(&at)
                     {
@@ -309,7 +335,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 project(&mut best, &self.lo, &self.hi);
                 let mut best_cost = self.cost(&best);
                 if settings.polish {
-                    if let Some(p) = self.polish(&best) {
+                    if let Some(p) = self.polish(&best, &mut budget) {
                         let cost = self.cost(&p);
                         if cost <= best_cost {
                             converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
@@ -333,6 +359,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 QpStatus::IterationCap
             },
             iterations,
+            factorizations: settings.max_factorizations - budget,
             kkt_residual: self.kkt_residual(&best),
             cost: best_cost,
         }
@@ -350,9 +377,10 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         g
     }
 
-    /// Primal active-set iterations from `x`: returns a feasible point whose free variables
-    /// solve their Newton system exactly, or `None` if a free-set system is singular.
-    fn polish(&self, x: &SVector<T, M>) -> Option<SVector<T, M>> {
+    /// Primal active-set iterations from `x`, one factorisation each out of `budget`: returns
+    /// a feasible point whose free variables solve their Newton system exactly, or `None` if a
+    /// free-set system is singular or the budget runs out first.
+    fn polish(&self, x: &SVector<T, M>, budget: &mut u32) -> Option<SVector<T, M>> {
         let mut g = SVector::<T, M>::zeros();
         self.h.mul_to(x, &mut g);
         g -= &self.z;
@@ -383,16 +411,24 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                     }
                 }
             }
+            // The fixed variables, in order, with their values.
+            let mut fixed = [(0usize, T::zero()); M];
+            let mut nf = 0;
+            for (j, b) in at.iter().enumerate() {
+                if let Some(b) = b {
+                    fixed[nf] = (j, *b);
+                    nf += 1;
+                }
+            }
             let mut r = [T::zero(); M];
             for (ra, &i) in r.iter_mut().zip(&free[..n]) {
                 let mut v = self.z[i];
-                for (j, fixed) in at.iter().enumerate() {
-                    if let Some(b) = fixed {
-                        v -= self.h[(i, j)] * *b;
-                    }
+                for &(j, b) in &fixed[..nf] {
+                    v -= self.h[(i, j)] * b;
                 }
                 *ra = v;
             }
+            *budget = budget.checked_sub(1)?;
             let x = cholesky_solve(&self.h, &free[..n], &r)?;
             for (&i, &v) in free[..n].iter().zip(&x) {
                 sol[i] = v;

@@ -202,6 +202,39 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// The law's caps bound every solve, whatever the problem (condition numbers to 1e6, cold
+    /// starts anywhere): no more factorisations or iterations than the caps, the answer in the
+    /// box and no worse than the start, in both precisions.
+    #[test]
+    fn the_law_s_caps_bound_every_solve(
+        seed in any::<u64>(),
+        log_cond in 0.0f64..6.0,
+        start in prop::array::uniform12(-0.5f64..1.5),
+    ) {
+        use controller::law::{LawSettings, QP_FACTORIZATIONS, QP_ITERATIONS};
+        let p = random_problem(seed, 10f64.powf(log_cond));
+        let mut x0 = SVector::<f64, M>::from_column_slice(&start);
+        for v in x0.iter_mut() { *v = v.clamp(0.0, 1.0); }
+        let sol = p.solve(&start, &LawSettings::<f64>::default().qp);
+        prop_assert!(sol.factorizations <= QP_FACTORIZATIONS && sol.iterations <= QP_ITERATIONS);
+        prop_assert!(sol.x.iter().all(|v| (0.0..=1.0).contains(v)));
+        prop_assert!(sol.cost <= p.cost(&x0));
+        let single = BoxQp::<f32, M> {
+            h: p.h.map(|v| v as f32),
+            z: p.z.map(|v| v as f32),
+            lo: p.lo.map(|v| v as f32),
+            hi: p.hi.map(|v| v as f32),
+        };
+        let sol = single.solve(&start.map(|v| v as f32), &LawSettings::<f32>::default().qp);
+        prop_assert!(sol.factorizations <= QP_FACTORIZATIONS && sol.iterations <= QP_ITERATIONS);
+        prop_assert!(sol.x.iter().all(|v| (0.0..=1.0).contains(v)));
+        prop_assert!(sol.cost <= single.cost(&x0.map(|v| v as f32)));
+    }
+}
+
 /// Gram matrices of real arm states (the control law's QPs near the reach design, in motion,
 /// Hill on): our solve matches Clarabel's cost within 1e-9.
 #[test]

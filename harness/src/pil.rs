@@ -24,7 +24,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use controller::design::Task;
-use controller::model::ArmState;
 use wire::mailbox::{
     Answer, MAILBOX_VERSION, Mailbox, Request, SettingsMsg, TaskMsg, code, command,
 };
@@ -34,6 +33,7 @@ use crate::hil::Server;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
 use crate::shared_ram::{self, SharedRam};
+use crate::state;
 use crate::wire::{ActuationMsg, BoardMsg};
 
 /// The board's QEMU options besides the firmware and the shared RAM
@@ -126,7 +126,7 @@ pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result
         request.seq = msg.seq;
         request.phase = phase as u32;
         request.task = task_msg(scenario.task(phase));
-        to_single(&msg.state, &mut request.state);
+        state::to_single(&msg.state, &mut request.state);
         let answer = match board.exchange(&request) {
             Ok(a) => a,
             Err(e) => {
@@ -207,23 +207,6 @@ fn task_msg(task: Task<f64>) -> TaskMsg {
             point: centre.map(|v| v as f32),
             radius: radius as f32,
         },
-    }
-}
-
-/// `from` rounded to single precision into `to`, as a sensor with `f32` output would give it.
-fn to_single(from: &ArmState<f64, ELEMENTS>, to: &mut ArmState<f32, ELEMENTS>) {
-    let round = |v: [f64; 2]| v.map(|x| x as f32);
-    for (t, f) in to.positions.iter_mut().zip(&from.positions) {
-        *t = round(*f);
-    }
-    for (t, f) in to.velocities.iter_mut().zip(&from.velocities) {
-        *t = round(*f);
-    }
-    for (t, f) in to.thetas.iter_mut().zip(&from.thetas) {
-        *t = *f as f32;
-    }
-    for (t, f) in to.omegas.iter_mut().zip(&from.omegas) {
-        *t = *f as f32;
     }
 }
 

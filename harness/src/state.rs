@@ -31,3 +31,21 @@ pub fn measure<const N: usize>(from: &RodState) -> Option<ArmState<f64, N>> {
     copy_into(from, &mut to);
     Some(to)
 }
+
+/// `from` rounded to single precision into `to`, as a sensor with `f32` output (or a board's
+/// bridge) gives it.
+pub fn to_single<const N: usize>(from: &ArmState<f64, N>, to: &mut ArmState<f32, N>) {
+    let round = |v: [f64; 2]| v.map(|x| x as f32);
+    for (t, f) in to.positions.iter_mut().zip(&from.positions) {
+        *t = round(*f);
+    }
+    for (t, f) in to.velocities.iter_mut().zip(&from.velocities) {
+        *t = round(*f);
+    }
+    for (t, f) in to.thetas.iter_mut().zip(&from.thetas) {
+        *t = *f as f32;
+    }
+    for (t, f) in to.omegas.iter_mut().zip(&from.omegas) {
+        *t = *f as f32;
+    }
+}

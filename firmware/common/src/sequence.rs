@@ -61,6 +61,11 @@ pub struct Summary {
     pub parts_median: [u64; PARTS],
     /// Per part of the step: the largest over the states.
     pub parts_max: [u64; PARTS],
+    /// The most instructions of a QP solve under the law's caps over [`ADVERSARIAL`] random
+    /// problems solved cold (see [`adversarial_qps`]).
+    pub qp_worst_instructions: u64,
+    /// How many of those problems stopped at a cap.
+    pub qp_capped: u32,
     /// Instructions of the re-design.
     pub redesign_instructions: u64,
     /// Whether every activation and error norm was finite and every activation in [0, 1],
@@ -181,6 +186,7 @@ pub fn run(
         let _ = counts(out, part_counts.iter().map(|c| c[k]));
         let _ = writeln!(out, ",\"qp_instructions\":{}}}", qp_counts[k]);
     }
+    let (qp_worst_instructions, qp_capped) = adversarial_qps(counter);
     let step_instructions_max = step_counts.iter().copied().max().unwrap_or(0);
     let parts_max = part_counts.map(|c| c.iter().copied().max().unwrap_or(0));
     Summary {
@@ -190,9 +196,58 @@ pub fn run(
         qp_instructions: median(&mut qp_counts),
         parts_median: part_counts.map(|mut c| median(&mut c)),
         parts_max,
+        qp_worst_instructions,
+        qp_capped,
         redesign_instructions,
         ok,
     }
+}
+
+/// Random problems of [`adversarial_qps`].
+pub const ADVERSARIAL: u32 = 64;
+
+/// The QP's worst case under the law's caps: [`ADVERSARIAL`] random problems `H = AᵀA`
+/// (`A` uniform in [−1, 1]¹²ˣ¹²), `z = H t` with the unconstrained minimiser `t` uniform in
+/// [−0.5, 1.5]¹² (so that many bounds are active), each solved from 0.5 everywhere, far from
+/// its answer. Returns the most instructions of a solve and how many stopped at a cap.
+pub fn adversarial_qps(counter: &mut impl Counter) -> (u64, u32) {
+    use controller::model::MUSCLES;
+    use controller::qp::{BoxQp, QpStatus};
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut uniform = move || {
+        // xorshift64*: a deterministic stream, the same on every board.
+        seed ^= seed >> 12;
+        seed ^= seed << 25;
+        seed ^= seed >> 27;
+        (seed.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let settings = LawSettings::<f32>::default().qp;
+    let (mut worst, mut capped) = (0, 0);
+    for _ in 0..ADVERSARIAL {
+        let a: [[f32; MUSCLES]; MUSCLES] =
+            core::array::from_fn(|_| core::array::from_fn(|_| 2.0 * uniform() - 1.0));
+        let mut qp = BoxQp::<f32, MUSCLES> {
+            h: nalgebra::SMatrix::zeros(),
+            z: nalgebra::SVector::zeros(),
+            lo: nalgebra::SVector::zeros(),
+            hi: nalgebra::SVector::repeat(1.0),
+        };
+        for i in 0..MUSCLES {
+            for j in 0..MUSCLES {
+                qp.h[(i, j)] = (0..MUSCLES).map(|k| a[k][i] * a[k][j]).sum();
+            }
+        }
+        let t: [f32; MUSCLES] = core::array::from_fn(|_| 2.0 * uniform() - 0.5);
+        for i in 0..MUSCLES {
+            qp.z[i] = (0..MUSCLES).map(|j| qp.h[(i, j)] * t[j]).sum();
+        }
+        counter.restart();
+        let start = counter.instructions();
+        let sol = qp.solve(&[0.5; MUSCLES], &settings);
+        worst = worst.max(counter.instructions() - start);
+        capped += u32::from(sol.status == QpStatus::IterationCap);
+    }
+    (worst, capped)
 }
 
 /// Sets `law` up in place for the default arm (Hill on).

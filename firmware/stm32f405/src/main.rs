@@ -127,7 +127,11 @@ mod board {
         let _ = sequence::counts(&mut out, summary.parts_median);
         let _ = write!(out, ",\"parts_max\":");
         let _ = sequence::counts(&mut out, summary.parts_max);
-        let _ = writeln!(out, "}}");
+        let _ = writeln!(
+            out,
+            ",\"qp_worst_instructions\":{},\"qp_capped\":{}}}",
+            summary.qp_worst_instructions, summary.qp_capped
+        );
         let _ = out.flush();
         exit(summary.ok)
     }
