@@ -355,14 +355,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
             if ui == T::zero() {
                 continue;
             }
-            for (ej, gj) in e[a..b].iter_mut().zip(&g[a..b]) {
-                ej[0] += ui * gj[0];
-                ej[1] += ui * gj[1];
-                ej[2] += ui * gj[2];
-            }
+            T::axpy(ui, g[a..b].as_flattened(), e[a..b].as_flattened_mut());
         }
         let flat = e.as_flattened();
-        dot(flat, flat).fast_sqrt()
+        T::dot(flat, flat).fast_sqrt()
     }
 
     /// Re-designs for `task` (docs/MODEL.md §4) on this controller's model and, if the design is
@@ -488,7 +484,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         for i in 0..MUSCLES {
             let (ai, bi) = self.windows[i];
             let gi = &self.fields[i];
-            self.qp.z[i] = -dot(
+            self.qp.z[i] = -T::dot(
                 gi[ai..bi].as_flattened(),
                 self.offset[ai..bi].as_flattened(),
             );
@@ -496,7 +492,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 let (ak, bk) = self.windows[k];
                 let (lo, hi) = (ai.max(ak), bi.min(bk));
                 let hik = if lo < hi {
-                    dot(
+                    T::dot(
                         gi[lo..hi].as_flattened(),
                         self.fields[k][lo..hi].as_flattened(),
                     )
@@ -590,23 +586,6 @@ fn unit_stresses<T: Real>(lever: T, element: [T; 3], voronoi: [T; 2]) -> ([T; 3]
         [element[0], element[1], -element[2]],
         [-(lever * voronoi[0]), lever * voronoi[1]],
     )
-}
-
-/// `a·b` with four accumulators, so that the additions do not wait on each other.
-fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    let mut acc = [T::zero(); 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
-    }
-    for (x, y) in ra.iter().zip(rb) {
-        acc[0] += *x * *y;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// Multiplies each segment's entries by its weights' square roots.

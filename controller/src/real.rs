@@ -31,6 +31,46 @@ pub trait Real: RealField + Copy {
     /// `√x`, correctly rounded like `libm`'s (see [`fast::sqrt`]: the FPU's instruction on a
     /// Cortex-M4F, where `libm`'s is integer arithmetic).
     fn fast_sqrt(self) -> Self;
+    /// `a·b` over the shorter length in [`dot`]'s order of operations (a hand-written loop
+    /// for `f32` on a Cortex-M4F, [`fast::dot`], with the same result bit for bit).
+    fn dot(a: &[Self], b: &[Self]) -> Self;
+    /// `y += a·x` over the shorter length, element by element (`y_k += a * x_k`; on a
+    /// Cortex-M4F for `f32`, [`fast::axpy`], with the same result bit for bit).
+    fn axpy(a: Self, x: &[Self], y: &mut [Self]);
+}
+
+/// `y += a·x`, element by element: the operations of [`Real::axpy`].
+#[inline]
+pub fn axpy<T: Real>(a: T, x: &[T], y: &mut [T]) {
+    for (yk, &xk) in y.iter_mut().zip(x) {
+        *yk += a * xk;
+    }
+}
+
+/// `a·b` over the shorter length with four accumulators, so that the additions do not wait on
+/// each other: element `k` of each chunk of four into accumulator `k`, the rest into the
+/// first, then `(acc₀ + acc₁) + (acc₂ + acc₃)`. Every implementation of [`Real::dot`] keeps
+/// this order.
+#[inline]
+pub fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    dot_from([T::zero(); 4], a, b)
+}
+
+/// [`dot`] continued from the accumulators `acc` of the elements before `a` and `b`.
+#[inline(always)]
+fn dot_from<T: Real>(mut acc: [T; 4], a: &[T], b: &[T]) -> T {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    for (x, y) in ra.iter().zip(rb) {
+        acc[0] += *x * *y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 impl Real for f32 {
@@ -59,6 +99,14 @@ impl Real for f32 {
     #[inline(always)]
     fn fast_sqrt(self) -> Self {
         fast::sqrt(self)
+    }
+    #[inline(always)]
+    fn dot(a: &[Self], b: &[Self]) -> Self {
+        fast::dot(a, b)
+    }
+    #[inline(always)]
+    fn axpy(a: Self, x: &[Self], y: &mut [Self]) {
+        fast::axpy(a, x, y);
     }
 }
 
@@ -89,10 +137,146 @@ impl Real for f64 {
     fn fast_sqrt(self) -> Self {
         libm::sqrt(self)
     }
+    #[inline(always)]
+    fn dot(a: &[Self], b: &[Self]) -> Self {
+        dot(a, b)
+    }
+    #[inline(always)]
+    fn axpy(a: Self, x: &[Self], y: &mut [Self]) {
+        axpy(a, x, y);
+    }
 }
 
 /// `f32` approximations for a single-precision FPU: no `f64`, no tables, one division at most.
 pub mod fast {
+    /// [`super::dot`] for `f32`. On a hard-float Arm target (the Cortex-M4F) the blocks of
+    /// eight are one loop of two multiple loads (`vldmia`) and eight chained
+    /// multiply-accumulates (`vmla.f32`, which rounds the product and then the sum, as `acc +=
+    /// x * y` does), 1.5 instructions a product where the compiler's loop takes 3.4; the rest
+    /// follows in Rust. Rust's `asm!` has no single-precision register class there, so the
+    /// loop saves and restores the `s` registers it uses. Elsewhere it is [`super::dot`].
+    #[inline]
+    pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+        {
+            let n = a.len().min(b.len());
+            let blocks = n / 8;
+            if blocks > 0 {
+                let acc = eight_at_a_time(&a[..8 * blocks], &b[..8 * blocks]);
+                return super::dot_from(acc, &a[8 * blocks..n], &b[8 * blocks..n]);
+            }
+        }
+        super::dot(a, b)
+    }
+
+    /// [`super::axpy`] for `f32`: on a Cortex-M4F, blocks of eight in one loop of multiple
+    /// loads and stores around eight chained multiply-accumulates (as [`dot`]), the rest in
+    /// Rust.
+    #[inline]
+    pub fn axpy(a: f32, x: &[f32], y: &mut [f32]) {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+        {
+            let n = x.len().min(y.len());
+            let blocks = n / 8;
+            if blocks > 0 {
+                axpy_eight_at_a_time(a, &x[..8 * blocks], &mut y[..8 * blocks]);
+                super::axpy(a, &x[8 * blocks..n], &mut y[8 * blocks..n]);
+                return;
+            }
+        }
+        super::axpy(a, x, y);
+    }
+
+    /// `y += a·x` over `x` and `y`, whose equal length is a positive multiple of 8.
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    #[inline(always)]
+    fn axpy_eight_at_a_time(a: f32, x: &[f32], y: &mut [f32]) {
+        // SAFETY: the loop reads and writes `y.len() / 8` blocks of eight words of `y` and
+        // reads as many of `x`, all within them (equal lengths, a positive multiple of 8,
+        // word-aligned); it touches only s0–s16, saved on the stack first and restored last,
+        // and the core registers given; the flags are declared clobbered.
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s0-s15}}",
+                "vpush {{s16}}",
+                "vmov s16, {a}",
+                "2:",
+                "vldmia {y}, {{s0-s7}}",
+                "vldmia {x}!, {{s8-s15}}",
+                "vmla.f32 s0, s16, s8",
+                "vmla.f32 s1, s16, s9",
+                "vmla.f32 s2, s16, s10",
+                "vmla.f32 s3, s16, s11",
+                "vmla.f32 s4, s16, s12",
+                "vmla.f32 s5, s16, s13",
+                "vmla.f32 s6, s16, s14",
+                "vmla.f32 s7, s16, s15",
+                "vstmia {y}!, {{s0-s7}}",
+                "subs {n}, {n}, #1",
+                "bne 2b",
+                "vpop {{s16}}",
+                "vpop {{s0-s15}}",
+                a = in(reg) a.to_bits(),
+                x = inout(reg) x.as_ptr() => _,
+                y = inout(reg) y.as_mut_ptr() => _,
+                n = inout(reg) y.len() / 8 => _,
+            );
+        }
+    }
+
+    /// The four accumulators of [`dot`] over `a` and `b`, whose equal length is a positive
+    /// multiple of 8.
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    #[inline(always)]
+    fn eight_at_a_time(a: &[f32], b: &[f32]) -> [f32; 4] {
+        let (r0, r1, r2, r3): (u32, u32, u32, u32);
+        // SAFETY: the loop reads `a.len() / 8` blocks of eight words from each slice, all
+        // within them (the caller passes equal lengths, a positive multiple of 8, and f32
+        // slices are word-aligned); it touches only s0–s19, saved on the stack first and
+        // restored last, and the core registers given; it writes no memory but its own
+        // stack slots, and the flags are declared clobbered (no `preserves_flags`).
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s0-s15}}",
+                "vpush {{s16-s19}}",
+                "vmov s16, {zero}",
+                "vmov s17, {zero}",
+                "vmov s18, {zero}",
+                "vmov s19, {zero}",
+                "2:",
+                "vldmia {a}!, {{s0-s7}}",
+                "vldmia {b}!, {{s8-s15}}",
+                "vmla.f32 s16, s0, s8",
+                "vmla.f32 s17, s1, s9",
+                "vmla.f32 s18, s2, s10",
+                "vmla.f32 s19, s3, s11",
+                "vmla.f32 s16, s4, s12",
+                "vmla.f32 s17, s5, s13",
+                "vmla.f32 s18, s6, s14",
+                "vmla.f32 s19, s7, s15",
+                "subs {n}, {n}, #1",
+                "bne 2b",
+                "vmov {r0}, s16",
+                "vmov {r1}, s17",
+                "vmov {r2}, s18",
+                "vmov {r3}, s19",
+                "vpop {{s16-s19}}",
+                "vpop {{s0-s15}}",
+                a = inout(reg) a.as_ptr() => _,
+                b = inout(reg) b.as_ptr() => _,
+                n = inout(reg) a.len() / 8 => _,
+                zero = in(reg) 0u32,
+                r0 = lateout(reg) r0,
+                r1 = lateout(reg) r1,
+                r2 = lateout(reg) r2,
+                r3 = lateout(reg) r3,
+            );
+        }
+        [r0, r1, r2, r3].map(f32::from_bits)
+    }
+
     /// `√x`, correctly rounded (IEEE 754), so bit for bit `libm::sqrtf`.
     ///
     /// On a hard-float Arm target (the Cortex-M4F) this is the FPU's `vsqrt.f32`. Rust's `asm!`
