@@ -157,35 +157,44 @@ fn cholesky_solve<T: Real, const M: usize>(
             l[i][j] = h[(fi, fj)];
         }
     }
+    // Row by row, each entry from the finished rows above (the sums run in order of k, over
+    // slices, so without bounds checks).
     for i in 0..n {
+        let (done, rest) = l.split_at_mut(i);
+        let row = &mut rest[0];
         for j in 0..=i {
-            let mut sum = l[i][j];
-            for k in 0..j {
-                sum -= l[i][k] * l[j][k];
+            let above = if j < i { &done[j] } else { &*row };
+            let mut sum = row[j];
+            for (a, b) in row[..j].iter().zip(&above[..j]) {
+                sum -= *a * *b;
             }
             if i == j {
                 // Not positive definite, or NaN.
                 if sum.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
                     return None;
                 }
-                l[i][i] = sum.fast_sqrt();
+                row[i] = sum.fast_sqrt();
             } else {
-                l[i][j] = sum / l[j][j];
+                row[j] = sum / above[j];
             }
         }
     }
     let mut x = *r;
     for i in 0..n {
-        for k in 0..i {
-            x[i] -= l[i][k] * x[k];
+        let (solved, rest) = x.split_at_mut(i);
+        let mut v = rest[0];
+        for (a, b) in l[i][..i].iter().zip(solved.iter()) {
+            v -= *a * *b;
         }
-        x[i] /= l[i][i];
+        rest[0] = v / l[i][i];
     }
     for i in (0..n).rev() {
-        for k in i + 1..n {
-            x[i] -= l[k][i] * x[k];
+        let (head, solved) = x.split_at_mut(i + 1);
+        let mut v = head[i];
+        for (row, b) in l[i + 1..n].iter().zip(solved.iter()) {
+            v -= row[i] * *b;
         }
-        x[i] /= l[i][i];
+        head[i] = v / l[i][i];
     }
     Some(x)
 }
@@ -250,8 +259,8 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         // The warm start first: from the last answer's active set the polish is often exact
         // already, and then neither the scaling nor any iteration is needed.
         if settings.polish {
-            if let Some(p) = self.polish(&x0, &mut budget) {
-                let g = self.gradient(&p);
+            if let Some((p, g)) = self.polish_with_gradient(&x0, &mut budget) {
+                let g = g.unwrap_or_else(|| self.gradient(&p));
                 if step_of(&p, &g, &d, &self.lo, &self.hi) <= settings.tolerance {
                     return QpSolution {
                         x: p.into(),
@@ -377,10 +386,20 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         g
     }
 
-    /// Primal active-set iterations from `x`, one factorisation each out of `budget`: returns
-    /// a feasible point whose free variables solve their Newton system exactly, or `None` if a
-    /// free-set system is singular or the budget runs out first.
+    /// [`BoxQp::polish_with_gradient`] without the gradient.
     fn polish(&self, x: &SVector<T, M>, budget: &mut u32) -> Option<SVector<T, M>> {
+        self.polish_with_gradient(x, budget).map(|(p, _)| p)
+    }
+
+    /// Primal active-set iterations from `x`, one factorisation each out of `budget`: returns
+    /// a feasible point whose free variables solve their Newton system exactly, with its
+    /// gradient if the iterations computed it (so that a caller need not), or `None` if a
+    /// free-set system is singular or the budget runs out first.
+    fn polish_with_gradient(
+        &self,
+        x: &SVector<T, M>,
+        budget: &mut u32,
+    ) -> Option<(SVector<T, M>, Option<SVector<T, M>>)> {
         let mut g = SVector::<T, M>::zeros();
         self.h.mul_to(x, &mut g);
         g -= &self.z;
@@ -474,7 +493,11 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 None => break,
             }
         }
+        let polished = current;
         project(&mut current, &self.lo, &self.hi);
-        Some(current)
+        // `g` is the gradient at `polished`, which the projection leaves alone unless the
+        // iterations ended outside the box.
+        let gradient = (current == polished).then_some(g);
+        Some((current, gradient))
     }
 }

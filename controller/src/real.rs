@@ -319,6 +319,12 @@ pub mod fast {
     /// polynomial for `e^r` (truncation `(ln2/2)⁷/7! ≈ 1.2e-7`), and `2^k` from the exponent bits.
     #[inline]
     pub fn exp(x: f32) -> f32 {
+        // |x| < 0.34 rounds to k = 0, where r = x and 2^k = 1 exactly: the same result without
+        // the reduction (the Hill factors' arguments are mostly here, so this test comes
+        // first; a NaN fails it).
+        if x.abs() < 0.34 {
+            return taylor6(x);
+        }
         if x.is_nan() {
             return x;
         }
@@ -327,11 +333,6 @@ pub mod fast {
         }
         if x > 88.0 {
             return f32::MAX;
-        }
-        // |x| < 0.34 rounds to k = 0, where r = x and 2^k = 1 exactly: the same result without
-        // the reduction (the Hill factors' arguments are mostly here).
-        if x.abs() < 0.34 {
-            return taylor6(x);
         }
         const LOG2E: f32 = core::f32::consts::LOG2_E;
         // fdlibm's split: k·LN2_HI is exact for |k| ≤ 128.
