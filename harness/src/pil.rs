@@ -104,55 +104,28 @@ pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
 /// `prefix` until its last state; returns the number of states answered.
 pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
     tight_sleeps();
-    let tag = prefix.replace('/', "-");
-    let ram = SharedRam::create(&tag)
-        .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
-    let emulator = Emulator::start(&opts.firmware, ram.path())?;
-    let mut board = BoardLink::new(ram.mailbox(), emulator);
-    let booted = board.boot();
-    // QEMU has the file open, or is gone: either way its name is no longer needed.
-    ram.unlink();
-    booted?;
+    let mut board = BoardLink::start(&opts.firmware, &prefix.replace('/', "-"))?;
     board.configure(scenario)?;
     let mut server = Server::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
     let answered = server.serve(STATE_SPIN, |server, msg| {
         let phase = scenario.phase_at(msg.time);
-        if opts.fault_at == Some(msg.seq) {
-            request.command = command::FAULT;
+        request.command = if opts.fault_at == Some(msg.seq) {
+            command::FAULT
         } else {
-            request.command = command::STEP;
-        }
+            command::STEP
+        };
         request.seq = msg.seq;
         request.phase = phase as u32;
         request.task = task_msg(scenario.task(phase));
         state::to_single(&msg.state, &mut request.state);
-        let answer = match board.exchange(&request) {
-            Ok(a) => a,
-            Err(e) => {
-                if let Some(fault) = board.fault() {
-                    let _ = server.report(fault);
-                }
-                return Err(e);
-            }
-        };
-        if answer.design.done != 0 {
-            server.report(BoardMsg {
-                phase: request.phase,
-                seq: msg.seq,
-                design: answer.design,
-                ..BoardMsg::empty(BoardMsg::DESIGN)
-            })?;
-        }
-        Ok([actuation(&answer)])
+        board.answer(&request, server).map(|a| [a])
     })?;
-    request.command = command::STOP;
-    let answer = board.exchange(&request)?;
+    let usage = board.stop()?.usage;
     server.report(BoardMsg {
-        usage: answer.usage,
+        usage,
         ..BoardMsg::empty(BoardMsg::USAGE)
     })?;
-    board.emulator.wait(Duration::from_secs(2));
     Ok(answered)
 }
 
@@ -160,13 +133,7 @@ pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result
 /// that it answers without work ([`command::ECHO`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();
-    let ram = SharedRam::create(&format!("echo-{}", std::process::id()))
-        .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
-    let emulator = Emulator::start(firmware, ram.path())?;
-    let mut board = BoardLink::new(ram.mailbox(), emulator);
-    let booted = board.boot();
-    ram.unlink();
-    booted?;
+    let mut board = BoardLink::start(firmware, &format!("echo-{}", std::process::id()))?;
     let mut request = Box::new(Request::EMPTY);
     request.command = command::ECHO;
     let mut times = Vec::new();
@@ -176,9 +143,7 @@ pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkErr
         board.exchange(&request)?;
         times.push(start.elapsed().as_secs_f64());
     }
-    request.command = command::STOP;
-    board.exchange(&request)?;
-    board.emulator.wait(Duration::from_secs(2));
+    board.stop()?;
     Ok(times)
 }
 
@@ -299,28 +264,77 @@ impl Drop for Emulator {
     }
 }
 
-/// The host's end of the mailbox.
-struct BoardLink<'a> {
-    mailbox: &'a Mailbox<ELEMENTS>,
+/// The host's end of the mailbox: the board's RAM and the emulator running it.
+struct BoardLink {
+    ram: SharedRam,
     emulator: Emulator,
     /// The answer slot's sequence number last read.
     seen: u32,
 }
 
-impl<'a> BoardLink<'a> {
-    fn new(mailbox: &'a Mailbox<ELEMENTS>, emulator: Emulator) -> Self {
-        Self {
-            mailbox,
+impl BoardLink {
+    /// Creates the board's RAM (named after `tag` until QEMU has it open), starts QEMU on
+    /// `firmware` and waits for the board to announce itself.
+    fn start(firmware: &Path, tag: &str) -> Result<Self, LinkError> {
+        let ram = SharedRam::create(tag)
+            .map_err(|e| LinkError::Ipc(format!("cannot create the board's RAM file: {e}")))?;
+        let emulator = Emulator::start(firmware, ram.path())?;
+        let mut board = Self {
+            ram,
             emulator,
             seen: 0,
+        };
+        let booted = board.boot();
+        // QEMU has the file open, or is gone: either way its name is no longer needed.
+        board.ram.unlink();
+        booted.map(|()| board)
+    }
+
+    fn mailbox(&self) -> &Mailbox<ELEMENTS> {
+        self.ram.mailbox()
+    }
+
+    /// Exchanges a step `request` and turns the answer into the plant's message; a re-design
+    /// the board ran, or its fault record if it died, goes to the plant through `server`.
+    fn answer(
+        &mut self,
+        request: &Request<ELEMENTS>,
+        server: &Server,
+    ) -> Result<ActuationMsg, LinkError> {
+        let answer = match self.exchange(request) {
+            Ok(a) => a,
+            Err(e) => {
+                if let Some(fault) = self.fault() {
+                    let _ = server.report(fault);
+                }
+                return Err(e);
+            }
+        };
+        if answer.design.done != 0 {
+            server.report(BoardMsg {
+                phase: request.phase,
+                seq: request.seq,
+                design: answer.design,
+                ..BoardMsg::empty(BoardMsg::DESIGN)
+            })?;
         }
+        Ok(actuation(&answer))
+    }
+
+    /// Stops the board (its answer carries the memory it used) and waits for QEMU to exit.
+    fn stop(&mut self) -> Result<Answer, LinkError> {
+        let mut request = Box::new(Request::EMPTY);
+        request.command = command::STOP;
+        let answer = self.exchange(&request)?;
+        self.emulator.wait(Duration::from_secs(2));
+        Ok(answer)
     }
 
     /// Waits until the board announces itself; checks its mailbox version.
     fn boot(&mut self) -> Result<(), LinkError> {
         let start = Instant::now();
         loop {
-            if let Some(version) = self.mailbox.board_version() {
+            if let Some(version) = self.mailbox().board_version() {
                 if version != MAILBOX_VERSION {
                     return Err(LinkError::Ipc(format!(
                         "the board's mailbox is version {version}, this bridge reads \
@@ -363,10 +377,10 @@ impl<'a> BoardLink<'a> {
         // after it is published.
         #[allow(unsafe_code)]
         unsafe {
-            self.mailbox.request.write(|r| r.clone_from(request));
+            self.mailbox().request.write(|r| r.clone_from(request));
         }
         loop {
-            if let Ok(Some((seq, answer))) = self.mailbox.answer.read_new(self.seen, |a| *a) {
+            if let Ok(Some((seq, answer))) = self.mailbox().answer.read_new(self.seen, |a| *a) {
                 self.seen = seq;
                 return match answer.code {
                     code::OK => Ok(answer),
@@ -390,7 +404,7 @@ impl<'a> BoardLink<'a> {
 
     /// The board's fault record, if its HardFault handler wrote one.
     fn fault(&self) -> Option<BoardMsg> {
-        match self.mailbox.fault.read_new(0, |f| *f) {
+        match self.mailbox().fault.read_new(0, |f| *f) {
             Ok(Some((_, fault))) => Some(BoardMsg {
                 fault,
                 ..BoardMsg::empty(BoardMsg::FAULT)
