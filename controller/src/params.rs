@@ -181,6 +181,16 @@ impl ArmParams {
 }
 
 impl MuscleParams {
+    /// These muscles with both groups' maximum stresses `n_max` scaled by `strength` (1: as
+    /// they are).
+    pub fn scaled(self, strength: f64) -> Self {
+        Self {
+            longitudinal_max_stress: self.longitudinal_max_stress * strength,
+            transverse_max_stress: self.transverse_max_stress * strength,
+            ..self
+        }
+    }
+
     /// Checks every field (see [`ArmParams::validate`]).
     pub fn validate(&self) -> Result<(), ParamError> {
         for &c in &self.centres {

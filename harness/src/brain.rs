@@ -14,6 +14,7 @@ use crate::wire::{ActuationMsg, StateMsg, status_code};
 /// The arm's parameters a scenario implies.
 pub fn arm(scenario: &Scenario) -> ArmParams {
     let mut arm = ArmParams::default();
+    arm.muscles = arm.muscles.scaled(scenario.muscle_strength);
     arm.muscles.hill.enabled = scenario.hill;
     arm
 }

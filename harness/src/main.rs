@@ -157,6 +157,9 @@ struct Common {
     /// Starting points of the multi-start (1–16).
     #[arg(long, default_value_t = 4)]
     starts: usize,
+    /// A uniform scale of both muscle groups' maximum stresses `n_max` (1: the paper's table).
+    #[arg(long, default_value_t = 1.0)]
+    strength: f64,
     /// Also write w^d(s) and q^d(s) to this JSON file.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -326,7 +329,11 @@ fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> 
     if !(1..=16).contains(&common.starts) {
         return Err(format!("--starts must be in 1..=16, got {}", common.starts).into());
     }
+    if !(common.strength.is_finite() && common.strength > 0.0 && common.strength <= 10.0) {
+        return Err(format!("--strength must be in (0, 10], got {}", common.strength).into());
+    }
     let mut arm = ArmParams::default();
+    arm.muscles = arm.muscles.scaled(common.strength);
     arm.muscles.hill.enabled = common.hill.is_on();
     let settings = DesignSettings {
         starts: common.starts,

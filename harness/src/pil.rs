@@ -358,7 +358,8 @@ impl BoardLink {
         }
     }
 
-    /// Sets the controller up: Hill's law and the couple weight of `scenario`.
+    /// Sets the controller up: Hill's law, the couple weight and the muscle strength of
+    /// `scenario`.
     fn configure(&mut self, scenario: &Scenario) -> Result<(), LinkError> {
         let mut request = Box::new(Request::EMPTY);
         request.command = command::CONFIGURE;
@@ -366,6 +367,7 @@ impl BoardLink {
             hill: u32::from(scenario.hill),
             _pad: 0,
             couple_weight: scenario.couple_weight,
+            strength: scenario.muscle_strength,
         };
         self.exchange(&request).map(|_| ())
     }

@@ -12,7 +12,8 @@
 //! A grasp scenario has a `[disc]` table (`centre`, `radius` in m) and phases with
 //! `grasp = true`. Optional keys and their defaults: `dt` (1e-5 s), `control_period` (1e-3 s,
 //! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
-//! (1e6 Pa), `contact_damping` (10 N·s/m²).
+//! (1e6 Pa), `contact_damping` (10 N·s/m²), `muscle_strength` (1: a uniform scale of both
+//! groups' `n_max`, in (0, [`MAX_STRENGTH`]]).
 //!
 //! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
 //! starting with `.` (it names the output folder, which stays inside the output root);
@@ -36,6 +37,9 @@ pub const MAX_DURATION: f64 = 600.0;
 /// The most plant steps a scenario may take (`duration / dt`): about 6 minutes of wall time
 /// for the plant at N = 100.
 pub const MAX_PLANT_STEPS: f64 = 1e8;
+
+/// The largest `muscle_strength`.
+pub const MAX_STRENGTH: f64 = 10.0;
 
 /// The longest scenario name (it names the output folder).
 pub const MAX_NAME: usize = 64;
@@ -76,6 +80,10 @@ pub struct Scenario {
     /// Hill's law on or off (plant, law and design alike).
     #[serde(default = "default_true")]
     pub hill: bool,
+    /// A uniform scale of both muscle groups' maximum stresses `n_max` (plant, law and design
+    /// alike); 1, the default, is the paper's table.
+    #[serde(default = "default_strength", skip_serializing_if = "is_one")]
+    pub muscle_strength: f64,
     /// Plant time step, s.
     #[serde(default = "default_dt")]
     pub dt: f64,
@@ -106,6 +114,12 @@ fn default_name() -> String {
 }
 fn default_true() -> bool {
     true
+}
+fn default_strength() -> f64 {
+    1.0
+}
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 fn default_dt() -> f64 {
     1e-5
@@ -213,6 +227,13 @@ impl Scenario {
         positive("dt", self.dt)?;
         positive("control_period", self.control_period)?;
         positive("couple_weight", self.couple_weight)?;
+        positive("muscle_strength", self.muscle_strength)?;
+        if self.muscle_strength > MAX_STRENGTH {
+            return invalid(format!(
+                "`muscle_strength` = {} is more than {MAX_STRENGTH} times the table's muscles",
+                self.muscle_strength
+            ));
+        }
         positive("contact_stiffness", self.contact_stiffness)?;
         non_negative("damping", self.damping)?;
         non_negative("contact_damping", self.contact_damping)
@@ -346,6 +367,10 @@ mod tests {
         assert_eq!(r.phase_at(2.0), 1);
         let g = Scenario::parse(include_str!("../../scenarios/grasp.toml")).unwrap();
         assert!(matches!(g.task(0), Task::Grasp { .. }));
+        let p = Scenario::parse(include_str!("../../scenarios/reach-paper.toml")).unwrap();
+        assert_eq!((r.muscle_strength, p.muscle_strength), (1.0, 1.5));
+        // The default strength is not written out, so that a written scenario reads as before.
+        assert!(!toml::to_string(&r).unwrap().contains("muscle_strength"));
     }
 
     #[test]
@@ -399,6 +424,18 @@ mod tests {
             (
                 "duration = 1.0\n[[phases]]\nstart = 0.0\nreach = [nan, 0.1]",
                 "must be finite",
+            ),
+            (
+                "duration = 1.0\nmuscle_strength = 0.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "muscle_strength",
+            ),
+            (
+                "duration = 1.0\nmuscle_strength = 11.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "more than 10 times",
+            ),
+            (
+                "duration = 1.0\nmuscle_strength = nan\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "muscle_strength",
             ),
             (
                 "duration = 1.0\n[disc]\ncentre = [inf, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",

@@ -119,3 +119,35 @@ fn nonsense_is_a_clear_error() {
         assert!(out.stdout.is_empty());
     }
 }
+
+/// The mouth (0, 0.04) of Fig. 2a with a uniform muscle strength `--strength`: the design's
+/// distance from it, m.
+fn mouth_distance(hill: &str, strength: f64) -> f64 {
+    let out = design(&[
+        "reach",
+        "--target",
+        "0,0.04",
+        "--hill",
+        hill,
+        "--strength",
+        &strength.to_string(),
+    ]);
+    last_json(&out)["tip_distance"].as_f64().unwrap()
+}
+
+/// The strength threshold for the mouth, bisected (README, docs/MODEL.md §6.1): the table's
+/// muscles stay 30.7 mm away with Hill on and 7.7 mm with Hill off; the smallest scales that
+/// reach it within 1 mm are 1.348 (Hill on) and 1.050 (Hill off). Golden values of this code's
+/// own designs, checked on either side of each threshold; the shipped `reach-paper.toml` uses
+/// 1.5.
+#[test]
+fn the_mouth_needs_a_third_more_muscle_with_hill_on() {
+    let far = mouth_distance("on", 1.0);
+    assert!((far - 0.0307).abs() < 1e-4, "{far}");
+    assert!((mouth_distance("off", 1.0) - 0.0077).abs() < 1e-4);
+    assert!(mouth_distance("on", 1.34) > 1e-3);
+    assert!(mouth_distance("on", 1.355) <= 1e-3);
+    assert!(mouth_distance("off", 1.045) > 1e-3);
+    assert!(mouth_distance("off", 1.055) <= 1e-3);
+    assert!(mouth_distance("on", 1.5) < 1e-6);
+}

@@ -540,3 +540,24 @@ fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
     assert!(stopped.join("timeseries.csv").exists());
     assert!(!stopped.join("summary.json").exists());
 }
+
+/// `scenarios/reach-paper.toml` (the table's muscles × 1.5): both of Fig. 2a's targets are
+/// designed within 1 mm and reached in closed loop (measured: 0.13 mm and 0.04 mm from them at
+/// the phases' ends, the first phase not quite settled after 2 s).
+#[test]
+fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("reach-paper");
+    let out = harness(&[
+        "run",
+        "--quiet",
+        &scenario("reach-paper.toml"),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_ok(&out);
+    for p in summary(&dir)["phases"].as_array().unwrap() {
+        assert_eq!(p["target_reached"], true, "{p}");
+        assert!(p["final_tip_distance"].as_f64().unwrap() < 1e-3, "{p}");
+    }
+}

@@ -25,7 +25,7 @@ use controller::model::{Activations, ArmState, MUSCLES};
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 1;
+pub const MAILBOX_VERSION: u32 = 2;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -168,6 +168,8 @@ pub struct SettingsMsg {
     /// The couple weight of the law's error (see `LawSettings::couple_weight`), as the host
     /// has it.
     pub couple_weight: f64,
+    /// The scale of both muscle groups' `n_max` (see `MuscleParams::scaled`).
+    pub strength: f64,
 }
 
 /// Host → board.
@@ -190,10 +192,10 @@ pub struct Request<const N: usize> {
 }
 
 impl<const N: usize> Request<N> {
-    /// Bytes of the request: 48 of header, then the state's 6 numbers per element, no padding
+    /// Bytes of the request: 56 of header, then the state's 6 numbers per element, no padding
     /// (checked at compile time for each `N` used, on the board as on the host).
     pub const SIZE: usize = {
-        let size = 48 + 6 * 4 * N;
+        let size = 56 + 6 * 4 * N;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -208,6 +210,7 @@ impl<const N: usize> Request<N> {
             hill: 0,
             _pad: 0,
             couple_weight: 0.0,
+            strength: 0.0,
         },
         state: ArmState::ZERO,
     };
@@ -393,9 +396,9 @@ mod tests {
     /// header, then each slot at 8-byte alignment.
     #[test]
     fn the_layout_is_fixed() {
-        // seq, command, phase, task (16), settings (16), then the state's 6 numbers per
+        // seq, command, phase, task (16), settings (24), then the state's 6 numbers per
         // element.
-        assert_eq!(core::mem::size_of::<Request<100>>(), 48 + 6 * 4 * 100);
+        assert_eq!(core::mem::size_of::<Request<100>>(), 56 + 6 * 4 * 100);
         // seq, code, status, 12 activations, error norm, iterations, instructions, the
         // design (68), the usage (8).
         assert_eq!(core::mem::size_of::<Answer>(), 152);
@@ -403,9 +406,9 @@ mod tests {
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 8);
-        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 8 + 8 + 2448);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2464 + 8 + 152);
-        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2624 + 8 + 20 + 4);
+        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 8 + 8 + 2456);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2472 + 8 + 152);
+        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2632 + 8 + 20 + 4);
     }
 
     #[test]

@@ -88,6 +88,7 @@ impl<'a> Board<'a> {
 
     fn configure(&mut self, request: &BoardRequest) -> u32 {
         let mut arm = ArmParams::default();
+        arm.muscles = arm.muscles.scaled(request.settings.strength);
         arm.muscles.hill.enabled = request.settings.hill != 0;
         let settings = LawSettings {
             couple_weight: request.settings.couple_weight,
@@ -170,6 +171,7 @@ mod tests {
             hill: 1,
             _pad: 0,
             couple_weight,
+            strength: 1.0,
         }
     }
 
