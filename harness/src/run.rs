@@ -194,14 +194,15 @@ fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     move |e| RunError::Io(format!("cannot write {}: {e}", what.display()))
 }
 
-/// The plant a scenario runs: its arm, step, damping and disc, straight at rest.
+/// The plant a scenario runs: its arm (the controller's model with the scenario's `[plant]`
+/// factors), step, damping and disc, straight at rest.
 pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
     Rod::new(PlantConfig {
-        arm: brain::arm(scenario),
+        arm: scenario.plant.arm(&brain::arm(scenario)),
         elements: ELEMENTS,
         dt: scenario.dt,
         damping: plant::Damping::Uniform {
-            rate: scenario.damping,
+            rate: scenario.damping * scenario.plant.damping,
         },
         disc: scenario.disc.map(|d| Disc {
             stiffness: scenario.contact_stiffness,

@@ -13,7 +13,8 @@
 //! `grasp = true`. Optional keys and their defaults: `dt` (1e-5 s), `control_period` (1e-3 s,
 //! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
 //! (1e6 Pa), `contact_damping` (10 N·s/m²), `muscle_strength` (1: a uniform scale of both
-//! groups' `n_max`, in (0, [`MAX_STRENGTH`]]).
+//! groups' `n_max`, in (0, [`MAX_STRENGTH`]]). A `[plant]` table ([`PlantSpec`]) makes the
+//! plant differ from the controller's model by factors of its parameters.
 //!
 //! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
 //! starting with `.` (it names the output folder, which stays inside the output root);
@@ -52,6 +53,96 @@ pub struct DiscSpec {
     pub centre: Vector<f64>,
     /// Radius, m.
     pub radius: f64,
+}
+
+/// The plant's parameters as factors of the controller's model (1: the same), so that the
+/// controller runs against a plant that is not its model. The muscles' strength comes per
+/// group of the model's parameters: the longitudinal muscles (top and bottom share one
+/// `n_max`) and the transverse ones.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantSpec {
+    /// × Young's modulus E.
+    pub youngs_modulus: f64,
+    /// × the shear modulus G.
+    pub shear_modulus: f64,
+    /// × the density ρ.
+    pub density: f64,
+    /// × the damping rate γ.
+    pub damping: f64,
+    /// × both radii (base and tip).
+    pub radii: f64,
+    /// × the longitudinal muscles' `n_max`.
+    pub longitudinal_strength: f64,
+    /// × the transverse muscles' `n_max`.
+    pub transverse_strength: f64,
+    /// × Hill's force–length width σ.
+    pub hill_width: f64,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 1.0,
+            shear_modulus: 1.0,
+            density: 1.0,
+            damping: 1.0,
+            radii: 1.0,
+            longitudinal_strength: 1.0,
+            transverse_strength: 1.0,
+            hill_width: 1.0,
+        }
+    }
+}
+
+/// The range of a [`PlantSpec`] factor.
+pub const PLANT_FACTORS: (f64, f64) = (0.1, 10.0);
+
+impl PlantSpec {
+    /// Whether every factor is 1.
+    pub fn is_nominal(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The factors with their keys.
+    fn factors(&self) -> [(&'static str, f64); 8] {
+        [
+            ("youngs_modulus", self.youngs_modulus),
+            ("shear_modulus", self.shear_modulus),
+            ("density", self.density),
+            ("damping", self.damping),
+            ("radii", self.radii),
+            ("longitudinal_strength", self.longitudinal_strength),
+            ("transverse_strength", self.transverse_strength),
+            ("hill_width", self.hill_width),
+        ]
+    }
+
+    /// The plant's arm: the controller's `model` with these factors applied.
+    pub fn arm(&self, model: &controller::ArmParams) -> controller::ArmParams {
+        let mut arm = *model;
+        arm.youngs_modulus *= self.youngs_modulus;
+        arm.shear_modulus *= self.shear_modulus;
+        arm.density *= self.density;
+        arm.base_radius *= self.radii;
+        arm.tip_radius *= self.radii;
+        arm.muscles.longitudinal_max_stress *= self.longitudinal_strength;
+        arm.muscles.transverse_max_stress *= self.transverse_strength;
+        arm.muscles.hill.width *= self.hill_width;
+        arm
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        let (lo, hi) = PLANT_FACTORS;
+        for (key, v) in self.factors() {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return invalid(format!(
+                    "`plant.{key}` = {v} must be a factor in [{lo}, {hi}]"
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// One phase: from `start` on, the arm is controlled to one static design.
@@ -105,6 +196,10 @@ pub struct Scenario {
     /// The disc (grasp scenarios; the plant touches it).
     #[serde(default)]
     pub disc: Option<DiscSpec>,
+    /// The plant's true parameters where they differ from the controller's model (which
+    /// stays nominal): all factors 1 by default.
+    #[serde(default, skip_serializing_if = "PlantSpec::is_nominal")]
+    pub plant: PlantSpec,
     /// The phases, in order of `start`; the first starts at 0.
     pub phases: Vec<Phase>,
 }
@@ -228,6 +323,7 @@ impl Scenario {
         positive("control_period", self.control_period)?;
         positive("couple_weight", self.couple_weight)?;
         positive("muscle_strength", self.muscle_strength)?;
+        self.plant.validate()?;
         if self.muscle_strength > MAX_STRENGTH {
             return invalid(format!(
                 "`muscle_strength` = {} is more than {MAX_STRENGTH} times the table's muscles",
@@ -369,8 +465,11 @@ mod tests {
         assert!(matches!(g.task(0), Task::Grasp { .. }));
         let p = Scenario::parse(include_str!("../../scenarios/reach-paper.toml")).unwrap();
         assert_eq!((r.muscle_strength, p.muscle_strength), (1.0, 1.5));
-        // The default strength is not written out, so that a written scenario reads as before.
-        assert!(!toml::to_string(&r).unwrap().contains("muscle_strength"));
+        // The default strength and plant are not written out, so that a written scenario reads
+        // as before.
+        let written = toml::to_string(&r).unwrap();
+        assert!(!written.contains("muscle_strength") && !written.contains("[plant]"));
+        assert!(r.plant.is_nominal());
     }
 
     #[test]
@@ -438,6 +537,18 @@ mod tests {
                 "muscle_strength",
             ),
             (
+                "duration = 1.0\n[plant]\nyoungs_modulus = 0.0\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "`plant.youngs_modulus` = 0 must be a factor in [0.1, 10]",
+            ),
+            (
+                "duration = 1.0\n[plant]\nradii = inf\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "`plant.radii`",
+            ),
+            (
+                "duration = 1.0\n[plant]\nstiffness = 1.2\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "unknown field",
+            ),
+            (
                 "duration = 1.0\n[disc]\ncentre = [inf, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",
                 "must be finite",
             ),
@@ -446,6 +557,27 @@ mod tests {
             let err = Scenario::parse(text).unwrap_err().to_string();
             assert!(err.contains(needle), "{text:?}: {err}");
         }
+    }
+
+    /// A `[plant]` table changes the plant's arm by its factors and nothing else; unset factors
+    /// stay 1.
+    #[test]
+    fn plant_factors_apply_to_the_plant_s_arm() {
+        let s = Scenario::parse(
+            "duration = 1.0\n[plant]\nyoungs_modulus = 1.2\nhill_width = 0.5\n\
+             [[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+        )
+        .unwrap();
+        let model = controller::ArmParams::default();
+        let arm = s.plant.arm(&model);
+        assert_eq!(arm.youngs_modulus, 1.2 * model.youngs_modulus);
+        assert_eq!(arm.muscles.hill.width, 0.5 * model.muscles.hill.width);
+        assert_eq!(arm.shear_modulus, model.shear_modulus);
+        assert_eq!(
+            arm.muscles.longitudinal_max_stress,
+            model.muscles.longitudinal_max_stress
+        );
+        assert_eq!(PlantSpec::default().arm(&model), model);
     }
 
     /// A name that would lead the output folder out of the output root is refused.

@@ -561,3 +561,41 @@ fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
         assert!(p["final_tip_distance"].as_f64().unwrap() < 1e-3, "{p}");
     }
 }
+
+/// A plant that is not the controller's model (`[plant]`): with E and G 20 % off, the reach of
+/// the first target settles tens of millimetres from its design, where the matched plant
+/// settles within 0.2 mm. The controller's design stays the nominal one. The distances are
+/// golden values of this code (29.6 mm for a stiffer plant, 40.5 mm for a softer one,
+/// in-process, 2 s), held to 10 %.
+#[test]
+fn a_plant_unlike_the_model_settles_away_from_the_design() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("mismatch");
+    let mut nominal_alpha = None;
+    for (factor, expected) in [(1.0, 0.135e-3), (1.2, 29.58e-3), (0.8, 40.46e-3)] {
+        let text = format!(
+            "name = \"mismatch\"\nduration = 2.0\n[plant]\nyoungs_modulus = {factor}\n\
+             shear_modulus = {factor}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
+        );
+        let path = scenario_file(&dir, &format!("e{factor}.toml"), &text);
+        let out_path = dir.join(format!("e{factor}"));
+        let out = harness(&[
+            "run",
+            "--quiet",
+            "--mode",
+            "in-process",
+            path.to_str().unwrap(),
+            "--out",
+            out_path.to_str().unwrap(),
+        ]);
+        assert_ok(&out);
+        let s = summary(&out_path);
+        let phase = &s["phases"][0];
+        let d = phase["final_to_design_distance"].as_f64().unwrap();
+        println!("E, G × {factor}: {:.3} mm from the design", d * 1e3);
+        assert!((d - expected).abs() < 0.1 * expected, "× {factor}: {d}");
+        // The controller's design is its model's, whatever the plant.
+        let alpha = phase["alpha"].clone();
+        assert_eq!(nominal_alpha.get_or_insert(alpha.clone()), &alpha);
+    }
+}
