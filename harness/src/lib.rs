@@ -12,6 +12,7 @@ pub mod figures;
 pub mod hil;
 pub mod link;
 pub mod nodes;
+pub mod perturb;
 pub mod pil;
 pub mod report;
 pub mod run;

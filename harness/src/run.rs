@@ -28,6 +28,7 @@ use crate::brain::{self, Brain};
 use crate::figures::{self, Snapshot, Trace};
 use crate::hil::PlantLink;
 use crate::link::{self, Ending, Link, LinkError, LinkReport};
+use crate::perturb::{Actuator, Sensor};
 use crate::pil;
 use crate::report::{TaskReport, distance};
 use crate::scenario::Scenario;
@@ -354,8 +355,10 @@ fn connect(
     Ok(Box::new(link))
 }
 
-/// The lock-step loop over the scenario's control periods. On a failure the muscles are
-/// relaxed and the error returned; what was recorded stays with `recorder`.
+/// The lock-step loop over the scenario's control periods: the controller gets the state
+/// through the scenario's sensors, the muscles its answer through the actuators (the CSV
+/// records the answer). On a failure the muscles are relaxed and the error returned; what was
+/// recorded stays with `recorder`.
 fn closed_loop(
     scenario: &Scenario,
     opts: &RunOptions,
@@ -367,6 +370,8 @@ fn closed_loop(
     let bar = progress_bar(scenario, opts, periods);
     let period = Duration::from_secs_f64(scenario.control_period);
     let mut pacer = opts.realtime.then(|| Pacer::new(period));
+    let mut sensor = Sensor::new(&scenario.sensor);
+    let mut actuator = Actuator::new(&scenario.actuator);
     for k in 0..periods {
         if let Some(p) = pacer.as_mut() {
             recorder.overruns += u64::from(p.wait(k));
@@ -374,7 +379,7 @@ fn closed_loop(
         let t = rod.time();
         recorder.phase_switch(scenario, rod);
         let sent = Instant::now();
-        let act = match link.exchange(k, t, rod.state()) {
+        let act = match link.exchange(k, t, sensor.measure(rod.state())) {
             Ok(a) => a,
             Err(error) => return Err(relax(rod, RunError::Link { time: t, error })),
         };
@@ -390,7 +395,7 @@ fn closed_loop(
                 },
             ));
         }
-        rod.set_activations(act.activations)
+        rod.set_activations(actuator.apply(act.activations))
             .map_err(RunError::Plant)?;
         recorder.record(k, rod, &act)?;
         rod.advance(scenario.hold()).map_err(RunError::Plant)?;

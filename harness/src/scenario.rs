@@ -14,7 +14,9 @@
 //! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
 //! (1e6 Pa), `contact_damping` (10 N·s/m²), `muscle_strength` (1: a uniform scale of both
 //! groups' `n_max`, in (0, [`MAX_STRENGTH`]]). A `[plant]` table ([`PlantSpec`]) makes the
-//! plant differ from the controller's model by factors of its parameters.
+//! plant differ from the controller's model by factors of its parameters; `[sensor]`
+//! ([`SensorSpec`]: noise, quantisation, delay) and `[actuator]` ([`ActuatorSpec`]: noise)
+//! perturb the loop.
 //!
 //! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
 //! starting with `.` (it names the output folder, which stays inside the output root);
@@ -145,6 +147,88 @@ impl PlantSpec {
     }
 }
 
+/// The sensors: Gaussian noise of a deviation per quantity, then quantisation to a step, and
+/// a delay of whole control periods, all from one seed (see [`crate::perturb`]). Zero is off.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSpec {
+    /// σ of the free-node positions, m.
+    pub position_noise: f64,
+    /// σ of the element angles, rad.
+    pub angle_noise: f64,
+    /// σ of the free-node velocities, m/s.
+    pub velocity_noise: f64,
+    /// σ of the element angular velocities, rad/s.
+    pub angular_velocity_noise: f64,
+    /// Quantisation step of the positions, m.
+    pub position_step: f64,
+    /// Quantisation step of the angles, rad.
+    pub angle_step: f64,
+    /// Control periods between a measurement and the answer that uses it.
+    pub delay: u32,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+/// The longest sensor delay, control periods.
+pub const MAX_DELAY: u32 = 1000;
+
+impl SensorSpec {
+    /// Whether the sensors are ideal (no noise, no quantisation, no delay).
+    pub fn is_ideal(&self) -> bool {
+        Self { seed: 0, ..*self } == Self::default()
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        for (key, v) in [
+            ("position_noise", self.position_noise),
+            ("angle_noise", self.angle_noise),
+            ("velocity_noise", self.velocity_noise),
+            ("angular_velocity_noise", self.angular_velocity_noise),
+            ("position_step", self.position_step),
+            ("angle_step", self.angle_step),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return invalid(format!("`sensor.{key}` = {v} must be in [0, 1]"));
+            }
+        }
+        if self.delay > MAX_DELAY {
+            return invalid(format!(
+                "`sensor.delay` = {} is more than {MAX_DELAY} control periods",
+                self.delay
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The muscles' actuation: Gaussian noise on each applied activation (kept in [0, 1]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorSpec {
+    /// σ of each activation's noise.
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl ActuatorSpec {
+    /// Whether the muscles get exactly the controller's activations.
+    pub fn is_exact(&self) -> bool {
+        self.noise == 0.0
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        if !(self.noise.is_finite() && (0.0..=1.0).contains(&self.noise)) {
+            return invalid(format!(
+                "`actuator.noise` = {} must be in [0, 1]",
+                self.noise
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// One phase: from `start` on, the arm is controlled to one static design.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -200,6 +284,12 @@ pub struct Scenario {
     /// stays nominal): all factors 1 by default.
     #[serde(default, skip_serializing_if = "PlantSpec::is_nominal")]
     pub plant: PlantSpec,
+    /// The sensors between the plant and the controller: ideal by default.
+    #[serde(default, skip_serializing_if = "SensorSpec::is_ideal")]
+    pub sensor: SensorSpec,
+    /// The muscles' actuation: exact by default.
+    #[serde(default, skip_serializing_if = "ActuatorSpec::is_exact")]
+    pub actuator: ActuatorSpec,
     /// The phases, in order of `start`; the first starts at 0.
     pub phases: Vec<Phase>,
 }
@@ -324,6 +414,8 @@ impl Scenario {
         positive("couple_weight", self.couple_weight)?;
         positive("muscle_strength", self.muscle_strength)?;
         self.plant.validate()?;
+        self.sensor.validate()?;
+        self.actuator.validate()?;
         if self.muscle_strength > MAX_STRENGTH {
             return invalid(format!(
                 "`muscle_strength` = {} is more than {MAX_STRENGTH} times the table's muscles",
@@ -468,7 +560,9 @@ mod tests {
         // The default strength and plant are not written out, so that a written scenario reads
         // as before.
         let written = toml::to_string(&r).unwrap();
-        assert!(!written.contains("muscle_strength") && !written.contains("[plant]"));
+        for table in ["muscle_strength", "[plant]", "[sensor]", "[actuator]"] {
+            assert!(!written.contains(table), "{table}");
+        }
         assert!(r.plant.is_nominal());
     }
 
@@ -547,6 +641,18 @@ mod tests {
             (
                 "duration = 1.0\n[plant]\nstiffness = 1.2\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
                 "unknown field",
+            ),
+            (
+                "duration = 1.0\n[sensor]\nangle_noise = -1e-3\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "`sensor.angle_noise` = -0.001 must be in [0, 1]",
+            ),
+            (
+                "duration = 1.0\n[sensor]\ndelay = 5000\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "more than 1000 control periods",
+            ),
+            (
+                "duration = 1.0\n[actuator]\nnoise = nan\n[[phases]]\nstart = 0.0\nreach = [0.1, 0.1]",
+                "`actuator.noise`",
             ),
             (
                 "duration = 1.0\n[disc]\ncentre = [inf, 0.0]\nradius = 0.02\n[[phases]]\nstart = 0.0\ngrasp = true",

@@ -599,3 +599,43 @@ fn a_plant_unlike_the_model_settles_away_from_the_design() {
         assert_eq!(nominal_alpha.get_or_insert(alpha.clone()), &alpha);
     }
 }
+
+/// Noisy, quantised, delayed sensors and noisy actuators are applied in the loop itself: an
+/// in-process and a HIL run of the same seeds write the same time series, byte for byte; other
+/// seeds another one; and the activations stay in [0, 1].
+#[test]
+fn perturbations_are_the_same_stream_in_every_mode() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("perturbed");
+    let text = |seed: u64| {
+        format!(
+            "name = \"perturbed\"\nduration = 0.3\n[sensor]\nposition_noise = 1e-4\n\
+             angle_noise = 1e-3\nvelocity_noise = 1e-3\nangular_velocity_noise = 1e-2\n\
+             position_step = 1e-5\ndelay = 2\nseed = {seed}\n[actuator]\nnoise = 0.01\n\
+             seed = {seed}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
+        )
+    };
+    let run = |file: &str, seed: u64, mode: &str| {
+        let path = scenario_file(&dir, file, &text(seed));
+        let out_path = dir.join(format!("{mode}-{seed}"));
+        let out = harness(&[
+            "run",
+            "--quiet",
+            "--mode",
+            mode,
+            path.to_str().unwrap(),
+            "--out",
+            out_path.to_str().unwrap(),
+        ]);
+        assert_ok(&out);
+        std::fs::read(out_path.join("timeseries.csv")).unwrap()
+    };
+    let in_process = run("a.toml", 1, "in-process");
+    assert!(in_process == run("a.toml", 1, "hil"));
+    assert!(in_process != run("b.toml", 2, "in-process"));
+    for row in rows(&dir.join("hil-1")) {
+        for u in &row[3..15] {
+            assert!((0.0..=1.0).contains(&u.parse::<f64>().unwrap()));
+        }
+    }
+}
