@@ -22,12 +22,12 @@ pub struct BoardRun {
 }
 
 /// Collects the board's reports in `report` for `scenario`; `steps` are the control steps'
-/// instruction counts (sorted in place). Fails if a phase has no design or the board sent
-/// no memory use (a run that did not end normally).
+/// instruction counts. Fails if a phase has no design or the board sent no memory use (a run
+/// that did not end normally).
 pub fn collect(
     scenario: &Scenario,
     report: &LinkReport,
-    steps: &mut [u64],
+    steps: &[u64],
 ) -> Result<BoardRun, String> {
     let model = Model::<f64, ELEMENTS>::new(&brain::arm(scenario))
         .map_err(|e| format!("the scenario's arm: {e:?}"))?;
@@ -60,7 +60,7 @@ pub fn collect(
     Ok(BoardRun {
         designs,
         summary: BoardSummary {
-            instructions: Instructions::of(steps),
+            instructions: Instructions::of(&mut steps.to_vec()),
             redesign_instructions,
             stack_high_water_bytes: usage.stack_high_water_bytes,
             ram_used_bytes: usage.ram_used_bytes,

@@ -76,11 +76,9 @@ impl Sensor {
 /// Adds Gaussian noise of deviation `sigma` to each of `values`, then rounds each to a
 /// multiple of `step` (neither if zero).
 fn perturb(rng: &mut StdRng, values: &mut [f64], sigma: f64, step: f64) {
-    if let Ok(noise) = Normal::new(0.0, sigma) {
-        if sigma > 0.0 {
-            for v in values.iter_mut() {
-                *v += noise.sample(rng);
-            }
+    if let Some(noise) = normal(sigma) {
+        for v in values.iter_mut() {
+            *v += noise.sample(rng);
         }
     }
     if step > 0.0 {
@@ -88,6 +86,13 @@ fn perturb(rng: &mut StdRng, values: &mut [f64], sigma: f64, step: f64) {
             *v = (*v / step).round() * step;
         }
     }
+}
+
+/// Gaussian noise of deviation `sigma`; `None` for zero (no noise).
+fn normal(sigma: f64) -> Option<Normal<f64>> {
+    (sigma > 0.0)
+        .then(|| Normal::new(0.0, sigma).ok())
+        .flatten()
 }
 
 /// The applied activations: the controller's, with Gaussian noise, kept in [0, 1].
@@ -100,9 +105,7 @@ impl Actuator {
     /// Actuators as `spec` says, their noise from its seed.
     pub fn new(spec: &ActuatorSpec) -> Self {
         Self {
-            noise: (spec.noise > 0.0)
-                .then(|| Normal::new(0.0, spec.noise).ok())
-                .flatten(),
+            noise: normal(spec.noise),
             rng: StdRng::seed_from_u64(spec.seed),
         }
     }

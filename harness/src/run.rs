@@ -243,7 +243,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     recorder.finish(&rod)?;
     looped?;
     let (designs, board) = if opts.mode == Mode::Pil {
-        let steps = recorder.instructions.as_mut_slice();
+        let steps = &recorder.trace.instructions;
         let board = crate::board::collect(scenario, &report, steps).map_err(RunError::Setup)?;
         warn_failed_designs(&board.designs);
         (board.designs, Some(board.summary))
@@ -462,8 +462,6 @@ struct Recorder {
     latencies_us: Vec<f64>,
     /// PIL: whether the answers carry instruction counts (a CSV column, a figure).
     board: bool,
-    /// PIL: each control step's instructions on the board.
-    instructions: Vec<u64>,
     misses: u64,
     overruns: u64,
     phase_ends: Vec<PhaseEnd>,
@@ -488,7 +486,6 @@ impl Recorder {
             trace: Trace::default(),
             latencies_us: Vec::new(),
             board,
-            instructions: Vec::new(),
             misses: 0,
             overruns: 0,
             phase_ends: Vec::new(),
@@ -541,7 +538,6 @@ impl Recorder {
             .map_err(io(&self.csv_path))?;
         self.trace
             .push(t, act.activations, self.ratio, instructions);
-        self.instructions.extend(instructions);
         if k % self.snapshot_every == 0 {
             self.trace
                 .snapshots

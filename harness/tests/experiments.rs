@@ -11,7 +11,10 @@ use serde_json::Value;
 
 mod support;
 
-use support::{alive, assert_ok, harness, out_dir, rows, scenario_file, signal, summary, wait_for};
+use support::{
+    alive, assert_ok, harness, out_dir, rows, run_in, scenario_file, signal, spawn_run, summary,
+    wait_for,
+};
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -377,16 +380,7 @@ fn nodes_started_on_their_own_run_the_experiment() {
 /// (a pipe would stay open while a stopped controller node holds it), waits for its
 /// controller node, and returns the run and the node's process id.
 fn start_run(args: &[&str], dir: &Path) -> (std::process::Child, String) {
-    std::fs::create_dir_all(dir).unwrap();
-    let stderr = std::fs::File::create(dir.join("stderr")).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(stderr)
-        .spawn()
-        .unwrap();
+    let run = spawn_run(args, dir);
     let pid_file = dir.join("controller.pid");
     wait_for("the controller", Duration::from_secs(60), || {
         pid_file.exists()
@@ -548,15 +542,8 @@ fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
 fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("reach-paper");
-    let out = harness(&[
-        "run",
-        "--quiet",
-        &scenario("reach-paper.toml"),
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_ok(&out);
-    for p in summary(&dir)["phases"].as_array().unwrap() {
+    let s = run_in("hil", Path::new(&scenario("reach-paper.toml")), &dir);
+    for p in s["phases"].as_array().unwrap() {
         assert_eq!(p["target_reached"], true, "{p}");
         assert!(p["final_tip_distance"].as_f64().unwrap() < 1e-3, "{p}");
     }
@@ -578,18 +565,7 @@ fn a_plant_unlike_the_model_settles_away_from_the_design() {
              shear_modulus = {factor}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
         );
         let path = scenario_file(&dir, &format!("e{factor}.toml"), &text);
-        let out_path = dir.join(format!("e{factor}"));
-        let out = harness(&[
-            "run",
-            "--quiet",
-            "--mode",
-            "in-process",
-            path.to_str().unwrap(),
-            "--out",
-            out_path.to_str().unwrap(),
-        ]);
-        assert_ok(&out);
-        let s = summary(&out_path);
+        let s = run_in("in-process", &path, &dir.join(format!("e{factor}")));
         let phase = &s["phases"][0];
         let d = phase["final_to_design_distance"].as_f64().unwrap();
         println!("E, G × {factor}: {:.3} mm from the design", d * 1e3);
@@ -618,16 +594,7 @@ fn perturbations_are_the_same_stream_in_every_mode() {
     let run = |file: &str, seed: u64, mode: &str| {
         let path = scenario_file(&dir, file, &text(seed));
         let out_path = dir.join(format!("{mode}-{seed}"));
-        let out = harness(&[
-            "run",
-            "--quiet",
-            "--mode",
-            mode,
-            path.to_str().unwrap(),
-            "--out",
-            out_path.to_str().unwrap(),
-        ]);
-        assert_ok(&out);
+        run_in(mode, &path, &out_path);
         std::fs::read(out_path.join("timeseries.csv")).unwrap()
     };
     let in_process = run("a.toml", 1, "in-process");

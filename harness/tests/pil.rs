@@ -14,10 +14,12 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::time::Duration;
 
+use harness::figures::PERIOD_CYCLES_168MHZ as PERIOD_CYCLES;
 use serde_json::Value;
 
 use support::{
-    Load, alive, assert_ok, harness, out_dir, rows, scenario_file, signal, summary, wait_for,
+    Load, alive, assert_ok, harness, out_dir, rows, run_in, scenario_file, signal, spawn_run,
+    summary, wait_for,
 };
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -26,23 +28,6 @@ static SERIAL: Mutex<()> = Mutex::new(());
 const SHORT: &str = "name = \"pil-short\"\nduration = 0.2\nhill = true\n\
                      [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n\
                      [[phases]]\nstart = 0.1\nreach = [0.00, 0.04]\n";
-
-/// A 1 ms period at 168 MHz, in cycles.
-const PERIOD_CYCLES: u64 = 168_000;
-
-fn run(mode: &str, scenario: &Path, dir: &Path) -> Value {
-    let out = harness(&[
-        "run",
-        "--quiet",
-        "--mode",
-        mode,
-        scenario.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_ok(&out);
-    summary(dir)
-}
 
 fn bundled(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -93,12 +78,12 @@ fn a_short_pil_run_is_deterministic_and_tracks_hil() {
     let dir = out_dir("pil-short");
     let scenario = scenario_file(&dir, "short.toml", SHORT);
     let (a, b, hil) = (dir.join("a"), dir.join("b"), dir.join("hil"));
-    let pil = run("pil", &scenario, &a);
+    let pil = run_in("pil", &scenario, &a);
     {
         let _load = Load::start(2);
-        run("pil", &scenario, &b);
+        run_in("pil", &scenario, &b);
     }
-    let h = run("hil", &scenario, &hil);
+    let h = run_in("hil", &scenario, &hil);
     let csv = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     assert!(csv(&a) == csv(&b), "two PIL runs differ");
     let header = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
@@ -148,8 +133,8 @@ fn the_pil_reach_settles_with_hil() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-reach");
     let scenario = bundled("reach.toml");
-    let pil = run("pil", &scenario, &dir.join("pil"));
-    let hil = run("hil", &scenario, &dir.join("hil"));
+    let pil = run_in("pil", &scenario, &dir.join("pil"));
+    let hil = run_in("hil", &scenario, &dir.join("hil"));
     for (p, ((to_hil, to_design), (pp, hp))) in tip_gaps(&pil, &hil)
         .into_iter()
         .zip(phases(&pil).iter().zip(phases(&hil)))
@@ -186,8 +171,8 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-grasp");
     let scenario = bundled("grasp.toml");
-    let pil = run("pil", &scenario, &dir.join("pil"));
-    let hil = run("hil", &scenario, &dir.join("hil"));
+    let pil = run_in("pil", &scenario, &dir.join("pil"));
+    let hil = run_in("hil", &scenario, &dir.join("hil"));
     let (to_hil, to_design) = tip_gaps(&pil, &hil)[0];
     let penetration = pil["max_penetration"].as_f64().unwrap();
     let distal = pil["distal_to_design_max"].as_f64().unwrap();
@@ -211,23 +196,7 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
 /// until it has written part of its time series, and returns it with its emulator's pid.
 fn start_pil(args: &[&str], dir: &Path) -> (Child, u32) {
-    std::fs::create_dir_all(dir).unwrap();
-    let stderr = std::fs::File::create(dir.join("stderr")).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args([
-            "run",
-            "--quiet",
-            "--mode",
-            "pil",
-            "--out",
-            dir.to_str().unwrap(),
-        ])
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(stderr)
-        .spawn()
-        .unwrap();
+    let run = spawn_run(&[&["--mode", "pil"], args].concat(), dir);
     let csv = dir.join("timeseries.csv");
     wait_for("the loop to run", Duration::from_secs(120), || {
         std::fs::read_to_string(&csv).is_ok_and(|t| t.lines().count() > 20)
@@ -357,7 +326,7 @@ fn a_bridge_started_on_its_own_serves_the_plant_node() {
     assert_ok(&plant);
     assert!(bridge.wait().unwrap().success());
     let together = dir.join("run");
-    run("pil", Path::new(scenario), &together);
+    run_in("pil", Path::new(scenario), &together);
     let csv = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     assert!(csv(&nodes) == csv(&together));
     assert!(summary(&nodes)["ram_used_bytes"].as_u64().unwrap() > 0);

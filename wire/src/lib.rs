@@ -149,17 +149,8 @@ impl BoardMsg {
             phase: 0,
             seq: 0,
             design: mailbox::DesignMsg::NONE,
-            usage: mailbox::UsageMsg {
-                stack_high_water_bytes: 0,
-                ram_used_bytes: 0,
-            },
-            fault: mailbox::Fault {
-                pc: 0,
-                lr: 0,
-                xpsr: 0,
-                cfsr: 0,
-                hfsr: 0,
-            },
+            usage: mailbox::UsageMsg::NONE,
+            fault: mailbox::Fault::NONE,
         }
     }
 }

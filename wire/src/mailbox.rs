@@ -259,6 +259,14 @@ pub struct UsageMsg {
     pub ram_used_bytes: u32,
 }
 
+impl UsageMsg {
+    /// Not measured.
+    pub const NONE: Self = Self {
+        stack_high_water_bytes: 0,
+        ram_used_bytes: 0,
+    };
+}
+
 /// Board → host.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
@@ -301,10 +309,7 @@ impl Answer {
         iterations: 0,
         instructions: 0,
         design: DesignMsg::NONE,
-        usage: UsageMsg {
-            stack_high_water_bytes: 0,
-            ram_used_bytes: 0,
-        },
+        usage: UsageMsg::NONE,
     };
 }
 
@@ -323,6 +328,17 @@ pub struct Fault {
     pub cfsr: u32,
     /// The HardFault Status Register (SCB `HFSR`).
     pub hfsr: u32,
+}
+
+impl Fault {
+    /// No fault.
+    pub const NONE: Self = Self {
+        pc: 0,
+        lr: 0,
+        xpsr: 0,
+        cfsr: 0,
+        hfsr: 0,
+    };
 }
 
 impl core::fmt::Display for Fault {
@@ -365,13 +381,7 @@ impl<const N: usize> Mailbox<N> {
             version: AtomicU32::new(0),
             request: Slot::new(Request::EMPTY),
             answer: Slot::new(Answer::EMPTY),
-            fault: Slot::new(Fault {
-                pc: 0,
-                lr: 0,
-                xpsr: 0,
-                cfsr: 0,
-                hfsr: 0,
-            }),
+            fault: Slot::new(Fault::NONE),
         }
     }
 

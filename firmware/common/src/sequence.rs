@@ -89,14 +89,7 @@ fn in_unit_box(u: &[f32]) -> bool {
 
 /// Writes `values` as a JSON list of bit patterns.
 fn bits(out: &mut impl Write, values: &[f32]) -> fmt::Result {
-    out.write_char('[')?;
-    for (i, v) in values.iter().enumerate() {
-        if i > 0 {
-            out.write_char(',')?;
-        }
-        write!(out, "{}", v.to_bits())?;
-    }
-    out.write_char(']')
+    counts(out, values.iter().map(|v| u64::from(v.to_bits())))
 }
 
 /// Writes `values` as a JSON list.

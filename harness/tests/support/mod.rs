@@ -108,3 +108,33 @@ impl Drop for Load {
         }
     }
 }
+
+/// `harness run --quiet --mode MODE SCENARIO --out DIR`, which must succeed; its summary.
+pub fn run_in(mode: &str, scenario: &Path, dir: &Path) -> Value {
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--mode",
+        mode,
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_ok(&out);
+    summary(dir)
+}
+
+/// Starts `harness run --quiet --out DIR` plus `args` in the background, its standard error to
+/// `dir/stderr` (a pipe would stay open while a stopped child of the run holds it).
+pub fn spawn_run(args: &[&str], dir: &Path) -> Child {
+    std::fs::create_dir_all(dir).unwrap();
+    let stderr = std::fs::File::create(dir.join("stderr")).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(["run", "--quiet", "--out", dir.to_str().unwrap()])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap()
+}
