@@ -158,8 +158,9 @@ mod tests {
         assert_eq!(seen, [0.0, 0.0, 0.0, 0.5, 1.0]);
     }
 
-    /// Noise has the asked deviation (measured over 30,000 samples: within 2 % of σ), the
-    /// same for the same seed and different for another.
+    /// Noise has the asked deviation, the same for the same seed and different for another.
+    /// Over 30,000 samples the estimate of σ itself scatters by 1/√(2n) ≈ 0.4 %: the bound of
+    /// 2 % is five of those.
     #[test]
     fn noise_is_seeded_and_of_the_asked_size() {
         let spec = |seed| SensorSpec {

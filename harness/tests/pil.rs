@@ -186,10 +186,11 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
         distal * 1e6
     );
     // Measured 0.4 µm, 0.4 µm, 2.08 µm (as HIL), 0.4 µm and 2.1e-4 (single precision's floor
-    // of ‖e‖; HIL reaches 2e-6).
+    // of ‖e‖; HIL reaches 2e-6). The bounds are 10× those, the penetration's 5× (the HIL
+    // grasp test's bound).
     assert!(to_hil < 4e-6 && to_design < 4e-6);
     assert!(penetration < 1e-5);
-    assert!(distal < 5e-6);
+    assert!(distal < 4e-6);
     assert!(ratio < 2e-3);
 }
 

@@ -589,7 +589,8 @@ mod tests {
     /// A design rebuilt from its activations is the design: the same strains and shape, bit
     /// for bit (the same kernels on the same α from the rest state). Its evaluation matches to
     /// rounding: the optimiser evaluates the shape its last matching solve reached from the
-    /// previous point, not from rest (measured: tip 1.3e-15 m, cost 1e-18 J apart).
+    /// previous point, not from rest. Measured: tips 8.4e-16 m apart, costs 9.6e-16 relative;
+    /// the bounds are about 10× that.
     #[test]
     fn a_design_is_rebuilt_from_its_activations() {
         let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
@@ -610,8 +611,9 @@ mod tests {
         assert_eq!(again.strains, d.strains);
         assert_eq!(again.shape, d.shape);
         let tip = distance_between(again.evaluation.tip, d.evaluation.tip);
-        assert!(tip < 1e-13, "tips {tip:e} m apart");
-        assert!((again.evaluation.cost - d.evaluation.cost).abs() < 1e-12 * d.evaluation.cost);
+        let cost = (again.evaluation.cost - d.evaluation.cost).abs() / d.evaluation.cost;
+        assert!(tip < 1e-14, "tips {tip:e} m apart");
+        assert!(cost < 1e-14, "costs {cost:e} apart, relative");
     }
 
     fn distance_between(a: [f64; 2], b: [f64; 2]) -> f64 {
