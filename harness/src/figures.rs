@@ -81,7 +81,7 @@ type Error = Box<dyn std::error::Error>;
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the bundled sans-serif font for the labels (plotters' `ab_glyph` renderer).
-fn font() -> Result<(), Error> {
+pub(crate) fn font() -> Result<(), Error> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = REGISTERED.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
@@ -121,7 +121,7 @@ pub fn draw(
 /// count is drawn against (instructions understate cycles; see the README).
 pub const PERIOD_CYCLES_168MHZ: u64 = 168_000;
 
-const PHASE_COLOURS: [RGBColor; 3] = [
+pub(crate) const PHASE_COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),

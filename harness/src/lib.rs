@@ -14,12 +14,14 @@ pub mod link;
 pub mod nodes;
 pub mod perturb;
 pub mod pil;
+pub mod record;
 pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod shared_ram;
 pub mod state;
 pub mod summary;
+pub mod sweep;
 pub mod wire;
 
 /// Elements of the arm the harness runs (the controller's compile-time `N`, docs/MODEL.md §1).

@@ -10,6 +10,7 @@ use controller::math::Vector;
 use harness::run::{self, MissPolicy, Mode, RunOptions};
 use harness::scenario::Scenario;
 use harness::summary::Summary;
+use harness::sweep::{self, SweepOptions, spec::Plan, stats::SweepSummary};
 use harness::{design, nodes, pil};
 use plant::args::{Switch, parse_list};
 use std::time::Duration;
@@ -35,6 +36,18 @@ enum Command {
     /// The controller side of a PIL run: the firmware on QEMU's mps2-an386, bridged to the
     /// plant node's services.
     PilBridge(BridgeArgs),
+    /// Many independent in-process runs of perturbed scenarios, on every core: a grid, named
+    /// cases or a seeded Monte Carlo (see scenarios/sweep-smoke.toml).
+    Sweep(SweepArgs),
+    /// Join the folders of a sharded sweep's shards into what the unsharded sweep writes.
+    SweepMerge {
+        /// The shards' output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder (default: out/<sweep name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// A loopback peer for transport tests: echoes each state's sequence number.
     #[command(hide = true)]
     LoopbackEcho {
@@ -68,6 +81,24 @@ struct RunArgs {
     /// PIL, for tests: the board faults on purpose at this state.
     #[arg(long, hide = true)]
     pil_fault_at: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The sweep's TOML specification.
+    spec: PathBuf,
+    /// Output folder (default: out/<sweep name>, or out/<sweep name>/shard-K-of-N).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Run only the K-th of N equal shares of the runs (1 ≤ K ≤ N), for `sweep-merge`.
+    #[arg(long)]
+    shard: Option<sweep::Shard>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -172,6 +203,8 @@ fn main() -> ExitCode {
         Command::PlantNode(args) => plant_node(args),
         Command::ControllerNode(args) => controller_node(args),
         Command::PilBridge(args) => pil_bridge(args),
+        Command::Sweep(args) => run_sweep(args),
+        Command::SweepMerge { dirs, out } => sweep_merge(&dirs, out),
         Command::LoopbackEcho {
             prefix,
             count_file,
@@ -308,6 +341,85 @@ fn pil_bridge(args: BridgeArgs) -> Result<(), Box<dyn std::error::Error>> {
         fault_at: args.fault_at,
     };
     pil::bridge(&args.prefix, &scenario, &opts)?;
+    Ok(())
+}
+
+fn run_sweep(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let plan = Plan::load(&args.spec)?;
+    if args.jobs == Some(0) {
+        return Err("--jobs must be at least 1".into());
+    }
+    let out = args.out.unwrap_or_else(|| {
+        let root = PathBuf::from("out").join(&plan.spec.name);
+        match args.shard {
+            Some(s) => root.join(format!("shard-{}-of-{}", s.k, s.n)),
+            None => root,
+        }
+    });
+    let opts = SweepOptions {
+        out: out.clone(),
+        shard: args.shard,
+        jobs: args.jobs,
+        progress: !args.quiet,
+    };
+    let report = sweep::run(&plan, &opts)?;
+    eprintln!(
+        "{} runs in {:.1} s ({:.1} runs per minute; designs {:.1} s)",
+        report.runs,
+        report.wall_s,
+        report.runs as f64 / report.wall_s.max(1e-9) * 60.0,
+        report.design_wall_s
+    );
+    match &report.summary {
+        Some(summary) => report_sweep(summary, &out, &report.figures),
+        None => {
+            eprintln!(
+                "wrote {} (runs.csv, wall.csv, shard.json, sweep.toml)",
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+fn sweep_merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Box<dyn std::error::Error>> {
+    let first = dirs.first().ok_or("sweep-merge: no folders given")?;
+    let text = std::fs::read_to_string(first.join("sweep.toml"))
+        .map_err(|e| format!("cannot read {}: {e}", first.join("sweep.toml").display()))?;
+    let spec: sweep::spec::SweepSpec = toml::from_str(&text)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+    let (summary, figures) = sweep::merge(dirs, &out)?;
+    report_sweep(&summary, &out, &figures)
+}
+
+fn report_sweep(
+    summary: &SweepSummary,
+    out: &std::path::Path,
+    figures: &[String],
+) -> Result<(), Box<dyn std::error::Error>> {
+    eprintln!(
+        "{} of {} runs succeeded (tip within {:.3} mm of its design at every phase's end); {} \
+         failed",
+        summary.succeeded,
+        summary.runs,
+        summary.tolerance * 1e3,
+        summary.runs - summary.completed
+    );
+    for (p, s) in summary.phases.iter().enumerate() {
+        eprintln!(
+            "phase {}: tip to design median {:.3} mm, p90 {:.3} mm, max {:.3} mm",
+            p + 1,
+            s.tip_to_design.median * 1e3,
+            s.tip_to_design.p90 * 1e3,
+            s.tip_to_design.max * 1e3
+        );
+    }
+    eprintln!(
+        "wrote {} (runs.csv, wall.csv, sweep.json, sweep.toml{})",
+        out.display(),
+        figures.iter().map(|f| format!(", {f}")).collect::<String>()
+    );
+    println!("{}", serde_json::to_string(summary)?);
     Ok(())
 }
 

@@ -11,29 +11,25 @@
 //! wall time, and the deadline is a real one: a miss is counted, or (`--on-miss stop`) ends the
 //! run safely, the muscles relaxed and the data up to then written.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use controller::design::{Design, Task};
-use controller::math::Vector;
+use controller::design::Design;
 use controller::model::MUSCLES;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant::{Disc, PlantConfig, Rod};
 
 use crate::ELEMENTS;
 use crate::brain::{self, Brain};
-use crate::figures::{self, Snapshot, Trace};
+use crate::figures;
 use crate::hil::PlantLink;
 use crate::link::{self, Ending, Link, LinkError, LinkReport};
 use crate::perturb::{Actuator, Sensor};
 use crate::pil;
-use crate::report::{TaskReport, distance};
+use crate::record::Recorder;
 use crate::scenario::Scenario;
-use crate::summary::{self, Latency, PhaseSummary, Summary};
-use crate::wire::{ActuationMsg, status_name};
+use crate::summary::{self, Summary};
 
 /// Where the controller runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -191,7 +187,7 @@ impl std::fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
-fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+pub(crate) fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     move |e| RunError::Io(format!("cannot write {}: {e}", what.display()))
 }
 
@@ -218,17 +214,70 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
     let scenario_path = write_scenario(scenario, &opts.out)?;
+    let pil = opts.mode == Mode::Pil;
     // A board in the loop makes its own designs, on board.
-    let designs = if opts.mode == Mode::Pil {
+    let designs = if pil {
         Vec::new()
     } else {
         brain::designs(scenario)
     };
     warn_failed_designs(&designs);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
-    let mut link = connect(scenario, opts, &designs, &scenario_path)?;
-    let mut recorder = Recorder::create(scenario, &opts.out, opts.mode == Mode::Pil)?;
-    let looped = closed_loop(scenario, opts, &mut rod, link.as_mut(), &mut recorder);
+    let link = connect(scenario, opts, &designs, &scenario_path)?;
+    let mut recorder = Recorder::create(scenario, Some(&opts.out), pil)?;
+    let (mut summary, designs) = execute(scenario, opts, &mut rod, designs, link, &mut recorder)?;
+    if pil {
+        warn_failed_designs(&designs);
+    }
+    figures::draw(&opts.out, scenario, &designs, &recorder.trace)
+        .map_err(|e| RunError::Io(format!("figures: {e}")))?;
+    summary.total_wall_s = started.elapsed().as_secs_f64();
+    finite(&summary)?;
+    let path = opts.out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Io(e.to_string()))?;
+    std::fs::write(&path, text).map_err(io(&path))?;
+    Ok(summary)
+}
+
+/// Runs `scenario` in process against `designs` (one per phase, made for its controller's
+/// model), writing nothing: what a sweep does with each of its runs.
+pub fn in_memory(
+    scenario: &Scenario,
+    designs: &[Design<f64, ELEMENTS>],
+) -> Result<Summary, RunError> {
+    let started = Instant::now();
+    let opts = RunOptions {
+        mode: Mode::InProcess,
+        ..RunOptions::new(scenario, PathBuf::new())
+    };
+    let mut rod = plant(scenario).map_err(RunError::Plant)?;
+    let brain = Brain::with_designs(scenario, designs.to_vec());
+    let link = Box::new(link::InProcess::new(brain));
+    let mut recorder = Recorder::create(scenario, None, false)?;
+    let (mut summary, _) = execute(
+        scenario,
+        &opts,
+        &mut rod,
+        designs.to_vec(),
+        link,
+        &mut recorder,
+    )?;
+    summary.total_wall_s = started.elapsed().as_secs_f64();
+    finite(&summary)?;
+    Ok(summary)
+}
+
+/// The closed loop over `link`, its ending, and the summary of what `recorder` saw. Returns
+/// the designs the phases ran (a board's, rebuilt from its report, in PIL).
+fn execute(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    rod: &mut Rod,
+    designs: Vec<Design<f64, ELEMENTS>>,
+    mut link: Box<dyn Link>,
+    recorder: &mut Recorder,
+) -> Result<(Summary, Vec<Design<f64, ELEMENTS>>), RunError> {
+    let looped = closed_loop(scenario, opts, rod, link.as_mut(), recorder);
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
     let ending = match looped {
         Ok(()) => Ending::Completed {
@@ -240,30 +289,28 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     };
     let report = link.close(ending);
     warn_rejections(&report);
-    recorder.finish(&rod)?;
+    recorder.finish(rod)?;
     looped?;
     let (designs, board) = if opts.mode == Mode::Pil {
         let steps = &recorder.trace.instructions;
         let board = crate::board::collect(scenario, &report, steps).map_err(RunError::Setup)?;
-        warn_failed_designs(&board.designs);
         (board.designs, Some(board.summary))
     } else {
         (designs, None)
     };
-    let mut summary =
-        recorder.summarise(scenario, opts, &designs, &rod, loop_wall, report.rejected);
+    let mut summary = recorder.summarise(scenario, opts, &designs, rod, loop_wall, report.rejected);
     summary.board = board;
-    figures::draw(&opts.out, scenario, &designs, &recorder.trace)
-        .map_err(|e| RunError::Io(format!("figures: {e}")))?;
-    summary.total_wall_s = started.elapsed().as_secs_f64();
-    let bad = summary::non_finite(&summary);
-    if !bad.is_empty() {
-        return Err(RunError::NonFinite(bad));
+    Ok((summary, designs))
+}
+
+/// The summary's numbers all finite, or the keys that are not.
+fn finite(summary: &Summary) -> Result<(), RunError> {
+    let bad = summary::non_finite(summary);
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(RunError::NonFinite(bad))
     }
-    let path = opts.out.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Io(e.to_string()))?;
-    std::fs::write(&path, text).map_err(io(&path))?;
-    Ok(summary)
 }
 
 /// Says on standard error how many of the controller's answers the link rejected, and why
@@ -453,244 +500,10 @@ impl Pacer {
     }
 }
 
-/// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
-/// deadline misses and the arm at each phase's end.
-struct Recorder {
-    csv_path: PathBuf,
-    csv: BufWriter<File>,
-    trace: Trace,
-    latencies_us: Vec<f64>,
-    /// PIL: whether the answers carry instruction counts (a CSV column, a figure).
-    board: bool,
-    misses: u64,
-    overruns: u64,
-    phase_ends: Vec<PhaseEnd>,
-    phase: usize,
-    /// `‖e‖` of the phase's first step, N/√m (NaN before it).
-    e0: f64,
-    ratio: f64,
-    snapshot_every: u64,
-    loop_start: Instant,
-}
-
-impl Recorder {
-    /// Opens `out/timeseries.csv` and writes its header (with the `instructions` column for
-    /// a `board` in the loop).
-    fn create(scenario: &Scenario, out: &Path, board: bool) -> Result<Self, RunError> {
-        let csv_path = out.join("timeseries.csv");
-        let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
-        write_header(&mut csv, board).map_err(io(&csv_path))?;
-        Ok(Self {
-            csv_path,
-            csv,
-            trace: Trace::default(),
-            latencies_us: Vec::new(),
-            board,
-            misses: 0,
-            overruns: 0,
-            phase_ends: Vec::new(),
-            phase: 0,
-            e0: f64::NAN,
-            ratio: 0.0,
-            snapshot_every: (0.25 / scenario.control_period).round().max(1.0) as u64,
-            loop_start: Instant::now(),
-        })
-    }
-
-    /// Closes the phase in force if the scenario switches phase at the rod's time.
-    fn phase_switch(&mut self, scenario: &Scenario, rod: &Rod) {
-        let p = scenario.phase_at(rod.time());
-        if p != self.phase {
-            self.end_phase(rod);
-            self.phase = p;
-            self.e0 = f64::NAN;
-        }
-    }
-
-    fn end_phase(&mut self, rod: &Rod) {
-        self.phase_ends.push(PhaseEnd::at(rod, self.ratio));
-        self.trace
-            .snapshots
-            .push(Snapshot::of(rod, self.phase, rod.activations()));
-    }
-
-    /// Records an answer's latency; returns whether it missed `deadline`.
-    fn answered(&mut self, latency: Duration, deadline: Duration) -> bool {
-        self.latencies_us.push(latency.as_secs_f64() * 1e6);
-        let late = latency > deadline;
-        self.misses += u64::from(late);
-        late
-    }
-
-    /// Records control step `k`: the answer `act`, applied to `rod`.
-    fn record(&mut self, k: u64, rod: &Rod, act: &ActuationMsg) -> Result<(), RunError> {
-        if !self.e0.is_finite() {
-            self.e0 = act.error_norm;
-        }
-        self.ratio = if self.e0 > 0.0 {
-            act.error_norm / self.e0
-        } else {
-            0.0
-        };
-        let t = rod.time();
-        let instructions = self.board.then_some(act.instructions);
-        write_row(&mut self.csv, t, rod.tip(), act, self.ratio, instructions)
-            .map_err(io(&self.csv_path))?;
-        self.trace
-            .push(t, act.activations, self.ratio, instructions);
-        if k % self.snapshot_every == 0 {
-            self.trace
-                .snapshots
-                .push(Snapshot::of(rod, self.phase, act.activations));
-        }
-        Ok(())
-    }
-
-    /// Flushes the CSV and closes the phase in force.
-    fn finish(&mut self, rod: &Rod) -> Result<(), RunError> {
-        self.csv.flush().map_err(io(&self.csv_path))?;
-        self.end_phase(rod);
-        Ok(())
-    }
-
-    fn summarise(
-        &mut self,
-        scenario: &Scenario,
-        opts: &RunOptions,
-        designs: &[Design<f64, ELEMENTS>],
-        rod: &Rod,
-        loop_wall: f64,
-        rejected: u64,
-    ) -> Summary {
-        let arm = brain::arm(scenario);
-        let phases: Vec<PhaseSummary> = designs
-            .iter()
-            .zip(&self.phase_ends)
-            .enumerate()
-            .map(|(p, (d, end))| {
-                phase_summary(scenario.phases[p].start, scenario.task(p), d, end, &arm)
-            })
-            .collect();
-        let distal = scenario
-            .disc
-            .and(phases.last().map(|p| p.distal_to_design_max));
-        Summary {
-            scenario: scenario.name.clone(),
-            mode: opts.mode.name(),
-            realtime: opts.realtime,
-            phases,
-            wall_s: loop_wall,
-            simulated_s: rod.time(),
-            plant_steps: rod.steps(),
-            control_steps: self.latencies_us.len() as u64,
-            latency_us: Latency::of(&mut self.latencies_us),
-            deadline_misses: self.misses,
-            deadline_ms: opts.deadline.as_secs_f64() * 1e3,
-            pacing_overruns: self.overruns,
-            rejected_messages: rejected,
-            max_penetration: scenario.disc.map(|_| rod.max_penetration()),
-            distal_to_design_max: distal,
-            board: None,
-            total_wall_s: 0.0,
-        }
-    }
-}
-
-/// The time series' header: `t`, the tip, one column per muscle, the error and the QP's exit;
-/// with a `board` in the loop, the step's instructions last.
-fn write_header(csv: &mut impl Write, board: bool) -> std::io::Result<()> {
-    write!(csv, "t,tip_x,tip_y")?;
-    for name in figures::MUSCLE_NAMES {
-        write!(csv, ",u_{name}")?;
-    }
-    write!(csv, ",error_ratio,error_norm,qp_status,qp_iterations")?;
-    writeln!(csv, "{}", if board { ",instructions" } else { "" })
-}
-
-/// One row of the time series: the answer `act` at time `t` (s), the tip (m), the error
-/// ratio, and a board's instruction count.
-fn write_row(
-    csv: &mut impl Write,
-    t: f64,
-    tip: Vector<f64>,
-    act: &ActuationMsg,
-    ratio: f64,
-    instructions: Option<u64>,
-) -> std::io::Result<()> {
-    write!(csv, "{t},{},{}", tip[0], tip[1])?;
-    for u in act.activations {
-        write!(csv, ",{u}")?;
-    }
-    write!(
-        csv,
-        ",{ratio},{},{},{}",
-        act.error_norm,
-        status_name(act.status),
-        act.iterations
-    )?;
-    match instructions {
-        Some(n) => writeln!(csv, ",{n}"),
-        None => writeln!(csv),
-    }
-}
-
 /// A fresh service prefix for this run: process id and time, so that runs never cross-talk.
 fn fresh_prefix() -> String {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     format!("cyberoctopus/{}-{nanos}", std::process::id())
-}
-
-/// The arm at the end of a phase.
-struct PhaseEnd {
-    tip: Vector<f64>,
-    positions: Vec<Vector<f64>>,
-    error_ratio: f64,
-}
-
-impl PhaseEnd {
-    fn at(rod: &Rod, error_ratio: f64) -> Self {
-        Self {
-            tip: rod.tip(),
-            positions: rod.state().positions.clone(),
-            error_ratio,
-        }
-    }
-}
-
-/// One phase's record: its design `d` for `task` and the arm at its end.
-fn phase_summary(
-    start: f64,
-    task: Task<f64>,
-    d: &Design<f64, ELEMENTS>,
-    end: &PhaseEnd,
-    arm: &controller::ArmParams,
-) -> PhaseSummary {
-    let design_tip = d.evaluation.tip;
-    let ds = arm.rest_length / ELEMENTS as f64;
-    let distal_to_design_max = end
-        .positions
-        .iter()
-        .zip(&d.shape.positions)
-        .enumerate()
-        .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
-        .map(|(_, (r, q))| distance(*r, *q))
-        .fold(0.0, f64::max);
-    PhaseSummary {
-        start,
-        target: task.target(),
-        alpha: d.alpha,
-        design_tip,
-        design_tip_distance: d.evaluation.tip_distance,
-        design_min_clearance: d.evaluation.min_clearance,
-        design_converged: d.status.converged(),
-        design_status: d.status.name(),
-        target_reached: task.reached(d.evaluation.tip_distance),
-        final_tip: end.tip,
-        final_tip_distance: task.tip_distance(end.tip),
-        final_to_design_distance: distance(end.tip, design_tip),
-        distal_to_design_max,
-        error_ratio_end: end.error_ratio,
-    }
 }

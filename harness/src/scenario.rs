@@ -527,7 +527,7 @@ fn non_negative(name: &str, x: f64) -> Result<(), ScenarioError> {
 }
 
 /// Checks that `name` can name a folder inside the output root (see the module's limits).
-fn check_name(name: &str) -> Result<(), ScenarioError> {
+pub(crate) fn check_name(name: &str) -> Result<(), ScenarioError> {
     let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
     if !name.is_empty()
         && name.len() <= MAX_NAME

@@ -38,6 +38,9 @@ pub struct Summary {
     /// Answers the plant rejected (wrong sequence number, non-finite or out-of-range
     /// activations).
     pub rejected_messages: u64,
+    /// Control steps whose QP stopped at a cap or met a non-finite input, rather than
+    /// converging (the step's answer is then the best point in the box found).
+    pub qp_failures: u64,
     /// Grasp: the largest penetration of the arm into the disc over the run, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_penetration: Option<f64>,

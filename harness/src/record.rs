@@ -1,0 +1,285 @@
+//! What a closed loop records as it runs: the time series (`timeseries.csv`, written as it
+//! goes), the figures' trace, the answers' latencies and deadline misses, the QP's failures,
+//! and the arm at each phase's end; and the summary made of them.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use controller::design::{Design, Task};
+use controller::math::Vector;
+use controller::qp::QpStatus;
+use plant::Rod;
+
+use crate::ELEMENTS;
+use crate::brain;
+use crate::figures::{self, Snapshot, Trace};
+use crate::report::{TaskReport, distance};
+use crate::run::{RunError, RunOptions, io};
+use crate::scenario::Scenario;
+use crate::summary::{Latency, PhaseSummary, Summary};
+use crate::wire::{ActuationMsg, status_code, status_name};
+
+/// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
+/// deadline misses and the arm at each phase's end.
+pub(crate) struct Recorder {
+    /// The time series, if the run writes files.
+    csv: Option<Csv>,
+    /// What the figures draw.
+    pub(crate) trace: Trace,
+    latencies_us: Vec<f64>,
+    /// PIL: whether the answers carry instruction counts (a CSV column, a figure).
+    board: bool,
+    misses: u64,
+    /// Realtime runs: periods the plant started late (see `Summary::pacing_overruns`).
+    pub(crate) overruns: u64,
+    /// Steps whose QP did not converge.
+    qp_failures: u64,
+    phase_ends: Vec<PhaseEnd>,
+    phase: usize,
+    /// `‖e‖` of the phase's first step, N/√m (NaN before it).
+    e0: f64,
+    ratio: f64,
+    snapshot_every: u64,
+    /// When the loop started.
+    pub(crate) loop_start: Instant,
+}
+
+/// The open time series and its path, for the error messages.
+struct Csv {
+    path: PathBuf,
+    writer: BufWriter<File>,
+}
+
+impl Recorder {
+    /// Opens `out/timeseries.csv` and writes its header (with the `instructions` column for
+    /// a `board` in the loop); with no `out`, records in memory only.
+    pub(crate) fn create(
+        scenario: &Scenario,
+        out: Option<&Path>,
+        board: bool,
+    ) -> Result<Self, RunError> {
+        let csv = match out {
+            Some(out) => {
+                let path = out.join("timeseries.csv");
+                let mut writer = BufWriter::new(File::create(&path).map_err(io(&path))?);
+                write_header(&mut writer, board).map_err(io(&path))?;
+                Some(Csv { path, writer })
+            }
+            None => None,
+        };
+        Ok(Self {
+            csv,
+            trace: Trace::default(),
+            latencies_us: Vec::new(),
+            board,
+            misses: 0,
+            overruns: 0,
+            qp_failures: 0,
+            phase_ends: Vec::new(),
+            phase: 0,
+            e0: f64::NAN,
+            ratio: 0.0,
+            snapshot_every: (0.25 / scenario.control_period).round().max(1.0) as u64,
+            loop_start: Instant::now(),
+        })
+    }
+
+    /// Closes the phase in force if the scenario switches phase at the rod's time.
+    pub(crate) fn phase_switch(&mut self, scenario: &Scenario, rod: &Rod) {
+        let p = scenario.phase_at(rod.time());
+        if p != self.phase {
+            self.end_phase(rod);
+            self.phase = p;
+            self.e0 = f64::NAN;
+        }
+    }
+
+    fn end_phase(&mut self, rod: &Rod) {
+        self.phase_ends.push(PhaseEnd::at(rod, self.ratio));
+        self.trace
+            .snapshots
+            .push(Snapshot::of(rod, self.phase, rod.activations()));
+    }
+
+    /// Records an answer's latency; returns whether it missed `deadline`.
+    pub(crate) fn answered(&mut self, latency: Duration, deadline: Duration) -> bool {
+        self.latencies_us.push(latency.as_secs_f64() * 1e6);
+        let late = latency > deadline;
+        self.misses += u64::from(late);
+        late
+    }
+
+    /// Records control step `k`: the answer `act`, applied to `rod`.
+    pub(crate) fn record(&mut self, k: u64, rod: &Rod, act: &ActuationMsg) -> Result<(), RunError> {
+        if !self.e0.is_finite() {
+            self.e0 = act.error_norm;
+        }
+        self.ratio = if self.e0 > 0.0 {
+            act.error_norm / self.e0
+        } else {
+            0.0
+        };
+        let t = rod.time();
+        let instructions = self.board.then_some(act.instructions);
+        self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
+        if let Some(csv) = &mut self.csv {
+            write_row(&mut csv.writer, t, rod.tip(), act, self.ratio, instructions)
+                .map_err(io(&csv.path))?;
+        }
+        self.trace
+            .push(t, act.activations, self.ratio, instructions);
+        if k % self.snapshot_every == 0 {
+            self.trace
+                .snapshots
+                .push(Snapshot::of(rod, self.phase, act.activations));
+        }
+        Ok(())
+    }
+
+    /// Flushes the CSV and closes the phase in force.
+    pub(crate) fn finish(&mut self, rod: &Rod) -> Result<(), RunError> {
+        if let Some(csv) = &mut self.csv {
+            csv.writer.flush().map_err(io(&csv.path))?;
+        }
+        self.end_phase(rod);
+        Ok(())
+    }
+
+    /// The run's summary: each phase's design and end, the latencies and the counts (the
+    /// caller adds a board's report and the command's wall time).
+    pub(crate) fn summarise(
+        &mut self,
+        scenario: &Scenario,
+        opts: &RunOptions,
+        designs: &[Design<f64, ELEMENTS>],
+        rod: &Rod,
+        loop_wall: f64,
+        rejected: u64,
+    ) -> Summary {
+        let arm = brain::arm(scenario);
+        let phases: Vec<PhaseSummary> = designs
+            .iter()
+            .zip(&self.phase_ends)
+            .enumerate()
+            .map(|(p, (d, end))| {
+                phase_summary(scenario.phases[p].start, scenario.task(p), d, end, &arm)
+            })
+            .collect();
+        let distal = scenario
+            .disc
+            .and(phases.last().map(|p| p.distal_to_design_max));
+        Summary {
+            scenario: scenario.name.clone(),
+            mode: opts.mode.name(),
+            realtime: opts.realtime,
+            phases,
+            wall_s: loop_wall,
+            simulated_s: rod.time(),
+            plant_steps: rod.steps(),
+            control_steps: self.latencies_us.len() as u64,
+            latency_us: Latency::of(&mut self.latencies_us),
+            deadline_misses: self.misses,
+            deadline_ms: opts.deadline.as_secs_f64() * 1e3,
+            pacing_overruns: self.overruns,
+            rejected_messages: rejected,
+            qp_failures: self.qp_failures,
+            max_penetration: scenario.disc.map(|_| rod.max_penetration()),
+            distal_to_design_max: distal,
+            board: None,
+            total_wall_s: 0.0,
+        }
+    }
+}
+
+/// The time series' header: `t`, the tip, one column per muscle, the error and the QP's exit;
+/// with a `board` in the loop, the step's instructions last.
+fn write_header(csv: &mut impl Write, board: bool) -> std::io::Result<()> {
+    write!(csv, "t,tip_x,tip_y")?;
+    for name in figures::MUSCLE_NAMES {
+        write!(csv, ",u_{name}")?;
+    }
+    write!(csv, ",error_ratio,error_norm,qp_status,qp_iterations")?;
+    writeln!(csv, "{}", if board { ",instructions" } else { "" })
+}
+
+/// One row of the time series: the answer `act` at time `t` (s), the tip (m), the error
+/// ratio, and a board's instruction count.
+fn write_row(
+    csv: &mut impl Write,
+    t: f64,
+    tip: Vector<f64>,
+    act: &ActuationMsg,
+    ratio: f64,
+    instructions: Option<u64>,
+) -> std::io::Result<()> {
+    write!(csv, "{t},{},{}", tip[0], tip[1])?;
+    for u in act.activations {
+        write!(csv, ",{u}")?;
+    }
+    write!(
+        csv,
+        ",{ratio},{},{},{}",
+        act.error_norm,
+        status_name(act.status),
+        act.iterations
+    )?;
+    match instructions {
+        Some(n) => writeln!(csv, ",{n}"),
+        None => writeln!(csv),
+    }
+}
+
+/// The arm at the end of a phase.
+struct PhaseEnd {
+    tip: Vector<f64>,
+    positions: Vec<Vector<f64>>,
+    error_ratio: f64,
+}
+
+impl PhaseEnd {
+    fn at(rod: &Rod, error_ratio: f64) -> Self {
+        Self {
+            tip: rod.tip(),
+            positions: rod.state().positions.clone(),
+            error_ratio,
+        }
+    }
+}
+
+/// One phase's record: its design `d` for `task` and the arm at its end.
+fn phase_summary(
+    start: f64,
+    task: Task<f64>,
+    d: &Design<f64, ELEMENTS>,
+    end: &PhaseEnd,
+    arm: &controller::ArmParams,
+) -> PhaseSummary {
+    let design_tip = d.evaluation.tip;
+    let ds = arm.rest_length / ELEMENTS as f64;
+    let distal_to_design_max = end
+        .positions
+        .iter()
+        .zip(&d.shape.positions)
+        .enumerate()
+        .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
+        .map(|(_, (r, q))| distance(*r, *q))
+        .fold(0.0, f64::max);
+    PhaseSummary {
+        start,
+        target: task.target(),
+        alpha: d.alpha,
+        design_tip,
+        design_tip_distance: d.evaluation.tip_distance,
+        design_min_clearance: d.evaluation.min_clearance,
+        design_converged: d.status.converged(),
+        design_status: d.status.name(),
+        target_reached: task.reached(d.evaluation.tip_distance),
+        final_tip: end.tip,
+        final_tip_distance: task.tip_distance(end.tip),
+        final_to_design_distance: distance(end.tip, design_tip),
+        distal_to_design_max,
+        error_ratio_end: end.error_ratio,
+    }
+}
