@@ -57,6 +57,19 @@ fn numeric(cell: &str) -> f64 {
     }
 }
 
+/// An axis label for `x` on an axis reaching `span` in magnitude: scientific notation for
+/// small or large spans.
+fn label(x: f64, span: f64) -> String {
+    if span != 0.0 && !(1e-2..1e4).contains(&span) {
+        format!("{x:.1e}")
+    } else {
+        format!("{x:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_owned()
+    }
+}
+
 /// The y range of a log axis over `ys`, m, the tolerance included.
 fn y_range(ys: impl Iterator<Item = f64>, tolerance: f64) -> (f64, f64) {
     let (lo, hi) = ys.fold((tolerance, tolerance), |(lo, hi), y| (lo.min(y), hi.max(y)));
@@ -75,6 +88,7 @@ fn against(path: &Path, runs: &Runs, c: usize, tolerance: f64) -> Result<(), Err
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let key = &runs.columns[c];
+    let span = x0.abs().max(x1.abs());
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Tip to design at each phase's end against {key}"),
@@ -88,6 +102,8 @@ fn against(path: &Path, runs: &Runs, c: usize, tolerance: f64) -> Result<(), Err
         .configure_mesh()
         .x_desc(key.as_str())
         .y_desc("tip to design (m)")
+        .x_label_formatter(&|x| label(*x, span))
+        .y_label_formatter(&|y| format!("{y:.0e}"))
         .draw()?;
     for p in 0..runs.phases {
         let colour = PHASE_COLOURS[p % PHASE_COLOURS.len()];
@@ -135,6 +151,7 @@ fn distribution(path: &Path, runs: &Runs, tolerance: f64) -> Result<(), Error> {
         .configure_mesh()
         .x_desc("tip to design (m)")
         .y_desc("share of runs")
+        .x_label_formatter(&|x| format!("{x:.0e}"))
         .draw()?;
     for p in 0..runs.phases {
         let mut d: Vec<f64> = pts.iter().filter(|q| q.0 == p).map(|q| q.2).collect();
