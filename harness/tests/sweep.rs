@@ -260,3 +260,54 @@ fn merges_of_the_wrong_shards_are_refused() {
     let err = String::from_utf8_lossy(&merge(&["a1", "a2"]).stderr).into_owned();
     assert!(err.contains("does not hold its share"), "{err}");
 }
+
+/// The README's Slurm script, run as its array's tasks would be (Slurm's variables set by
+/// hand), then merged: the unsharded sweep's table.
+#[test]
+fn the_slurm_array_script_shards_the_sweep() {
+    let root = out_dir("sweep-slurm");
+    sweep(&smoke(), &root.join("whole"), &[]);
+    let script = format!("{}/../scripts/sweep-slurm.sh", env!("CARGO_MANIFEST_DIR"));
+    let shards = root.join("array");
+    for task in 3..=4 {
+        let status = std::process::Command::new("bash")
+            .args([&script, &smoke(), shards.to_str().unwrap()])
+            .env("HARNESS", env!("CARGO_BIN_EXE_harness"))
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "3")
+            .env("SLURM_ARRAY_TASK_COUNT", "2")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+    let merged = root.join("merged");
+    let dirs = [shards.join("shard-1-of-2"), shards.join("shard-2-of-2")];
+    let mut args = vec!["sweep-merge", "--out", merged.to_str().unwrap()];
+    args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+    assert_ok(&harness(&args));
+    assert_eq!(
+        read(&root.join("whole"), "runs.csv"),
+        read(&merged, "runs.csv")
+    );
+}
+
+/// The shipped studies expand as the README says (running them takes a minute each).
+#[test]
+fn the_shipped_studies_expand() {
+    let dir = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));
+    for (file, runs, columns) in [
+        ("sweep-tolerance.toml", 24, 10),
+        ("sweep-noise.toml", 28, 1),
+        ("sweep-smoke.toml", 8, 4),
+    ] {
+        let plan = harness::sweep::spec::Plan::load(Path::new(&dir).join(file).as_path())
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(
+            (plan.runs.len(), plan.columns.len()),
+            (runs, columns),
+            "{file}"
+        );
+        assert!(plan.runs.iter().all(|r| r.scenario.periods() > 0));
+    }
+}
