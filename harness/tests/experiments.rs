@@ -85,6 +85,11 @@ fn reach_closed_loop_over_shared_memory() {
 
     let table = rows(&hil);
     assert_eq!(table.len(), 4000);
+    let failed = table.iter().filter(|r| r[17] != "converged").count();
+    assert_eq!(
+        s["qp_failures"], failed,
+        "qp_failures counts the CSV's other statuses"
+    );
     for r in &table {
         for u in &r[3..15] {
             let u: f64 = u.parse().unwrap();
