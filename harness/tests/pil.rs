@@ -286,13 +286,16 @@ fn a_hard_fault_is_reported() {
 fn a_stalled_board_ends_the_run_after_the_stall_timeout() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-stall");
-    let (mut run, qemu) = start_pil(&["--stall-timeout-ms", "500"], &dir);
+    // The first answer includes the on-board design, usually under 0.5 s of wall time but
+    // once 0.5 s on a loaded CI machine: 3 s leaves room for it, and the stall still ends the
+    // run within seconds.
+    let (mut run, qemu) = start_pil(&["--stall-timeout-ms", "3000"], &dir);
     signal("-STOP", &qemu.to_string());
     let status = run.wait().unwrap();
     let stderr = std::fs::read_to_string(dir.join("stderr")).unwrap();
     assert!(!status.success());
     assert!(
-        stderr.contains("within 500.0 ms") && stderr.contains("stalled"),
+        stderr.contains("within 3000.0 ms") && stderr.contains("stalled"),
         "{stderr}"
     );
     wait_for("the emulator to die", Duration::from_secs(5), || {
