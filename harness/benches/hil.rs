@@ -5,6 +5,7 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use harness::ELEMENTS;
 use harness::hil::PlantLink;
 use harness::run::{self, Mode, RunOptions};
 use harness::scenario::Scenario;
@@ -24,7 +25,7 @@ fn main() {
         .stdin(Stdio::null())
         .spawn()
         .expect("start the echo node");
-    let mut link = PlantLink::connect(
+    let mut link = PlantLink::<ELEMENTS>::connect(
         &prefix,
         Some(child),
         Duration::from_secs(1),

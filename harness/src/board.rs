@@ -6,7 +6,6 @@
 use controller::design::{self, Design, DesignSettings};
 use controller::model::Model;
 
-use crate::ELEMENTS;
 use crate::brain;
 use crate::link::LinkReport;
 use crate::scenario::Scenario;
@@ -14,9 +13,9 @@ use crate::summary::{BoardSummary, Instructions};
 use crate::wire::BoardMsg;
 
 /// The board's part of a run.
-pub struct BoardRun {
-    /// Each phase's design, as the board made it.
-    pub designs: Vec<Design<f64, ELEMENTS>>,
+pub struct BoardRun<const N: usize> {
+    /// Each phase's design, as the board made it on its grid of `N` elements.
+    pub designs: Vec<Design<f64, N>>,
     /// The board's costs.
     pub summary: BoardSummary,
 }
@@ -24,12 +23,12 @@ pub struct BoardRun {
 /// Collects the board's reports in `report` for `scenario`; `steps` are the control steps'
 /// instruction counts. Fails if a phase has no design or the board sent no memory use (a run
 /// that did not end normally).
-pub fn collect(
+pub fn collect<const N: usize>(
     scenario: &Scenario,
     report: &LinkReport,
     steps: &[u64],
-) -> Result<BoardRun, String> {
-    let model = Model::<f64, ELEMENTS>::new(&brain::arm(scenario))
+) -> Result<BoardRun<N>, String> {
+    let model = Model::<f64, N>::new(&brain::arm(scenario))
         .map_err(|e| format!("the scenario's arm: {e:?}"))?;
     let weights = DesignSettings::default().weights;
     let mut designs = Vec::new();

@@ -19,30 +19,31 @@ pub fn arm(scenario: &Scenario) -> ArmParams {
     arm
 }
 
-/// The static design of every phase of `scenario`.
-pub fn designs(scenario: &Scenario) -> Vec<Design<f64, ELEMENTS>> {
-    let model = Model::<f64, ELEMENTS>::new(&arm(scenario)).expect("default arm is valid");
+/// The static design of every phase of `scenario`, on a grid of `N` elements.
+pub fn designs<const N: usize>(scenario: &Scenario) -> Vec<Design<f64, N>> {
+    let model = Model::<f64, N>::new(&arm(scenario)).expect("default arm is valid");
     (0..scenario.phases.len())
         .map(|p| design::design(&model, scenario.task(p), &DesignSettings::default()))
         .collect()
 }
 
-/// The controller: the law with the phase's target.
-pub struct Brain {
+/// The controller on a grid of `N` elements (by default the plant's): the law with the
+/// phase's target.
+pub struct Brain<const N: usize = ELEMENTS> {
     scenario: Scenario,
-    designs: Vec<Design<f64, ELEMENTS>>,
-    law: Controller<f64, ELEMENTS>,
+    designs: Vec<Design<f64, N>>,
+    law: Controller<f64, N>,
     phase: Option<usize>,
 }
 
-impl Brain {
+impl<const N: usize> Brain<N> {
     /// Designs the phases and builds the law.
     pub fn new(scenario: &Scenario) -> Self {
         Self::with_designs(scenario, designs(scenario))
     }
 
     /// Builds the law for designs already made (one per phase of `scenario`).
-    pub fn with_designs(scenario: &Scenario, designs: Vec<Design<f64, ELEMENTS>>) -> Self {
+    pub fn with_designs(scenario: &Scenario, designs: Vec<Design<f64, N>>) -> Self {
         let settings = LawSettings {
             couple_weight: scenario.couple_weight,
             ..LawSettings::default()
@@ -57,12 +58,12 @@ impl Brain {
     }
 
     /// The phases' designs.
-    pub fn designs(&self) -> &[Design<f64, ELEMENTS>] {
+    pub fn designs(&self) -> &[Design<f64, N>] {
         &self.designs
     }
 
     /// Answers one state (a non-finite state gets the last good activations and status 2).
-    pub fn answer(&mut self, msg: &StateMsg) -> ActuationMsg {
+    pub fn answer(&mut self, msg: &StateMsg<N>) -> ActuationMsg {
         let phase = if msg.time.is_finite() {
             self.scenario.phase_at(msg.time)
         } else {

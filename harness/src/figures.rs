@@ -12,7 +12,6 @@ use plotters::style::FontStyle;
 use controller::ArmParams;
 use controller::model::{Activations, MUSCLES, geometry, muscle};
 
-use crate::ELEMENTS;
 use crate::brain;
 use crate::report::TaskReport;
 use crate::scenario::{DiscSpec, Scenario};
@@ -95,10 +94,10 @@ pub(crate) fn font() -> Result<(), Error> {
 
 /// Draws `arm.png`, `activations.png` and `error.png` into `out`, and `instructions.png` if
 /// the trace has a board's instruction counts.
-pub fn draw(
+pub fn draw<const N: usize>(
     out: &Path,
     scenario: &Scenario,
-    designs: &[Design<f64, ELEMENTS>],
+    designs: &[Design<f64, N>],
     trace: &Trace,
 ) -> Result<(), Error> {
     font()?;
@@ -146,11 +145,11 @@ fn mix(base: RGBColor, level: f64) -> RGBColor {
     RGBColor(c(base.0), c(base.1), c(base.2))
 }
 
-fn arm_shapes(
+fn arm_shapes<const N: usize>(
     path: &Path,
     arm: &ArmParams,
     scenario: &Scenario,
-    designs: &[Design<f64, ELEMENTS>],
+    designs: &[Design<f64, N>],
     trace: &Trace,
 ) -> Result<(), Error> {
     let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();

@@ -30,6 +30,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 
 use plant::RodState;
 
+use crate::ELEMENTS;
 use crate::link::{Ending, Link, LinkError, LinkReport};
 use crate::wire::{ActuationMsg, BoardMsg, Fill, LAYOUT_VERSION, StateMsg};
 
@@ -87,15 +88,15 @@ fn name(prefix: &str, what: &str) -> Result<ServiceName, LinkError> {
 }
 
 /// The five services, opened or created with the same settings on both sides.
-struct Services {
-    state: PubSubFactory<Ipc, StateMsg, ()>,
+struct Services<const N: usize> {
+    state: PubSubFactory<Ipc, StateMsg<N>, ()>,
     actuation: PubSubFactory<Ipc, ActuationMsg, ()>,
     board: PubSubFactory<Ipc, BoardMsg, ()>,
     state_ready: EventFactory<Ipc>,
     actuation_ready: EventFactory<Ipc>,
 }
 
-impl Services {
+impl<const N: usize> Services<N> {
     fn open(node: &Node<Ipc>, prefix: &str) -> Result<Self, LinkError> {
         Ok(Self {
             state: pubsub(node, prefix, "state")?,
@@ -134,16 +135,16 @@ fn event(node: &Node<Ipc>, prefix: &str, what: &str) -> Result<EventFactory<Ipc>
 }
 
 /// Sends `msg` in place: loan shared memory, default-initialise it there, fill, send.
-fn send_state(
-    publisher: &Publisher<Ipc, StateMsg, ()>,
-    fill: impl FnOnce(&mut StateMsg),
+fn send_state<const N: usize>(
+    publisher: &Publisher<Ipc, StateMsg<N>, ()>,
+    fill: impl FnOnce(&mut StateMsg<N>),
 ) -> Result<(), LinkError> {
     let mut sample = publisher.loan_uninit().map_err(ipc("loan state"))?;
     // SAFETY: `placement_default` writes a complete `StateMsg` (all plain numbers) into the
     // loaned, properly aligned payload, after which it is initialised.
     #[allow(unsafe_code)]
     let mut sample = unsafe {
-        StateMsg::placement_default(sample.payload_mut().as_mut_ptr());
+        StateMsg::<N>::placement_default(sample.payload_mut().as_mut_ptr());
         sample.assume_init()
     };
     fill(sample.payload_mut());
@@ -151,22 +152,23 @@ fn send_state(
     Ok(())
 }
 
-/// The plant's end of the link: it owns the controller's child process.
-pub struct PlantLink {
-    publisher: Publisher<Ipc, StateMsg, ()>,
+/// The plant's end of the link to a controller of `N` elements: it owns the controller's
+/// child process.
+pub struct PlantLink<const N: usize = ELEMENTS> {
+    publisher: Publisher<Ipc, StateMsg<N>, ()>,
     subscriber: Subscriber<Ipc, ActuationMsg, ()>,
     board: Subscriber<Ipc, BoardMsg, ()>,
     notifier: Notifier<Ipc>,
     listener: Listener<Ipc>,
     node: Node<Ipc>,
-    services: Services,
+    services: Services<N>,
     child: Option<Child>,
     stall: Duration,
     /// The answers rejected so far, the last one's reason, and a board's reports.
     pub report: LinkReport,
 }
 
-impl PlantLink {
+impl<const N: usize> PlantLink<N> {
     /// Opens the services under `prefix`, then waits (up to `startup`) until the controller
     /// (the process `child`, if this end started it) has its ports, so that no sample is sent
     /// before its subscriber exists. An exchange then fails as stalled when an answer takes
@@ -251,7 +253,7 @@ impl PlantLink {
     /// passes. Rejected answers are counted and skipped.
     pub fn exchange_with(
         &mut self,
-        fill: impl FnOnce(&mut StateMsg),
+        fill: impl FnOnce(&mut StateMsg<N>),
         seq: u64,
     ) -> Result<ActuationMsg, LinkError> {
         send_state(&self.publisher, fill)?;
@@ -377,7 +379,7 @@ impl PlantLink {
     }
 }
 
-impl Link for PlantLink {
+impl<const N: usize> Link for PlantLink<N> {
     fn exchange(
         &mut self,
         seq: u64,
@@ -407,18 +409,19 @@ fn exited(child: &mut Option<Child>) -> Result<Option<String>, LinkError> {
     }
 }
 
-/// The controller's end of the link: the ports of a controller node, or of a board's bridge.
-pub struct Server {
+/// The controller's end of the link, for a controller of `N` elements: the ports of a
+/// controller node, or of a board's bridge.
+pub struct Server<const N: usize = ELEMENTS> {
     node: Node<Ipc>,
-    services: Services,
-    subscriber: Subscriber<Ipc, StateMsg, ()>,
+    services: Services<N>,
+    subscriber: Subscriber<Ipc, StateMsg<N>, ()>,
     publisher: Publisher<Ipc, ActuationMsg, ()>,
     board: Publisher<Ipc, BoardMsg, ()>,
     listener: Listener<Ipc>,
     notifier: Notifier<Ipc>,
 }
 
-impl Server {
+impl<const N: usize> Server<N> {
     /// Opens the services under `prefix` and this end's ports.
     pub fn open(prefix: &str) -> Result<Self, LinkError> {
         let node = node()?;
@@ -469,7 +472,7 @@ impl Server {
     pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
         &mut self,
         spin: Duration,
-        mut answer: impl FnMut(&Self, &StateMsg) -> Result<R, LinkError>,
+        mut answer: impl FnMut(&Self, &StateMsg<N>) -> Result<R, LinkError>,
     ) -> Result<u64, LinkError> {
         let mut answered = 0;
         let mut idle = Instant::now();
@@ -528,9 +531,9 @@ impl Server {
 }
 
 /// [`Server::serve`] on fresh ports under `prefix`, for an answer that needs nothing else.
-pub fn serve<R: IntoIterator<Item = ActuationMsg>>(
+pub fn serve<const N: usize, R: IntoIterator<Item = ActuationMsg>>(
     prefix: &str,
-    mut answer: impl FnMut(&StateMsg) -> R,
+    mut answer: impl FnMut(&StateMsg<N>) -> R,
 ) -> Result<u64, LinkError> {
-    Server::open(prefix)?.serve(CONTROLLER_SPIN, |_, msg| Ok(answer(msg)))
+    Server::<N>::open(prefix)?.serve(CONTROLLER_SPIN, |_, msg| Ok(answer(msg)))
 }

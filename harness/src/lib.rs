@@ -9,6 +9,7 @@ pub mod board;
 pub mod brain;
 pub mod design;
 pub mod figures;
+pub mod grid;
 pub mod hil;
 pub mod link;
 pub mod nodes;

@@ -6,6 +6,7 @@
 
 use plant::RodState;
 
+use crate::ELEMENTS;
 use crate::brain::Brain;
 use crate::wire::{ActuationMsg, BoardMsg, Fill, Rejection, StateMsg};
 use wire::mailbox::Fault;
@@ -105,14 +106,14 @@ impl std::error::Error for LinkError {}
 
 /// The controller in this process, called directly (the message is filled as the transport
 /// would fill it, so that both paths compute the same bits).
-pub struct InProcess {
-    brain: Box<Brain>,
-    msg: Box<StateMsg>,
+pub struct InProcess<const N: usize = ELEMENTS> {
+    brain: Box<Brain<N>>,
+    msg: Box<StateMsg<N>>,
 }
 
-impl InProcess {
+impl<const N: usize> InProcess<N> {
     /// A link to `brain`.
-    pub fn new(brain: Brain) -> Self {
+    pub fn new(brain: Brain<N>) -> Self {
         Self {
             brain: Box::new(brain),
             msg: Box::new(StateMsg::ZERO),
@@ -120,7 +121,7 @@ impl InProcess {
     }
 }
 
-impl Link for InProcess {
+impl<const N: usize> Link for InProcess<N> {
     fn exchange(
         &mut self,
         seq: u64,

@@ -78,6 +78,10 @@ struct RunArgs {
     /// PIL: the firmware's ELF (default: built from this source tree).
     #[arg(long)]
     firmware: Option<PathBuf>,
+    /// The controller's grid (overrides the scenario's `controller_elements`): its model has
+    /// NC elements and sees the plant's state at NC + 1 nodes; one of 10, 20, 25, 50, 100.
+    #[arg(long, value_name = "NC")]
+    controller_elements: Option<usize>,
     /// PIL, for tests: the board faults on purpose at this state.
     #[arg(long, hide = true)]
     pil_fault_at: Option<u64>,
@@ -309,7 +313,17 @@ fn report(summary: &Summary, out: &std::path::Path) -> Result<(), Box<dyn std::e
 }
 
 fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let scenario = load(args.scenario.as_ref())?;
+    let mut scenario = load(args.scenario.as_ref())?;
+    if let Some(nc) = args.controller_elements {
+        if !harness::grid::GRIDS.contains(&nc) {
+            return Err(format!(
+                "--controller-elements must be one of {:?}, got {nc}",
+                harness::grid::GRIDS
+            )
+            .into());
+        }
+        scenario.controller_elements = nc;
+    }
     let mut opts = options(&scenario, args.mode, args.out, &args.timing)?;
     opts.progress = !args.quiet;
     opts.firmware = args.firmware;
@@ -364,11 +378,10 @@ fn run_sweep(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
     };
     let report = sweep::run(&plan, &opts)?;
     eprintln!(
-        "{} runs in {:.1} s ({:.1} runs per minute; designs {:.1} s)",
+        "{} runs in {:.1} s ({:.1} runs per minute)",
         report.runs,
         report.wall_s,
         report.runs as f64 / report.wall_s.max(1e-9) * 60.0,
-        report.design_wall_s
     );
     match &report.summary {
         Some(summary) => report_sweep(summary, &out, &report.figures),

@@ -12,7 +12,6 @@ use controller::math::Vector;
 use controller::qp::QpStatus;
 use plant::Rod;
 
-use crate::ELEMENTS;
 use crate::brain;
 use crate::figures::{self, Snapshot, Trace};
 use crate::report::{TaskReport, distance};
@@ -149,11 +148,11 @@ impl Recorder {
 
     /// The run's summary: each phase's design and end, the latencies and the counts (the
     /// caller adds a board's report and the command's wall time).
-    pub(crate) fn summarise(
+    pub(crate) fn summarise<const N: usize>(
         &mut self,
         scenario: &Scenario,
         opts: &RunOptions,
-        designs: &[Design<f64, ELEMENTS>],
+        designs: &[Design<f64, N>],
         rod: &Rod,
         loop_wall: f64,
         rejected: u64,
@@ -248,23 +247,26 @@ impl PhaseEnd {
     }
 }
 
-/// One phase's record: its design `d` for `task` and the arm at its end.
-fn phase_summary(
+/// One phase's record: its design `d` (on the controller's grid of `N` elements) for `task`
+/// and the arm at its end (on the plant's).
+fn phase_summary<const N: usize>(
     start: f64,
     task: Task<f64>,
-    d: &Design<f64, ELEMENTS>,
+    d: &Design<f64, N>,
     end: &PhaseEnd,
     arm: &controller::ArmParams,
 ) -> PhaseSummary {
     let design_tip = d.evaluation.tip;
-    let ds = arm.rest_length / ELEMENTS as f64;
-    let distal_to_design_max = end
+    // Design node i + 1 is plant node (i + 1)·k, k plant elements to one of the controller's.
+    let k = end.positions.len() / N;
+    let ds = arm.rest_length / N as f64;
+    let distal_to_design_max = d
+        .shape
         .positions
         .iter()
-        .zip(&d.shape.positions)
         .enumerate()
         .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
-        .map(|(_, (r, q))| distance(*r, *q))
+        .map(|(i, q)| distance(end.positions[(i + 1) * k - 1], *q))
         .fold(0.0, f64::max);
     PhaseSummary {
         start,

@@ -212,6 +212,18 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
+    if opts.mode == Mode::Pil && scenario.controller_elements != ELEMENTS {
+        return Err(RunError::Setup(format!(
+            "PIL runs the firmware's grid of {ELEMENTS} elements; `controller_elements` = {} \
+             runs in process and in HIL",
+            scenario.controller_elements
+        )));
+    }
+    crate::at_grid!(scenario.controller_elements, run_at(scenario, opts))
+}
+
+/// [`run`] with the controller on a grid of `N` elements.
+fn run_at<const N: usize>(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
     let scenario_path = write_scenario(scenario, &opts.out)?;
     let pil = opts.mode == Mode::Pil;
@@ -219,7 +231,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     let designs = if pil {
         Vec::new()
     } else {
-        brain::designs(scenario)
+        brain::designs::<N>(scenario)
     };
     warn_failed_designs(&designs);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
@@ -239,29 +251,24 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
     Ok(summary)
 }
 
-/// Runs `scenario` in process against `designs` (one per phase, made for its controller's
-/// model), writing nothing: what a sweep does with each of its runs.
-pub fn in_memory(
-    scenario: &Scenario,
-    designs: &[Design<f64, ELEMENTS>],
-) -> Result<Summary, RunError> {
+/// Runs `scenario` in process, writing nothing: what a sweep does with each of its runs.
+pub fn in_memory(scenario: &Scenario) -> Result<Summary, RunError> {
+    crate::at_grid!(scenario.controller_elements, in_memory_at(scenario))
+}
+
+/// [`in_memory`] with the controller on a grid of `N` elements.
+fn in_memory_at<const N: usize>(scenario: &Scenario) -> Result<Summary, RunError> {
     let started = Instant::now();
     let opts = RunOptions {
         mode: Mode::InProcess,
         ..RunOptions::new(scenario, PathBuf::new())
     };
+    let designs = brain::designs::<N>(scenario);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
-    let brain = Brain::with_designs(scenario, designs.to_vec());
+    let brain = Brain::with_designs(scenario, designs.clone());
     let link = Box::new(link::InProcess::new(brain));
     let mut recorder = Recorder::create(scenario, None, false)?;
-    let (mut summary, _) = execute(
-        scenario,
-        &opts,
-        &mut rod,
-        designs.to_vec(),
-        link,
-        &mut recorder,
-    )?;
+    let (mut summary, _) = execute(scenario, &opts, &mut rod, designs, link, &mut recorder)?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
     finite(&summary)?;
     Ok(summary)
@@ -269,14 +276,14 @@ pub fn in_memory(
 
 /// The closed loop over `link`, its ending, and the summary of what `recorder` saw. Returns
 /// the designs the phases ran (a board's, rebuilt from its report, in PIL).
-fn execute(
+fn execute<const N: usize>(
     scenario: &Scenario,
     opts: &RunOptions,
     rod: &mut Rod,
-    designs: Vec<Design<f64, ELEMENTS>>,
+    designs: Vec<Design<f64, N>>,
     mut link: Box<dyn Link>,
     recorder: &mut Recorder,
-) -> Result<(Summary, Vec<Design<f64, ELEMENTS>>), RunError> {
+) -> Result<(Summary, Vec<Design<f64, N>>), RunError> {
     let looped = closed_loop(scenario, opts, rod, link.as_mut(), recorder);
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
     let ending = match looped {
@@ -340,7 +347,7 @@ fn write_scenario(scenario: &Scenario, out: &Path) -> Result<PathBuf, RunError> 
 
 /// Says on standard error which phases' designs did not converge (they run all the same,
 /// with the status in the summary).
-fn warn_failed_designs(designs: &[Design<f64, ELEMENTS>]) {
+fn warn_failed_designs<const N: usize>(designs: &[Design<f64, N>]) {
     for (p, d) in designs.iter().enumerate() {
         if !d.status.converged() {
             eprintln!(
@@ -356,10 +363,10 @@ fn warn_failed_designs(designs: &[Design<f64, ELEMENTS>]) {
 
 /// Builds the link to the controller: in process (with the `designs` made already), or a
 /// controller node over iceoryx2 (spawned by this run unless `opts.spawn` is off).
-fn connect(
+fn connect<const N: usize>(
     scenario: &Scenario,
     opts: &RunOptions,
-    designs: &[Design<f64, ELEMENTS>],
+    designs: &[Design<f64, N>],
     scenario_path: &Path,
 ) -> Result<Box<dyn Link>, RunError> {
     if opts.mode == Mode::InProcess {
@@ -393,7 +400,7 @@ fn connect(
     } else {
         None
     };
-    let link = PlantLink::connect(&prefix, child, opts.stall, Duration::from_secs(60))
+    let link = PlantLink::<N>::connect(&prefix, child, opts.stall, Duration::from_secs(60))
         .map_err(|error| RunError::Link { time: 0.0, error })?;
     if let Some(pid) = link.child_id() {
         let path = opts.out.join("controller.pid");

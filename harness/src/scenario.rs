@@ -13,7 +13,8 @@
 //! `grasp = true`. Optional keys and their defaults: `dt` (1e-5 s), `control_period` (1e-3 s,
 //! a whole number of steps), `damping` (8 s⁻¹), `couple_weight` (1e4 m⁻²), `contact_stiffness`
 //! (1e6 Pa), `contact_damping` (10 N·s/m²), `muscle_strength` (1: a uniform scale of both
-//! groups' `n_max`, in (0, [`MAX_STRENGTH`]]). A `[plant]` table ([`PlantSpec`]) makes the
+//! groups' `n_max`, in (0, [`MAX_STRENGTH`]]), `controller_elements` (the plant's 100: the
+//! controller's grid, one of [`crate::grid::GRIDS`]). A `[plant]` table ([`PlantSpec`]) makes the
 //! plant differ from the controller's model by factors of its parameters; `[sensor]`
 //! ([`SensorSpec`]: noise, quantisation, delay) and `[actuator]` ([`ActuatorSpec`]: noise)
 //! perturb the loop.
@@ -268,6 +269,14 @@ pub struct Scenario {
     /// Uniform damping rate γ, s⁻¹.
     #[serde(default = "default_damping")]
     pub damping: f64,
+    /// Elements of the controller's model (its grid, one of [`crate::grid::GRIDS`]): the
+    /// plant's state reaches it at these many nodes, as from that many sensors; the plant
+    /// keeps [`crate::ELEMENTS`]. Default: the plant's.
+    #[serde(
+        default = "default_controller_elements",
+        skip_serializing_if = "is_plant_grid"
+    )]
+    pub controller_elements: usize,
     /// The law's couple weight `w_θ`, m⁻².
     #[serde(default = "default_couple_weight")]
     pub couple_weight: f64,
@@ -305,6 +314,12 @@ fn default_strength() -> f64 {
 }
 fn is_one(v: &f64) -> bool {
     *v == 1.0
+}
+fn default_controller_elements() -> usize {
+    crate::ELEMENTS
+}
+fn is_plant_grid(n: &usize) -> bool {
+    *n == crate::ELEMENTS
 }
 fn default_dt() -> f64 {
     1e-5
@@ -413,6 +428,13 @@ impl Scenario {
         positive("control_period", self.control_period)?;
         positive("couple_weight", self.couple_weight)?;
         positive("muscle_strength", self.muscle_strength)?;
+        if !crate::grid::GRIDS.contains(&self.controller_elements) {
+            return invalid(format!(
+                "`controller_elements` = {} must be one of {:?}",
+                self.controller_elements,
+                crate::grid::GRIDS
+            ));
+        }
         self.plant.validate()?;
         self.sensor.validate()?;
         self.actuator.validate()?;

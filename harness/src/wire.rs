@@ -8,17 +8,18 @@ pub use wire::{ActuationMsg, BoardMsg, LAYOUT_VERSION, Rejection, status_code, s
 use crate::ELEMENTS;
 use crate::state;
 
-/// Plant → controller, for the harness's arm of [`ELEMENTS`] elements.
-pub type StateMsg = wire::StateMsg<ELEMENTS>;
+/// Plant → controller, for a controller of `N` elements (by default the plant's
+/// [`ELEMENTS`]).
+pub type StateMsg<const N: usize = ELEMENTS> = wire::StateMsg<N>;
 
 /// Filling a state message from the plant.
 pub trait Fill {
     /// Fills the message in place: number `seq`, simulated time `time` (s), the stop flag, and
-    /// the plant's `state` in the controller's layout.
+    /// the plant's `state` in the controller's layout at its grid ([`state::copy_into`]).
     fn fill(&mut self, seq: u64, time: f64, stop: bool, state: &RodState);
 }
 
-impl Fill for StateMsg {
+impl<const N: usize> Fill for StateMsg<N> {
     fn fill(&mut self, seq: u64, time: f64, stop: bool, from: &RodState) {
         self.seq = seq;
         self.time = time;

@@ -33,7 +33,7 @@ struct Record {
 }
 
 fn record(scenario: &Scenario) -> (Brain, Vec<Record>) {
-    let mut brain = Brain::new(scenario);
+    let mut brain = Brain::<ELEMENTS>::new(scenario);
     let mut rod = run::plant(scenario).expect("the reach scenario's plant is valid");
     let mut msg = Box::new(StateMsg::ZERO);
     let end = WINDOWS[WINDOWS.len() - 1] + PERIODS;

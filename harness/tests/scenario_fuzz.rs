@@ -5,6 +5,7 @@
 
 use std::collections::HashSet;
 
+use harness::ELEMENTS;
 use harness::brain::Brain;
 use harness::run;
 use harness::scenario::{Scenario, ScenarioError};
@@ -96,7 +97,7 @@ fn first_periods(scenario: &Scenario, periods: u64) {
             return;
         }
     };
-    let mut brain = Brain::new(scenario);
+    let mut brain = Brain::<ELEMENTS>::new(scenario);
     let mut msg = Box::new(StateMsg::ZERO);
     for k in 0..periods.min(scenario.periods()) {
         msg.fill(k, rod.time(), false, rod.state());

@@ -17,19 +17,14 @@ pub mod spec;
 pub mod stats;
 pub mod table;
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use controller::design::Design;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ELEMENTS;
-use crate::brain;
 use crate::run;
-use crate::scenario::{ActuatorSpec, PlantSpec, Scenario, SensorSpec};
 use spec::{Plan, PlannedRun, SweepSpec};
 use stats::SweepSummary;
 use table::{Outcome, PhaseEnd, Row, Runs, Timing};
@@ -90,10 +85,8 @@ pub struct SweepReport {
     pub summary: Option<SweepSummary>,
     /// The figures drawn.
     pub figures: Vec<String>,
-    /// Wall time of the runs, s (the designs excluded).
+    /// Wall time of the runs, s.
     pub wall_s: f64,
-    /// Wall time of the designs, s.
-    pub design_wall_s: f64,
 }
 
 /// `shard.json`: which share of which sweep a folder holds.
@@ -117,15 +110,12 @@ pub fn run(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Error> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.unwrap_or(0))
         .build()?;
-    let started = Instant::now();
-    let designs = pool.install(|| designs_of(&mine));
-    let design_wall_s = started.elapsed().as_secs_f64();
     let bar = progress_bar(&plan.spec.name, mine.len() as u64, opts.progress);
     let started = Instant::now();
     let results: Vec<(Row, Timing)> = pool.install(|| {
         mine.par_iter()
             .map(|r| {
-                let done = one(r, &designs[&design_key(&r.scenario)], plan.spec.tolerance);
+                let done = one(r, plan.spec.tolerance);
                 bar.inc(1);
                 done
             })
@@ -144,7 +134,6 @@ pub fn run(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Error> {
         summary: None,
         figures: Vec::new(),
         wall_s,
-        design_wall_s,
     };
     match opts.shard {
         Some(shard) => {
@@ -268,50 +257,10 @@ fn write_tables(out: &Path, runs: &Runs, timings: &[Timing]) -> Result<(), Error
     write(&out.join("wall.csv"), &table::wall_csv(timings))
 }
 
-/// The designs the runs need, each made once: runs that differ only in the plant, the
-/// sensors or the actuators share their controller's designs.
-fn designs_of(runs: &[&PlannedRun]) -> HashMap<String, Vec<Design<f64, ELEMENTS>>> {
-    let mut keyed: HashMap<String, &Scenario> = HashMap::new();
-    for r in runs {
-        keyed.entry(design_key(&r.scenario)).or_insert(&r.scenario);
-    }
-    let keyed: Vec<(String, &Scenario)> = keyed.into_iter().collect();
-    keyed
-        .into_par_iter()
-        .map(|(key, scenario)| {
-            let designs = brain::designs(scenario);
-            for (p, d) in designs.iter().enumerate() {
-                if !d.status.converged() {
-                    eprintln!(
-                        "warning: a design of phase {} did not converge ({}); its runs use it \
-                         as found",
-                        p + 1,
-                        d.status.name()
-                    );
-                }
-            }
-            (key, designs)
-        })
-        .collect()
-}
-
-/// What a scenario's designs depend on: the scenario without what only the plant and the
-/// loop see.
-fn design_key(scenario: &Scenario) -> String {
-    let controller_side = Scenario {
-        name: String::new(),
-        plant: PlantSpec::default(),
-        sensor: SensorSpec::default(),
-        actuator: ActuatorSpec::default(),
-        ..scenario.clone()
-    };
-    toml::to_string(&controller_side).unwrap_or_default()
-}
-
 /// Runs one planned run; its row and its timing.
-fn one(r: &PlannedRun, designs: &[Design<f64, ELEMENTS>], tolerance: f64) -> (Row, Timing) {
+fn one(r: &PlannedRun, tolerance: f64) -> (Row, Timing) {
     let started = Instant::now();
-    let result = run::in_memory(&r.scenario, designs);
+    let result = run::in_memory(&r.scenario);
     let wall_s = started.elapsed().as_secs_f64();
     let deadline_misses = result.as_ref().map_or(0, |s| s.deadline_misses);
     let outcome = result
