@@ -351,7 +351,7 @@ fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
 fn pil_bridge(args: BridgeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
     let opts = pil::BridgeOptions {
-        firmware: pil::firmware(args.firmware.as_deref())?,
+        firmware: pil::firmware(args.firmware.as_deref(), scenario.controller_elements)?,
         fault_at: args.fault_at,
     };
     pil::bridge(&args.prefix, &scenario, &opts)?;

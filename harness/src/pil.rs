@@ -1,5 +1,5 @@
-//! Processor in the loop: the firmware (`firmware/mps2-an386`, `Controller<f32, 100>`) on
-//! QEMU's `mps2-an386`, bridged to the plant.
+//! Processor in the loop: the firmware (`firmware/mps2-an386`, `Controller<f32, N>` on the
+//! scenario's grid) on QEMU's `mps2-an386`, bridged to the plant.
 //!
 //! ```text
 //! plant node ⇄ iceoryx2 ⇄ bridge (this module) ⇄ shared RAM (the mailbox) ⇄ firmware on QEMU
@@ -65,10 +65,12 @@ pub struct BridgeOptions {
     pub fault_at: Option<u64>,
 }
 
-/// The firmware's ELF: `firmware` if given, else built from this source tree with cargo
-/// (`firmware-mps2-an386` for `thumbv7em-none-eabihf`, in `target/pil`, its own folder, so
-/// that the build never waits for an outer cargo's lock). A no-op build when up to date.
-pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
+/// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
+/// controller of `elements` elements (`firmware-mps2-an386` for `thumbv7em-none-eabihf`, in
+/// `target/pil` for the plant's grid and `target/pil-nc<elements>` for another, folders of
+/// their own, so that the build never waits for an outer cargo's lock). A no-op build when up
+/// to date.
+pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, String> {
     if let Some(path) = firmware {
         return if path.is_file() {
             Ok(path.to_path_buf())
@@ -81,9 +83,14 @@ pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
         .filter(|r| r.join("firmware/mps2-an386/Cargo.toml").is_file())
         .ok_or("the firmware's source is not here: pass --firmware ELF")?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let target_dir = root.join("target/pil");
+    let target_dir = if elements == ELEMENTS {
+        root.join("target/pil")
+    } else {
+        root.join(format!("target/pil-nc{elements}"))
+    };
     let status = Command::new(cargo)
         .current_dir(root)
+        .env(GRID_VARIABLE, elements.to_string())
         .args(["build", "--release", "-q", "-p", "firmware-mps2-an386"])
         .args(["--target", "thumbv7em-none-eabihf", "--target-dir"])
         .arg(&target_dir)
@@ -100,13 +107,28 @@ pub fn firmware(firmware: Option<&Path>) -> Result<PathBuf, String> {
     Ok(target_dir.join("thumbv7em-none-eabihf/release/firmware-mps2-an386"))
 }
 
+/// The firmware's build-time setting of its controller's grid.
+const GRID_VARIABLE: &str = "CYBEROCTOPUS_CONTROLLER_ELEMENTS";
+
 /// The bridge: starts the board, sets it up for `scenario` and serves the plant under
 /// `prefix` until its last state; returns the number of states answered.
 pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
+    crate::at_grid!(
+        scenario.controller_elements,
+        bridge_at(prefix, scenario, opts)
+    )
+}
+
+/// [`bridge`] to a board of `N` elements.
+fn bridge_at<const N: usize>(
+    prefix: &str,
+    scenario: &Scenario,
+    opts: &BridgeOptions,
+) -> Result<u64, LinkError> {
     tight_sleeps();
-    let mut board = BoardLink::start(&opts.firmware, &prefix.replace('/', "-"))?;
+    let mut board = BoardLink::<N>::start(&opts.firmware, &prefix.replace('/', "-"))?;
     board.configure(scenario)?;
-    let mut server = Server::open(prefix)?;
+    let mut server = Server::<N>::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
     let answered = server.serve(STATE_SPIN, |server, msg| {
         let phase = scenario.phase_at(msg.time);
@@ -133,7 +155,8 @@ pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result
 /// that it answers without work ([`command::ECHO`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();
-    let mut board = BoardLink::start(firmware, &format!("echo-{}", std::process::id()))?;
+    let mut board =
+        BoardLink::<ELEMENTS>::start(firmware, &format!("echo-{}", std::process::id()))?;
     let mut request = Box::new(Request::EMPTY);
     request.command = command::ECHO;
     let mut times = Vec::new();
@@ -264,15 +287,16 @@ impl Drop for Emulator {
     }
 }
 
-/// The host's end of the mailbox: the board's RAM and the emulator running it.
-struct BoardLink {
+/// The host's end of the mailbox of a board of `N` elements: the board's RAM and the
+/// emulator running it.
+struct BoardLink<const N: usize> {
     ram: SharedRam,
     emulator: Emulator,
     /// The answer slot's sequence number last read.
     seen: u32,
 }
 
-impl BoardLink {
+impl<const N: usize> BoardLink<N> {
     /// Creates the board's RAM (named after `tag` until QEMU has it open), starts QEMU on
     /// `firmware` and waits for the board to announce itself.
     fn start(firmware: &Path, tag: &str) -> Result<Self, LinkError> {
@@ -290,7 +314,7 @@ impl BoardLink {
         booted.map(|()| board)
     }
 
-    fn mailbox(&self) -> &Mailbox<ELEMENTS> {
+    fn mailbox(&self) -> &Mailbox<N> {
         self.ram.mailbox()
     }
 
@@ -298,8 +322,8 @@ impl BoardLink {
     /// the board ran, or its fault record if it died, goes to the plant through `server`.
     fn answer(
         &mut self,
-        request: &Request<ELEMENTS>,
-        server: &Server,
+        request: &Request<N>,
+        server: &Server<N>,
     ) -> Result<ActuationMsg, LinkError> {
         let answer = match self.exchange(request) {
             Ok(a) => a,
@@ -334,11 +358,17 @@ impl BoardLink {
     fn boot(&mut self) -> Result<(), LinkError> {
         let start = Instant::now();
         loop {
-            if let Some(version) = self.mailbox().board_version() {
+            if let Some((version, elements)) = self.mailbox().board_version() {
                 if version != MAILBOX_VERSION {
                     return Err(LinkError::Ipc(format!(
                         "the board's mailbox is version {version}, this bridge reads \
                          {MAILBOX_VERSION}"
+                    )));
+                }
+                if elements as usize != N {
+                    return Err(LinkError::Ipc(format!(
+                        "the firmware's controller has {elements} elements, the scenario's \
+                         {N} (`controller_elements`; build it with {GRID_VARIABLE}={N})"
                     )));
                 }
                 return Ok(());
@@ -374,7 +404,7 @@ impl BoardLink {
 
     /// Writes `request` and waits for its answer (spinning briefly, then sleeping between
     /// looks), until the board answers or QEMU exits.
-    fn exchange(&mut self, request: &Request<ELEMENTS>) -> Result<Answer, LinkError> {
+    fn exchange(&mut self, request: &Request<N>) -> Result<Answer, LinkError> {
         // SAFETY: the bridge is the request slot's only writer, and the board reads it only
         // after it is published.
         #[allow(unsafe_code)]

@@ -212,13 +212,6 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
-    if opts.mode == Mode::Pil && scenario.controller_elements != ELEMENTS {
-        return Err(RunError::Setup(format!(
-            "PIL runs the firmware's grid of {ELEMENTS} elements; `controller_elements` = {} \
-             runs in process and in HIL",
-            scenario.controller_elements
-        )));
-    }
     crate::at_grid!(scenario.controller_elements, run_at(scenario, opts))
 }
 
@@ -381,7 +374,7 @@ fn connect<const N: usize>(
         };
         let mut command = Command::new(exe);
         if opts.mode == Mode::Pil {
-            let firmware = pil::firmware(opts.firmware.as_deref()).map_err(RunError::Setup)?;
+            let firmware = pil::firmware(opts.firmware.as_deref(), N).map_err(RunError::Setup)?;
             command.arg("pil-bridge").arg("--firmware").arg(firmware);
             if let Some(k) = opts.fault_at {
                 command.args(["--fault-at", &k.to_string()]);

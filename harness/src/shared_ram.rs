@@ -11,8 +11,6 @@ use std::path::{Path, PathBuf};
 
 use wire::mailbox::Mailbox;
 
-use crate::ELEMENTS;
-
 /// The board's PSRAM, bytes (QEMU's mps2-an386 has 16 MiB).
 pub const SIZE: usize = 16 << 20;
 
@@ -79,15 +77,15 @@ impl SharedRam {
         }
     }
 
-    /// The mailbox at the region's start.
-    pub fn mailbox(&self) -> &Mailbox<ELEMENTS> {
-        const { assert!(std::mem::size_of::<Mailbox<ELEMENTS>>() <= SIZE) };
+    /// The mailbox of a board of `N` elements at the region's start.
+    pub fn mailbox<const N: usize>(&self) -> &Mailbox<N> {
+        const { assert!(std::mem::size_of::<Mailbox<N>>() <= SIZE) };
         // SAFETY: the mapping is page-aligned, SIZE bytes long and lives as long as `self`; an
         // all-zero region is a valid mailbox (plain numbers and atomics only), and every
         // access goes through its atomics and seqlocks, whoever writes on the other side.
         #[allow(unsafe_code)]
         unsafe {
-            &*self.base.cast::<Mailbox<ELEMENTS>>()
+            &*self.base.cast::<Mailbox<N>>()
         }
     }
 }

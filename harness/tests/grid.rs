@@ -1,6 +1,6 @@
 //! The controller on a grid coarser than the plant's (`controller_elements`,
-//! `--controller-elements`): in process and in HIL alike, settling near its own design, and
-//! refused where it cannot run.
+//! `--controller-elements`): in process, in HIL and on the emulated board alike, settling near
+//! its own design, and refused where it cannot run.
 
 mod support;
 
@@ -85,18 +85,50 @@ fn grids_that_cannot_run_are_refused() {
         dir.join("b").to_str().unwrap(),
     ]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--controller-elements must be one of"));
-    let out = harness(&[
-        "run",
-        "--mode",
-        "pil",
-        "--controller-elements",
-        "20",
-        "--out",
-        dir.join("c").to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("PIL runs the firmware's grid"));
-    for d in ["a", "b", "c"] {
+    for d in ["a", "b"] {
         assert!(!dir.join(d).exists(), "a refused run wrote {d}");
     }
+}
+
+/// The board on a coarse grid: the firmware built for it answers as the host's f64 law does
+/// up to single precision; a firmware of another grid is refused at boot.
+#[test]
+fn a_coarse_controller_runs_on_the_board() {
+    let dir = out_dir("grid-pil");
+    let scenario = scenario_file(&dir, "short.toml", SHORT);
+    let pil = run_in("pil", &scenario, &dir.join("pil"));
+    let hil = run_in("hil", &scenario, &dir.join("hil"));
+    for p in 0..2 {
+        let tip = |s: &serde_json::Value| {
+            let t = &s["phases"][p]["final_tip"];
+            [t[0].as_f64().unwrap(), t[1].as_f64().unwrap()]
+        };
+        let (a, b) = (tip(&pil), tip(&hil));
+        let apart = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        // Measured 6.9 and 11.4 µm (single against double precision on 20 elements).
+        assert!(apart < 1e-4, "phase {p}: PIL and HIL tips {apart} m apart");
+    }
+    // Fewer elements, less work: measured a median of 39,600 instructions a step (about
+    // 98,500 on 100 elements).
+    let p50 = pil["instructions"]["p50"].as_u64().unwrap();
+    assert!(p50 > 0 && p50 < 60_000, "{p50}");
+
+    let plant_grid = harness::pil::firmware(None, harness::ELEMENTS).unwrap();
+    let out = harness(&[
+        "run",
+        "--quiet",
+        "--mode",
+        "pil",
+        scenario.to_str().unwrap(),
+        "--firmware",
+        plant_grid.to_str().unwrap(),
+        "--out",
+        dir.join("wrong").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the firmware's controller has 100 elements, the scenario's 20"),
+        "{err}"
+    );
 }

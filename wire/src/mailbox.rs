@@ -25,7 +25,7 @@ use controller::model::{Activations, ArmState, MUSCLES};
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 2;
+pub const MAILBOX_VERSION: u32 = 3;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -359,6 +359,10 @@ pub struct Mailbox<const N: usize> {
     pub ready: AtomicU32,
     /// The board's [`MAILBOX_VERSION`].
     pub version: AtomicU32,
+    /// The board's controller grid: the `N` its firmware was built with.
+    pub elements: AtomicU32,
+    /// Keeps the request at 8-byte alignment.
+    pub _pad: AtomicU32,
     /// Host → board.
     pub request: Slot<Request<N>>,
     /// Board → host.
@@ -379,22 +383,30 @@ impl<const N: usize> Mailbox<N> {
         Self {
             ready: AtomicU32::new(0),
             version: AtomicU32::new(0),
+            elements: AtomicU32::new(0),
+            _pad: AtomicU32::new(0),
             request: Slot::new(Request::EMPTY),
             answer: Slot::new(Answer::EMPTY),
             fault: Slot::new(Fault::NONE),
         }
     }
 
-    /// The board says it runs (version first, then the ready word).
+    /// The board says it runs (version and grid first, then the ready word).
     pub fn announce(&self) {
         self.version.store(MAILBOX_VERSION, Ordering::Relaxed);
+        self.elements.store(N as u32, Ordering::Relaxed);
         self.ready.store(BOARD_READY, Ordering::Release);
     }
 
-    /// The board's version once it runs, else `None`.
-    pub fn board_version(&self) -> Option<u32> {
-        (self.ready.load(Ordering::Acquire) == BOARD_READY)
-            .then(|| self.version.load(Ordering::Relaxed))
+    /// The board's version and grid once it runs, else `None`. The grid is read whatever
+    /// the version, so that a host can say which firmware it found.
+    pub fn board_version(&self) -> Option<(u32, u32)> {
+        (self.ready.load(Ordering::Acquire) == BOARD_READY).then(|| {
+            (
+                self.version.load(Ordering::Relaxed),
+                self.elements.load(Ordering::Relaxed),
+            )
+        })
     }
 }
 
@@ -415,10 +427,11 @@ mod tests {
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
-        assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 8);
-        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 8 + 8 + 2456);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2472 + 8 + 152);
-        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2632 + 8 + 20 + 4);
+        assert_eq!(at(core::ptr::addr_of!(m.elements).cast()), 8);
+        assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
+        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 16 + 8 + 2456);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2480 + 8 + 152);
+        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2640 + 8 + 20 + 4);
     }
 
     #[test]

@@ -10,20 +10,21 @@
 //! board waited for the host.
 
 use controller::ArmParams;
-use controller::design::{DesignSettings, Task};
-use controller::law::LawSettings;
+use controller::design::{DesignSettings, DesignWorkspace, Task};
+use controller::law::{Controller, LawSettings};
 use wire::mailbox::{Answer, DesignMsg, Request, TaskMsg, UsageMsg, code, command};
 use wire::{design_status_code, status_code};
 
-use crate::sequence::{Counter, ELEMENTS, Law, Workspace};
+use crate::sequence::{Counter, ELEMENTS};
 
 /// The request of an arm of [`ELEMENTS`] elements.
 pub type BoardRequest = Request<ELEMENTS>;
 
-/// The controller, its re-design's work arrays and what it has been told.
-pub struct Board<'a> {
-    law: &'a mut Law,
-    workspace: &'a mut Workspace,
+/// The controller on a grid of `N` elements, its re-design's work arrays and what it has
+/// been told.
+pub struct Board<'a, const N: usize> {
+    law: &'a mut Controller<f32, N>,
+    workspace: &'a mut DesignWorkspace<f32, N>,
     /// Whether the controller is set up ([`command::CONFIGURE`] succeeded).
     configured: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
@@ -41,9 +42,12 @@ pub enum Next {
     Fault,
 }
 
-impl<'a> Board<'a> {
+impl<'a, const N: usize> Board<'a, N> {
     /// A board on the controller and work arrays of static storage.
-    pub fn new(law: &'a mut Law, workspace: &'a mut Workspace) -> Self {
+    pub fn new(
+        law: &'a mut Controller<f32, N>,
+        workspace: &'a mut DesignWorkspace<f32, N>,
+    ) -> Self {
         Self {
             law,
             workspace,
@@ -55,7 +59,7 @@ impl<'a> Board<'a> {
     /// Handles `request` in place; `usage` measures the memory for [`command::STOP`].
     pub fn handle(
         &mut self,
-        request: &BoardRequest,
+        request: &Request<N>,
         counter: &mut impl Counter,
         usage: impl FnOnce() -> UsageMsg,
     ) -> (Answer, Next) {
@@ -86,7 +90,7 @@ impl<'a> Board<'a> {
         (answer, next)
     }
 
-    fn configure(&mut self, request: &BoardRequest) -> u32 {
+    fn configure(&mut self, request: &Request<N>) -> u32 {
         let mut arm = ArmParams::default();
         arm.muscles = arm.muscles.scaled(request.settings.strength);
         arm.muscles.hill.enabled = request.settings.hill != 0;
@@ -103,7 +107,7 @@ impl<'a> Board<'a> {
         }
     }
 
-    fn step(&mut self, request: &BoardRequest, counter: &mut impl Counter, answer: &mut Answer) {
+    fn step(&mut self, request: &Request<N>, counter: &mut impl Counter, answer: &mut Answer) {
         if self.phase != Some(request.phase) {
             answer.design = self.redesign(&request.task, counter);
             self.phase = Some(request.phase);

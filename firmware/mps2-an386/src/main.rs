@@ -1,4 +1,4 @@
-//! The controller as firmware in the loop: `Controller<f32, 100>` on QEMU's `mps2-an386`
+//! The controller as firmware in the loop: `Controller<f32, N>` on QEMU's `mps2-an386`
 //! (a Cortex-M4 with FPU), answering the host's plant through a mailbox in the board's PSRAM
 //! (`wire::mailbox`), which the host maps from a file. `harness run --mode pil` builds it,
 //! starts QEMU with it and bridges the mailbox to the plant.
@@ -14,6 +14,10 @@
 //! instruction per 64 ns of virtual time, while this board's SysTick runs at its 25 MHz
 //! system clock, so a tick is 0.625 instructions (measured: 2·10⁶ instructions of a
 //! two-instruction loop read 3,200,0xx ticks). At `shift=0` a tick would be 40 instructions.
+//!
+//! **The grid.** `N`, the controller's elements, is the build's environment variable
+//! `CYBEROCTOPUS_CONTROLLER_ELEMENTS` (default 100, the plant's); the board announces it in
+//! the mailbox, and the bridge refuses a board of another grid than its scenario's.
 //!
 //! On the host this binary does nothing: the board's logic is `firmware-common`'s, tested
 //! there.
@@ -33,10 +37,43 @@ mod board {
 
     use cortex_m_rt::{ExceptionFrame, entry, exception};
 
+    use controller::design::DesignWorkspace;
+    use controller::law::Controller;
     use firmware_common::cortex::{self, SysTickCounter, exit};
     use firmware_common::pil::{Board, Next};
-    use firmware_common::sequence::{ELEMENTS, Law, Workspace};
     use wire::mailbox::{Answer, Fault, Mailbox, Request, UsageMsg, code};
+
+    /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or the
+    /// plant's 100.
+    const ELEMENTS: usize = match option_env!("CYBEROCTOPUS_CONTROLLER_ELEMENTS") {
+        Some(n) => parse(n),
+        None => controller::ELEMENTS,
+    };
+
+    /// A decimal number, at compile time (a build with a malformed one fails).
+    const fn parse(text: &str) -> usize {
+        let digits = text.as_bytes();
+        assert!(
+            !digits.is_empty(),
+            "an empty CYBEROCTOPUS_CONTROLLER_ELEMENTS"
+        );
+        let mut n = 0;
+        let mut i = 0;
+        while i < digits.len() {
+            let d = digits[i];
+            assert!(
+                d.is_ascii_digit(),
+                "CYBEROCTOPUS_CONTROLLER_ELEMENTS is not a number"
+            );
+            n = n * 10 + (d - b'0') as usize;
+            i += 1;
+        }
+        assert!(
+            n >= 1 && n <= controller::ELEMENTS,
+            "a grid of 1 to 100 elements"
+        );
+        n
+    }
 
     /// Where the shared PSRAM starts (offset 0 of the host's file).
     const MAILBOX: usize = 0x2100_0000;
@@ -61,8 +98,8 @@ mod board {
     }
 
     /// The controller and the re-design's work arrays, in `.bss`, never stack temporaries.
-    static mut LAW: Law = Law::EMPTY;
-    static mut WORKSPACE: Workspace = Workspace::EMPTY;
+    static mut LAW: Controller<f32, ELEMENTS> = Controller::EMPTY;
+    static mut WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
 
     #[entry]
     fn main() -> ! {
