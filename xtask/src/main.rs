@@ -9,6 +9,10 @@
 //!   --workspace` (the firmware's QEMU check and the processor-in-the-loop runs among the
 //!   tests), the firmware as the README runs
 //!   it, and its flash and RAM sizes.
+//! - `cargo xtask grid-table`: the README's table of the controller's grids (PIL runs of the
+//!   reach and the grasp at each; needs what `setup` installs).
+
+mod grid_table;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -29,7 +33,8 @@ fn main() -> ExitCode {
     let result = match task.as_deref() {
         Some("setup") => setup(),
         Some("test") => setup().and_then(|()| test()),
-        _ => Err("usage: cargo xtask setup | cargo xtask test".into()),
+        Some("grid-table") => grid_table::grid_table(),
+        _ => Err("usage: cargo xtask setup | cargo xtask test | cargo xtask grid-table".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -180,16 +185,7 @@ fn test() -> Result {
 /// Prints the replay firmware's flash and RAM sections (llvm-size from rustup's llvm-tools);
 /// the PIL firmware's are the PIL tests' build, in `target/pil`.
 fn firmware_size() -> Result {
-    let sysroot = Command::new("rustc")
-        .args(["--print", "sysroot"])
-        .output()
-        .map_err(|e| format!("cannot run rustc: {e}"))?;
-    let sysroot = String::from_utf8_lossy(&sysroot.stdout).trim().to_owned();
-    let size = Path::new(&sysroot).join("lib/rustlib");
-    let tool = std::fs::read_dir(&size)
-        .map_err(|e| format!("cannot read {}: {e}", size.display()))?
-        .filter_map(|entry| entry.ok().map(|e| e.path().join("bin/llvm-size")))
-        .find(|p| p.is_file());
+    let tool = llvm_size();
     let replay = format!("target/{THUMB}/release/firmware-stm32f405");
     let pil = format!("target/pil/{THUMB}/release/firmware-mps2-an386");
     let firmware: Vec<&str> = [replay.as_str(), pil.as_str()]
@@ -203,4 +199,17 @@ fn firmware_size() -> Result {
             Ok(())
         }
     }
+}
+
+/// rustup's `llvm-size` (the llvm-tools component), if installed.
+fn llvm_size() -> Option<PathBuf> {
+    let sysroot = Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .output()
+        .ok()?;
+    let sysroot = String::from_utf8_lossy(&sysroot.stdout).trim().to_owned();
+    std::fs::read_dir(Path::new(&sysroot).join("lib/rustlib"))
+        .ok()?
+        .filter_map(|entry| entry.ok().map(|e| e.path().join("bin/llvm-size")))
+        .find(|p| p.is_file())
 }

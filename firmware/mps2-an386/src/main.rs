@@ -16,8 +16,9 @@
 //! two-instruction loop read 3,200,0xx ticks). At `shift=0` a tick would be 40 instructions.
 //!
 //! **The grid.** `N`, the controller's elements, is the build's environment variable
-//! `CYBEROCTOPUS_CONTROLLER_ELEMENTS` (default 100, the plant's); the board announces it in
-//! the mailbox, and the bridge refuses a board of another grid than its scenario's.
+//! `CYBEROCTOPUS_CONTROLLER_ELEMENTS` (default 25, a board's few sensors; the harness always
+//! sets it to its scenario's `controller_elements`); the board announces it in the mailbox,
+//! and the bridge refuses a board of another grid than its scenario's.
 //!
 //! On the host this binary does nothing: the board's logic is `firmware-common`'s, tested
 //! there.
@@ -43,12 +44,18 @@ mod board {
     use firmware_common::pil::{Board, Next};
     use wire::mailbox::{Answer, Fault, Mailbox, Request, UsageMsg, code};
 
-    /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or the
-    /// plant's 100.
+    /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
+    /// [`DEFAULT_ELEMENTS`].
     const ELEMENTS: usize = match option_env!("CYBEROCTOPUS_CONTROLLER_ELEMENTS") {
         Some(n) => parse(n),
-        None => controller::ELEMENTS,
+        None => DEFAULT_ELEMENTS,
     };
+
+    /// The grid a board runs unless told otherwise: 25 elements (k = 4 plant elements each),
+    /// the grid whose largest step is the smallest of the README's grid table and whose reach
+    /// ends within 1.5 mm of both designs (20 elements are as cheap but 1.5 mm out; 10 are
+    /// 14 mm out; 50 and 100 cost 1.3× and 2× the instructions).
+    const DEFAULT_ELEMENTS: usize = 25;
 
     /// A decimal number, at compile time (a build with a malformed one fails).
     const fn parse(text: &str) -> usize {
