@@ -300,6 +300,7 @@ fn the_shipped_studies_expand() {
         ("sweep-tolerance.toml", 24, 10),
         ("sweep-noise.toml", 28, 1),
         ("sweep-smoke.toml", 8, 4),
+        ("sweep-grid-noise.toml", 40, 2),
     ] {
         let plan = harness::sweep::spec::Plan::load(Path::new(&dir).join(file).as_path())
             .unwrap_or_else(|e| panic!("{file}: {e}"));

@@ -405,8 +405,9 @@ fn planned(
     })
 }
 
-/// The scenario as a table with every key present, the sections a nominal scenario leaves
-/// out (`plant`, `sensor`, `actuator`) included, so that any key can be set and read.
+/// The scenario as a table with every key present, the sections and keys a nominal scenario
+/// leaves out (`plant`, `sensor`, `actuator`, `muscle_strength`, `controller_elements`)
+/// included, so that any key can be set and read.
 fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
     let as_table = |v: Result<Value, toml::ser::Error>| match v {
         Ok(Value::Table(t)) => Ok(t),
@@ -426,6 +427,10 @@ fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
         "actuator".into(),
         Value::Table(as_table(Value::try_from(scenario.actuator))?),
     );
+    // Keys a scenario leaves out at their defaults.
+    table.insert("muscle_strength".into(), Value::Float(scenario.muscle_strength));
+    let elements = i64::try_from(scenario.controller_elements).unwrap_or(i64::MAX);
+    table.insert("controller_elements".into(), Value::Integer(elements));
     Ok(table)
 }
 
@@ -574,6 +579,17 @@ mod tests {
         assert!((m - 1e-3).abs() < 6e-5, "{m}");
         let other = plan(&body.replace("seed = 3", "seed = 4"));
         assert_ne!(other.runs[0].scenario.plant.youngs_modulus, e[0]);
+    }
+
+    #[test]
+    fn keys_left_out_at_their_defaults_can_be_swept() {
+        let p = plan("[grid]\nmuscle_strength = [1, 1.5]\ncontroller_elements = [25, 100]");
+        assert_eq!(p.runs.len(), 4);
+        // Columns sorted; the grid's last key fastest.
+        assert_eq!(p.runs[1].values, ["25", "1.5"]);
+        assert_eq!(p.runs[1].scenario.muscle_strength, 1.5);
+        assert_eq!(p.runs[1].scenario.controller_elements, 25);
+        assert_eq!(p.runs[2].values, ["100", "1"]);
     }
 
     #[test]
