@@ -428,7 +428,10 @@ fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
         Value::Table(as_table(Value::try_from(scenario.actuator))?),
     );
     // Keys a scenario leaves out at their defaults.
-    table.insert("muscle_strength".into(), Value::Float(scenario.muscle_strength));
+    table.insert(
+        "muscle_strength".into(),
+        Value::Float(scenario.muscle_strength),
+    );
     let elements = i64::try_from(scenario.controller_elements).unwrap_or(i64::MAX);
     table.insert("controller_elements".into(), Value::Integer(elements));
     Ok(table)
