@@ -25,5 +25,6 @@ pub mod summary;
 pub mod sweep;
 pub mod wire;
 
-/// Elements of the arm the harness runs (the controller's compile-time `N`, docs/MODEL.md §1).
+/// Elements of the plant's arm (docs/MODEL.md §1), and the controller's grid unless a
+/// scenario's `controller_elements` says otherwise ([`grid`]).
 pub use controller::ELEMENTS;

@@ -400,6 +400,7 @@ fn sweep_merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Box<dyn std
     let text = std::fs::read_to_string(first.join("sweep.toml"))
         .map_err(|e| format!("cannot read {}: {e}", first.join("sweep.toml").display()))?;
     let spec: sweep::spec::SweepSpec = toml::from_str(&text)?;
+    spec.validate()?;
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
     let (summary, figures) = sweep::merge(dirs, &out)?;
     report_sweep(&summary, &out, &figures)
@@ -428,7 +429,7 @@ fn report_sweep(
         );
     }
     eprintln!(
-        "wrote {} (runs.csv, wall.csv, sweep.json, sweep.toml{})",
+        "wrote {} (runs.csv, wall.csv, sweep.json, sweep.toml, scenario.toml{})",
         out.display(),
         figures.iter().map(|f| format!(", {f}")).collect::<String>()
     );

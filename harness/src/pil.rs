@@ -151,7 +151,8 @@ fn bridge_at<const N: usize>(
     Ok(answered)
 }
 
-/// The mailbox's own round trip: boots the board on `firmware` and times `trips` requests
+/// The mailbox's own round trip: boots the board on `firmware` (built for the plant's grid,
+/// [`ELEMENTS`]: `firmware(None, ELEMENTS)`) and times `trips` requests
 /// that it answers without work ([`command::ECHO`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();

@@ -20,11 +20,20 @@ reach = [0.00, 0.04]
 #[test]
 fn a_coarse_controller_runs_alike_in_process_and_in_hil() {
     let dir = out_dir("grid-modes");
+    for nc in harness::grid::GRIDS {
+        let text = SHORT.replace("= 20", &format!("= {nc}"));
+        let scenario = scenario_file(&dir, &format!("nc{nc}.toml"), &text);
+        let (a, b) = (dir.join(format!("ip{nc}")), dir.join(format!("hil{nc}")));
+        let (sa, sb) = (
+            run_in("in-process", &scenario, &a),
+            run_in("hil", &scenario, &b),
+        );
+        assert_eq!(rows(&a), rows(&b), "NC = {nc}");
+        assert_eq!(sa["phases"], sb["phases"], "NC = {nc}");
+    }
     let scenario = scenario_file(&dir, "short.toml", SHORT);
-    let a = run_in("in-process", &scenario, &dir.join("in-process"));
-    let b = run_in("hil", &scenario, &dir.join("hil"));
-    assert_eq!(rows(&dir.join("in-process")), rows(&dir.join("hil")));
-    assert_eq!(a["phases"], b["phases"]);
+    run_in("in-process", &scenario, &dir.join("in-process"));
+    run_in("hil", &scenario, &dir.join("hil"));
     // The scenario key is written back with the run's scenario.
     let written = std::fs::read_to_string(dir.join("hil/scenario.toml")).unwrap();
     assert!(written.contains("controller_elements = 20"), "{written}");
@@ -56,8 +65,8 @@ fn a_coarse_controller_settles_near_its_design() {
     let s = summary(&dir);
     let p = &s["phases"][0];
     let to_design = p["final_to_design_distance"].as_f64().unwrap();
-    // Measured 1.51 mm (0.135 mm on the plant's grid): between 0.3 and 15 mm says "near,
-    // not on" within 10× either way.
+    // Measured 1.51 mm: 15 mm is 10× above it; 0.3 mm, 5× below, is clear of the plant
+    // grid's 0.135 mm ("near, not on").
     assert!((3e-4..1.5e-2).contains(&to_design), "{to_design}");
     // The design on 20 elements still reaches the first target.
     assert!(p["design_tip_distance"].as_f64().unwrap() < 1e-6);

@@ -182,7 +182,11 @@ fn bad_specs_are_refused_with_the_reason() {
             &[],
             "`plant.stiffness` is not a scenario setting",
         ),
-        ("[grid]\n\"plant\" = [1.0]", &[], "is a table or a list"),
+        (
+            "[grid]\n\"plant\" = [1.0]",
+            &[],
+            "is not a number or a boolean",
+        ),
         (
             "[grid]\n\"sensor.delay\" = [0.5]",
             &[],
@@ -208,6 +212,21 @@ fn bad_specs_are_refused_with_the_reason() {
             "low < high",
         ),
         ("[[cases]]\nname = \"a,b\"", &[], "without commas"),
+        (
+            "[grid]\n\"name\" = [\"x\"]",
+            &[],
+            "`name` is not a number or a boolean",
+        ),
+        (
+            "[monte_carlo]\ndraws = 2\nuniform = { \"plant.damping\" = [-1e308, 1e308] }",
+            &[],
+            "low < high",
+        ),
+        (
+            "[grid]\n\"sensor.delay\" = [0, 1]\n\"sensor.seed\" = [0, 1]\n\"actuator.seed\" = [0, 1]\n\"plant.damping\" = [1.0, 2.0]\n\"plant.density\" = [1.0, 2.0]\n\"plant.radii\" = [1.0, 2.0]\n\"plant.youngs_modulus\" = [1.0, 2.0]\n\"plant.shear_modulus\" = [1.0, 2.0]\n\"plant.hill_width\" = [1.0, 2.0]\n\"plant.longitudinal_strength\" = [1.0, 2.0]\n\"plant.transverse_strength\" = [1.0, 2.0]\n\"sensor.position_noise\" = [0.0, 1e-6]\n\"sensor.angle_noise\" = [0.0, 1e-6]\n\"sensor.velocity_noise\" = [0.0, 1e-6]\n\"sensor.angular_velocity_noise\" = [0.0, 1e-6]\n\"sensor.position_step\" = [0.0, 1e-6]\n\"sensor.angle_step\" = [0.0, 1e-6]",
+            &[],
+            "more than 100000 runs",
+        ),
         ("", &["--shard", "0/2"], "K/N"),
         ("", &["--shard", "3/2"], "K/N"),
         ("", &["--jobs", "0"], "--jobs"),
@@ -253,6 +272,26 @@ fn merges_of_the_wrong_shards_are_refused() {
             "{dirs:?}: {err}"
         );
     }
+    // A shard record that is no share of a sweep, and a shard of another base scenario.
+    let record = read(&dir("a2"), "shard.json");
+    std::fs::write(
+        dir("a2").join("shard.json"),
+        record.replace("\"k\": 2", "\"k\": 0"),
+    )
+    .unwrap();
+    let err = String::from_utf8_lossy(&merge(&["a1", "a2"]).stderr).into_owned();
+    assert!(err.contains("is not a share of a sweep"), "{err}");
+    std::fs::write(dir("a2").join("shard.json"), record).unwrap();
+    let base = read(&dir("a2"), "scenario.toml");
+    std::fs::write(
+        dir("a2").join("scenario.toml"),
+        base.replace("0.01", "0.02"),
+    )
+    .unwrap();
+    let err = String::from_utf8_lossy(&merge(&["a1", "a2"]).stderr).into_owned();
+    assert!(err.contains("another base scenario"), "{err}");
+    std::fs::write(dir("a2").join("scenario.toml"), base).unwrap();
+    assert_ok(&merge(&["a1", "a2"]));
     // A shard whose table lost a row.
     let text = read(&dir("a2"), "runs.csv");
     let cut: String = text.lines().take(1).map(|l| format!("{l}\n")).collect();

@@ -398,8 +398,8 @@ impl<const N: usize> Mailbox<N> {
         self.ready.store(BOARD_READY, Ordering::Release);
     }
 
-    /// The board's version and grid once it runs, else `None`. The grid is read whatever
-    /// the version, so that a host can say which firmware it found.
+    /// The board's version and grid once it runs, else `None`. The grid means something
+    /// only when the version is [`MAILBOX_VERSION`] (an older board has no such word).
     pub fn board_version(&self) -> Option<(u32, u32)> {
         (self.ready.load(Ordering::Acquire) == BOARD_READY).then(|| {
             (

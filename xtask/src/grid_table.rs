@@ -129,7 +129,7 @@ fn with_cycles(n: u64) -> String {
 fn cost_table(grids: &[Grid]) -> String {
     let mut t = String::from(
         "| NC | step, median (est. cycles) | step, max over reach and grasp (est. cycles) | \
-         QP at a cap (reach, grasp) | re-designs (reach 1, reach 2, grasp) | RAM | flash |\n\
+         QP not converged (reach, grasp) | re-designs (reach 1, reach 2, grasp) | RAM | flash |\n\
          |---|---|---|---|---|---|---|\n",
     );
     for g in grids {

@@ -15,10 +15,7 @@ use controller::law::{Controller, LawSettings};
 use wire::mailbox::{Answer, DesignMsg, Request, TaskMsg, UsageMsg, code, command};
 use wire::{design_status_code, status_code};
 
-use crate::sequence::{Counter, ELEMENTS};
-
-/// The request of an arm of [`ELEMENTS`] elements.
-pub type BoardRequest = Request<ELEMENTS>;
+use crate::sequence::Counter;
 
 /// The controller on a grid of `N` elements, its re-design's work arrays and what it has
 /// been told.
@@ -156,9 +153,12 @@ mod tests {
     use controller::law::LawSettings;
     use wire::mailbox::{SettingsMsg, TaskMsg, UsageMsg, code, command};
 
-    use super::{Board, BoardRequest, Next};
+    use super::{Board, Next};
     use crate::reach_states::STATES;
-    use crate::sequence::{Counter, Law, Workspace, init};
+    use crate::sequence::{Counter, ELEMENTS, Law, Workspace, init};
+    use wire::mailbox::Request;
+
+    type BoardRequest = Request<ELEMENTS>;
 
     /// Counts calls: every region costs 10 "instructions", so a count shows a region ran.
     struct Ticks(u64);

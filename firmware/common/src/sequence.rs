@@ -24,10 +24,11 @@ use controller::law::{Controller, LawSettings, StepPart};
 
 use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
 
-/// Elements of the arm (the table's N).
+/// Elements of the arm of the recorded states (the table's N).
 pub const ELEMENTS: usize = controller::ELEMENTS;
 
-/// The controller the firmware runs.
+/// The controller of the replay (its recorded states are the plant's 100 elements); the PIL
+/// firmware runs `Controller<f32, N>` on its own grid.
 pub type Law = Controller<f32, ELEMENTS>;
 
 /// The re-design's work arrays.

@@ -75,9 +75,11 @@ mod board {
             n = n * 10 + (d - b'0') as usize;
             i += 1;
         }
+        // The harness's grids (`harness::grid::GRIDS`): a board of another would be refused
+        // by every scenario.
         assert!(
-            n >= 1 && n <= controller::ELEMENTS,
-            "a grid of 1 to 100 elements"
+            matches!(n, 10 | 20 | 25 | 50 | 100),
+            "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be 10, 20, 25, 50 or 100"
         );
         n
     }

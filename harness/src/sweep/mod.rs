@@ -2,14 +2,15 @@
 //! scenarios (a grid, named cases, a seeded Monte Carlo; see [`spec`]), on every core, and
 //! their tables, summary and figures.
 //!
-//! A sweep writes, into its output folder: `sweep.toml` (the spec it ran), `runs.csv` (one row
+//! A sweep writes, into its output folder: `sweep.toml` (the spec it ran), `scenario.toml` (its
+//! base scenario, before `[set]`), `runs.csv` (one row
 //! per run, the same bytes for the same spec on any machine; see [`table`]), `wall.csv` (each
 //! run's wall time and deadline misses, which depend on the machine), `sweep.json` (the
 //! success rate and the error distributions; see [`stats`]) and the figures ([`plots`]).
 //!
 //! **Shards.** `--shard K/N` runs the runs whose number is `K − 1` modulo `N` (an equal share,
 //! the grid's neighbours spread over the shards) and writes `runs.csv`, `wall.csv`,
-//! `sweep.toml` and `shard.json`; `sweep-merge` checks that its folders hold every shard of
+//! `sweep.toml`, `scenario.toml` and `shard.json`; `sweep-merge` checks that its folders hold every shard of
 //! one spec once and writes what the unsharded sweep writes, `runs.csv` byte for byte.
 
 pub mod plots;
@@ -98,10 +99,30 @@ struct ShardRecord {
     runs: usize,
 }
 
+impl ShardRecord {
+    /// The record read from `dir`'s `shard.json`, its numbers checked as `--shard` checks
+    /// them.
+    fn read(dir: &Path) -> Result<Self, Error> {
+        let record: Self = serde_json::from_str(&read(&dir.join("shard.json"))?)
+            .map_err(|e| format!("{}: shard.json: {e}", dir.display()))?;
+        let Shard { k, n } = record.shard;
+        if !(1 <= k && k <= n && n <= spec::MAX_RUNS && record.runs <= spec::MAX_RUNS) {
+            return Err(format!(
+                "{}: shard.json: shard {k}/{n} of {} runs is not a share of a sweep",
+                dir.display(),
+                record.runs
+            )
+            .into());
+        }
+        Ok(record)
+    }
+}
+
 /// Runs `plan` (its share `opts.shard`) and writes its outputs into `opts.out`.
 pub fn run(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Error> {
     std::fs::create_dir_all(&opts.out).map_err(write_error(&opts.out))?;
     write(&opts.out.join("sweep.toml"), &plan.text)?;
+    write(&opts.out.join("scenario.toml"), &plan.scenario_text)?;
     let mine: Vec<&PlannedRun> = plan
         .runs
         .iter()
@@ -162,6 +183,7 @@ pub fn run(plan: &Plan, opts: &SweepOptions) -> Result<SweepReport, Error> {
 /// given twice, and rows that are not their shard's.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepSummary, Vec<String>), Error> {
     let mut text: Option<String> = None;
+    let mut scenario: Option<String> = None;
     let mut shards: Vec<(ShardRecord, Runs, Vec<Timing>)> = Vec::new();
     for dir in dirs {
         let spec_text = read(&dir.join("sweep.toml"))?;
@@ -169,8 +191,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepSummary, Vec<String>)
             return Err(format!("{}: a different sweep's shard", dir.display()).into());
         }
         text = Some(spec_text);
-        let record: ShardRecord = serde_json::from_str(&read(&dir.join("shard.json"))?)
-            .map_err(|e| format!("{}: shard.json: {e}", dir.display()))?;
+        let record = ShardRecord::read(dir)?;
+        let base = read(&dir.join("scenario.toml"))?;
+        if scenario.as_ref().is_some_and(|b| *b != base) {
+            return Err(format!("{}: a shard of another base scenario", dir.display()).into());
+        }
+        scenario = Some(base);
         let runs = Runs::parse(&read(&dir.join("runs.csv"))?)
             .map_err(|e| format!("{}: {e}", dir.display()))?;
         let wall = table::parse_wall(&read(&dir.join("wall.csv"))?)
@@ -180,6 +206,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepSummary, Vec<String>)
     }
     let text = text.ok_or("sweep-merge: no folders given")?;
     let spec: SweepSpec = toml::from_str(&text)?;
+    spec.validate()?;
     let first = &shards[0];
     let n = first.0.shard.n;
     let mut seen = vec![false; n];
@@ -207,6 +234,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(SweepSummary, Vec<String>)
     timings.sort_by_key(|t| t.run);
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     write(&out.join("sweep.toml"), &text)?;
+    write(&out.join("scenario.toml"), &scenario.unwrap_or_default())?;
     finish(out, &spec, &runs, &timings)
 }
 

@@ -166,6 +166,9 @@ pub struct Plan {
     pub spec: SweepSpec,
     /// The specification's text, copied into the outputs.
     pub text: String,
+    /// The base scenario's text (before `[set]`), copied into the outputs beside the spec,
+    /// whose `scenario` path may not resolve from there.
+    pub scenario_text: String,
     /// The keys any case, grid or draw sets, sorted.
     pub columns: Vec<String>,
     /// The phases of the base scenario (every run's).
@@ -192,6 +195,7 @@ impl Plan {
             Some(BaseScenario::Inline(t)) => Scenario::parse(&toml::to_string(t)?)?,
             None => Scenario::reach(),
         };
+        let scenario_text = toml::to_string(&base)?;
         let mut base = full_table(&base)?;
         for (key, v) in &spec.set {
             set(&mut base, key, v)?;
@@ -204,6 +208,7 @@ impl Plan {
         let runs = spec.expand(&base, &columns)?;
         Ok(Self {
             text: text.to_owned(),
+            scenario_text,
             spec,
             columns,
             phases,
@@ -213,7 +218,8 @@ impl Plan {
 }
 
 impl SweepSpec {
-    fn validate(&self) -> Result<(), SpecError> {
+    /// Checks the spec's own values (its name, tolerance, counts, lists and draws).
+    pub fn validate(&self) -> Result<(), SpecError> {
         crate::scenario::check_name(&self.name).map_err(|e| SpecError(e.to_string()))?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return refuse(format!("`tolerance` = {} must be positive", self.tolerance));
@@ -245,12 +251,12 @@ impl SweepSpec {
         }
         let runs = [
             self.cases.len().max(1),
-            self.grid.values().map(Vec::len).product(),
             self.monte_carlo.as_ref().map_or(1, |m| m.draws),
             self.replicates as usize,
         ]
-        .iter()
-        .try_fold(1usize, |n, k| n.checked_mul(*k))
+        .into_iter()
+        .chain(self.grid.values().map(Vec::len))
+        .try_fold(1usize, |n, k| n.checked_mul(k))
         .filter(|n| *n <= MAX_RUNS);
         if runs.is_none() {
             return refuse(format!("the sweep expands into more than {MAX_RUNS} runs"));
@@ -282,7 +288,7 @@ impl SweepSpec {
         };
         let points = grid_points(&self.grid);
         let draws = match &self.monte_carlo {
-            Some(mc) => mc.draw(self.seed),
+            Some(mc) => mc.draw(self.seed)?,
             None => vec![Table::new()],
         };
         let mut runs = Vec::new();
@@ -291,7 +297,9 @@ impl SweepSpec {
                 for draw in &draws {
                     for r in 0..self.replicates {
                         let seed = self.seed + u64::from(r);
-                        let settings = [&case.set, point, draw];
+                        // `[set]` is in the base already; it is named here so that a seed it
+                        // sets is kept.
+                        let settings = [&self.set, &case.set, point, draw];
                         let index = runs.len();
                         let run = planned(base, &settings, columns, seed, index, &case.name)?;
                         runs.push(run);
@@ -309,7 +317,7 @@ impl MonteCarlo {
             return refuse("`monte_carlo.draws` must be at least 1");
         }
         for (key, [lo, hi]) in &self.uniform {
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite()) {
                 return refuse(format!(
                     "`monte_carlo.uniform.\"{key}\"` = [{lo}, {hi}] needs finite low < high"
                 ));
@@ -331,22 +339,38 @@ impl MonteCarlo {
 
     /// The draws' settings, from `seed`: per draw, the uniform keys then the normal ones,
     /// each in sorted order.
-    fn draw(&self, seed: u64) -> Vec<Table> {
+    fn draw(&self, seed: u64) -> Result<Vec<Table>, SpecError> {
         let mut rng = StdRng::seed_from_u64(seed);
-        (0..self.draws)
+        let mut uniform = Vec::new();
+        for (key, [lo, hi]) in &self.uniform {
+            let u = Uniform::new(*lo, *hi).map_err(|e| {
+                SpecError(format!(
+                    "`monte_carlo.uniform.\"{key}\"` = [{lo}, {hi}]: {e}"
+                ))
+            })?;
+            uniform.push((key, u));
+        }
+        let mut normal = Vec::new();
+        for (key, [mean, sd]) in &self.normal {
+            let n = Normal::new(*mean, *sd).map_err(|e| {
+                SpecError(format!(
+                    "`monte_carlo.normal.\"{key}\"` = [{mean}, {sd}]: {e}"
+                ))
+            })?;
+            normal.push((key, n));
+        }
+        Ok((0..self.draws)
             .map(|_| {
                 let mut t = Table::new();
-                for (key, [lo, hi]) in &self.uniform {
-                    let u = Uniform::new(*lo, *hi).expect("validated: lo < hi, finite");
-                    t.insert(key.clone(), Value::Float(u.sample(&mut rng)));
+                for (key, u) in &uniform {
+                    t.insert((*key).clone(), Value::Float(u.sample(&mut rng)));
                 }
-                for (key, [mean, sd]) in &self.normal {
-                    let n = Normal::new(*mean, *sd).expect("validated: σ positive, finite");
-                    t.insert(key.clone(), Value::Float(n.sample(&mut rng)));
+                for (key, n) in &normal {
+                    t.insert((*key).clone(), Value::Float(n.sample(&mut rng)));
                 }
                 t
             })
-            .collect()
+            .collect())
     }
 }
 
@@ -470,7 +494,11 @@ fn set(table: &mut Table, key: &str, value: &Value) -> Result<(), SpecError> {
         (Value::Float(_) | Value::Integer(_) | Value::Boolean(_), _) => {
             return refuse(format!("`{key}` takes {}, not {value}", type_name(slot)));
         }
-        _ => return refuse(format!("`{key}` is a table or a list, not a setting")),
+        _ => {
+            return refuse(format!(
+                "`{key}` is not a number or a boolean, not a setting"
+            ));
+        }
     };
     Ok(())
 }
@@ -480,7 +508,7 @@ fn type_name(v: &Value) -> &'static str {
         Value::Float(_) => "a number",
         Value::Integer(_) => "an integer",
         Value::Boolean(_) => "a boolean",
-        _ => "a table or a list",
+        _ => "something else",
     }
 }
 
@@ -582,6 +610,16 @@ mod tests {
         assert!((m - 1e-3).abs() < 6e-5, "{m}");
         let other = plan(&body.replace("seed = 3", "seed = 4"));
         assert_ne!(other.runs[0].scenario.plant.youngs_modulus, e[0]);
+    }
+
+    #[test]
+    fn a_seed_set_for_every_run_is_kept() {
+        let p = plan("replicates = 2\n[set]\n\"sensor.seed\" = 7");
+        assert!(p.runs.iter().all(|r| r.scenario.sensor.seed == 7));
+        assert_eq!(
+            p.runs[1].scenario.actuator.seed, 1,
+            "the other seed is the replicate's"
+        );
     }
 
     #[test]

@@ -53,12 +53,14 @@ pub struct CaseStats {
     pub tip_to_design_median: Vec<f64>,
 }
 
-/// A distribution: median, 90th percentile and largest.
+/// A distribution: median, 90th percentile and largest, each the sample of rank
+/// `round(q·(n − 1))` in sorted order (as `summary.json`'s latencies; for an even count the
+/// median is the upper of the two middle samples).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Spread {
     /// Median.
     pub median: f64,
-    /// 90th percentile (nearest rank).
+    /// 90th percentile.
     pub p90: f64,
     /// Largest.
     pub max: f64,
