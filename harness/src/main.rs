@@ -30,9 +30,9 @@ enum Command {
     #[command(subcommand)]
     Design(DesignCommand),
     /// The plant side of a HIL run, waiting for a controller node started on its own.
-    PlantNode(NodeArgs),
+    PlantNode(PlantNodeArgs),
     /// The controller side of a HIL run: answers the plant node's states.
-    ControllerNode(NodeArgs),
+    ControllerNode(ControllerNodeArgs),
     /// The controller side of a PIL run: the firmware on QEMU's mps2-an386, bridged to the
     /// plant node's services.
     PilBridge(BridgeArgs),
@@ -128,22 +128,31 @@ struct TimingArgs {
 }
 
 #[derive(clap::Args)]
-struct NodeArgs {
+struct PlantNodeArgs {
     /// The TOML scenario (default: the reach experiment, built in).
     scenario: Option<PathBuf>,
     /// The service-name prefix both nodes share.
     #[arg(long)]
     prefix: String,
-    /// Plant node: output folder (default: out/<scenario name>).
+    /// Output folder (default: out/<scenario name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Plant node: the clock and the stall timeout.
+    /// The clock and the stall timeout.
     #[command(flatten)]
     timing: TimingArgs,
-    /// Plant node: the controller is a board behind `harness pil-bridge` (its instruction
-    /// counts go into the CSV and the summary).
+    /// The controller is a board behind `harness pil-bridge` (its instruction counts go into
+    /// the CSV and the summary).
     #[arg(long)]
     pil: bool,
+}
+
+#[derive(clap::Args)]
+struct ControllerNodeArgs {
+    /// The TOML scenario (default: the reach experiment, built in).
+    scenario: Option<PathBuf>,
+    /// The service-name prefix both nodes share.
+    #[arg(long)]
+    prefix: String,
 }
 
 #[derive(clap::Args)]
@@ -332,7 +341,7 @@ fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     report(&summary, &opts.out)
 }
 
-fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
+fn plant_node(args: PlantNodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
     let mode = if args.pil { Mode::Pil } else { Mode::Hil };
     let mut opts = options(&scenario, mode, args.out, &args.timing)?;
@@ -342,7 +351,7 @@ fn plant_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     report(&summary, &opts.out)
 }
 
-fn controller_node(args: NodeArgs) -> Result<(), Box<dyn std::error::Error>> {
+fn controller_node(args: ControllerNodeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = load(args.scenario.as_ref())?;
     nodes::controller_node(&args.prefix, &scenario)?;
     Ok(())
