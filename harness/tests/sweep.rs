@@ -336,7 +336,7 @@ fn the_slurm_array_script_shards_the_sweep() {
 fn the_shipped_studies_expand() {
     let dir = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));
     for (file, runs, columns) in [
-        ("sweep-tolerance.toml", 24, 10),
+        ("sweep-tolerance.toml", 48, 11),
         ("sweep-noise.toml", 28, 1),
         ("sweep-smoke.toml", 8, 4),
         ("sweep-grid-noise.toml", 40, 2),
