@@ -141,3 +141,33 @@ fn a_coarse_controller_runs_on_the_board() {
         "{err}"
     );
 }
+
+/// The firmware's default grid keeps the step budget over full PIL runs: at most
+/// 84,000 instructions a step (half a 1 ms period at 168 MHz) and 32 KiB of RAM. Measured
+/// 68,850 / 61,895 instructions and 19,804 B for the reach / grasp. (The plant's
+/// grid does not yet: 133,125.)
+#[test]
+fn the_default_grid_keeps_the_step_budget() {
+    let dir = out_dir("grid-budget");
+    let root = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));
+    for scenario in ["reach.toml", "grasp.toml"] {
+        let out = dir.join(scenario);
+        let run = harness(&[
+            "run",
+            "--quiet",
+            "--mode",
+            "pil",
+            &format!("{root}/{scenario}"),
+            "--controller-elements",
+            "25",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_ok(&run);
+        let s = summary(&out);
+        let max = s["instructions"]["max"].as_u64().unwrap();
+        assert!(max <= 84_000, "{scenario}: a step took {max} instructions");
+        let ram = s["ram_used_bytes"].as_u64().unwrap();
+        assert!(ram <= 32 * 1024, "{scenario}: {ram} B of RAM");
+    }
+}
