@@ -51,4 +51,9 @@ pub use params::{ArmParams, HillParams, MuscleParams, ParamError};
 /// The arm's default number of elements N (docs/MODEL.md §1): the plant's default, the
 /// harness's controller and the firmware's.
 pub const ELEMENTS: usize = 100;
+
+/// The controller grids the stack builds: the divisors of [`ELEMENTS`] from 10 up, so that a
+/// controller of any of them sees the plant at plant nodes (the harness's
+/// `controller_elements`, the PIL firmware's `CYBEROCTOPUS_CONTROLLER_ELEMENTS`).
+pub const GRIDS: [usize; 5] = [10, 20, 25, 50, ELEMENTS];
 pub use real::Real;

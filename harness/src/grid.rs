@@ -2,11 +2,8 @@
 //! [`crate::ELEMENTS`]. The controller is generic in its size at compile time, so each
 //! supported grid is built in, and [`at_grid!`](crate::at_grid) picks one at run time.
 
-/// The controller grids a scenario may name (`controller_elements`): the divisors of the
-/// plant's 100 elements from 10 up, so that every controller node is a plant node.
-pub const GRIDS: [usize; 5] = [10, 20, 25, 50, 100];
-
-const _: () = assert!(GRIDS[GRIDS.len() - 1] == crate::ELEMENTS);
+/// The controller grids a scenario may name (`controller_elements`).
+pub use controller::GRIDS;
 
 /// Calls the generic function `f::<NC>(args…)` with `NC` the run-time grid `nc`, one of
 /// [`GRIDS`] (the scenario checks it; any other value gets the plant's grid).

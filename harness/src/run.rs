@@ -258,8 +258,8 @@ fn in_memory_at<const N: usize>(scenario: &Scenario) -> Result<Summary, RunError
     };
     let designs = brain::designs::<N>(scenario);
     let mut rod = plant(scenario).map_err(RunError::Plant)?;
-    let brain = Brain::with_designs(scenario, designs.clone());
-    let link = Box::new(link::InProcess::new(brain));
+    // In process, the link needs no scenario file.
+    let link = connect(scenario, &opts, &designs, Path::new(""))?;
     let mut recorder = Recorder::create(scenario, None, false)?;
     let (mut summary, _) = execute(scenario, &opts, &mut rod, designs, link, &mut recorder)?;
     summary.total_wall_s = started.elapsed().as_secs_f64();

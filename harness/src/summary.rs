@@ -91,7 +91,7 @@ impl Instructions {
 }
 
 /// The `q`-quantile of `sorted` (the sample nearest rank `q·(n − 1)`); zero if empty.
-fn quantile<T: Copy + Default>(sorted: &[T], q: f64) -> T {
+pub(crate) fn quantile<T: Copy + Default>(sorted: &[T], q: f64) -> T {
     let last = sorted.len().saturating_sub(1);
     sorted
         .get((last as f64 * q).round() as usize)

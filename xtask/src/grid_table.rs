@@ -1,17 +1,15 @@
 //! `cargo xtask grid-table`: the README's table of the controller's grids, from processor-in-
-//! the-loop runs of the reach and the grasp at each grid of `harness::grid::GRIDS` (QEMU's
+//! the-loop runs of the reach and the grasp at each grid of `controller::GRIDS` (QEMU's
 //! instruction counts, the board's RAM, the firmware's flash from `llvm-size`, the closed
 //! loop's accuracy), printed as Markdown.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
+use controller::GRIDS;
 use serde_json::Value;
 
 use crate::{Result, THUMB, llvm_size, root};
-
-/// The grids, as `harness::grid::GRIDS` (the harness checks the values it is given).
-const GRIDS: [usize; 5] = [10, 20, 25, 50, 100];
 
 /// Cycles per instruction of the step's loops on a Cortex-M4 (README, "Cycles"): 1.5 for the
 /// compiler's loads and multiplies to 2.4 over a whole step.

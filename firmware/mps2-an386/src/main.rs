@@ -75,10 +75,15 @@ mod board {
             n = n * 10 + (d - b'0') as usize;
             i += 1;
         }
-        // The harness's grids (`harness::grid::GRIDS`): a board of another would be refused
-        // by every scenario.
+        // One of `controller::GRIDS`: a board of another would be refused by every scenario.
+        let mut known = false;
+        let mut g = 0;
+        while g < controller::GRIDS.len() {
+            known |= controller::GRIDS[g] == n;
+            g += 1;
+        }
         assert!(
-            matches!(n, 10 | 20 | 25 | 50 | 100),
+            known,
             "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be 10, 20, 25, 50 or 100"
         );
         n

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::table::{Outcome, Runs};
+use crate::summary::quantile;
 
 /// The whole sweep.
 #[derive(Clone, Debug, Serialize)]
@@ -70,11 +71,10 @@ impl Spread {
     /// The spread of `samples` (not empty).
     fn of(mut samples: Vec<f64>) -> Self {
         samples.sort_by(f64::total_cmp);
-        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
         Self {
-            median: at(0.5),
-            p90: at(0.9),
-            max: at(1.0),
+            median: quantile(&samples, 0.5),
+            p90: quantile(&samples, 0.9),
+            max: quantile(&samples, 1.0),
         }
     }
 }

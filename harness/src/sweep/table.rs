@@ -91,9 +91,7 @@ const PHASE_FIELDS: [&str; 3] = ["tip_to_target", "tip_to_design", "error_ratio"
 
 /// A failure's text as a single `status` cell: one line, no commas or quotes.
 pub fn status_cell(error: &str) -> String {
-    error
-        .replace([',', ';'], ";")
-        .replace(['"', '\n', '\r'], " ")
+    error.replace(',', ";").replace(['"', '\n', '\r'], " ")
 }
 
 impl Runs {
