@@ -487,20 +487,11 @@ pub mod fast {
         let a = x.abs();
         // Hill's rates are mostly small: |x| < 0.025 needs the series through x⁹ only
         // (truncation 1382/155925·x¹¹ < 1e-18·|x|), |x| < 0.0625 through x¹³.
-        const C: [f64; 7] = [
-            1.0,
-            -1.0 / 3.0,
-            2.0 / 15.0,
-            -17.0 / 315.0,
-            62.0 / 2835.0,
-            -1382.0 / 155_925.0,
-            21_844.0 / 6_081_075.0,
-        ];
         if a < 0.025 {
-            return x * taylor(x * x, &C[..5]);
+            return x * taylor(x * x, &TANH_TAYLOR[..5]);
         }
         if a < 0.0625 {
-            return x * taylor(x * x, &C);
+            return x * taylor(x * x, &TANH_TAYLOR);
         }
         let t = if a > 20.0 {
             1.0
@@ -508,6 +499,60 @@ pub mod fast {
             1.0 - 2.0 / (exp_f64(2.0 * a) + 1.0)
         };
         if x < 0.0 { -t } else { t }
+    }
+
+    /// The Taylor coefficients of `tanh x / x` in powers of `x²`, through `x¹²`.
+    const TANH_TAYLOR: [f64; 7] = [
+        1.0,
+        -1.0 / 3.0,
+        2.0 / 15.0,
+        -17.0 / 315.0,
+        62.0 / 2835.0,
+        -1382.0 / 155_925.0,
+        21_844.0 / 6_081_075.0,
+    ];
+
+    /// [`exp_f64`] of a small argument without a branch, for loops the compiler vectorises:
+    /// `(e^x, false)` bit for bit [`exp_f64`]'s where `|x| < 0.34`, and `(_, true)` elsewhere
+    /// and for NaN, where the caller must call [`exp_f64`].
+    ///
+    /// It runs the longest of [`exp_f64`]'s small-argument polynomials (through `x¹³`) with its
+    /// leading coefficients replaced by zero where [`exp_f64`] takes a shorter one: the zero
+    /// terms keep Horner's sum exactly 0 up to the shorter polynomial's first coefficient, and
+    /// from there the operations are the same.
+    #[inline(always)]
+    pub fn exp_f64_small(x: f64) -> (f64, bool) {
+        let a = x.abs();
+        let degree = if a < 0.04 {
+            8
+        } else if a < 0.12 {
+            10
+        } else {
+            13
+        };
+        (masked_taylor(x, &TAYLOR, degree), a.is_nan() || a >= 0.34)
+    }
+
+    /// [`tanh_f64`] of a small argument without a branch, as [`exp_f64_small`]: `(tanh x,
+    /// false)` bit for bit [`tanh_f64`]'s where `|x| < 0.0625`, `(_, true)` elsewhere and for
+    /// NaN.
+    #[inline(always)]
+    pub fn tanh_f64_small(x: f64) -> (f64, bool) {
+        let a = x.abs();
+        let degree = if a < 0.025 { 4 } else { 6 };
+        (
+            x * masked_taylor(x * x, &TANH_TAYLOR, degree),
+            a.is_nan() || a >= 0.0625,
+        )
+    }
+
+    /// `Σ_{i ≤ degree} c_i x^i` by Horner's rule over all of `c`, the terms above `degree`
+    /// taken as zero: bit for bit `taylor(x, &c[..=degree])` for finite `x`.
+    #[inline(always)]
+    fn masked_taylor(x: f64, c: &[f64], degree: usize) -> f64 {
+        c.iter().enumerate().rev().fold(0.0, |acc, (i, &c)| {
+            acc * x + if i > degree { 0.0 } else { c }
+        })
     }
 
     /// Round half away from zero without `libm` (exact for `|x| < 2²³`, which the callers'
@@ -563,6 +608,33 @@ pub mod fast {
             );
             assert_eq!(exp_f64(-1000.0), 0.0);
             assert_eq!(tanh_f64(-30.0), -1.0);
+        }
+
+        #[test]
+        fn the_branch_free_small_arguments_are_the_scalar_ones_bit_for_bit() {
+            // Every range boundary from both sides, then a dense sweep past the ranges.
+            let edges = [0.0, 0.025, 0.04, 0.0625, 0.12, 0.34];
+            let near = edges.iter().flat_map(|&e: &f64| {
+                [
+                    e,
+                    f64::from_bits(e.to_bits().wrapping_sub(1)),
+                    f64::from_bits(e.to_bits() + 1),
+                ]
+            });
+            let sweep = (-40_000..=40_000).map(|i| f64::from(i) * 1e-5);
+            for x in near.chain(sweep).flat_map(|x| [x, -x]) {
+                let (e, outside) = exp_f64_small(x);
+                assert_eq!(outside, x.is_nan() || x.abs() >= 0.34, "{x}");
+                if !outside {
+                    assert_eq!(e.to_bits(), exp_f64(x).to_bits(), "exp({x})");
+                }
+                let (t, outside) = tanh_f64_small(x);
+                assert_eq!(outside, x.is_nan() || x.abs() >= 0.0625, "{x}");
+                if !outside {
+                    assert_eq!(t.to_bits(), tanh_f64(x).to_bits(), "tanh({x})");
+                }
+            }
+            assert!(exp_f64_small(f64::NAN).1 && tanh_f64_small(f64::NAN).1);
         }
 
         #[test]

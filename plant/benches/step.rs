@@ -2,12 +2,18 @@
 //! (`cargo bench -p plant --bench step`).
 //!
 //! Each case starts from an arm already bent by 0.05 s of activation, so that the step does
-//! the work of a real run.
+//! the work of a real run, and goes back to that state every [`RESTART`] steps: a free arm
+//! left to ring down for the millions of steps of a measurement decays into subnormal
+//! numbers, whose arithmetic is many times slower, and the figure would depend on how long
+//! criterion ran.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use plant::{PlantConfig, Rod};
+
+/// Steps between returns to the bent state (0.1 s of simulated time).
+const RESTART: u32 = 10_000;
 
 fn bent_rod(hill: bool, activations: [f64; 12]) -> Rod {
     let mut config = PlantConfig::default();
@@ -33,7 +39,18 @@ fn step(c: &mut Criterion) {
     ];
     for (name, hill, u) in cases {
         let mut rod = bent_rod(hill, u);
-        group.bench_function(name, |b| b.iter(|| black_box(rod.step()).unwrap()));
+        let start = rod.state().clone();
+        let mut steps = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                steps += 1;
+                if steps == RESTART {
+                    steps = 0;
+                    rod.set_state(start.clone()).unwrap();
+                }
+                black_box(rod.step()).unwrap()
+            })
+        });
     }
     group.finish();
 }

@@ -23,6 +23,7 @@ pub mod args;
 pub mod contact;
 pub mod damping;
 pub mod error;
+mod hill;
 pub mod rod;
 mod rotation;
 

@@ -7,7 +7,8 @@ use controller::model::{
     operator, strain,
 };
 
-use crate::rotation::rotate;
+use crate::hill::HillBatch;
+use crate::rotation::rotate_all;
 use crate::{Damping, Disc, PlantError};
 
 /// How far from the base (in rest lengths) a node may wander before the run counts as a
@@ -164,6 +165,7 @@ pub struct Rod {
     stress: Vec<Vector<f64>>,
     couple: Vec<f64>,
     force: Vec<Wrench<f64>>,
+    hill_batch: HillBatch,
 }
 
 impl Rod {
@@ -206,6 +208,7 @@ impl Rod {
             .collect();
         let stable_dt = stable_dt(ds, nodes, elements, &fields.voronoi, config.disc.as_ref());
         let state = RodState::straight(arm, n);
+        let hill_batch = HillBatch::new(&fields.elements, &fields.voronoi);
         Ok(Self {
             ds,
             node_kick: nodes.iter().map(|p| dt / p.mass).collect(),
@@ -231,6 +234,7 @@ impl Rod {
             stress: vec![[0.0; 2]; n],
             couple: vec![0.0; n],
             force: vec![[0.0; 3]; n],
+            hill_batch,
             state,
             config,
         })
@@ -339,6 +343,8 @@ impl Rod {
         {
             *w = muscle::group_weights(p, &u);
         }
+        self.hill_batch
+            .activate(&self.element_weights, &self.voronoi_weights);
         Ok(())
     }
 
@@ -405,9 +411,7 @@ impl Rod {
         let dt = self.config.dt;
         let half = 0.5 * dt;
         if self.directors_valid && self.steps % RESYNC_EVERY != 0 {
-            for (d, &w) in self.directors.iter_mut().zip(&self.state.omegas) {
-                *d = rotate(*d, dt * w);
-            }
+            rotate_all(&mut self.directors, &self.state.omegas, dt);
             self.drift(half);
         } else {
             self.drift(half);
@@ -432,21 +436,26 @@ impl Rod {
 
     /// Moves positions and angles by `h` times their rates; returns whether the state stays
     /// finite and within reach.
+    ///
+    /// The checks are flags or-ed over the points, not a running maximum or sum, so that the
+    /// loops carry no chain of dependent floating-point operations and the compiler
+    /// vectorises them.
     fn drift(&mut self, h: f64) -> bool {
         let s = &mut self.state;
-        let mut reach2 = 0.0f64;
+        let limit = RUNAWAY_REACH * self.config.arm.rest_length;
+        let limit2 = limit * limit;
+        let mut away = false;
         for (r, v) in s.positions.iter_mut().zip(&s.velocities) {
             r[0] += h * v[0];
             r[1] += h * v[1];
-            reach2 = reach2.max(r[0] * r[0] + r[1] * r[1]);
+            away |= r[0] * r[0] + r[1] * r[1] > limit2;
         }
-        let mut angles = 0.0;
+        let mut finite = true;
         for (theta, &w) in s.thetas.iter_mut().zip(&s.omegas) {
             *theta += h * w;
-            angles += *theta;
+            finite &= theta.is_finite();
         }
-        let limit = RUNAWAY_REACH * self.config.arm.rest_length;
-        reach2 <= limit * limit && angles.is_finite()
+        !away && finite
     }
 
     /// Generalised forces of the current (half-step) state into `self.force`.
@@ -516,18 +525,20 @@ impl Rod {
             );
         }
         let n = self.config.elements;
-        let field = muscle::StrainField {
-            nu: &self.nu[..n],
-            kappa: &self.kappa[..n],
-            nu_rate: &self.nu_rate[..n],
-            kappa_rate: &self.kappa_rate[..n],
-        };
+        if hill.enabled {
+            let field = muscle::StrainField {
+                nu: &self.nu[..n],
+                kappa: &self.kappa[..n],
+                nu_rate: &self.nu_rate[..n],
+                kappa_rate: &self.kappa_rate[..n],
+            };
+            self.hill_batch.evaluate(&hill, &field);
+        }
         for j in 0..n {
-            // A group without activation at a point contributes nothing: its factor is skipped.
+            // A group without activation at a point contributes nothing: its factor is 0.
             let w = self.element_weights[j];
             let factors = if hill.enabled {
-                let lever = self.fields.elements[j].muscle_lever;
-                muscle::element_factors(&hill, lever, &field, j, w.map(|w| w != 0.0))
+                self.hill_batch.element(j)
             } else {
                 [1.0; 3]
             };
@@ -536,7 +547,7 @@ impl Rod {
             let w = self.voronoi_weights[j];
             let lever = self.fields.voronoi[j].muscle_lever;
             let factors = if hill.enabled {
-                muscle::voronoi_factors(&hill, lever, &field, j, [w[0] != 0.0, w[1] != 0.0])
+                self.hill_batch.voronoi(j)
             } else {
                 [1.0; 2]
             };

@@ -300,7 +300,7 @@ mod tests {
             assert!(r.abs() <= 1e-13 * e.axial_stiffness, "element {j}: {r}");
             let v = &model.voronoi[j];
             let g = muscle::group_weights(&model.voronoi_profiles[j], &ALPHA);
-            let s = muscle::voronoi_stretches(
+            let s = muscle::longitudinal_stretches(
                 v.muscle_lever,
                 strain::nu1_at_voronoi(&w.nu, j),
                 w.kappa[j],

@@ -80,17 +80,29 @@ impl<T: Real> Hill<T> {
         }
     }
 
-    /// Force–length factor `Fl(ν)`.
+    /// Force–length factor `Fl(ν) = e^{l(ν)}` (see [`Self::length_exponent`]).
     #[inline(always)]
     pub fn length_factor(&self, stretch: T) -> T {
-        let x = (stretch - self.rest_stretch) * self.inv_width;
-        (-T::lit(0.5) * x * x).fast_exp()
+        self.length_exponent(stretch).fast_exp()
     }
 
-    /// Force–velocity factor `Fv(ν̇)`, `ν̇` in s⁻¹.
+    /// `l(ν) = −½((ν − ν_rest)/σ)²`, the exponent of `Fl`.
+    #[inline(always)]
+    pub fn length_exponent(&self, stretch: T) -> T {
+        let x = (stretch - self.rest_stretch) * self.inv_width;
+        -T::lit(0.5) * x * x
+    }
+
+    /// Force–velocity factor `Fv(ν̇) = 1 + tanh(ν̇/ν̇_max)`, `ν̇` in s⁻¹.
     #[inline(always)]
     pub fn velocity_factor(&self, rate: T) -> T {
-        T::one() + (rate * self.inv_max_rate).fast_tanh()
+        T::one() + self.rate_ratio(rate).fast_tanh()
+    }
+
+    /// `ν̇/ν̇_max`, the argument of `Fv`'s tanh.
+    #[inline(always)]
+    pub fn rate_ratio(&self, rate: T) -> T {
+        rate * self.inv_max_rate
     }
 
     /// `Fl(ν)·Fv(ν̇)`, or 1 with Hill off.
@@ -154,12 +166,22 @@ pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3
 /// curvature carried to it `κ̄` (m⁻¹) and the lever arm `φ_LM` (m).
 #[inline]
 pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; 3] {
-    let norm = (nu[0] * nu[0] + nu[1] * nu[1]).fast_sqrt();
-    [
-        nu[0] - lever * kappa,
-        nu[0] + lever * kappa,
-        T::one() / norm,
-    ]
+    let [top, bottom] = longitudinal_stretches(lever, nu[0], kappa);
+    [top, bottom, transverse_stretch(nu)]
+}
+
+/// The transverse group's stretch `1/|ν|` at an element of strains `ν`.
+#[inline(always)]
+pub fn transverse_stretch<T: Real>(nu: Vector<T>) -> T {
+    T::one() / (nu[0] * nu[0] + nu[1] * nu[1]).fast_sqrt()
+}
+
+/// The transverse group's stretch rate `−(ν·ν̇)/|ν|³` (s⁻¹) at an element of strains `ν` and
+/// strain rates `ν̇`.
+#[inline(always)]
+pub fn transverse_stretch_rate<T: Real>(nu: Vector<T>, nu_rate: Vector<T>) -> T {
+    let sq = nu[0] * nu[0] + nu[1] * nu[1];
+    -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.fast_sqrt())
 }
 
 /// Stretch rates `ν̇_m` (s⁻¹) of the three groups at an element; arguments as
@@ -171,19 +193,16 @@ pub fn element_stretch_rates<T: Real>(
     nu_rate: Vector<T>,
     kappa_rate: T,
 ) -> [T; 3] {
-    let sq = nu[0] * nu[0] + nu[1] * nu[1];
-    let transverse = -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.fast_sqrt());
-    [
-        nu_rate[0] - lever * kappa_rate,
-        nu_rate[0] + lever * kappa_rate,
-        transverse,
-    ]
+    let [top, bottom] = longitudinal_stretches(lever, nu_rate[0], kappa_rate);
+    [top, bottom, transverse_stretch_rate(nu, nu_rate)]
 }
 
-/// Stretches of the two longitudinal groups at a Voronoi point, from the axial strain carried
-/// to it `ν̄1`, its curvature `κ` and the lever arm `φ_LM`.
-#[inline]
-pub fn voronoi_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
+/// Stretches `ν1 ∓ φ_LM κ` of the two longitudinal groups (top, bottom) at a point, from the
+/// axial strain `ν1` and the curvature `κ` there (one of them carried to the point: see
+/// [`element_stretches`] and [`voronoi_factors`]) and the lever arm `φ_LM`; with the rates of
+/// `ν1` and `κ`, their stretch rates.
+#[inline(always)]
+pub fn longitudinal_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
     [nu1 - lever * kappa, nu1 + lever * kappa]
 }
 
@@ -234,8 +253,9 @@ pub fn voronoi_factors<T: Real>(
     j: usize,
     active: [bool; 2],
 ) -> [T; 2] {
-    let stretch = voronoi_stretches(lever, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
-    let rate = voronoi_stretches(
+    let stretch =
+        longitudinal_stretches(lever, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
+    let rate = longitudinal_stretches(
         lever,
         strain::nu1_at_voronoi(field.nu_rate, j),
         field.kappa_rate[j],
@@ -290,7 +310,7 @@ pub fn voronoi_static<T: Real>(
     kappa: &[T],
     j: usize,
 ) -> ([T; 2], [T; 2]) {
-    let s = voronoi_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
+    let s = longitudinal_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
     (s, [hill.static_factor(s[0]), hill.static_factor(s[1])])
 }
 

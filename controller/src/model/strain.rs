@@ -87,11 +87,18 @@ pub fn strain_rates<T: Real>(
     }
 }
 
+/// A value carried between two neighbouring points, `(a + b)/2`: [`kappa_at_element`] and
+/// [`nu1_at_voronoi`] away from the ends.
+#[inline(always)]
+pub fn carried<T: Real>(a: T, b: T) -> T {
+    T::lit(0.5) * (a + b)
+}
+
 /// Curvature carried to element `j`: `κ̄_j = (κ_j + κ_{j+1})/2`, `κ̄_{n−1} = κ_{n−1}`.
 #[inline]
 pub fn kappa_at_element<T: Real>(kappa: &[T], j: usize) -> T {
     match (kappa.get(j), kappa.get(j + 1)) {
-        (Some(&a), Some(&b)) => T::lit(0.5) * (a + b),
+        (Some(&a), Some(&b)) => carried(a, b),
         (Some(&a), None) => a,
         _ => T::zero(),
     }
@@ -101,7 +108,7 @@ pub fn kappa_at_element<T: Real>(kappa: &[T], j: usize) -> T {
 #[inline]
 pub fn nu1_at_voronoi<T: Real>(nu: &[Vector<T>], k: usize) -> T {
     match (k.checked_sub(1).and_then(|p| nu.get(p)), nu.get(k)) {
-        (Some(a), Some(b)) => T::lit(0.5) * (a[0] + b[0]),
+        (Some(a), Some(b)) => carried(a[0], b[0]),
         (None, Some(b)) => b[0],
         _ => T::one(),
     }
