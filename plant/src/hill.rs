@@ -127,17 +127,22 @@ impl HillBatch {
     }
 }
 
-/// The transverse group's arguments at the elements of `run`.
+/// The transverse group's arguments at the elements of `run`, with `std`'s square root, which
+/// the compiler vectorises (correctly rounded, as the shared kernels' `libm` one: the same
+/// bits).
+#[multiversion(targets("x86_64+avx2"))]
 fn transverse_arguments(
     hill: &Hill<f64>,
     field: &muscle::StrainField<'_, f64>,
     run: Range<usize>,
     out: &mut Arguments,
 ) {
-    for j in run {
-        let nu = field.nu[j];
-        out.exponent[j] = hill.length_exponent(muscle::transverse_stretch(nu));
-        out.ratio[j] = hill.rate_ratio(muscle::transverse_stretch_rate(nu, field.nu_rate[j]));
+    let (nu, nu_rate) = (&field.nu[run.clone()], &field.nu_rate[run.clone()]);
+    let (exponent, ratio) = (&mut out.exponent[run.clone()], &mut out.ratio[run]);
+    for (((&nu, &rate), l), r) in nu.iter().zip(nu_rate).zip(exponent).zip(ratio) {
+        let (stretch, stretch_rate) = muscle::transverse(nu, rate, f64::sqrt);
+        *l = hill.length_exponent(stretch);
+        *r = hill.rate_ratio(stretch_rate);
     }
 }
 

@@ -173,15 +173,25 @@ pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; 3] {
 /// The transverse group's stretch `1/|ν|` at an element of strains `ν`.
 #[inline(always)]
 pub fn transverse_stretch<T: Real>(nu: Vector<T>) -> T {
-    T::one() / (nu[0] * nu[0] + nu[1] * nu[1]).fast_sqrt()
+    transverse(nu, [T::zero(); 2], T::fast_sqrt).0
 }
 
 /// The transverse group's stretch rate `−(ν·ν̇)/|ν|³` (s⁻¹) at an element of strains `ν` and
 /// strain rates `ν̇`.
 #[inline(always)]
 pub fn transverse_stretch_rate<T: Real>(nu: Vector<T>, nu_rate: Vector<T>) -> T {
+    transverse(nu, nu_rate, T::fast_sqrt).1
+}
+
+/// [`transverse_stretch`] and [`transverse_stretch_rate`] with the square root `sqrt`: any
+/// correctly rounded one (IEEE 754's) gives the same bits, and a caller with `std` may pass one
+/// the compiler vectorises, which `libm`'s is not.
+#[inline(always)]
+pub fn transverse<T: Real>(nu: Vector<T>, nu_rate: Vector<T>, sqrt: impl Fn(T) -> T) -> (T, T) {
     let sq = nu[0] * nu[0] + nu[1] * nu[1];
-    -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * sq.fast_sqrt())
+    let norm = sqrt(sq);
+    let rate = -(nu[0] * nu_rate[0] + nu[1] * nu_rate[1]) / (sq * norm);
+    (T::one() / norm, rate)
 }
 
 /// Stretch rates `ν̇_m` (s⁻¹) of the three groups at an element; arguments as
