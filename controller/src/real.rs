@@ -419,13 +419,13 @@ pub mod fast {
         // x¹⁰ for |x| < 0.12 (0.12¹¹/11! < 2e-18), and for |x| < 0.34, which rounds to k = 0
         // (r = x, 2^k = 1 exactly), the full polynomial without the reduction.
         let a = x.abs();
-        if a < 0.04 {
+        if a < EXP_THROUGH_8 {
             return taylor(x, &TAYLOR[..9]);
         }
-        if a < 0.12 {
+        if a < EXP_THROUGH_10 {
             return taylor(x, &TAYLOR[..11]);
         }
-        if a < 0.34 {
+        if a < EXP_UNREDUCED {
             return taylor(x, &TAYLOR);
         }
         if x.is_nan() {
@@ -452,6 +452,17 @@ pub mod fast {
         let scale = f64::from_bits(((ki + 1023) as u64) << 52);
         p * scale
     }
+
+    /// [`exp_f64`]'s ranges, shared with [`exp_f64_small`]: below this `|x|` the series
+    /// through `x⁸`, below the next through `x¹⁰`, and below [`EXP_UNREDUCED`] (which rounds
+    /// to `k = 0`) through `x¹³` without the reduction.
+    const EXP_THROUGH_8: f64 = 0.04;
+    const EXP_THROUGH_10: f64 = 0.12;
+    const EXP_UNREDUCED: f64 = 0.34;
+    /// [`tanh_f64`]'s ranges, shared with [`tanh_f64_small`]: below this `|x|` the series
+    /// through `x⁹`, below [`TANH_SERIES`] through `x¹³`.
+    const TANH_THROUGH_9: f64 = 0.025;
+    const TANH_SERIES: f64 = 0.0625;
 
     /// `1/i!`, the Taylor coefficients of `e^x` through `x¹³`.
     const TAYLOR: [f64; 14] = [
@@ -487,10 +498,10 @@ pub mod fast {
         let a = x.abs();
         // Hill's rates are mostly small: |x| < 0.025 needs the series through x⁹ only
         // (truncation 1382/155925·x¹¹ < 1e-18·|x|), |x| < 0.0625 through x¹³.
-        if a < 0.025 {
+        if a < TANH_THROUGH_9 {
             return x * taylor(x * x, &TANH_TAYLOR[..5]);
         }
-        if a < 0.0625 {
+        if a < TANH_SERIES {
             return x * taylor(x * x, &TANH_TAYLOR);
         }
         let t = if a > 20.0 {
@@ -523,14 +534,17 @@ pub mod fast {
     #[inline(always)]
     pub fn exp_f64_small(x: f64) -> (f64, bool) {
         let a = x.abs();
-        let degree = if a < 0.04 {
+        let degree = if a < EXP_THROUGH_8 {
             8
-        } else if a < 0.12 {
+        } else if a < EXP_THROUGH_10 {
             10
         } else {
             13
         };
-        (masked_taylor(x, &TAYLOR, degree), a.is_nan() || a >= 0.34)
+        (
+            masked_taylor(x, &TAYLOR, degree),
+            a.is_nan() || a >= EXP_UNREDUCED,
+        )
     }
 
     /// [`tanh_f64`] of a small argument without a branch, as [`exp_f64_small`]: `(tanh x,
@@ -539,10 +553,10 @@ pub mod fast {
     #[inline(always)]
     pub fn tanh_f64_small(x: f64) -> (f64, bool) {
         let a = x.abs();
-        let degree = if a < 0.025 { 4 } else { 6 };
+        let degree = if a < TANH_THROUGH_9 { 4 } else { 6 };
         (
             x * masked_taylor(x * x, &TANH_TAYLOR, degree),
-            a.is_nan() || a >= 0.0625,
+            a.is_nan() || a >= TANH_SERIES,
         )
     }
 
@@ -613,7 +627,14 @@ pub mod fast {
         #[test]
         fn the_branch_free_small_arguments_are_the_scalar_ones_bit_for_bit() {
             // Every range boundary from both sides, then a dense sweep past the ranges.
-            let edges = [0.0, 0.025, 0.04, 0.0625, 0.12, 0.34];
+            let edges = [
+                0.0,
+                TANH_THROUGH_9,
+                EXP_THROUGH_8,
+                TANH_SERIES,
+                EXP_THROUGH_10,
+                EXP_UNREDUCED,
+            ];
             let near = edges.iter().flat_map(|&e: &f64| {
                 [
                     e,
@@ -624,12 +645,12 @@ pub mod fast {
             let sweep = (-40_000..=40_000).map(|i| f64::from(i) * 1e-5);
             for x in near.chain(sweep).flat_map(|x| [x, -x]) {
                 let (e, outside) = exp_f64_small(x);
-                assert_eq!(outside, x.is_nan() || x.abs() >= 0.34, "{x}");
+                assert_eq!(outside, x.is_nan() || x.abs() >= EXP_UNREDUCED, "{x}");
                 if !outside {
                     assert_eq!(e.to_bits(), exp_f64(x).to_bits(), "exp({x})");
                 }
                 let (t, outside) = tanh_f64_small(x);
-                assert_eq!(outside, x.is_nan() || x.abs() >= 0.0625, "{x}");
+                assert_eq!(outside, x.is_nan() || x.abs() >= TANH_SERIES, "{x}");
                 if !outside {
                     assert_eq!(t.to_bits(), tanh_f64(x).to_bits(), "tanh({x})");
                 }

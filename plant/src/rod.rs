@@ -512,6 +512,7 @@ impl Rod {
     /// Adds the muscles' stress at the current activations to `stress` and `couple`.
     fn add_muscle_stress(&mut self) {
         let hill = self.hill;
+        let n = self.config.elements;
         if hill.enabled {
             strain::strain_rates(
                 self.ds,
@@ -523,9 +524,6 @@ impl Rod {
                 &mut self.nu_rate,
                 &mut self.kappa_rate,
             );
-        }
-        let n = self.config.elements;
-        if hill.enabled {
             let field = muscle::StrainField {
                 nu: &self.nu[..n],
                 kappa: &self.kappa[..n],
