@@ -121,100 +121,214 @@ pub struct BoxQp<T: Real, const M: usize> {
     pub hi: SVector<T, M>,
 }
 
-fn project<T: Real, const M: usize>(x: &mut SVector<T, M>, lo: &SVector<T, M>, hi: &SVector<T, M>) {
-    for ((xi, &l), &h) in x.iter_mut().zip(lo.iter()).zip(hi.iter()) {
-        // `max`/`min` written out so that a NaN lands on a bound.
+/// A symmetric `M × M` matrix as its columns, which are also its rows: `h[i][j] = H_ij`
+/// (nalgebra's column-major storage of a symmetric matrix).
+type Symmetric<T, const M: usize> = [[T; M]; M];
+
+/// The entries of a column vector, in order.
+fn entries<T: Real, const M: usize>(v: &SVector<T, M>) -> &[T; M] {
+    &v.data.0[0]
+}
+
+/// `a·b`, summed in order.
+fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
+    let mut sum = T::zero();
+    for (x, y) in a.iter().zip(b) {
+        sum += *x * *y;
+    }
+    sum
+}
+
+/// `H·x` for a symmetric `H`, row by row. Out of line: the solver's one matrix product, so that
+/// it is compiled once (expanded at each of its uses, the solver's code was several times the
+/// size on a Cortex-M4F).
+#[inline(never)]
+fn product<T: Real, const M: usize>(h: &Symmetric<T, M>, x: &[T; M]) -> [T; M] {
+    let mut out = [T::zero(); M];
+    for (o, row) in out.iter_mut().zip(h) {
+        *o = dot(row, x);
+    }
+    out
+}
+
+/// `x` clamped to `[lo, hi]` entry by entry; a NaN lands on `lo`.
+fn project<T: Real, const M: usize>(x: &mut [T; M], lo: &[T; M], hi: &[T; M]) {
+    for ((xi, &l), &h) in x.iter_mut().zip(lo).zip(hi) {
+        // `max`/`min` written out (no `fmaxf` calls) so that a NaN lands on a bound.
         *xi = if *xi > l { *xi } else { l };
         *xi = if *xi < h { *xi } else { h };
     }
 }
 
-/// `‖x − P(x − D²g)‖∞`: the projected-gradient step at `x` with gradient `g`, scaled by `D`.
-fn step_of<T: Real, const M: usize>(
-    x: &SVector<T, M>,
-    g: &SVector<T, M>,
-    d: &SVector<T, M>,
-    lo: &SVector<T, M>,
-    hi: &SVector<T, M>,
-) -> T {
-    let mut probe = x - g.component_mul(&d.component_mul(d));
-    project(&mut probe, lo, hi);
-    (x - probe).amax()
+/// `max_i |v_i|` (0 for an empty or all-NaN `v`).
+fn amax<T: Real>(v: impl IntoIterator<Item = T>) -> T {
+    v.into_iter().fold(T::zero(), |m, x| {
+        let a = x.abs();
+        if a > m { a } else { m }
+    })
 }
 
-/// Solves `H_FF x = r` for the indices `free` of `h` by Cholesky (`r` packed in the order of
-/// `free`); `None` unless `H_FF` is positive definite. The answer is packed likewise.
-fn cholesky_solve<T: Real, const M: usize>(
-    h: &SMatrix<T, M, M>,
-    free: &[usize],
-    r: &[T; M],
-) -> Option<[T; M]> {
-    let n = free.len().min(M);
-    // H_FF gathered once (lower triangle), then factorised in place.
-    let mut l = [[T::zero(); M]; M];
-    for (i, &fi) in free[..n].iter().enumerate() {
-        for (j, &fj) in free[..=i].iter().enumerate() {
-            l[i][j] = h[(fi, fj)];
-        }
-    }
-    // Row by row, each entry from the finished rows above (the sums run in order of k, over
-    // slices, so without bounds checks).
-    for i in 0..n {
-        let (done, rest) = l.split_at_mut(i);
-        let row = &mut rest[0];
-        for j in 0..=i {
-            let above = if j < i { &done[j] } else { &*row };
-            let mut sum = row[j];
-            for (a, b) in row[..j].iter().zip(&above[..j]) {
-                sum -= *a * *b;
-            }
-            if i == j {
-                // Not positive definite, or NaN.
-                if sum.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
+/// `‖x − P(x − D²g)‖∞`: the projected-gradient step at `x` with gradient `g`, scaled by
+/// `d = diag(D)` (the KKT residual for `d = 1`).
+fn step_of<T: Real, const M: usize>(
+    x: &[T; M],
+    g: &[T; M],
+    d: &[T; M],
+    lo: &[T; M],
+    hi: &[T; M],
+) -> T {
+    let mut probe: [T; M] = core::array::from_fn(|i| x[i] - g[i] * (d[i] * d[i]));
+    project(&mut probe, lo, hi);
+    amax(x.iter().zip(&probe).map(|(&a, &b)| a - b))
+}
+
+/// Solves `A x = r` by Cholesky, `A = L Lᵀ`, for the symmetric `A` in `l` (its lower
+/// triangle read, `L` written over it); `None` unless `A` is positive definite (or NaN).
+///
+/// Always the full `M × M`: the polish passes its free set's system with the fixed variables'
+/// rows and columns replaced by the identity's, whose factor's entries come out exactly 0 and
+/// 1, so that the free entries are those of the free set's own factorisation while the loops
+/// keep fixed bounds (no index arithmetic, no bounds checks: on a Cortex-M4F the packed
+/// factorisation of a variable-size free set spent most of its instructions on both). Divides
+/// by each diagonal entry once and multiplies after.
+#[inline(never)]
+fn cholesky_solve<T: Real, const M: usize>(l: &mut Symmetric<T, M>, r: &[T; M]) -> Option<[T; M]> {
+    let mut inverse = [T::zero(); M];
+    // Rows 0–11 with their lengths known at compile time, so that the compiler expands their
+    // loops (the control law's QP has 12 variables); any further rows in a loop.
+    macro_rules! rows {
+        ($($i:literal)*) => {
+            $(
+                if $i < M && !factor_row::<T, M, $i>(l, &mut inverse) {
                     return None;
                 }
-                row[i] = sum.fast_sqrt();
-            } else {
-                row[j] = sum / above[j];
-            }
+            )*
+        };
+    }
+    rows!(0 1 2 3 4 5 6 7 8 9 10 11);
+    for i in 12..M {
+        if !factor_row_at(l, &mut inverse, i) {
+            return None;
         }
     }
     let mut x = *r;
-    for i in 0..n {
-        let (solved, rest) = x.split_at_mut(i);
-        let mut v = rest[0];
-        for (a, b) in l[i][..i].iter().zip(solved.iter()) {
-            v -= *a * *b;
+    for i in 0..M {
+        let mut v = x[i];
+        for k in 0..i {
+            v -= l[i][k] * x[k];
         }
-        rest[0] = v / l[i][i];
+        x[i] = v * inverse[i];
     }
-    for i in (0..n).rev() {
-        let (head, solved) = x.split_at_mut(i + 1);
-        let mut v = head[i];
-        for (row, b) in l[i + 1..n].iter().zip(solved.iter()) {
-            v -= row[i] * *b;
+    for i in (0..M).rev() {
+        let mut v = x[i];
+        for k in i + 1..M {
+            v -= l[k][i] * x[k];
         }
-        head[i] = v / l[i][i];
+        x[i] = v * inverse[i];
     }
     Some(x)
+}
+
+/// Row `I` of the Cholesky factor, from the rows above (see [`factor_row_at`]).
+#[inline(always)]
+fn factor_row<T: Real, const M: usize, const I: usize>(
+    l: &mut Symmetric<T, M>,
+    inverse: &mut [T; M],
+) -> bool {
+    factor_row_at(l, inverse, I)
+}
+
+/// Row `i` of `L` over row `i` of `A`'s lower triangle in `l`, from the finished rows above,
+/// and the reciprocal of its diagonal entry into `inverse[i]`; false unless the pivot is
+/// positive (not positive definite, or NaN).
+#[inline(always)]
+fn factor_row_at<T: Real, const M: usize>(
+    l: &mut Symmetric<T, M>,
+    inverse: &mut [T; M],
+    i: usize,
+) -> bool {
+    let (done, rest) = l.split_at_mut(i);
+    let row = &mut rest[0];
+    for (j, above) in done.iter().enumerate() {
+        let mut sum = row[j];
+        for k in 0..j {
+            sum -= row[k] * above[k];
+        }
+        row[j] = sum * inverse[j];
+    }
+    let mut sum = row[i];
+    for k in 0..i {
+        sum -= row[k] * row[k];
+    }
+    if sum.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
+        return false;
+    }
+    row[i] = sum.fast_sqrt();
+    inverse[i] = T::one() / row[i];
+    true
+}
+
+/// Where the active-set polish holds a variable.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Bound {
+    /// Free: solved for.
+    Free,
+    /// Fixed at its lower bound.
+    Lo,
+    /// Fixed at its upper bound.
+    Hi,
+}
+
+/// The state of one FISTA iteration in the scaled variables, with its products by `H'`.
+struct Fista<T, const M: usize> {
+    x: [T; M],
+    hx: [T; M],
+    y: [T; M],
+    hy: [T; M],
+    t: T,
 }
 
 impl<T: Real, const M: usize> BoxQp<T, M> {
     /// The objective at `x`.
     pub fn cost(&self, x: &SVector<T, M>) -> T {
-        let mut hx = SVector::<T, M>::zeros();
-        self.h.mul_to(x, &mut hx);
-        T::lit(0.5) * x.dot(&hx) - self.z.dot(x)
+        self.cost_at(entries(x))
     }
 
     /// `‖x − P(x − ∇f(x))‖∞`.
     pub fn kkt_residual(&self, x: &SVector<T, M>) -> T {
+        let x = entries(x);
         self.kkt_residual_with(x, &self.gradient(x))
     }
 
+    /// [`BoxQp::cost`] of an array.
+    fn cost_at(&self, x: &[T; M]) -> T {
+        let hx = product(&self.h.data.0, x);
+        T::lit(0.5) * dot(x, &hx) - dot(entries(&self.z), x)
+    }
+
     /// [`BoxQp::kkt_residual`] at `x` with its gradient `g` already known.
-    fn kkt_residual_with(&self, x: &SVector<T, M>, g: &SVector<T, M>) -> T {
-        step_of(x, g, &SVector::repeat(T::one()), &self.lo, &self.hi)
+    fn kkt_residual_with(&self, x: &[T; M], g: &[T; M]) -> T {
+        step_of(x, g, &[T::one(); M], entries(&self.lo), entries(&self.hi))
+    }
+
+    /// `∇f(x) = Hx − z`.
+    fn gradient(&self, x: &[T; M]) -> [T; M] {
+        let mut g = product(&self.h.data.0, x);
+        for (gi, &zi) in g.iter_mut().zip(entries(&self.z)) {
+            *gi -= zi;
+        }
+        g
+    }
+
+    /// The scaled projected-gradient step at `x` (see [`step_of`]).
+    fn scaled_step(&self, x: &[T; M], d: &[T; M]) -> T {
+        step_of(
+            x,
+            &self.gradient(x),
+            d,
+            entries(&self.lo),
+            entries(&self.hi),
+        )
     }
 
     /// Whether `H`, `z` and the bounds are finite and the bounds do not cross. `v·0` is 0 for
@@ -224,10 +338,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     fn finite(&self) -> bool {
         let zero = T::zero();
         let mut sum = zero;
-        for &v in self.h.as_slice() {
-            sum += v * zero;
-        }
-        for &v in self.z.as_slice() {
+        for &v in self.h.as_slice().iter().chain(self.z.as_slice()) {
             sum += v * zero;
         }
         sum == zero
@@ -240,14 +351,16 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 
     /// Solves from `start` (a warm start; projected onto the box first).
     pub fn solve(&self, start: &[T; M], settings: &QpSettings<T>) -> QpSolution<T, M> {
-        let mut x0 = SVector::<T, M>::from_column_slice(start);
-        if !x0.iter().all(|v| v.is_finite()) {
-            x0 = self.lo;
-        }
-        project(&mut x0, &self.lo, &self.hi);
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let mut x0 = if start.iter().all(|v| v.is_finite()) {
+            *start
+        } else {
+            *lo
+        };
+        project(&mut x0, lo, hi);
         if !self.finite() {
             return QpSolution {
-                x: x0.into(),
+                x: x0,
                 status: QpStatus::NonFiniteInput,
                 iterations: 0,
                 factorizations: 0,
@@ -255,108 +368,48 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 cost: T::zero(),
             };
         }
-
+        let h = &self.h.data.0;
         // Jacobi scaling: H' = D H D with unit diagonal where H_ii > 0.
-        let d = SVector::<T, M>::from_fn(|i, _| {
-            let hii = self.h[(i, i)];
-            if hii > T::zero() {
-                T::one() / hii.fast_sqrt()
+        let d: [T; M] = core::array::from_fn(|i| {
+            if h[i][i] > T::zero() {
+                T::one() / h[i][i].fast_sqrt()
             } else {
                 T::one()
             }
         });
-        // The polish's factorisations left.
+        // The polishes' factorisations left, and their factor's storage.
         let mut budget = settings.max_factorizations;
+        let mut factor = [[T::zero(); M]; M];
+        let used = |budget: u32| settings.max_factorizations - budget;
         // The warm start first: from the last answer's active set the polish is often exact
         // already, and then neither the scaling nor any iteration is needed.
         if settings.polish {
-            if let Some((p, g)) = self.polish_with_gradient(&x0, &mut budget) {
+            if let Some((p, g)) = self.polish_with_gradient(&x0, &mut budget, &mut factor) {
                 let g = g.unwrap_or_else(|| self.gradient(&p));
-                if step_of(&p, &g, &d, &self.lo, &self.hi) <= settings.tolerance {
+                if step_of(&p, &g, &d, lo, hi) <= settings.tolerance {
                     return QpSolution {
-                        x: p.into(),
+                        x: p,
                         status: QpStatus::Converged,
                         iterations: 0,
-                        factorizations: settings.max_factorizations - budget,
+                        factorizations: used(budget),
                         kkt_residual: self.kkt_residual_with(&p, &g),
-                        cost: T::lit(0.5) * (p.dot(&g) - self.z.dot(&p)),
+                        cost: T::lit(0.5) * (dot(&p, &g) - dot(entries(&self.z), &p)),
                     };
                 }
             }
         }
-        let hs = SMatrix::<T, M, M>::from_fn(|i, j| d[i] * self.h[(i, j)] * d[j]);
-        let zs = self.z.component_mul(&d);
-        let lo = self.lo.component_div(&d);
-        let hi = self.hi.component_div(&d);
-        let mut lipschitz = T::zero();
-        for row in hs.row_iter() {
-            let sum = row.iter().fold(T::zero(), |acc, v| acc + v.abs());
-            lipschitz = if sum > lipschitz { sum } else { lipschitz };
-        }
-        let step = if lipschitz > T::zero() {
-            T::one() / lipschitz
-        } else {
-            T::one()
-        };
-
-        // One product with H per iteration: H·y follows from H·x and H·next by linearity.
-        let mut x = x0.component_div(&d);
-        let mut hx = SVector::<T, M>::zeros();
-        hs.mul_to(&x, &mut hx);
-        let (mut y, mut hy) = (x, hx);
-        let mut hnext = SVector::<T, M>::zeros();
-        let mut t = T::one();
-        let mut iterations = 0;
-        let mut converged = false;
-        let mut polished = None;
-        while iterations < settings.max_iterations {
-            // Stop on the projected-gradient step at x.
-            let mut probe = x - (hx - zs);
-            project(&mut probe, &lo, &hi);
-            if (x - probe).component_mul(&d).amax() <= settings.tolerance {
-                converged = true;
-                break;
-            }
-            // Once the iterates have settled on an active set, the polish finishes exactly.
-            if settings.polish && budget > 0 && iterations > 0 && iterations % POLISH_EVERY == 0 {
-                let at = x.component_mul(&d);
-                if let Some(p) = self.polish(&at, &mut budget) {
-                    if self.scaled_step(&p, &d) <= settings.tolerance
-                        && self.cost(&p) <= self.cost(&at)
-                    {
-                        polished = Some(p);
-                        converged = true;
-                        break;
-                    }
-                }
-            }
-            iterations += 1;
-            let mut next = y - (hy - zs) * step;
-            project(&mut next, &lo, &hi);
-            hs.mul_to(&next, &mut hnext);
-            if (y - next).dot(&(next - x)) > T::zero() {
-                // Gradient restart: momentum points uphill.
-                t = T::one();
-                (y, hy) = (next, hnext);
-            } else {
-                let t_next =
-                    (T::one() + (T::one() + T::lit(4.0) * t * t).fast_sqrt()) * T::lit(0.5);
-                let beta = (t - T::one()) / t_next;
-                y = next + (next - x) * beta;
-                hy = hnext + (hnext - hx) * beta;
-                t = t_next;
-            }
-            (x, hx) = (next, hnext);
-        }
+        let (x, iterations, mut converged, polished) =
+            self.accelerated(&x0, &d, settings, &mut budget, &mut factor);
         let (mut best, mut best_cost) = match polished {
-            Some(p) => (p, self.cost(&p)),
+            Some(p) => (p, self.cost_at(&p)),
             None => {
-                let mut best = x.component_mul(&d);
-                project(&mut best, &self.lo, &self.hi);
-                let mut best_cost = self.cost(&best);
+                let mut best: [T; M] = core::array::from_fn(|i| x[i] * d[i]);
+                project(&mut best, lo, hi);
+                let mut best_cost = self.cost_at(&best);
                 if settings.polish {
-                    if let Some(p) = self.polish(&best, &mut budget) {
-                        let cost = self.cost(&p);
+                    if let Some((p, _)) = self.polish_with_gradient(&best, &mut budget, &mut factor)
+                    {
+                        let cost = self.cost_at(&p);
                         if cost <= best_cost {
                             converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
                             (best, best_cost) = (p, cost);
@@ -366,149 +419,216 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 (best, best_cost)
             }
         };
-        if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost(&x0) {
+        if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost_at(&x0) {
             best = x0;
-            best_cost = self.cost(&best);
+            best_cost = self.cost_at(&best);
             converged = self.scaled_step(&best, &d) <= settings.tolerance;
         }
         QpSolution {
-            x: best.into(),
+            x: best,
             status: if converged {
                 QpStatus::Converged
             } else {
                 QpStatus::IterationCap
             },
             iterations,
-            factorizations: settings.max_factorizations - budget,
-            kkt_residual: self.kkt_residual(&best),
+            factorizations: used(budget),
+            kkt_residual: self.kkt_residual_with(&best, &self.gradient(&best)),
             cost: best_cost,
         }
     }
 
-    fn scaled_step(&self, x: &SVector<T, M>, d: &SVector<T, M>) -> T {
-        step_of(x, &self.gradient(x), d, &self.lo, &self.hi)
-    }
-
-    /// `∇f(x) = Hx − z`.
-    fn gradient(&self, x: &SVector<T, M>) -> SVector<T, M> {
-        let mut g = SVector::<T, M>::zeros();
-        self.h.mul_to(x, &mut g);
-        g -= &self.z;
-        g
-    }
-
-    /// [`BoxQp::polish_with_gradient`] without the gradient.
-    fn polish(&self, x: &SVector<T, M>, budget: &mut u32) -> Option<SVector<T, M>> {
-        self.polish_with_gradient(x, budget).map(|(p, _)| p)
-    }
-
-    /// Primal active-set iterations from `x`, one factorisation each out of `budget`: returns
-    /// a feasible point whose free variables solve their Newton system exactly, with its
-    /// gradient if the iterations computed it (so that a caller need not), or `None` if a
-    /// free-set system is singular or the budget runs out first.
-    fn polish_with_gradient(
+    /// FISTA with gradient restart on the Jacobi-scaled problem from `x0`, trying the polish
+    /// every [`POLISH_EVERY`] iterations: the last scaled iterate, the iterations taken, whether
+    /// they converged, and the polished point if a polish finished the solve.
+    fn accelerated(
         &self,
-        x: &SVector<T, M>,
+        x0: &[T; M],
+        d: &[T; M],
+        settings: &QpSettings<T>,
         budget: &mut u32,
-    ) -> Option<(SVector<T, M>, Option<SVector<T, M>>)> {
-        let mut g = SVector::<T, M>::zeros();
-        self.h.mul_to(x, &mut g);
-        g -= &self.z;
-        // Which variables sit at a bound, from x and the sign of the gradient.
-        let tiny = T::default_epsilon() * T::lit(64.0);
-        let mut at: [Option<T>; M] = [None; M];
-        for i in 0..M {
-            let span = (self.hi[i] - self.lo[i]).max(T::one());
-            if x[i] - self.lo[i] <= tiny * span && g[i] >= T::zero() {
-                at[i] = Some(self.lo[i]);
-            } else if self.hi[i] - x[i] <= tiny * span && g[i] <= T::zero() {
-                at[i] = Some(self.hi[i]);
+        factor: &mut Symmetric<T, M>,
+    ) -> ([T; M], u32, bool, Option<[T; M]>) {
+        let h = &self.h.data.0;
+        let hs: Symmetric<T, M> = core::array::from_fn(|i| {
+            let (row, di) = (&h[i], d[i]);
+            core::array::from_fn(|j| di * row[j] * d[j])
+        });
+        let zs: [T; M] = core::array::from_fn(|i| entries(&self.z)[i] * d[i]);
+        let lo: [T; M] = core::array::from_fn(|i| self.lo[i] / d[i]);
+        let hi: [T; M] = core::array::from_fn(|i| self.hi[i] / d[i]);
+        // The step 1/L from Gershgorin's bound L = max_i Σ_j |H'_ij| ≥ λmax.
+        let lipschitz = amax(
+            hs.iter()
+                .map(|row| row.iter().fold(T::zero(), |s, v| s + v.abs())),
+        );
+        let step = if lipschitz > T::zero() {
+            T::one() / lipschitz
+        } else {
+            T::one()
+        };
+        // One product with H' per iteration: H'·y follows from H'·x and H'·next by linearity.
+        let x: [T; M] = core::array::from_fn(|i| x0[i] / d[i]);
+        let hx = product(&hs, &x);
+        let mut s = Fista {
+            x,
+            hx,
+            y: x,
+            hy: hx,
+            t: T::one(),
+        };
+        let mut iterations = 0;
+        while iterations < settings.max_iterations {
+            // Stop on the projected-gradient step at x.
+            let mut probe: [T; M] = core::array::from_fn(|i| s.x[i] - (s.hx[i] - zs[i]));
+            project(&mut probe, &lo, &hi);
+            if amax((0..M).map(|i| (s.x[i] - probe[i]) * d[i])) <= settings.tolerance {
+                return (s.x, iterations, true, None);
             }
-        }
-        let mut current = *x;
-        for _ in 0..M + 2 {
-            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, by Cholesky on the
-            // free set only.
-            let mut free = [0usize; M];
-            let mut n = 0;
-            let mut sol = SVector::<T, M>::zeros();
-            for i in 0..M {
-                match at[i] {
-                    Some(v) => sol[i] = v,
-                    None => {
-                        free[n] = i;
-                        n += 1;
+            // Once the iterates have settled on an active set, the polish finishes exactly.
+            if settings.polish && *budget > 0 && iterations > 0 && iterations % POLISH_EVERY == 0 {
+                let at: [T; M] = core::array::from_fn(|i| s.x[i] * d[i]);
+                if let Some((p, _)) = self.polish_with_gradient(&at, budget, factor) {
+                    if self.scaled_step(&p, d) <= settings.tolerance
+                        && self.cost_at(&p) <= self.cost_at(&at)
+                    {
+                        return (s.x, iterations, true, Some(p));
                     }
                 }
             }
-            // The fixed variables, in order, with their values.
-            let mut fixed = [(0usize, T::zero()); M];
-            let mut nf = 0;
-            for (j, b) in at.iter().enumerate() {
-                if let Some(b) = b {
-                    fixed[nf] = (j, *b);
-                    nf += 1;
+            iterations += 1;
+            let mut next: [T; M] = core::array::from_fn(|i| s.y[i] - (s.hy[i] - zs[i]) * step);
+            project(&mut next, &lo, &hi);
+            s.advance(next, product(&hs, &next));
+        }
+        (s.x, iterations, false, None)
+    }
+
+    /// Primal active-set iterations from `x`, one factorisation (into `factor`) each out of
+    /// `budget`: returns a feasible point whose free variables solve their Newton system
+    /// exactly, with its gradient if the iterations computed it (so that a caller need not),
+    /// or `None` if a free-set system is singular or the budget runs out first.
+    fn polish_with_gradient(
+        &self,
+        x: &[T; M],
+        budget: &mut u32,
+        factor: &mut Symmetric<T, M>,
+    ) -> Option<([T; M], Option<[T; M]>)> {
+        let (h, z) = (&self.h.data.0, entries(&self.z));
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let mut g = self.gradient(x);
+        // Which variables sit at a bound, from x and the sign of the gradient.
+        let tiny = T::default_epsilon() * T::lit(64.0);
+        let mut at = [Bound::Free; M];
+        for i in 0..M {
+            let span = hi[i] - lo[i];
+            let span = if span > T::one() { span } else { T::one() };
+            if x[i] - lo[i] <= tiny * span && g[i] >= T::zero() {
+                at[i] = Bound::Lo;
+            } else if hi[i] - x[i] <= tiny * span && g[i] <= T::zero() {
+                at[i] = Bound::Hi;
+            }
+        }
+        let wrong_sign = tiny * (T::one() + amax(z.iter().copied()));
+        let mut current = *x;
+        for _ in 0..M + 2 {
+            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, with the fixed ones
+            // held at their bounds by identity rows (see [`cholesky_solve`]).
+            let mut bounds = [T::zero(); M];
+            for i in 0..M {
+                match at[i] {
+                    Bound::Lo => bounds[i] = lo[i],
+                    Bound::Hi => bounds[i] = hi[i],
+                    Bound::Free => {}
                 }
             }
-            let mut r = [T::zero(); M];
-            for (ra, &i) in r.iter_mut().zip(&free[..n]) {
-                let mut v = self.z[i];
-                for &(j, b) in &fixed[..nf] {
-                    v -= self.h[(i, j)] * b;
+            for (i, row) in factor.iter_mut().enumerate() {
+                for (j, a) in row[..=i].iter_mut().enumerate() {
+                    *a = match (at[i], at[j]) {
+                        (Bound::Free, Bound::Free) => h[i][j],
+                        _ if i == j => T::one(),
+                        _ => T::zero(),
+                    };
                 }
-                *ra = v;
             }
+            // The free entries of `bounds` are 0.
+            let r: [T; M] = core::array::from_fn(|i| match at[i] {
+                Bound::Free => z[i] - dot(&h[i], &bounds),
+                _ => bounds[i],
+            });
             *budget = budget.checked_sub(1)?;
-            let x = cholesky_solve(&self.h, &free[..n], &r)?;
-            for (&i, &v) in free[..n].iter().zip(&x) {
-                sol[i] = v;
-            }
+            let sol = cholesky_solve(factor, &r)?;
             if !sol.iter().all(|v| v.is_finite()) {
                 return None;
             }
             // Fix the free variable that leaves the box furthest; else free a wrong multiplier.
-            let mut worst: Option<(usize, T)> = None;
-            for i in 0..M {
-                if at[i].is_none() {
-                    let excess = (self.lo[i] - sol[i]).max(sol[i] - self.hi[i]);
-                    if excess > T::zero() && worst.is_none_or(|(_, e)| excess > e) {
-                        worst = Some((i, excess));
-                    }
-                }
-            }
-            if let Some((i, _)) = worst {
-                at[i] = Some(if sol[i] < self.lo[i] {
-                    self.lo[i]
+            if let Some(i) = worst::<T, M>(|i| {
+                let excess = if lo[i] - sol[i] > sol[i] - hi[i] {
+                    lo[i] - sol[i]
                 } else {
-                    self.hi[i]
-                });
+                    sol[i] - hi[i]
+                };
+                (at[i] == Bound::Free).then_some(excess)
+            }) {
+                at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
                 continue;
             }
             current = sol;
-            self.h.mul_to(&current, &mut g);
-            g -= &self.z;
-            let mut wrong: Option<(usize, T)> = None;
-            for i in 0..M {
-                if let Some(v) = at[i] {
-                    // At lo the gradient must be ≥ 0, at hi ≤ 0.
-                    let violation = if v == self.lo[i] { -g[i] } else { g[i] };
-                    if violation > tiny * (T::one() + self.z.amax())
-                        && wrong.is_none_or(|(_, w)| violation > w)
-                    {
-                        wrong = Some((i, violation));
-                    }
-                }
-            }
+            g = self.gradient(&current);
+            // At lo the gradient must be ≥ 0, at hi ≤ 0.
+            let wrong = worst::<T, M>(|i| match at[i] {
+                Bound::Lo => Some(-g[i] - wrong_sign),
+                Bound::Hi => Some(g[i] - wrong_sign),
+                Bound::Free => None,
+            });
             match wrong {
-                Some((i, _)) => at[i] = None,
+                Some(i) => at[i] = Bound::Free,
                 None => break,
             }
         }
         let polished = current;
-        project(&mut current, &self.lo, &self.hi);
+        project(&mut current, lo, hi);
         // `g` is the gradient at `polished`, which the projection leaves alone unless the
         // iterations ended outside the box.
         let gradient = (current == polished).then_some(g);
         Some((current, gradient))
     }
+}
+
+impl<T: Real, const M: usize> Fista<T, M> {
+    /// Moves to the projected step `next` (with `H'·next`): a gradient restart if the
+    /// momentum points uphill, else Nesterov's extrapolation.
+    fn advance(&mut self, next: [T; M], hnext: [T; M]) {
+        let uphill = (0..M).fold(T::zero(), |s, i| {
+            s + (self.y[i] - next[i]) * (next[i] - self.x[i])
+        });
+        if uphill > T::zero() {
+            self.t = T::one();
+            (self.y, self.hy) = (next, hnext);
+        } else {
+            let t_next =
+                (T::one() + (T::one() + T::lit(4.0) * self.t * self.t).fast_sqrt()) * T::lit(0.5);
+            let beta = (self.t - T::one()) / t_next;
+            for i in 0..M {
+                self.y[i] = next[i] + (next[i] - self.x[i]) * beta;
+                self.hy[i] = hnext[i] + (hnext[i] - self.hx[i]) * beta;
+            }
+            self.t = t_next;
+        }
+        (self.x, self.hx) = (next, hnext);
+    }
+}
+
+/// The index whose `measure` is largest and positive (`None` for an index that takes no
+/// part), or `None` if none is positive; the first of equals.
+fn worst<T: Real, const M: usize>(measure: impl Fn(usize) -> Option<T>) -> Option<usize> {
+    let mut best: Option<(usize, T)> = None;
+    for i in 0..M {
+        if let Some(v) = measure(i) {
+            if v > T::zero() && best.is_none_or(|(_, b)| v > b) {
+                best = Some((i, v));
+            }
+        }
+    }
+    best.map(|(i, _)| i)
 }
