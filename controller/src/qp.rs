@@ -440,7 +440,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 
     /// FISTA with gradient restart on the Jacobi-scaled problem from `x0`, trying the polish
     /// every [`POLISH_EVERY`] iterations: the last scaled iterate, the iterations taken, whether
-    /// they converged, and the polished point if a polish finished the solve.
+    /// they converged, and the polished point if a polish finished the solve. Out of line: a
+    /// warm-started step rarely needs it.
+    #[inline(never)]
     fn accelerated(
         &self,
         x0: &[T; M],

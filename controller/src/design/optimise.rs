@@ -273,27 +273,45 @@ impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
             dtip[1][i] = dr[1];
             g[i] = dj;
         }
-        // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J.
-        let mut h = SMatrix::<T, 12, 12>::zeros();
+        // Gauss–Newton: the sum of k·(∂w/∂α)(∂w/∂α)ᵀ over the squares of J, on the lower
+        // triangle, mirrored at the end.
+        let mut h = [[T::zero(); MUSCLES]; MUSCLES];
         for j in 0..N {
-            let a = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][1]);
-            let b = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][0]);
             let ka = ds * model.elements[j].axial_stiffness;
             let kb = model.voronoi[j].length * model.voronoi[j].bend_stiffness;
-            h.ger(ka, &a, &a, T::one());
-            h.ger(kb, &b, &b, T::one());
+            add_outer(&mut h, ka, &core::array::from_fn(|i| self.fields[i][j][1]));
+            add_outer(&mut h, kb, &core::array::from_fn(|i| self.fields[i][j][0]));
             if constrained
                 && self.ws.constraints[j] + self.ws.multipliers[j] / self.penalty > T::zero()
             {
-                let dc = SVector::<T, MUSCLES>::from_fn(|i, _| self.fields[i][j][2]);
-                h.ger(self.penalty, &dc, &dc, T::one());
+                let dc = core::array::from_fn(|i| self.fields[i][j][2]);
+                add_outer(&mut h, self.penalty, &dc);
             }
         }
         if let Some(mu) = self.task.tip_curvature(&self.weights) {
-            h.ger(mu, &dtip[0], &dtip[0], T::one());
-            h.ger(mu, &dtip[1], &dtip[1], T::one());
+            add_outer(&mut h, mu, &dtip[0].into());
+            add_outer(&mut h, mu, &dtip[1].into());
         }
+        for j in 0..MUSCLES {
+            for i in 0..j {
+                h[j][i] = h[i][j];
+            }
+        }
+        let h = SMatrix::from_array_storage(nalgebra::ArrayStorage(h));
         (g, h)
+    }
+}
+
+/// `h += k·a·aᵀ` on the lower triangle of the column-major `h` (`h[j][i]`, `i ≥ j`), entry by
+/// entry `h_ij + (k a_j) a_i` (as nalgebra's `ger`). Out of line: the design's one such update,
+/// compiled once.
+#[inline(never)]
+fn add_outer<T: Real>(h: &mut [[T; MUSCLES]; MUSCLES], k: T, a: &[T; MUSCLES]) {
+    for (j, column) in h.iter_mut().enumerate() {
+        let kj = k * a[j];
+        for (hij, &ai) in column[j..].iter_mut().zip(&a[j..]) {
+            *hij += kj * ai;
+        }
     }
 }
 
