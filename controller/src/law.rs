@@ -444,11 +444,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
             kappa_rate: &self.kappa_rate,
         };
         for j in 0..N {
-            let lever = self.model.elements[j].muscle_lever;
-            let element = muscle::element_factors(&hill, lever, &field, j, [true; 3]);
-            let lever = self.model.voronoi[j].muscle_lever;
-            let voronoi = muscle::voronoi_factors(&hill, lever, &field, j, [true; 2]);
-            (self.unit_tensions[j], self.unit_couples[j]) = unit_stresses(lever, element, voronoi);
+            let levers = [
+                self.model.elements[j].muscle_lever,
+                self.model.voronoi[j].muscle_lever,
+            ];
+            let (element, voronoi) = muscle::point_factors(&hill, levers, &field, j);
+            (self.unit_tensions[j], self.unit_couples[j]) =
+                unit_stresses(levers[1], element, voronoi);
         }
     }
 

@@ -26,6 +26,16 @@ pub trait Real: RealField + Copy {
     fn fast_exp(self) -> Self;
     /// `tanh x` for the hot path (see [`fast::tanh`]).
     fn fast_tanh(self) -> Self;
+    /// `e^{−x²/2}`, Hill's force–length factor of a scaled stretch (see [`fast::gaussian`];
+    /// for `f64`, `e^{(−x/2)·x}` with [`fast::exp_f64`]).
+    fn fast_gaussian(self) -> Self;
+    /// `e^{−z_g²/2}·(1 + tanh r_g)` of each `g`, bit for bit [`Real::fast_gaussian`] and
+    /// [`Real::fast_tanh`] element by element; for `f32`, one range test for the block where
+    /// every argument is small (see [`fast::hill_block`]).
+    #[inline(always)]
+    fn hill_block<const G: usize>(z: [Self; G], r: [Self; G]) -> [Self; G] {
+        core::array::from_fn(|g| z[g].fast_gaussian() * (Self::one() + r[g].fast_tanh()))
+    }
     /// `(sin x, cos x)` for the hot path (see [`fast::sin_cos`]).
     fn fast_sin_cos(self) -> (Self, Self);
     /// `√x`, correctly rounded like `libm`'s (see [`fast::sqrt`]: the FPU's instruction on a
@@ -93,6 +103,14 @@ impl Real for f32 {
         fast::tanh(self)
     }
     #[inline(always)]
+    fn fast_gaussian(self) -> Self {
+        fast::gaussian(self)
+    }
+    #[inline(always)]
+    fn hill_block<const G: usize>(z: [Self; G], r: [Self; G]) -> [Self; G] {
+        fast::hill_block(z, r)
+    }
+    #[inline(always)]
     fn fast_sin_cos(self) -> (Self, Self) {
         fast::sin_cos(self)
     }
@@ -128,6 +146,10 @@ impl Real for f64 {
     #[inline(always)]
     fn fast_tanh(self) -> Self {
         fast::tanh_f64(self)
+    }
+    #[inline(always)]
+    fn fast_gaussian(self) -> Self {
+        fast::exp_f64(-0.5 * self * self)
     }
     #[inline(always)]
     fn fast_sin_cos(self) -> (Self, Self) {
@@ -356,14 +378,13 @@ pub mod fast {
 
     /// `tanh x`, absolute error ≤ 3e-7 everywhere (relative ≤ 1e-6 for `|x| < 0.5`).
     ///
-    /// `|x| < 0.125`: the Taylor series through `x⁷` (truncation `62/2835·x⁹ < 3e-10·|x|`);
+    /// `|x| < 0.125`: `x·(1 + x²(T1 + T2 x²))` ([`TANH_COEFFICIENTS`], relative error ≤ 1.5e-7);
     /// otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp`], sign restored; ±1 past `|x| = 9`.
     #[inline]
     pub fn tanh(x: f32) -> f32 {
         let a = x.abs();
         if a < 0.125 {
-            let x2 = x * x;
-            return x * (1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0))));
+            return tanh_series(x, x * x);
         }
         let t = if a > 9.0 {
             1.0
@@ -371,6 +392,71 @@ pub mod fast {
             1.0 - 2.0 / (exp(2.0 * a) + 1.0)
         };
         if x < 0.0 { -t } else { t }
+    }
+
+    /// `tanh x` for `|x| < 0.125` from `x` and `x2 = x·x`: `x·(1 + x2·(T1 + T2·x2))`.
+    #[inline(always)]
+    fn tanh_series(x: f32, x2: f32) -> f32 {
+        let [t1, t2] = TANH_COEFFICIENTS;
+        x * (1.0 + x2 * (t1 + x2 * t2))
+    }
+
+    /// `T1, T2` of [`tanh`]'s series: `(tanh x/x − 1)/x²` interpolated by a line in `x²` at
+    /// the two Chebyshev nodes of `[0, 0.125²]` (near `−1/3 + 2x²/15`), rounded to `f32`.
+    const TANH_COEFFICIENTS: [f32; 2] = [f32::from_bits(0xbeaa_aa74), f32::from_bits(0x3e07_acb3)];
+
+    /// `e^{−x²/2}` (Hill's force–length factor of the scaled stretch `x`), relative error
+    /// ≤ 5e-7 for `x² < 0.68` and beyond ≤ `4e-7 + (x²/2)·6e-8` ([`exp`]'s, and `x²` rounded to
+    /// `f32`); 0 for large `|x|`, NaN for NaN.
+    ///
+    /// `x² < 0.68` (`e^{−x²/2} > 0.71`, Hill's factors almost always): `1 + y(G1 + y(G2 + y(G3
+    /// + G4 y)))` in `y = x²` ([`GAUSSIAN_COEFFICIENTS`]), exactly 1 at `x = 0`; otherwise [`exp`]
+    /// of `−y/2`.
+    #[inline]
+    pub fn gaussian(x: f32) -> f32 {
+        let y = x * x;
+        if y < GAUSSIAN_RANGE {
+            gaussian_series(y)
+        } else {
+            exp(-0.5 * y)
+        }
+    }
+
+    /// Where [`gaussian`] takes its series: `x² < 0.68`.
+    const GAUSSIAN_RANGE: f32 = 0.68;
+
+    /// `G1…G4` of [`gaussian`]'s series: `(e^{−y/2} − 1)/y` interpolated by a cubic at the
+    /// four Chebyshev nodes of `[0, 0.68]`, rounded to `f32`.
+    const GAUSSIAN_COEFFICIENTS: [f32; 4] = [
+        f32::from_bits(0xbeff_fff3),
+        f32::from_bits(0x3dff_f664),
+        f32::from_bits(0xbca9_8d40),
+        f32::from_bits(0x3b15_2a53),
+    ];
+
+    /// `e^{−y/2}` for `0 ≤ y < 0.68` by [`GAUSSIAN_COEFFICIENTS`].
+    #[inline(always)]
+    fn gaussian_series(y: f32) -> f32 {
+        let [g1, g2, g3, g4] = GAUSSIAN_COEFFICIENTS;
+        1.0 + y * (g1 + y * (g2 + y * (g3 + y * g4)))
+    }
+
+    /// `gaussian(z_g)·(1 + tanh(r_g))` of each `g`, bit for bit, with one range test for the
+    /// tanh of the whole block: if `Σ r_g² < 0.125²`, every `|r_g| < 0.125` (the terms are
+    /// non-negative and rounding is monotone, so a sum below a bound has every term below it; a
+    /// NaN fails), and the block takes the series without a branch an element; otherwise each
+    /// element takes [`tanh`]. (Hill's rate arguments are small, its stretches less so: a bent
+    /// arm's five `z²` often sum past [`GAUSSIAN_RANGE`] though each is within it, so each
+    /// [`gaussian`] keeps its own test.) On a Cortex-M4F a test is three instructions (`vcmp`,
+    /// `vmrs`, a branch) and a sum term one.
+    #[inline(always)]
+    pub fn hill_block<const G: usize>(z: [f32; G], r: [f32; G]) -> [f32; G] {
+        let r2 = r.map(|v| v * v);
+        if r2.iter().sum::<f32>() < 0.125 * 0.125 {
+            core::array::from_fn(|g| gaussian(z[g]) * (1.0 + tanh_series(r[g], r2[g])))
+        } else {
+            core::array::from_fn(|g| gaussian(z[g]) * (1.0 + tanh(r[g])))
+        }
     }
 
     /// `(sin x, cos x)`, absolute error ≤ 2e-7 for `|x| ≤ 1e3` rad (the reduction loses
@@ -656,6 +742,59 @@ pub mod fast {
                 }
             }
             assert!(exp_f64_small(f64::NAN).1 && tanh_f64_small(f64::NAN).1);
+        }
+
+        #[test]
+        fn gaussian_is_within_its_bound_of_libm() {
+            let (mut series, mut beyond) = (0.0f64, 0.0f64);
+            for i in -400_000..=400_000 {
+                let x = i as f32 * 3e-5;
+                let (x, y) = (f64::from(x), f64::from(x * x));
+                let exact = libm::exp(-0.5 * x * x);
+                let rel = ((f64::from(gaussian(x as f32)) - exact) / exact).abs();
+                if y < 0.68 {
+                    series = series.max(rel);
+                } else {
+                    // Beyond the series, `x²` rounded to f32 costs up to `(x²/2)·6e-8` (the
+                    // condition of e^{−y/2}), on top of exp's 4e-7.
+                    beyond = beyond.max(rel / (4e-7 + 0.5 * y * 6e-8));
+                }
+            }
+            // Measured 4.3e-7 (the interpolation's error at the series' end); 5e-7 documented.
+            assert!(
+                series <= 5e-7,
+                "worst relative error in the series {series:e}"
+            );
+            assert!(beyond <= 1.0, "beyond the series: {beyond} of the bound");
+            assert_eq!(gaussian(0.0), 1.0);
+            assert_eq!(gaussian(20.0), 0.0);
+            assert!(gaussian(f32::NAN).is_nan());
+        }
+
+        /// The block is the scalar functions element by element, bit for bit, on both of its
+        /// paths: rates all small (the series), one past 0.125 (each element's own tanh), and
+        /// stretches on either side of the Gaussian's series.
+        #[test]
+        fn hill_block_is_the_scalar_functions_bit_for_bit() {
+            let mut seed = 0x9e37_79b9_u32;
+            let mut uniform = move || {
+                seed ^= seed << 13;
+                seed ^= seed >> 17;
+                seed ^= seed << 5;
+                seed as f32 / u32::MAX as f32
+            };
+            for case in 0..20_000 {
+                let spread = [0.05, 0.3, 2.0][case % 3];
+                let z: [f32; 5] = core::array::from_fn(|_| 2.5 * (2.0 * uniform() - 1.0));
+                let r: [f32; 5] = core::array::from_fn(|_| spread * (2.0 * uniform() - 1.0));
+                let block = hill_block(z, r);
+                for g in 0..5 {
+                    let scalar = gaussian(z[g]) * (1.0 + tanh(r[g]));
+                    assert_eq!(block[g].to_bits(), scalar.to_bits(), "{z:?} {r:?}");
+                }
+            }
+            let nan = hill_block([0.1, f32::NAN], [f32::NAN, 0.01]);
+            assert!(nan[0].is_nan() && nan[1].is_nan());
         }
 
         #[test]

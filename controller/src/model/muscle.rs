@@ -80,16 +80,23 @@ impl<T: Real> Hill<T> {
         }
     }
 
-    /// Force–length factor `Fl(ν) = e^{l(ν)}` (see [`Self::length_exponent`]).
+    /// Force–length factor `Fl(ν) = e^{l(ν)}` (see [`Self::length_exponent`]), as
+    /// [`Real::fast_gaussian`] of the scaled stretch.
     #[inline(always)]
     pub fn length_factor(&self, stretch: T) -> T {
-        self.length_exponent(stretch).fast_exp()
+        self.scaled_stretch(stretch).fast_gaussian()
+    }
+
+    /// `(ν − ν_rest)/σ`, the stretch in widths from rest.
+    #[inline(always)]
+    pub fn scaled_stretch(&self, stretch: T) -> T {
+        (stretch - self.rest_stretch) * self.inv_width
     }
 
     /// `l(ν) = −½((ν − ν_rest)/σ)²`, the exponent of `Fl`.
     #[inline(always)]
     pub fn length_exponent(&self, stretch: T) -> T {
-        let x = (stretch - self.rest_stretch) * self.inv_width;
+        let x = self.scaled_stretch(stretch);
         -T::lit(0.5) * x * x
     }
 
@@ -112,6 +119,20 @@ impl<T: Real> Hill<T> {
             self.length_factor(stretch) * self.velocity_factor(rate)
         } else {
             T::one()
+        }
+    }
+
+    /// [`Self::factor`] of `G` stretches and rates at once, bit for bit, by
+    /// [`Real::hill_block`].
+    #[inline(always)]
+    pub fn factors<const G: usize>(&self, stretch: [T; G], rate: [T; G]) -> [T; G] {
+        if self.enabled {
+            T::hill_block(
+                stretch.map(|s| self.scaled_stretch(s)),
+                rate.map(|r| self.rate_ratio(r)),
+            )
+        } else {
+            [T::one(); G]
         }
     }
 
@@ -271,6 +292,39 @@ pub fn voronoi_factors<T: Real>(
         field.kappa_rate[j],
     );
     gated_factors(hill, stretch, rate, active)
+}
+
+/// [`element_factors`] and [`voronoi_factors`] of point `j` (all groups active) at once, bit
+/// for bit, in one [`Hill::factors`] block: the control law's per-point kernel. `levers` are
+/// the element's and the Voronoi point's lever arms (m).
+#[inline(always)]
+pub fn point_factors<T: Real>(
+    hill: &Hill<T>,
+    levers: [T; 2],
+    field: &StrainField<'_, T>,
+    j: usize,
+) -> ([T; 3], [T; 2]) {
+    let [lever_e, lever_v] = levers;
+    let [et, eb, ex] = element_stretches(
+        lever_e,
+        field.nu[j],
+        strain::kappa_at_element(field.kappa, j),
+    );
+    let [rt, rb, rx] = element_stretch_rates(
+        lever_e,
+        field.nu[j],
+        field.nu_rate[j],
+        strain::kappa_at_element(field.kappa_rate, j),
+    );
+    let [vt, vb] =
+        longitudinal_stretches(lever_v, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
+    let [qt, qb] = longitudinal_stretches(
+        lever_v,
+        strain::nu1_at_voronoi(field.nu_rate, j),
+        field.kappa_rate[j],
+    );
+    let [a, b, c, d, e] = hill.factors([et, eb, ex, vt, vb], [rt, rb, rx, qt, qb]);
+    ([a, b, c], [d, e])
 }
 
 /// `Fl·Fv` of each group from its stretch and stretch rate, 0 for the inactive ones (whose
