@@ -9,9 +9,10 @@
 //! 3. **Stopping** on the scaled projected-gradient step `‖x − P(x − D²∇f)‖∞ ≤ tol` (in the
 //!    units of `x`, activations here), checked every iteration; a hard iteration cap.
 //! 4. **Active-set polish**: fix the variables at their bounds, solve the free set by Cholesky,
-//!    then free or fix variables whose multiplier or bound is violated, at most `M + 2` times;
-//!    the polished point is kept only if it is feasible and no worse. This makes the answer
-//!    exact to round-off whenever the active set was identified.
+//!    then free or fix variables whose multiplier or bound is violated: all of them at once for
+//!    the first three changes (block principal pivoting), then one at a time, at most
+//!    `M + 2` solves in all; the polished point is kept only if it is feasible and no worse.
+//!    This makes the answer exact to round-off whenever the active set was identified.
 //!
 //! **Bounded work.** A solve takes at most [`QpSettings::max_iterations`] accelerated
 //! iterations (one product with `H` each) and at most [`QpSettings::max_factorizations`]
@@ -28,6 +29,10 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::Real;
+
+/// Active-set changes of the polish made as blocks (every violation at once) before it changes
+/// one variable at a time, which cannot cycle as blocks can.
+const BLOCK_PIVOTS: u32 = 3;
 
 /// Accelerated iterations between attempts at the active-set polish.
 const POLISH_EVERY: u32 = 8;
@@ -518,7 +523,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     ) -> Option<([T; M], Option<[T; M]>)> {
         let (h, z) = (&self.h.data.0, entries(&self.z));
         let (lo, hi) = (entries(&self.lo), entries(&self.hi));
-        let mut g = self.gradient(x);
+        let g = self.gradient(x);
         // Which variables sit at a bound, from x and the sign of the gradient.
         let tiny = T::default_epsilon() * T::lit(64.0);
         let mut at = [Bound::Free; M];
@@ -532,7 +537,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             }
         }
         let wrong_sign = tiny * (T::one() + amax(z.iter().copied()));
-        let mut current = *x;
+        // The last feasible point and its gradient.
+        let (mut current, mut current_gradient) = (*x, g);
+        let mut pivots = 0;
         for _ in 0..M + 2 {
             // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, with the fixed ones
             // held at their bounds by identity rows (see [`cholesky_solve`]).
@@ -563,36 +570,60 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             if !sol.iter().all(|v| v.is_finite()) {
                 return None;
             }
-            // Fix the free variable that leaves the box furthest; else free a wrong multiplier.
-            if let Some(i) = worst::<T, M>(|i| {
-                let excess = if lo[i] - sol[i] > sol[i] - hi[i] {
+            let excess: [Option<T>; M] = core::array::from_fn(|i| {
+                let e = if lo[i] - sol[i] > sol[i] - hi[i] {
                     lo[i] - sol[i]
                 } else {
                     sol[i] - hi[i]
                 };
-                (at[i] == Bound::Free).then_some(excess)
-            }) {
-                at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+                (at[i] == Bound::Free && e > T::zero()).then_some(e)
+            });
+            let g = self.gradient(&sol);
+            if excess.iter().all(Option::is_none) {
+                (current, current_gradient) = (sol, g);
+            }
+            // At lo the gradient must be ≥ 0, at hi ≤ 0.
+            let wrong: [Option<T>; M] = core::array::from_fn(|i| {
+                let w = match at[i] {
+                    Bound::Lo => -g[i] - wrong_sign,
+                    Bound::Hi => g[i] - wrong_sign,
+                    Bound::Free => return None,
+                };
+                (w > T::zero()).then_some(w)
+            });
+            if pivots < BLOCK_PIVOTS {
+                // Block pivots: fix every free variable outside the box and free every wrong
+                // multiplier at once (Júdice and Pires' block principal pivoting).
+                pivots += 1;
+                let mut changed = false;
+                for i in 0..M {
+                    if excess[i].is_some() {
+                        at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+                        changed = true;
+                    } else if wrong[i].is_some() {
+                        at[i] = Bound::Free;
+                        changed = true;
+                    }
+                }
+                if !changed {
+                    break;
+                }
                 continue;
             }
-            current = sol;
-            g = self.gradient(&current);
-            // At lo the gradient must be ≥ 0, at hi ≤ 0.
-            let wrong = worst::<T, M>(|i| match at[i] {
-                Bound::Lo => Some(-g[i] - wrong_sign),
-                Bound::Hi => Some(g[i] - wrong_sign),
-                Bound::Free => None,
-            });
-            match wrong {
-                Some(i) => at[i] = Bound::Free,
-                None => break,
+            // Then one at a time: fix the free variable that leaves the box furthest; else
+            // free the most wrong multiplier.
+            if let Some(i) = worst(&excess) {
+                at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+            } else if let Some(i) = worst(&wrong) {
+                at[i] = Bound::Free;
+            } else {
+                break;
             }
         }
         let polished = current;
         project(&mut current, lo, hi);
-        // `g` is the gradient at `polished`, which the projection leaves alone unless the
-        // iterations ended outside the box.
-        let gradient = (current == polished).then_some(g);
+        // The projection leaves `polished` alone unless the iterations ended outside the box.
+        let gradient = (current == polished).then_some(current_gradient);
         Some((current, gradient))
     }
 }
@@ -621,13 +652,13 @@ impl<T: Real, const M: usize> Fista<T, M> {
     }
 }
 
-/// The index whose `measure` is largest and positive (`None` for an index that takes no
-/// part), or `None` if none is positive; the first of equals.
-fn worst<T: Real, const M: usize>(measure: impl Fn(usize) -> Option<T>) -> Option<usize> {
+/// The index of the largest of the `Some` entries, or `None` if there are none; the first of
+/// equals.
+fn worst<T: Real, const M: usize>(measure: &[Option<T>; M]) -> Option<usize> {
     let mut best: Option<(usize, T)> = None;
-    for i in 0..M {
-        if let Some(v) = measure(i) {
-            if v > T::zero() && best.is_none_or(|(_, b)| v > b) {
+    for (i, v) in measure.iter().enumerate() {
+        if let Some(v) = *v {
+            if best.is_none_or(|(_, b)| v > b) {
                 best = Some((i, v));
             }
         }
