@@ -389,7 +389,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         // The warm start first: from the last answer's active set the polish is often exact
         // already, and then neither the scaling nor any iteration is needed.
         if settings.polish {
-            if let Some((p, g)) = self.polish_with_gradient(&x0, &mut budget, &mut factor) {
+            if let Some((p, g)) =
+                self.polish_with_gradient(&x0, (&d, settings.tolerance), &mut budget, &mut factor)
+            {
                 let g = g.unwrap_or_else(|| self.gradient(&p));
                 if step_of(&p, &g, &d, lo, hi) <= settings.tolerance {
                     return QpSolution {
@@ -412,8 +414,12 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 project(&mut best, lo, hi);
                 let mut best_cost = self.cost_at(&best);
                 if settings.polish {
-                    if let Some((p, _)) = self.polish_with_gradient(&best, &mut budget, &mut factor)
-                    {
+                    if let Some((p, _)) = self.polish_with_gradient(
+                        &best,
+                        (&d, settings.tolerance),
+                        &mut budget,
+                        &mut factor,
+                    ) {
                         let cost = self.cost_at(&p);
                         if cost <= best_cost {
                             converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
@@ -495,7 +501,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             // Once the iterates have settled on an active set, the polish finishes exactly.
             if settings.polish && *budget > 0 && iterations > 0 && iterations % POLISH_EVERY == 0 {
                 let at: [T; M] = core::array::from_fn(|i| s.x[i] * d[i]);
-                if let Some((p, _)) = self.polish_with_gradient(&at, budget, factor) {
+                if let Some((p, _)) =
+                    self.polish_with_gradient(&at, (d, settings.tolerance), budget, factor)
+                {
                     if self.scaled_step(&p, d) <= settings.tolerance
                         && self.cost_at(&p) <= self.cost_at(&at)
                     {
@@ -518,6 +526,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     fn polish_with_gradient(
         &self,
         x: &[T; M],
+        (d, tolerance): (&[T; M], T),
         budget: &mut u32,
         factor: &mut Symmetric<T, M>,
     ) -> Option<([T; M], Option<[T; M]>)> {
@@ -584,12 +593,15 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             }
             // At lo the gradient must be ≥ 0, at hi ≤ 0.
             let wrong: [Option<T>; M] = core::array::from_fn(|i| {
-                let w = match at[i] {
-                    Bound::Lo => -g[i] - wrong_sign,
-                    Bound::Hi => g[i] - wrong_sign,
+                let violation = match at[i] {
+                    Bound::Lo => -g[i],
+                    Bound::Hi => g[i],
                     Bound::Free => return None,
                 };
-                (w > T::zero()).then_some(w)
+                // Beyond round-off, or large enough in the scaled step for the solve's test.
+                let absolute = violation - wrong_sign;
+                let scaled = violation * (d[i] * d[i]) - tolerance * T::lit(0.5);
+                (absolute > T::zero() || scaled > T::zero()).then_some(violation)
             });
             if pivots < BLOCK_PIVOTS {
                 // Block pivots: fix every free variable outside the box and free every wrong
