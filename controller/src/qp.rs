@@ -343,7 +343,11 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     fn finite(&self) -> bool {
         let zero = T::zero();
         let mut sum = zero;
-        for &v in self.h.as_slice().iter().chain(self.z.as_slice()) {
+        // Over each array alone: chained, the loop was not unrolled (8 instructions an entry).
+        for &v in self.h.as_slice() {
+            sum += v * zero;
+        }
+        for &v in self.z.as_slice() {
             sum += v * zero;
         }
         sum == zero

@@ -63,12 +63,7 @@ pub fn axpy<T: Real>(a: T, x: &[T], y: &mut [T]) {
 /// this order.
 #[inline]
 pub fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    dot_from([T::zero(); 4], a, b)
-}
-
-/// [`dot`] continued from the accumulators `acc` of the elements before `a` and `b`.
-#[inline(always)]
-fn dot_from<T: Real>(mut acc: [T; 4], a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
@@ -171,24 +166,23 @@ impl Real for f64 {
 
 /// `f32` approximations for a single-precision FPU: no `f64`, no tables, one division at most.
 pub mod fast {
-    /// [`super::dot`] for `f32`. On a hard-float Arm target (the Cortex-M4F) the blocks of
-    /// eight are one loop of two multiple loads (`vldmia`) and eight chained
-    /// multiply-accumulates (`vmla.f32`, which rounds the product and then the sum, as `acc +=
-    /// x * y` does), 1.5 instructions a product where the compiler's loop takes 3.4; the rest
-    /// follows in Rust. Rust's `asm!` has no single-precision register class there, so the
-    /// loop saves and restores the `s` registers it uses. Elsewhere it is [`super::dot`].
-    #[inline]
+    /// [`super::dot`] for `f32`. On a hard-float Arm target (the Cortex-M4F) the whole of it is
+    /// one `asm!` block ([`dot_on_arm`]): blocks of twelve by two multiple loads (`vldmia`)
+    /// and twelve chained multiply-accumulates (`vmla.f32`, which rounds the product and then
+    /// the sum, as `acc += x * y` does), 1.33 instructions a product where the compiler's loop
+    /// takes 3.4, then the chunks of four, the single products and the accumulators' sum in
+    /// [`super::dot`]'s order, so bit for bit its result. Elsewhere it is [`super::dot`].
+    #[inline(always)]
     pub fn dot(a: &[f32], b: &[f32]) -> f32 {
         #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
         {
             let n = a.len().min(b.len());
-            let blocks = n / 8;
-            if blocks > 0 {
-                let acc = eight_at_a_time(&a[..8 * blocks], &b[..8 * blocks]);
-                return super::dot_from(acc, &a[8 * blocks..n], &b[8 * blocks..n]);
-            }
+            dot_on_arm(&a[..n], &b[..n])
         }
-        super::dot(a, b)
+        #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+        {
+            super::dot(a, b)
+        }
     }
 
     /// [`super::axpy`] for `f32`: on a Cortex-M4F, blocks of eight in one loop of multiple
@@ -247,56 +241,88 @@ pub mod fast {
         }
     }
 
-    /// The four accumulators of [`dot`] over `a` and `b`, whose equal length is a positive
-    /// multiple of 8.
+    /// [`dot`] over `a` and `b` of equal length on a Cortex-M4F: element `k` of each chunk of
+    /// four into accumulator `k` (`s24`–`s27`; a block of twelve is three chunks), the last
+    /// `len % 4` into the first, then `(acc₀ + acc₁) + (acc₂ + acc₃)`. Rust's `asm!` has no
+    /// single-precision register class there, so the block saves and restores the `s`
+    /// registers it uses.
     #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
     #[inline(always)]
-    fn eight_at_a_time(a: &[f32], b: &[f32]) -> [f32; 4] {
-        let (r0, r1, r2, r3): (u32, u32, u32, u32);
-        // SAFETY: the loop reads `a.len() / 8` blocks of eight words from each slice, all
-        // within them (the caller passes equal lengths, a positive multiple of 8, and f32
-        // slices are word-aligned); it touches only s0–s19, saved on the stack first and
-        // restored last, and the core registers given; it writes no memory but its own
-        // stack slots, and the flags are declared clobbered (no `preserves_flags`).
+    fn dot_on_arm(a: &[f32], b: &[f32]) -> f32 {
+        let n = a.len().min(b.len());
+        let bits: u32;
+        // SAFETY: the loops read `n` words from each slice, in order from its start, all
+        // within it (`n` is the shorter length; f32 slices are word-aligned): `n / 12` blocks
+        // of twelve, `n % 12 / 4` chunks of four, `n % 4` singles. They touch only s0–s27,
+        // saved on the stack first and restored last, and the core registers given; they write
+        // no memory but their own stack slots, and the flags are declared clobbered (no
+        // `preserves_flags`).
         #[allow(unsafe_code)]
         unsafe {
             core::arch::asm!(
                 "vpush {{s0-s15}}",
-                "vpush {{s16-s19}}",
-                "vmov s16, {zero}",
-                "vmov s17, {zero}",
-                "vmov s18, {zero}",
-                "vmov s19, {zero}",
+                "vpush {{s16-s27}}",
+                "vmov s24, {zero}",
+                "vmov s25, {zero}",
+                "vmov s26, {zero}",
+                "vmov s27, {zero}",
+                "cmp {blocks}, #0",
+                "beq 3f",
                 "2:",
-                "vldmia {a}!, {{s0-s7}}",
-                "vldmia {b}!, {{s8-s15}}",
-                "vmla.f32 s16, s0, s8",
-                "vmla.f32 s17, s1, s9",
-                "vmla.f32 s18, s2, s10",
-                "vmla.f32 s19, s3, s11",
-                "vmla.f32 s16, s4, s12",
-                "vmla.f32 s17, s5, s13",
-                "vmla.f32 s18, s6, s14",
-                "vmla.f32 s19, s7, s15",
-                "subs {n}, {n}, #1",
+                "vldmia {a}!, {{s0-s11}}",
+                "vldmia {b}!, {{s12-s23}}",
+                "vmla.f32 s24, s0, s12",
+                "vmla.f32 s25, s1, s13",
+                "vmla.f32 s26, s2, s14",
+                "vmla.f32 s27, s3, s15",
+                "vmla.f32 s24, s4, s16",
+                "vmla.f32 s25, s5, s17",
+                "vmla.f32 s26, s6, s18",
+                "vmla.f32 s27, s7, s19",
+                "vmla.f32 s24, s8, s20",
+                "vmla.f32 s25, s9, s21",
+                "vmla.f32 s26, s10, s22",
+                "vmla.f32 s27, s11, s23",
+                "subs {blocks}, {blocks}, #1",
                 "bne 2b",
-                "vmov {r0}, s16",
-                "vmov {r1}, s17",
-                "vmov {r2}, s18",
-                "vmov {r3}, s19",
-                "vpop {{s16-s19}}",
+                "3:",
+                "cmp {chunks}, #0",
+                "beq 5f",
+                "4:",
+                "vldmia {a}!, {{s0-s3}}",
+                "vldmia {b}!, {{s12-s15}}",
+                "vmla.f32 s24, s0, s12",
+                "vmla.f32 s25, s1, s13",
+                "vmla.f32 s26, s2, s14",
+                "vmla.f32 s27, s3, s15",
+                "subs {chunks}, {chunks}, #1",
+                "bne 4b",
+                "5:",
+                "cmp {singles}, #0",
+                "beq 7f",
+                "6:",
+                "vldmia {a}!, {{s0}}",
+                "vldmia {b}!, {{s12}}",
+                "vmla.f32 s24, s0, s12",
+                "subs {singles}, {singles}, #1",
+                "bne 6b",
+                "7:",
+                "vadd.f32 s24, s24, s25",
+                "vadd.f32 s26, s26, s27",
+                "vadd.f32 s24, s24, s26",
+                "vmov {out}, s24",
+                "vpop {{s16-s27}}",
                 "vpop {{s0-s15}}",
                 a = inout(reg) a.as_ptr() => _,
                 b = inout(reg) b.as_ptr() => _,
-                n = inout(reg) a.len() / 8 => _,
+                blocks = inout(reg) n / 12 => _,
+                chunks = inout(reg) n % 12 / 4 => _,
+                singles = inout(reg) n % 4 => _,
                 zero = in(reg) 0u32,
-                r0 = lateout(reg) r0,
-                r1 = lateout(reg) r1,
-                r2 = lateout(reg) r2,
-                r3 = lateout(reg) r3,
+                out = lateout(reg) bits,
             );
         }
-        [r0, r1, r2, r3].map(f32::from_bits)
+        f32::from_bits(bits)
     }
 
     /// `√x`, correctly rounded (IEEE 754), so bit for bit `libm::sqrtf`.
