@@ -117,8 +117,8 @@ fn a_coarse_controller_runs_on_the_board() {
         // Measured 6.9 and 11.4 µm (single against double precision on 20 elements).
         assert!(apart < 1e-4, "phase {p}: PIL and HIL tips {apart} m apart");
     }
-    // Fewer elements, less work: measured a median of 39,600 instructions a step (about
-    // 98,500 on 100 elements).
+    // Fewer elements, less work: the full reach's median step is 30,000 instructions on 20
+    // elements and 84,700 on 100 (the README's grid table); 60,000 is 2× the former.
     let p50 = pil["instructions"]["p50"].as_u64().unwrap();
     assert!(p50 > 0 && p50 < 60_000, "{p50}");
 
@@ -144,8 +144,8 @@ fn a_coarse_controller_runs_on_the_board() {
 
 /// The firmware's default grid keeps the step budget over full PIL runs: at most
 /// 84,000 instructions a step (half a 1 ms period at 168 MHz) and 32 KiB of RAM. Measured
-/// 68,850 / 61,895 instructions and 19,804 B for the reach / grasp. (The plant's
-/// grid does not yet: 133,125.)
+/// 43,441 / 39,873 instructions and 20,208 B for the reach / grasp. (The plant's grid does
+/// not yet: 93,180; `harness/tests/pil.rs` guards that figure.)
 #[test]
 fn the_default_grid_keeps_the_step_budget() {
     let dir = out_dir("grid-budget");

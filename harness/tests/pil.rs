@@ -163,6 +163,15 @@ fn the_pil_reach_settles_with_hil() {
         // Measured 5.9e-4 and 2.7e-4 against HIL's 4.5e-4 and 1.6e-4.
         assert!(rp < 3.0 * rh && rp < 2e-3, "phase {}: ratio {rp:e}", p + 1);
     }
+    assert_step_guard(&pil, "reach");
+}
+
+/// The plant grid's largest step over a full PIL run has not regressed. The floor is
+/// 84,000 instructions, not met yet; this guards what the step costs today, a golden value of
+/// this code: 93,180 (reach) and 92,716 (grasp) measured, 96,000 is 3 % above the larger.
+fn assert_step_guard(pil: &Value, scenario: &str) {
+    let max = pil["instructions"]["max"].as_u64().unwrap();
+    assert!(max <= 96_000, "{scenario}: a step took {max} instructions");
 }
 
 /// The grasp in PIL: the arm wraps the disc as in HIL, without penetrating it.
@@ -192,6 +201,7 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
     assert!(penetration < 1e-5);
     assert!(distal < 4e-6);
     assert!(ratio < 2e-3);
+    assert_step_guard(&pil, "grasp");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
