@@ -149,5 +149,9 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
             scenario.name, caps.max_factorizations, caps.max_iterations
         );
         assert!(factorizations < caps.max_factorizations && iterations < caps.max_iterations);
+        // Measured 4 and 3 factorisations and no iteration: the warm-started polish finishes
+        // every step (before its multiplier test matched the solve's scaled one, two reach
+        // steps fell back to 4 and 8 accelerated iterations).
+        assert_eq!(iterations, 0, "{}", scenario.name);
     }
 }

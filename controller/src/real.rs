@@ -47,6 +47,13 @@ pub trait Real: RealField + Copy {
     /// `y += a·x` over the shorter length, element by element (`y_k += a * x_k`; on a
     /// Cortex-M4F for `f32`, [`fast::axpy`], with the same result bit for bit).
     fn axpy(a: Self, x: &[Self], y: &mut [Self]);
+    /// Whether every value is finite: a sum of `v·0`, which is 0 for a finite `v` and NaN
+    /// otherwise, so no branch a value (on a Cortex-M4F for `f32`, [`fast::all_finite`]).
+    #[inline]
+    fn all_finite(values: &[Self]) -> bool {
+        let zero = Self::zero();
+        values.iter().fold(zero, |sum, &v| sum + v * zero) == zero
+    }
 }
 
 /// `y += a·x`, element by element: the operations of [`Real::axpy`].
@@ -120,6 +127,10 @@ impl Real for f32 {
     #[inline(always)]
     fn axpy(a: Self, x: &[Self], y: &mut [Self]) {
         fast::axpy(a, x, y);
+    }
+    #[inline(always)]
+    fn all_finite(values: &[Self]) -> bool {
+        fast::all_finite(values)
     }
 }
 
@@ -323,6 +334,78 @@ pub mod fast {
             );
         }
         f32::from_bits(bits)
+    }
+
+    /// Whether every value is finite ([`Real::all_finite`]). On a Cortex-M4F one `asm!` loop
+    /// of a multiple load (`vldmia`) of twelve and twelve multiply-accumulates by zero into four
+    /// accumulators (1.25 instructions a value; the compiler's loop took 2.8), the rest one by
+    /// one; a sum of `v·0` in any order is 0 or NaN alike.
+    #[inline]
+    pub fn all_finite(values: &[f32]) -> bool {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+        {
+            let bits: u32;
+            // SAFETY: the loops read `values.len()` words from the slice's start, in order,
+            // all within it (f32 slices are word-aligned): `len / 12` blocks of twelve and
+            // `len % 12` singles. They touch only s0–s16, saved on the stack first and
+            // restored last, and the core registers given; they write no memory but their own
+            // stack slots, and the flags are declared clobbered.
+            #[allow(unsafe_code)]
+            unsafe {
+                core::arch::asm!(
+                    "vpush {{s0-s15}}",
+                    "vpush {{s16}}",
+                    "vmov s16, {zero}",
+                    "vmov s12, {zero}",
+                    "vmov s13, {zero}",
+                    "vmov s14, {zero}",
+                    "vmov s15, {zero}",
+                    "cmp {blocks}, #0",
+                    "beq 3f",
+                    "2:",
+                    "vldmia {a}!, {{s0-s11}}",
+                    "vmla.f32 s12, s0, s16",
+                    "vmla.f32 s13, s1, s16",
+                    "vmla.f32 s14, s2, s16",
+                    "vmla.f32 s15, s3, s16",
+                    "vmla.f32 s12, s4, s16",
+                    "vmla.f32 s13, s5, s16",
+                    "vmla.f32 s14, s6, s16",
+                    "vmla.f32 s15, s7, s16",
+                    "vmla.f32 s12, s8, s16",
+                    "vmla.f32 s13, s9, s16",
+                    "vmla.f32 s14, s10, s16",
+                    "vmla.f32 s15, s11, s16",
+                    "subs {blocks}, {blocks}, #1",
+                    "bne 2b",
+                    "3:",
+                    "cmp {singles}, #0",
+                    "beq 5f",
+                    "4:",
+                    "vldmia {a}!, {{s0}}",
+                    "vmla.f32 s12, s0, s16",
+                    "subs {singles}, {singles}, #1",
+                    "bne 4b",
+                    "5:",
+                    "vadd.f32 s12, s12, s13",
+                    "vadd.f32 s14, s14, s15",
+                    "vadd.f32 s12, s12, s14",
+                    "vmov {out}, s12",
+                    "vpop {{s16}}",
+                    "vpop {{s0-s15}}",
+                    a = inout(reg) values.as_ptr() => _,
+                    blocks = inout(reg) values.len() / 12 => _,
+                    singles = inout(reg) values.len() % 12 => _,
+                    zero = in(reg) 0u32,
+                    out = lateout(reg) bits,
+                );
+            }
+            f32::from_bits(bits) == 0.0
+        }
+        #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+        {
+            values.iter().fold(0.0, |sum, &v| sum + v * 0.0) == 0.0
+        }
     }
 
     /// `√x`, correctly rounded (IEEE 754), so bit for bit `libm::sqrtf`.

@@ -28,23 +28,13 @@ impl<T: Real, const N: usize> ArmState<T, N> {
         omegas: [T::ZERO; N],
     };
 
-    /// Whether every entry is finite. `v·0` is 0 for a finite `v` and NaN otherwise, so a sum
-    /// of them is 0 exactly when every entry is: one multiply-add an entry and no branch (on a
-    /// Cortex-M4F the test and branch of each entry cost 2,000 instructions more a step).
+    /// Whether every entry is finite ([`Real::all_finite`] of each array: no branch an entry;
+    /// on a Cortex-M4F the test and branch of each entry cost 2,000 instructions more a step).
     pub fn is_finite(&self) -> bool {
-        let zero = T::zero();
-        let mut sum = zero;
-        for values in [
-            self.positions.as_flattened(),
-            self.velocities.as_flattened(),
-            &self.thetas,
-            &self.omegas,
-        ] {
-            for &v in values {
-                sum += v * zero;
-            }
-        }
-        sum == zero
+        T::all_finite(self.positions.as_flattened())
+            && T::all_finite(self.velocities.as_flattened())
+            && T::all_finite(&self.thetas)
+            && T::all_finite(&self.omegas)
     }
 }
 

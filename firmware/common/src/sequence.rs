@@ -180,6 +180,7 @@ pub fn run(
         let _ = counts(out, part_counts.iter().map(|c| c[k]));
         let _ = writeln!(out, ",\"qp_instructions\":{}}}", qp_counts[k]);
     }
+    ok &= finiteness_is_tested_on_board();
     let (qp_worst_instructions, qp_capped) = adversarial_qps(counter);
     let step_instructions_max = step_counts.iter().copied().max().unwrap_or(0);
     let parts_max = part_counts.map(|c| c.iter().copied().max().unwrap_or(0));
@@ -195,6 +196,24 @@ pub fn run(
         redesign_instructions,
         ok,
     }
+}
+
+/// The board's own finiteness test (`controller::real::fast::all_finite`, hand-written on a
+/// Cortex-M4F) on 29 values, finite, then with a NaN or an infinity at each place: in the
+/// blocks of twelve and in the rest alike.
+fn finiteness_is_tested_on_board() -> bool {
+    use controller::real::fast::all_finite;
+    let mut values: [f32; 29] = core::array::from_fn(|k| k as f32 - 14.5);
+    let mut ok = all_finite(&values) && all_finite(&[]);
+    for k in 0..values.len() {
+        let keep = values[k];
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            values[k] = bad;
+            ok &= !all_finite(&values);
+        }
+        values[k] = keep;
+    }
+    ok && all_finite(&values)
 }
 
 /// Random problems of [`adversarial_qps`].
