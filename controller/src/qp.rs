@@ -157,6 +157,7 @@ fn product<T: Real, const M: usize>(h: &Symmetric<T, M>, x: &[T; M]) -> [T; M] {
 }
 
 /// `x` clamped to `[lo, hi]` entry by entry; a NaN lands on `lo`.
+#[inline(never)]
 fn project<T: Real, const M: usize>(x: &mut [T; M], lo: &[T; M], hi: &[T; M]) {
     for ((xi, &l), &h) in x.iter_mut().zip(lo).zip(hi) {
         // `max`/`min` written out (no `fmaxf` calls) so that a NaN lands on a bound.
@@ -175,6 +176,7 @@ fn amax<T: Real>(v: impl IntoIterator<Item = T>) -> T {
 
 /// `‖x − P(x − D²g)‖∞`: the projected-gradient step at `x` with gradient `g`, scaled by
 /// `d = diag(D)` (the KKT residual for `d = 1`).
+#[inline(never)]
 fn step_of<T: Real, const M: usize>(
     x: &[T; M],
     g: &[T; M],
@@ -647,6 +649,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 impl<T: Real, const M: usize> Fista<T, M> {
     /// Moves to the projected step `next` (with `H'·next`): a gradient restart if the
     /// momentum points uphill, else Nesterov's extrapolation.
+    #[inline(never)]
     fn advance(&mut self, next: [T; M], hnext: [T; M]) {
         let uphill = (0..M).fold(T::zero(), |s, i| {
             s + (self.y[i] - next[i]) * (next[i] - self.x[i])

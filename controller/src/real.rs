@@ -564,8 +564,29 @@ pub mod fast {
         if r2.iter().sum::<f32>() < 0.125 * 0.125 {
             core::array::from_fn(|g| gaussian(z[g]) * (1.0 + tanh_series(r[g], r2[g])))
         } else {
-            core::array::from_fn(|g| gaussian(z[g]) * (1.0 + tanh(r[g])))
+            hill_block_scalar(z, r)
         }
+    }
+
+    /// [`hill_block`] element by element: its rare path, out of line and calling the scalar
+    /// functions out of line (expanded in place, their range reductions doubled the law's
+    /// Hill kernel on a Cortex-M4F).
+    #[cold]
+    #[inline(never)]
+    fn hill_block_scalar<const G: usize>(z: [f32; G], r: [f32; G]) -> [f32; G] {
+        core::array::from_fn(|g| gaussian_out_of_line(z[g]) * (1.0 + tanh_out_of_line(r[g])))
+    }
+
+    /// [`gaussian`], not inlined.
+    #[inline(never)]
+    fn gaussian_out_of_line(x: f32) -> f32 {
+        gaussian(x)
+    }
+
+    /// [`tanh`], not inlined.
+    #[inline(never)]
+    fn tanh_out_of_line(x: f32) -> f32 {
+        tanh(x)
     }
 
     /// `(sin x, cos x)`, absolute error ≤ 2e-7 for `|x| ≤ 1e3` rad (the reduction loses
