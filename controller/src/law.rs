@@ -472,10 +472,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 nu: &self.nu,
             };
             let window = self.windows[i];
+            let (tensions, couples) = (&self.unit_tensions, &self.unit_couples);
             match i / 4 {
-                0 => k.fill::<0, true>(field, i, window, &self.unit_tensions, &self.unit_couples),
-                1 => k.fill::<1, true>(field, i, window, &self.unit_tensions, &self.unit_couples),
-                _ => k.fill::<2, false>(field, i, window, &self.unit_tensions, &self.unit_couples),
+                g @ (0 | 1) => k.fill::<true>(field, i, g, window, tensions, couples),
+                _ => k.fill::<false>(field, i, 2, window, tensions, couples),
             }
         }
     }
@@ -517,16 +517,18 @@ struct MuscleKernel<'a, T: Real, const N: usize> {
 }
 
 impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
-    /// Fills `field` on `window` for muscle `i` of group `G` (`COUPLE`: whether the group
+    /// Fills `field` on `window` for muscle `i` of group `g` (`COUPLE`: whether the group
     /// makes a couple), in one pass over the window's points: each segment takes its end
     /// point's `n1`, `m` and director from the segment before. Out of line: its loop keeps its
     /// pointers in registers whatever the caller's layout (inlined, the M4F build spilled them
-    /// in some layouts, 6k instructions a step more).
+    /// in some layouts, 6k instructions a step more); the group is an argument, not a constant,
+    /// so that the two longitudinal groups share one copy.
     #[inline(never)]
-    fn fill<const G: usize, const COUPLE: bool>(
+    fn fill<const COUPLE: bool>(
         &self,
         field: &mut [Wrench<T>; N],
         i: usize,
+        g: usize,
         (a, b): (usize, usize),
         tensions: &[[T; 3]; N],
         couples: &[[T; 2]; N],
@@ -537,9 +539,10 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
             return;
         }
         let zero = T::zero();
+        let (g, gc) = (g.min(2), g.min(1));
         let stress = |pe: &[T; MUSCLES], pv: &[T; MUSCLES], n: &[T; 3], c: &[T; 2]| {
-            let m = if COUPLE { pv[i] * c[G % 2] } else { zero };
-            (pe[i] * n[G], m)
+            let m = if COUPLE { pv[i] * c[gc] } else { zero };
+            (pe[i] * n[g], m)
         };
         let (mut t0, mut m0) = stress(
             &model.element_profiles[a],

@@ -286,7 +286,7 @@ enum Bound {
     Hi,
 }
 
-/// The state of one FISTA iteration in the scaled variables, with its products by `H'`.
+/// The state of one FISTA iteration, with its products by `H`.
 struct Fista<T, const M: usize> {
     x: [T; M],
     hx: [T; M],
@@ -416,7 +416,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         let (mut best, mut best_cost) = match polished {
             Some(p) => (p, self.cost_at(&p)),
             None => {
-                let mut best: [T; M] = core::array::from_fn(|i| x[i] * d[i]);
+                let mut best = x;
                 project(&mut best, lo, hi);
                 let mut best_cost = self.cost_at(&best);
                 if settings.polish {
@@ -456,9 +456,14 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     }
 
     /// FISTA with gradient restart on the Jacobi-scaled problem from `x0`, trying the polish
-    /// every [`POLISH_EVERY`] iterations: the last scaled iterate, the iterations taken, whether
-    /// they converged, and the polished point if a polish finished the solve. Out of line: a
+    /// every [`POLISH_EVERY`] iterations: the last iterate, the iterations taken, whether they
+    /// converged, and the polished point if a polish finished the solve. Out of line: a
     /// warm-started step rarely needs it.
+    ///
+    /// The iterations run in the unscaled variables with the scaling as a preconditioner:
+    /// `x ← P(y − D²∇f(y)/L)` with `L = max_i Σ_j |d_i H_ij d_j|` (Gershgorin's bound on the
+    /// scaled Hessian), the momentum restarted when `Σ (y − x⁺)(x⁺ − x)/d²` is positive; this
+    /// is FISTA on the scaled problem `y = D⁻¹x` step for step, without forming it.
     #[inline(never)]
     fn accelerated(
         &self,
@@ -468,59 +473,53 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         budget: &mut u32,
         factor: &mut Symmetric<T, M>,
     ) -> ([T; M], u32, bool, Option<[T; M]>) {
-        let h = &self.h.data.0;
-        let hs: Symmetric<T, M> = core::array::from_fn(|i| {
-            let (row, di) = (&h[i], d[i]);
-            core::array::from_fn(|j| di * row[j] * d[j])
-        });
-        let zs: [T; M] = core::array::from_fn(|i| entries(&self.z)[i] * d[i]);
-        let lo: [T; M] = core::array::from_fn(|i| self.lo[i] / d[i]);
-        let hi: [T; M] = core::array::from_fn(|i| self.hi[i] / d[i]);
-        // The step 1/L from Gershgorin's bound L = max_i Σ_j |H'_ij| ≥ λmax.
-        let lipschitz = amax(
-            hs.iter()
-                .map(|row| row.iter().fold(T::zero(), |s, v| s + v.abs())),
-        );
+        let (h, z) = (&self.h.data.0, entries(&self.z));
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let lipschitz = amax(h.iter().zip(d).map(|(row, &di)| {
+            di * row
+                .iter()
+                .zip(d)
+                .fold(T::zero(), |s, (v, &dj)| s + v.abs() * dj)
+        }));
         let step = if lipschitz > T::zero() {
             T::one() / lipschitz
         } else {
             T::one()
         };
-        // One product with H' per iteration: H'·y follows from H'·x and H'·next by linearity.
-        let x: [T; M] = core::array::from_fn(|i| x0[i] / d[i]);
-        let hx = product(&hs, &x);
+        let d2: [T; M] = core::array::from_fn(|i| d[i] * d[i]);
+        // One product with H per iteration: H·y follows from H·x and H·next by linearity.
+        let hx = product(h, x0);
         let mut s = Fista {
-            x,
+            x: *x0,
             hx,
-            y: x,
+            y: *x0,
             hy: hx,
             t: T::one(),
         };
         let mut iterations = 0;
         while iterations < settings.max_iterations {
-            // Stop on the projected-gradient step at x.
-            let mut probe: [T; M] = core::array::from_fn(|i| s.x[i] - (s.hx[i] - zs[i]));
-            project(&mut probe, &lo, &hi);
-            if amax((0..M).map(|i| (s.x[i] - probe[i]) * d[i])) <= settings.tolerance {
+            // Stop on the scaled projected-gradient step at x.
+            let g: [T; M] = core::array::from_fn(|i| s.hx[i] - z[i]);
+            if step_of(&s.x, &g, d, lo, hi) <= settings.tolerance {
                 return (s.x, iterations, true, None);
             }
             // Once the iterates have settled on an active set, the polish finishes exactly.
             if settings.polish && *budget > 0 && iterations > 0 && iterations % POLISH_EVERY == 0 {
-                let at: [T; M] = core::array::from_fn(|i| s.x[i] * d[i]);
                 if let Some((p, _)) =
-                    self.polish_with_gradient(&at, (d, settings.tolerance), budget, factor)
+                    self.polish_with_gradient(&s.x, (d, settings.tolerance), budget, factor)
                 {
                     if self.scaled_step(&p, d) <= settings.tolerance
-                        && self.cost_at(&p) <= self.cost_at(&at)
+                        && self.cost_at(&p) <= self.cost_at(&s.x)
                     {
                         return (s.x, iterations, true, Some(p));
                     }
                 }
             }
             iterations += 1;
-            let mut next: [T; M] = core::array::from_fn(|i| s.y[i] - (s.hy[i] - zs[i]) * step);
-            project(&mut next, &lo, &hi);
-            s.advance(next, product(&hs, &next));
+            let mut next: [T; M] =
+                core::array::from_fn(|i| s.y[i] - (s.hy[i] - z[i]) * (step * d2[i]));
+            project(&mut next, lo, hi);
+            s.advance(next, product(h, &next), &d2);
         }
         (s.x, iterations, false, None)
     }
@@ -647,12 +646,13 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 }
 
 impl<T: Real, const M: usize> Fista<T, M> {
-    /// Moves to the projected step `next` (with `H'·next`): a gradient restart if the
-    /// momentum points uphill, else Nesterov's extrapolation.
+    /// Moves to the projected step `next` (with `H·next`): a gradient restart if the momentum
+    /// points uphill in the scaled variables (`d2` the scaling's squares), else Nesterov's
+    /// extrapolation.
     #[inline(never)]
-    fn advance(&mut self, next: [T; M], hnext: [T; M]) {
+    fn advance(&mut self, next: [T; M], hnext: [T; M], d2: &[T; M]) {
         let uphill = (0..M).fold(T::zero(), |s, i| {
-            s + (self.y[i] - next[i]) * (next[i] - self.x[i])
+            s + (self.y[i] - next[i]) * (next[i] - self.x[i]) / d2[i]
         });
         if uphill > T::zero() {
             self.t = T::one();

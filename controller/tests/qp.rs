@@ -287,3 +287,29 @@ fn matches_clarabel_on_arm_gram_matrices() {
     }
     println!("worst Gram condition number: {worst_cond:.1e}");
 }
+
+/// The accelerated phase alone (no polish), the fallback of a polish that fails, converges to
+/// Clarabel's cost on problems of condition numbers 1–100.
+#[test]
+fn the_accelerated_phase_alone_matches_clarabel() {
+    let settings = QpSettings {
+        polish: false,
+        max_iterations: 20_000,
+        ..QpSettings::<f64>::default()
+    };
+    let mut most = 0;
+    for (k, cond) in [1e0, 1e1, 1e2].into_iter().enumerate() {
+        for seed in 0..10u64 {
+            let p = random_problem(9000 + 100 * k as u64 + seed, cond);
+            let sol = p.solve(&[0.5; M], &settings);
+            let (reference, _) = clarabel_cost(&p);
+            let scale = reference.abs().max(p.z.norm().powi(2) / p.h.norm());
+            let rel = (sol.cost - reference) / scale;
+            assert_eq!(sol.status, QpStatus::Converged, "cond {cond:e} seed {seed}");
+            // The stopping test's 2e-12 in the activations gives costs within 1e-12 or so.
+            assert!(rel <= 1e-9, "cond {cond:e} seed {seed}: {rel:e}");
+            most = most.max(sol.iterations);
+        }
+    }
+    println!("at most {most} accelerated iterations");
+}

@@ -66,7 +66,8 @@ pub struct BridgeOptions {
 }
 
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
-/// controller of `elements` elements (`firmware-mps2-an386` for `thumbv7em-none-eabihf`, in
+/// controller of `elements` elements (`firmware-mps2-an386` for `thumbv7em-none-eabihf` with
+/// the workspace's `firmware` profile, in
 /// `target/pil` for the plant's grid and `target/pil-nc<elements>` for another, folders of
 /// their own, so that the build never waits for an outer cargo's lock). A no-op build when up
 /// to date.
@@ -91,7 +92,14 @@ pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, Str
     let status = Command::new(cargo)
         .current_dir(root)
         .env(GRID_VARIABLE, elements.to_string())
-        .args(["build", "--release", "-q", "-p", "firmware-mps2-an386"])
+        .args([
+            "build",
+            "--profile",
+            "firmware",
+            "-q",
+            "-p",
+            "firmware-mps2-an386",
+        ])
         .args(["--target", "thumbv7em-none-eabihf", "--target-dir"])
         .arg(&target_dir)
         .stdin(Stdio::null())
@@ -104,7 +112,7 @@ pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, Str
              target (rustup target add thumbv7em-none-eabihf, or cargo xtask setup)"
         ));
     }
-    Ok(target_dir.join("thumbv7em-none-eabihf/release/firmware-mps2-an386"))
+    Ok(target_dir.join("thumbv7em-none-eabihf/firmware/firmware-mps2-an386"))
 }
 
 /// The firmware's build-time setting of its controller's grid.

@@ -142,12 +142,13 @@ fn a_coarse_controller_runs_on_the_board() {
     );
 }
 
-/// The firmware's default grid keeps the step budget over full PIL runs: at most
-/// 84,000 instructions a step (half a 1 ms period at 168 MHz) and 32 KiB of RAM. Measured
-/// 43,441 / 39,873 instructions and 20,208 B for the reach / grasp. (The plant's grid does
-/// not yet: 93,180; `harness/tests/pil.rs` guards that figure.)
+/// The firmware's default grid keeps the budgets over full PIL runs: at most 84,000
+/// instructions a step (half a 1 ms period at 168 MHz), 32 KiB of RAM and 64 KiB of flash.
+/// Measured 43,590 / 39,8xx instructions, 18,620 B of RAM and 64,632 B of flash. (The plant's
+/// grid's step does not keep its budget yet: 95,554; `harness/tests/pil.rs` guards that
+/// figure.)
 #[test]
-fn the_default_grid_keeps_the_step_budget() {
+fn the_default_grid_keeps_the_budgets() {
     let dir = out_dir("grid-budget");
     let root = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));
     for scenario in ["reach.toml", "grasp.toml"] {
@@ -170,4 +171,26 @@ fn the_default_grid_keeps_the_step_budget() {
         let ram = s["ram_used_bytes"].as_u64().unwrap();
         assert!(ram <= 32 * 1024, "{scenario}: {ram} B of RAM");
     }
+    // The runs built it; this returns its path.
+    let elf = harness::pil::firmware(None, 25).unwrap();
+    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+    println!("{}: {flash} B of flash", elf.display());
+    assert!(flash <= 64 * 1024, "{flash} B of flash");
+}
+
+/// The bytes a 32-bit little-endian ELF puts in flash: its allocated sections with contents
+/// (vectors, code, read-only data and `.data`'s image; not `.bss`), as `llvm-size` counts
+/// `text + data`.
+fn flash_bytes(elf: &[u8]) -> u64 {
+    let u16_at = |o: usize| u16::from_le_bytes([elf[o], elf[o + 1]]) as usize;
+    let u32_at = |o: usize| u32::from_le_bytes(elf[o..o + 4].try_into().unwrap());
+    assert_eq!(&elf[..6], b"\x7fELF\x01\x01", "a 32-bit little-endian ELF");
+    let (offset, size, count) = (u32_at(0x20) as usize, u16_at(0x2e), u16_at(0x30));
+    const ALLOC: u32 = 0x2;
+    const NOBITS: u32 = 8;
+    (0..count)
+        .map(|k| offset + k * size)
+        .filter(|&h| u32_at(h + 8) & ALLOC != 0 && u32_at(h + 4) != NOBITS)
+        .map(|h| u64::from(u32_at(h + 20)))
+        .sum()
 }

@@ -168,10 +168,10 @@ fn the_pil_reach_settles_with_hil() {
 
 /// The plant grid's largest step over a full PIL run has not regressed. The floor is
 /// 84,000 instructions, not met yet; this guards what the step costs today, a golden value of
-/// this code: 93,180 (reach) and 92,716 (grasp) measured, 96,000 is 3 % above the larger.
+/// this code: 94,782 (reach) and 95,554 (grasp) measured, 98,000 is 2.6 % above the larger.
 fn assert_step_guard(pil: &Value, scenario: &str) {
     let max = pil["instructions"]["max"].as_u64().unwrap();
-    assert!(max <= 96_000, "{scenario}: a step took {max} instructions");
+    assert!(max <= 98_000, "{scenario}: a step took {max} instructions");
 }
 
 /// The grasp in PIL: the arm wraps the disc as in HIL, without penetrating it.

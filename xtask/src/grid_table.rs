@@ -85,7 +85,7 @@ fn measure(out: &Path, nc: usize) -> Result<Grid> {
         format!("pil-nc{nc}")
     };
     let elf = root().join(format!(
-        "target/{folder}/{THUMB}/release/firmware-mps2-an386"
+        "target/{folder}/{THUMB}/firmware/firmware-mps2-an386"
     ));
     Ok(Grid {
         elements: nc,

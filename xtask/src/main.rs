@@ -187,7 +187,7 @@ fn test() -> Result {
 fn firmware_size() -> Result {
     let tool = llvm_size();
     let replay = format!("target/{THUMB}/release/firmware-stm32f405");
-    let pil = format!("target/pil/{THUMB}/release/firmware-mps2-an386");
+    let pil = format!("target/pil/{THUMB}/firmware/firmware-mps2-an386");
     let firmware: Vec<&str> = [replay.as_str(), pil.as_str()]
         .into_iter()
         .filter(|f| Path::new(f).is_file())

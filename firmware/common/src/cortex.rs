@@ -4,7 +4,7 @@
 //!
 //! **Counting instructions.** With `-icount shift=S`, QEMU runs one guest instruction per
 //! `2^S` ns of virtual time, and SysTick (clocked from the core) ticks at the board's clock
-//! `hz` in that virtual time. So instructions = ticks · 10⁹ / (`hz` · 2^S). The counter keeps a
+//! `HZ` in that virtual time. So instructions = ticks · 10⁹ / (`HZ` · 2^S). The counter keeps a
 //! 64-bit count over SysTick's 24-bit wrap-arounds (its interrupt, a few instructions each, is
 //! counted with the code it interrupts).
 //!
@@ -31,29 +31,36 @@ fn SysTick() {
     WRAPS.fetch_add(1, Ordering::Relaxed);
 }
 
-/// Instructions executed, from SysTick.
-pub struct SysTickCounter {
+/// Instructions executed, from SysTick clocked at `HZ` (Hz) under `-icount shift=SHIFT`.
+/// Both are constants, so that the conversion from ticks divides by a constant: by a power of
+/// two (a shift) on a board whose ratio reduces to one (the mps2-an386's, 5/8), which then
+/// needs no 64-bit division routine.
+pub struct SysTickCounter<const HZ: u64, const SHIFT: u32> {
     syst: SYST,
-    /// SysTick's clock, Hz.
-    hz: u64,
-    /// `2^S` of `-icount shift=S`: virtual nanoseconds per instruction.
-    ns_per_instruction: u64,
 }
 
-impl SysTickCounter {
-    /// Starts SysTick on the core clock, which ticks at `hz` (Hz), for a QEMU run with
-    /// `-icount shift=S`, `shift = S`.
-    pub fn start(mut syst: SYST, hz: u64, shift: u32) -> Self {
+/// The greatest common divisor, at compile time.
+const fn gcd(mut a: u64, mut b: u64) -> u64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+impl<const HZ: u64, const SHIFT: u32> SysTickCounter<HZ, SHIFT> {
+    /// Virtual nanoseconds per second and SysTick ticks per virtual nanosecond times 2^S,
+    /// reduced: instructions = ticks · `NUMERATOR` / `DENOMINATOR`.
+    const NUMERATOR: u64 = 1_000_000_000 / gcd(1_000_000_000, HZ << SHIFT);
+    const DENOMINATOR: u64 = (HZ << SHIFT) / gcd(1_000_000_000, HZ << SHIFT);
+
+    /// Starts SysTick on the core clock.
+    pub fn start(mut syst: SYST) -> Self {
         syst.set_clock_source(SystClkSource::Core);
         syst.set_reload(RELOAD);
         syst.clear_current();
         syst.enable_interrupt();
         syst.enable_counter();
-        Self {
-            syst,
-            hz,
-            ns_per_instruction: 1 << shift,
-        }
+        Self { syst }
     }
 
     /// Restarts the count at zero, on a tick grid that starts here.
@@ -85,11 +92,11 @@ impl SysTickCounter {
 
     /// Instructions since the start or the last restart.
     pub fn instructions(&self) -> u64 {
-        self.ticks() * 1_000_000_000 / (self.hz * self.ns_per_instruction)
+        self.ticks() * Self::NUMERATOR / Self::DENOMINATOR
     }
 }
 
-impl crate::sequence::Counter for SysTickCounter {
+impl<const HZ: u64, const SHIFT: u32> crate::sequence::Counter for SysTickCounter<HZ, SHIFT> {
     fn instructions(&mut self) -> u64 {
         SysTickCounter::instructions(self)
     }

@@ -11,7 +11,7 @@
 
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
-use controller::law::{Controller, LawSettings};
+use controller::law::{Actuation, ArmState, Controller, LawSettings};
 use wire::mailbox::{Answer, DesignMsg, Request, TaskMsg, UsageMsg, code, command};
 use wire::{design_status_code, status_code};
 
@@ -21,12 +21,16 @@ use crate::sequence::Counter;
 /// been told.
 pub struct Board<'a, const N: usize> {
     law: &'a mut Controller<f32, N>,
+    step: Step<N>,
     workspace: &'a mut DesignWorkspace<f32, N>,
     /// Whether the controller is set up ([`command::CONFIGURE`] succeeded).
     configured: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
     phase: Option<u32>,
 }
+
+/// The control step a board runs.
+pub type Step<const N: usize> = fn(&mut Controller<f32, N>, &ArmState<f32, N>) -> Actuation<f32>;
 
 /// What [`Board::handle`] leaves to the board after answering.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,9 +48,11 @@ impl<'a, const N: usize> Board<'a, N> {
     pub fn new(
         law: &'a mut Controller<f32, N>,
         workspace: &'a mut DesignWorkspace<f32, N>,
+        step: Step<N>,
     ) -> Self {
         Self {
             law,
+            step,
             workspace,
             configured: false,
             phase: None,
@@ -111,7 +117,7 @@ impl<'a, const N: usize> Board<'a, N> {
         }
         counter.restart();
         let start = counter.instructions();
-        let act = self.law.step(&request.state);
+        let act = (self.step)(self.law, &request.state);
         answer.instructions = (counter.instructions() - start) as u32;
         answer.activations = act.activations;
         answer.error_norm = act.error_norm;
@@ -206,7 +212,7 @@ mod tests {
     #[test]
     fn the_board_answers_as_the_host_controller() {
         let (mut law, mut workspace) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
-        let mut board = Board::new(&mut law, &mut workspace);
+        let mut board = Board::new(&mut law, &mut workspace, super::Controller::step);
         let mut ticks = Ticks(0);
         let (early, next) = board.handle(&request(command::STEP, 0, 0), &mut ticks, usage);
         assert_eq!((early.code, next), (code::UNKNOWN_COMMAND, Next::Wait));

@@ -44,50 +44,8 @@ mod board {
     use firmware_common::pil::{Board, Next};
     use wire::mailbox::{Answer, Fault, Mailbox, Request, UsageMsg, code};
 
-    /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
-    /// [`DEFAULT_ELEMENTS`].
-    const ELEMENTS: usize = match option_env!("CYBEROCTOPUS_CONTROLLER_ELEMENTS") {
-        Some(n) => parse(n),
-        None => DEFAULT_ELEMENTS,
-    };
-
-    /// The grid a board runs unless told otherwise: 25 elements (k = 4 plant elements each),
-    /// the grid whose largest step is the smallest of the README's grid table and whose reach
-    /// ends within 1.5 mm of both designs (20 elements are as cheap but 1.5 mm out; 10 are
-    /// 14 mm out; 50 and 100 cost 1.3× and 2× the instructions).
-    const DEFAULT_ELEMENTS: usize = 25;
-
-    /// A decimal number, at compile time (a build with a malformed one fails).
-    const fn parse(text: &str) -> usize {
-        let digits = text.as_bytes();
-        assert!(
-            !digits.is_empty(),
-            "an empty CYBEROCTOPUS_CONTROLLER_ELEMENTS"
-        );
-        let mut n = 0;
-        let mut i = 0;
-        while i < digits.len() {
-            let d = digits[i];
-            assert!(
-                d.is_ascii_digit(),
-                "CYBEROCTOPUS_CONTROLLER_ELEMENTS is not a number"
-            );
-            n = n * 10 + (d - b'0') as usize;
-            i += 1;
-        }
-        // One of `controller::GRIDS`: a board of another would be refused by every scenario.
-        let mut known = false;
-        let mut g = 0;
-        while g < controller::GRIDS.len() {
-            known |= controller::GRIDS[g] == n;
-            g += 1;
-        }
-        assert!(
-            known,
-            "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be 10, 20, 25, 50 or 100"
-        );
-        n
-    }
+    /// The controller's elements (`CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time).
+    const ELEMENTS: usize = firmware_step::ELEMENTS;
 
     /// Where the shared PSRAM starts (offset 0 of the host's file).
     const MAILBOX: usize = 0x2100_0000;
@@ -124,8 +82,8 @@ mod board {
         // statics, and these are the only references ever taken to them.
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
-        let mut counter = SysTickCounter::start(core.SYST, SYSCLK_HZ, ICOUNT_SHIFT);
-        let mut board = Board::new(law, workspace);
+        let mut counter = SysTickCounter::<SYSCLK_HZ, ICOUNT_SHIFT>::start(core.SYST);
+        let mut board = Board::new(law, workspace, firmware_step::step);
         let mailbox = mailbox();
         mailbox.announce();
         let mut seen = mailbox.request.seq();

@@ -98,7 +98,7 @@ mod board {
         // (Through raw pointers: a direct `&mut LAW` is a reference to a `static mut`.)
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
-        let mut counter = SysTickCounter::start(core.SYST, CORE_HZ, 0);
+        let mut counter = SysTickCounter::<CORE_HZ, 0>::start(core.SYST);
         if !sequence::init(law) {
             let _ = writeln!(out, "{{\"error\":\"invalid parameters\",\"ok\":false}}");
             let _ = out.flush();

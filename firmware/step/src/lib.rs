@@ -1,0 +1,66 @@
+//! The PIL firmware's control step, in a crate of its own so that it is compiled for speed
+//! (the workspace's `opt-level = 3`) while the rest of the firmware (the re-design, the set-up,
+//! the mailbox) is compiled for size (`opt-level = "s"` for `firmware-common` and the board
+//! crates, in the workspace's `Cargo.toml`). Generic code is compiled in the crate that
+//! names its types, so the step is instantiated here, at the build's grid: a board calls
+//! [`step`] through `firmware_common::pil::Board`, never `Controller::step` itself.
+//!
+//! The grid is the build's environment variable `CYBEROCTOPUS_CONTROLLER_ELEMENTS` (one of
+//! `controller::GRIDS`; default [`DEFAULT_ELEMENTS`]).
+#![no_std]
+
+use controller::law::{Actuation, ArmState, Controller};
+
+/// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
+/// [`DEFAULT_ELEMENTS`].
+pub const ELEMENTS: usize = match option_env!("CYBEROCTOPUS_CONTROLLER_ELEMENTS") {
+    Some(n) => parse(n),
+    None => DEFAULT_ELEMENTS,
+};
+
+/// The grid a board runs unless told otherwise: 25 elements (k = 4 plant elements each),
+/// the grid whose largest step is the smallest of the README's grid table and whose reach
+/// ends within 1.5 mm of both designs (20 elements are as cheap but 1.5 mm out; 10 are
+/// 14 mm out; 50 and 100 cost 1.3× and 2× the instructions).
+pub const DEFAULT_ELEMENTS: usize = 25;
+
+/// A decimal number, at compile time (a build with a malformed one fails).
+const fn parse(text: &str) -> usize {
+    let digits = text.as_bytes();
+    assert!(
+        !digits.is_empty(),
+        "an empty CYBEROCTOPUS_CONTROLLER_ELEMENTS"
+    );
+    let mut n = 0;
+    let mut i = 0;
+    while i < digits.len() {
+        let d = digits[i];
+        assert!(
+            d.is_ascii_digit(),
+            "CYBEROCTOPUS_CONTROLLER_ELEMENTS is not a number"
+        );
+        n = n * 10 + (d - b'0') as usize;
+        i += 1;
+    }
+    // One of `controller::GRIDS`: a board of another would be refused by every scenario.
+    let mut known = false;
+    let mut g = 0;
+    while g < controller::GRIDS.len() {
+        known |= controller::GRIDS[g] == n;
+        g += 1;
+    }
+    assert!(
+        known,
+        "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be 10, 20, 25, 50 or 100"
+    );
+    n
+}
+
+/// One control step of the grid's controller ([`Controller::step`]), compiled here.
+#[inline(never)]
+pub fn step(
+    law: &mut Controller<f32, ELEMENTS>,
+    state: &ArmState<f32, ELEMENTS>,
+) -> Actuation<f32> {
+    law.step(state)
+}
