@@ -144,7 +144,7 @@ fn a_coarse_controller_runs_on_the_board() {
 
 /// The firmware's default grid keeps the budgets over full PIL runs: at most 84,000
 /// instructions a step (half a 1 ms period at 168 MHz), 32 KiB of RAM and 64 KiB of flash.
-/// Measured 43,590 / 39,8xx instructions, 18,620 B of RAM and 64,632 B of flash. (The plant's
+/// Measured 43,572 / 40,417 instructions, 18,652 B of RAM and 64,632 B of flash. (The plant's
 /// grid's step does not keep its budget yet: 95,554; `harness/tests/pil.rs` guards that
 /// figure.)
 #[test]
