@@ -658,8 +658,8 @@ mod tests {
         let act = c.step(&state);
         let worst = deviation(&act.activations, &alpha);
         println!("f32: max |u − α| = {worst:.2e}, status {:?}", act.status);
-        // Measured 2.3e-6: the f32 QP's tolerance (1e-6) over single-precision forces; 1e-5 is
-        // 4× that.
+        // Measured 2.3e-6: the polished answer's round-off over single-precision forces (the
+        // f32 QP's stopping tolerance, 1.2e-3, is not what limits it); 1e-5 is 4× that.
         assert!(worst <= 1e-5, "|u − α| = {worst}");
     }
 

@@ -67,8 +67,10 @@ impl QpStatus {
 pub struct QpSettings<T> {
     /// Iteration cap of the accelerated phase. Default 500.
     pub max_iterations: u32,
-    /// Tolerance on the scaled projected-gradient step, in the units of `x`. Default `1e-12`
-    /// for `f64`, `1e-6` for `f32` (see [`QpSettings::for_precision`]).
+    /// Tolerance on the scaled projected-gradient step, in the units of `x`. Default 10⁴
+    /// machine epsilons: `2.2e-12` for `f64`, `1.2e-3` for `f32` (see
+    /// [`QpSettings::for_precision`]); the polish then makes the answer exact to round-off
+    /// whenever it has found the active set.
     pub tolerance: T,
     /// Run the active-set polish. Default on.
     pub polish: bool,
