@@ -178,7 +178,7 @@ impl Real for f64 {
 /// `f32` approximations for a single-precision FPU: no `f64`, no tables, one division at most.
 pub mod fast {
     /// [`super::dot`] for `f32`. On a hard-float Arm target (the Cortex-M4F) the whole of it is
-    /// one `asm!` block ([`dot_on_arm`]): blocks of twelve by two multiple loads (`vldmia`)
+    /// one `asm!` block (`dot_on_arm`): blocks of twelve by two multiple loads (`vldmia`)
     /// and twelve chained multiply-accumulates (`vmla.f32`, which rounds the product and then
     /// the sum, as `acc += x * y` does), 1.33 instructions a product where the compiler's loop
     /// takes 3.4, then the chunks of four, the single products and the accumulators' sum in
