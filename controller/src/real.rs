@@ -336,7 +336,7 @@ pub mod fast {
         f32::from_bits(bits)
     }
 
-    /// Whether every value is finite ([`Real::all_finite`]). On a Cortex-M4F one `asm!` loop
+    /// Whether every value is finite ([`super::Real::all_finite`]). On a Cortex-M4F one `asm!` loop
     /// of a multiple load (`vldmia`) of twelve and twelve multiply-accumulates by zero into four
     /// accumulators (1.25 instructions a value; the compiler's loop took 2.8), the rest one by
     /// one; a sum of `v·0` in any order is 0 or NaN alike.
