@@ -487,7 +487,7 @@ pub mod fast {
 
     /// `tanh x`, absolute error ≤ 3e-7 everywhere (relative ≤ 1e-6 for `|x| < 0.5`).
     ///
-    /// `|x| < 0.125`: `x·(1 + x²(T1 + T2 x²))` ([`TANH_COEFFICIENTS`], relative error ≤ 1.5e-7);
+    /// `|x| < 0.125`: `x·(1 + x²(T1 + T2 x²))` (fitted coefficients, relative error ≤ 1.5e-7);
     /// otherwise `1 − 2/(e^{2|x|} + 1)` with [`exp`], sign restored; ±1 past `|x| = 9`.
     #[inline]
     pub fn tanh(x: f32) -> f32 {
@@ -519,7 +519,7 @@ pub mod fast {
     /// `f32`); 0 for large `|x|`, NaN for NaN.
     ///
     /// `x² < 0.68` (`e^{−x²/2} > 0.71`, Hill's factors almost always): `1 + y(G1 + y(G2 + y(G3
-    /// + G4 y)))` in `y = x²` ([`GAUSSIAN_COEFFICIENTS`]), exactly 1 at `x = 0`; otherwise [`exp`]
+    /// + G4 y)))` in `y = x²` (fitted coefficients), exactly 1 at `x = 0`; otherwise [`exp`]
     /// of `−y/2`.
     #[inline]
     pub fn gaussian(x: f32) -> f32 {
