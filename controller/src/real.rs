@@ -555,7 +555,7 @@ pub mod fast {
     /// non-negative and rounding is monotone, so a sum below a bound has every term below it; a
     /// NaN fails), and the block takes the series without a branch an element; otherwise each
     /// element takes [`tanh`]. (Hill's rate arguments are small, its stretches less so: a bent
-    /// arm's five `z²` often sum past [`GAUSSIAN_RANGE`] though each is within it, so each
+    /// arm's five `z²` often sum past the series' 0.68 though each is within it, so each
     /// [`gaussian`] keeps its own test.) On a Cortex-M4F a test is three instructions (`vcmp`,
     /// `vmrs`, a branch) and a sum term one.
     #[inline(always)]
