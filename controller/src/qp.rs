@@ -32,7 +32,7 @@ use crate::Real;
 
 /// Active-set changes of the polish made as blocks (every violation at once) before it changes
 /// one variable at a time, which cannot cycle as blocks can.
-const BLOCK_PIVOTS: u32 = 3;
+const BLOCK_PIVOTS: usize = 3;
 
 /// Accelerated iterations between attempts at the active-set polish.
 const POLISH_EVERY: u32 = 8;
@@ -305,7 +305,11 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 
     /// `‖x − P(x − ∇f(x))‖∞`.
     pub fn kkt_residual(&self, x: &SVector<T, M>) -> T {
-        let x = entries(x);
+        self.kkt_residual_at(entries(x))
+    }
+
+    /// [`BoxQp::kkt_residual`] of an array.
+    fn kkt_residual_at(&self, x: &[T; M]) -> T {
         self.kkt_residual_with(x, &self.gradient(x))
     }
 
@@ -340,21 +344,12 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         )
     }
 
-    /// Whether `H`, `z` and the bounds are finite and the bounds do not cross. `v·0` is 0 for
-    /// a finite `v` and NaN otherwise, so a sum of them is 0 exactly when every entry is
-    /// finite: one multiply-add an entry, no branch (on a Cortex-M4F a branch an entry cost
-    /// 2,500 instructions a step).
+    /// Whether `H`, `z` and the bounds are finite and the bounds do not cross; `H` and `z` by
+    /// [`Real::all_finite`], no branch an entry (on a Cortex-M4F a branch an entry cost 2,500
+    /// instructions a step).
     fn finite(&self) -> bool {
-        let zero = T::zero();
-        let mut sum = zero;
-        // Over each array alone: chained, the loop was not unrolled (8 instructions an entry).
-        for &v in self.h.as_slice() {
-            sum += v * zero;
-        }
-        for &v in self.z.as_slice() {
-            sum += v * zero;
-        }
-        sum == zero
+        T::all_finite(self.h.as_slice())
+            && T::all_finite(self.z.as_slice())
             && self
                 .lo
                 .iter()
@@ -452,7 +447,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             },
             iterations,
             factorizations: used(budget),
-            kkt_residual: self.kkt_residual_with(&best, &self.gradient(&best)),
+            kkt_residual: self.kkt_residual_at(&best),
             cost: best_cost,
         }
     }
@@ -555,8 +550,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         let wrong_sign = tiny * (T::one() + amax(z.iter().copied()));
         // The last feasible point and its gradient.
         let (mut current, mut current_gradient) = (*x, g);
-        let mut pivots = 0;
-        for _ in 0..M + 2 {
+        for pass in 0..M + 2 {
             // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, with the fixed ones
             // held at their bounds by identity rows (see [`cholesky_solve`]).
             let mut bounds = [T::zero(); M];
@@ -610,14 +604,15 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 let scaled = violation * (d[i] * d[i]) - tolerance * T::lit(0.5);
                 (absolute > T::zero() || scaled > T::zero()).then_some(violation)
             });
-            if pivots < BLOCK_PIVOTS {
+            // A free variable outside the box is fixed at the bound it passed.
+            let passed = |i: usize| if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+            if pass < BLOCK_PIVOTS {
                 // Block pivots: fix every free variable outside the box and free every wrong
                 // multiplier at once (Júdice and Pires' block principal pivoting).
-                pivots += 1;
                 let mut changed = false;
                 for i in 0..M {
                     if excess[i].is_some() {
-                        at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+                        at[i] = passed(i);
                         changed = true;
                     } else if wrong[i].is_some() {
                         at[i] = Bound::Free;
@@ -632,7 +627,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             // Then one at a time: fix the free variable that leaves the box furthest; else
             // free the most wrong multiplier.
             if let Some(i) = worst(&excess) {
-                at[i] = if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
+                at[i] = passed(i);
             } else if let Some(i) = worst(&wrong) {
                 at[i] = Bound::Free;
             } else {

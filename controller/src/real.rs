@@ -47,13 +47,9 @@ pub trait Real: RealField + Copy {
     /// `y += a·x` over the shorter length, element by element (`y_k += a * x_k`; on a
     /// Cortex-M4F for `f32`, [`fast::axpy`], with the same result bit for bit).
     fn axpy(a: Self, x: &[Self], y: &mut [Self]);
-    /// Whether every value is finite: a sum of `v·0`, which is 0 for a finite `v` and NaN
-    /// otherwise, so no branch a value (on a Cortex-M4F for `f32`, [`fast::all_finite`]).
-    #[inline]
-    fn all_finite(values: &[Self]) -> bool {
-        let zero = Self::zero();
-        values.iter().fold(zero, |sum, &v| sum + v * zero) == zero
-    }
+    /// Whether every value is finite, as [`all_finite`] (on a Cortex-M4F for `f32`,
+    /// [`fast::all_finite`]).
+    fn all_finite(values: &[Self]) -> bool;
 }
 
 /// `y += a·x`, element by element: the operations of [`Real::axpy`].
@@ -62,6 +58,14 @@ pub fn axpy<T: Real>(a: T, x: &[T], y: &mut [T]) {
     for (yk, &xk) in y.iter_mut().zip(x) {
         *yk += a * xk;
     }
+}
+
+/// Whether every value is finite: a sum of `v·0`, which is 0 for a finite `v` and NaN
+/// otherwise, so no branch a value: the operations of [`Real::all_finite`].
+#[inline]
+pub fn all_finite<T: Real>(values: &[T]) -> bool {
+    let zero = T::zero();
+    values.iter().fold(zero, |sum, &v| sum + v * zero) == zero
 }
 
 /// `a·b` over the shorter length with four accumulators, so that the additions do not wait on
@@ -172,6 +176,10 @@ impl Real for f64 {
     #[inline(always)]
     fn axpy(a: Self, x: &[Self], y: &mut [Self]) {
         axpy(a, x, y);
+    }
+    #[inline(always)]
+    fn all_finite(values: &[Self]) -> bool {
+        all_finite(values)
     }
 }
 
@@ -404,7 +412,7 @@ pub mod fast {
         }
         #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
         {
-            values.iter().fold(0.0, |sum, &v| sum + v * 0.0) == 0.0
+            super::all_finite(values)
         }
     }
 

@@ -264,6 +264,13 @@ pub fn element_factors<T: Real>(
     j: usize,
     active: [bool; 3],
 ) -> [T; 3] {
+    let (stretch, rate) = element_arguments(lever, field, j);
+    gated_factors(hill, stretch, rate, active)
+}
+
+/// The three groups' stretches and stretch rates at element `j` (see [`element_factors`]).
+#[inline(always)]
+fn element_arguments<T: Real>(lever: T, field: &StrainField<'_, T>, j: usize) -> ([T; 3], [T; 3]) {
     let stretch = element_stretches(lever, field.nu[j], strain::kappa_at_element(field.kappa, j));
     let rate = element_stretch_rates(
         lever,
@@ -271,7 +278,7 @@ pub fn element_factors<T: Real>(
         field.nu_rate[j],
         strain::kappa_at_element(field.kappa_rate, j),
     );
-    gated_factors(hill, stretch, rate, active)
+    (stretch, rate)
 }
 
 /// Hill's factors of the two longitudinal groups at Voronoi point `j` (the axial strain
@@ -284,6 +291,14 @@ pub fn voronoi_factors<T: Real>(
     j: usize,
     active: [bool; 2],
 ) -> [T; 2] {
+    let (stretch, rate) = voronoi_arguments(lever, field, j);
+    gated_factors(hill, stretch, rate, active)
+}
+
+/// The two longitudinal groups' stretches and stretch rates at Voronoi point `j` (see
+/// [`voronoi_factors`]).
+#[inline(always)]
+fn voronoi_arguments<T: Real>(lever: T, field: &StrainField<'_, T>, j: usize) -> ([T; 2], [T; 2]) {
     let stretch =
         longitudinal_stretches(lever, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
     let rate = longitudinal_stretches(
@@ -291,7 +306,7 @@ pub fn voronoi_factors<T: Real>(
         strain::nu1_at_voronoi(field.nu_rate, j),
         field.kappa_rate[j],
     );
-    gated_factors(hill, stretch, rate, active)
+    (stretch, rate)
 }
 
 /// [`element_factors`] and [`voronoi_factors`] of point `j` (all groups active) at once, bit
@@ -304,25 +319,8 @@ pub fn point_factors<T: Real>(
     field: &StrainField<'_, T>,
     j: usize,
 ) -> ([T; 3], [T; 2]) {
-    let [lever_e, lever_v] = levers;
-    let [et, eb, ex] = element_stretches(
-        lever_e,
-        field.nu[j],
-        strain::kappa_at_element(field.kappa, j),
-    );
-    let [rt, rb, rx] = element_stretch_rates(
-        lever_e,
-        field.nu[j],
-        field.nu_rate[j],
-        strain::kappa_at_element(field.kappa_rate, j),
-    );
-    let [vt, vb] =
-        longitudinal_stretches(lever_v, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
-    let [qt, qb] = longitudinal_stretches(
-        lever_v,
-        strain::nu1_at_voronoi(field.nu_rate, j),
-        field.kappa_rate[j],
-    );
+    let ([et, eb, ex], [rt, rb, rx]) = element_arguments(levers[0], field, j);
+    let ([vt, vb], [qt, qb]) = voronoi_arguments(levers[1], field, j);
     let [a, b, c, d, e] = hill.factors([et, eb, ex, vt, vb], [rt, rb, rx, qt, qb]);
     ([a, b, c], [d, e])
 }
