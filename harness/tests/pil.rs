@@ -168,7 +168,7 @@ fn the_pil_reach_settles_with_hil() {
 
 /// The plant grid's largest step over a full PIL run has not regressed. The floor is
 /// 84,000 instructions, not met yet; this guards what the step costs today, a golden value of
-/// this code: 94,597 (reach) and 95,554 (grasp) measured, 98,000 is 2.6 % above the larger.
+/// this code: 94,647 (reach) and 95,562 (grasp) measured, 98,000 is 2.6 % above the larger.
 fn assert_step_guard(pil: &Value, scenario: &str) {
     let max = pil["instructions"]["max"].as_u64().unwrap();
     assert!(max <= 98_000, "{scenario}: a step took {max} instructions");
