@@ -297,7 +297,7 @@ fn the_accelerated_phase_alone_matches_clarabel() {
         max_iterations: 20_000,
         ..QpSettings::<f64>::default()
     };
-    let mut most = 0;
+    let (mut most, mut worst) = (0, 0.0f64);
     for (k, cond) in [1e0, 1e1, 1e2].into_iter().enumerate() {
         for seed in 0..10u64 {
             let p = random_problem(9000 + 100 * k as u64 + seed, cond);
@@ -306,10 +306,11 @@ fn the_accelerated_phase_alone_matches_clarabel() {
             let scale = reference.abs().max(p.z.norm().powi(2) / p.h.norm());
             let rel = (sol.cost - reference) / scale;
             assert_eq!(sol.status, QpStatus::Converged, "cond {cond:e} seed {seed}");
-            // The stopping test's 2e-12 in the activations gives costs within 1e-12 or so.
-            assert!(rel <= 1e-9, "cond {cond:e} seed {seed}: {rel:e}");
+            // Measured at most 4.2e-16 above Clarabel's cost (round-off); 4e-15 is 10× that.
+            assert!(rel <= 4e-15, "cond {cond:e} seed {seed}: {rel:e}");
             most = most.max(sol.iterations);
+            worst = worst.max(rel);
         }
     }
-    println!("at most {most} accelerated iterations");
+    println!("at most {most} accelerated iterations, cost − Clarabel's at most {worst:.1e}");
 }
