@@ -13,7 +13,8 @@
 //! arm length `ℓ_i`) and couple densities (element torque over `Δs`); `w_θ` in m⁻² (default
 //! 1e4: equal weights in cm, docs/MODEL.md §4). `‖e‖` is then in N/√m.
 //!
-//! Each muscle's force vanishes outside its profile's support ([`muscle::PROFILE_CUTOFF`]),
+//! Each muscle's force vanishes outside its profile's support
+//! ([`MuscleParams::profile_cutoff`](crate::MuscleParams::profile_cutoff)),
 //! so `G_i` and the products are only formed on that window of segments.
 
 use nalgebra::{ArrayStorage, SMatrix, SVector};
@@ -140,10 +141,11 @@ pub struct Controller<T: Real, const N: usize> {
     settings: LawSettings<T>,
     /// Whether [`Controller::init`] has run.
     configured: bool,
-    /// Square roots of the L2 product's weights per segment entry: `√(1/ℓ_j)` for the force
-    /// components (m^-½), `√(w_θ/Δs)` for the torque (m^-3/2). The forces `G_i` and the offset
-    /// `b` are stored scaled by them, so that every product is a plain dot product.
-    sqrt_weights: [[T; 3]; N],
+    /// Square roots of the L2 product's weights: per segment `√(1/ℓ_j)` for both force
+    /// components (m^-½), and `√(w_θ/Δs)` for every torque (m^-3/2). The forces `G_i` and the
+    /// offset `b` are stored scaled by them, so that every product is a plain dot product.
+    force_weights: [T; N],
+    couple_weight: T,
     /// Segments `[start, end)` where `G_i` may be non-zero: the profile's window and the
     /// segment before it (the operator puts an element's force on the node before).
     windows: [(usize, usize); MUSCLES],
@@ -168,6 +170,10 @@ pub struct Controller<T: Real, const N: usize> {
     forces_current: bool,
     qp: BoxQp<T, MUSCLES>,
     last: Actuation<T>,
+    /// The muscle pairs whose windows overlap, in the first `overlap_count` entries: the Gram
+    /// matrix's only non-zero entries.
+    overlaps: [Overlap; PAIRS],
+    overlap_count: usize,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
@@ -187,7 +193,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             },
         },
         configured: false,
-        sqrt_weights: [[T::ZERO; 3]; N],
+        force_weights: [T::ZERO; N],
+        couple_weight: T::ZERO,
         windows: [(0, 0); MUSCLES],
         desired_stress: [[T::ZERO; 2]; N],
         desired_couple: [T::ZERO; N],
@@ -208,6 +215,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             hi: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
         },
         last: Actuation::NONE,
+        overlaps: [Overlap::NONE; PAIRS],
+        overlap_count: 0,
     };
 
     /// Builds the controller for validated parameters, with the rest strains as the target.
@@ -238,11 +247,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 None => (0, 0),
             };
         }
-        let couple = (T::lit(settings.couple_weight) / model.rest_length).sqrt();
-        for (w, node) in self.sqrt_weights.iter_mut().zip(&model.nodes) {
-            let f = (T::one() / node.length).sqrt();
-            *w = [f, f, couple];
+        self.couple_weight = (T::lit(settings.couple_weight) / model.rest_length).sqrt();
+        for (w, node) in self.force_weights.iter_mut().zip(&model.nodes) {
+            *w = (T::one() / node.length).sqrt();
         }
+        self.find_overlaps();
         self.settings = settings;
         self.qp.hi = SVector::repeat(T::one());
         // Hill off: the factors stay 1.
@@ -259,6 +268,30 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.forces_current = false;
         self.configured = true;
         Ok(())
+    }
+
+    /// Lists the muscle pairs whose windows overlap and zeroes the Gram matrix, whose other
+    /// entries stay zero.
+    fn find_overlaps(&mut self) {
+        self.overlap_count = 0;
+        for i in 0..MUSCLES {
+            for k in i..MUSCLES {
+                let ((ai, bi), (ak, bk)) = (self.windows[i], self.windows[k]);
+                let (start, end) = (ai.max(ak), bi.min(bk));
+                if start < end {
+                    // `N` segments fit: a rod of 2¹⁶ elements would not fit a controller's RAM.
+                    let narrow = |v: usize| v as u16;
+                    self.overlaps[self.overlap_count] = Overlap {
+                        i: narrow(i),
+                        k: narrow(k),
+                        start: narrow(start),
+                        end: narrow(end),
+                    };
+                    self.overlap_count += 1;
+                }
+            }
+        }
+        self.qp.h = SMatrix::zeros();
     }
 
     /// The model the law evaluates.
@@ -407,15 +440,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &mut self.nu,
             &mut self.kappa,
         );
-        operator::generalised_force(
+        let (weights, couple) = (&self.force_weights, self.couple_weight);
+        operator::generalised_force_then(
             ds,
             &self.directors,
             &self.nu,
             &self.desired_stress,
             &self.desired_couple,
             &mut self.offset,
+            |j, f| {
+                let w = weights[j];
+                *f = [f[0] * w, f[1] * w, f[2] * couple];
+            },
         );
-        scale(&mut self.offset, &self.sqrt_weights);
     }
 
     /// Hill's factors of every group at every element and Voronoi point: the strain rates,
@@ -467,7 +504,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         for (i, field) in self.fields.iter_mut().enumerate() {
             let k = MuscleKernel {
                 model: &self.model,
-                sqrt_weights: &self.sqrt_weights,
+                force_weights: &self.force_weights,
+                couple_weight: self.couple_weight,
                 directors: &self.directors,
                 nu: &self.nu,
             };
@@ -480,38 +518,56 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// `Ĝ` and `z` from the weighted muscle forces and offset, on the windows' overlaps.
+    /// `Ĝ` and `z` from the weighted muscle forces and offset, on the windows and their
+    /// overlaps (`Ĝ`'s other entries are zero from [`Controller::init`]).
     #[inline(never)]
     fn assemble(&mut self) {
-        for i in 0..MUSCLES {
-            let (ai, bi) = self.windows[i];
-            let gi = &self.fields[i];
+        for (i, &(a, b)) in self.windows.iter().enumerate() {
             self.qp.z[i] = -T::dot(
-                gi[ai..bi].as_flattened(),
-                self.offset[ai..bi].as_flattened(),
+                self.fields[i][a..b].as_flattened(),
+                self.offset[a..b].as_flattened(),
             );
-            for k in i..MUSCLES {
-                let (ak, bk) = self.windows[k];
-                let (lo, hi) = (ai.max(ak), bi.min(bk));
-                let hik = if lo < hi {
-                    T::dot(
-                        gi[lo..hi].as_flattened(),
-                        self.fields[k][lo..hi].as_flattened(),
-                    )
-                } else {
-                    T::zero()
-                };
-                self.qp.h[(i, k)] = hik;
-                self.qp.h[(k, i)] = hik;
-            }
+        }
+        for o in &self.overlaps[..self.overlap_count] {
+            let [i, k, start, end] = [o.i, o.k, o.start, o.end].map(usize::from);
+            let hik = T::dot(
+                self.fields[i][start..end].as_flattened(),
+                self.fields[k][start..end].as_flattened(),
+            );
+            self.qp.h[(i, k)] = hik;
+            self.qp.h[(k, i)] = hik;
         }
     }
+}
+
+/// The muscle pairs `i ≤ k`, the Gram matrix's upper triangle.
+const PAIRS: usize = MUSCLES * (MUSCLES + 1) / 2;
+
+/// Muscles `i ≤ k` whose windows overlap on segments `[start, end)`, where `Ĝ_ik = ⟨G_i, G_k⟩`
+/// is summed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Overlap {
+    i: u16,
+    k: u16,
+    start: u16,
+    end: u16,
+}
+
+impl Overlap {
+    /// A placeholder.
+    const NONE: Self = Self {
+        i: 0,
+        k: 0,
+        start: 0,
+        end: 0,
+    };
 }
 
 /// What forming one muscle's `G_i` reads.
 struct MuscleKernel<'a, T: Real, const N: usize> {
     model: &'a Model<T, N>,
-    sqrt_weights: &'a [[T; 3]; N],
+    force_weights: &'a [T; N],
+    couple_weight: T,
     directors: &'a [Rotation<T>; N],
     nu: &'a [Vector<T>; N],
 }
@@ -560,23 +616,24 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
             .zip(&self.directors[a + 1..=inner]);
         let segments = field[a..inner]
             .iter_mut()
-            .zip(self.sqrt_weights[a..inner].iter().zip(&self.nu[a..inner]));
-        for ((f, (w, nu)), (((pe, pv), (n, c)), &d1)) in segments.zip(ends) {
+            .zip(self.force_weights[a..inner].iter().zip(&self.nu[a..inner]));
+        let couple = self.couple_weight;
+        for ((f, (&w, nu)), (((pe, pv), (n, c)), &d1)) in segments.zip(ends) {
             let (t1, m1) = stress(pe, pv, n, c);
             let ([c0, s0], [c1, s1]) = (d0, d1);
             *f = [
-                (t1 * c1 - t0 * c0) * w[0],
-                (t1 * s1 - t0 * s0) * w[1],
-                (m1 - m0 - ds * (nu[1] * t0)) * w[2],
+                (t1 * c1 - t0 * c0) * w,
+                (t1 * s1 - t0 * s0) * w,
+                (m1 - m0 - ds * (nu[1] * t0)) * couple,
             ];
             (t0, m0, d0) = (t1, m1, d1);
         }
         if b == N {
-            let (w, nu, [c0, s0]) = (self.sqrt_weights[N - 1], self.nu[N - 1], d0);
+            let (w, nu, [c0, s0]) = (self.force_weights[N - 1], self.nu[N - 1], d0);
             field[N - 1] = [
-                (zero * zero - t0 * c0) * w[0],
-                (zero * zero - t0 * s0) * w[1],
-                (zero - m0 - ds * (nu[1] * t0)) * w[2],
+                (zero * zero - t0 * c0) * w,
+                (zero * zero - t0 * s0) * w,
+                (zero - m0 - ds * (nu[1] * t0)) * couple,
             ];
         }
     }
@@ -591,15 +648,6 @@ fn unit_stresses<T: Real>(lever: T, element: [T; 3], voronoi: [T; 2]) -> ([T; 3]
         [element[0], element[1], -element[2]],
         [-(lever * voronoi[0]), lever * voronoi[1]],
     )
-}
-
-/// Multiplies each segment's entries by its weights' square roots.
-fn scale<T: Real>(values: &mut [Wrench<T>], sqrt_weights: &[[T; 3]]) {
-    for (v, w) in values.iter_mut().zip(sqrt_weights) {
-        v[0] *= w[0];
-        v[1] *= w[1];
-        v[2] *= w[2];
-    }
 }
 
 #[cfg(test)]

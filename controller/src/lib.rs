@@ -46,7 +46,10 @@ pub mod params;
 pub mod qp;
 pub mod real;
 
-pub use params::{ArmParams, HillParams, MuscleParams, ParamError};
+pub use params::{
+    ArmParams, CONTROLLER_PROFILE_CUTOFF, HillParams, MuscleParams, PLANT_PROFILE_CUTOFF,
+    ParamError,
+};
 
 /// The arm's default number of elements N (docs/MODEL.md §1): the plant's default, the
 /// harness's controller and the firmware's.

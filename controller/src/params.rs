@@ -6,6 +6,17 @@
 
 use core::fmt;
 
+/// The plant's [`MuscleParams::profile_cutoff`], the default: 6 widths, where a profile is
+/// `e^{−18} ≈ 1.5e-8` of its peak (below single precision's resolution).
+pub const PLANT_PROFILE_CUTOFF: f64 = 6.0;
+
+/// The controller's [`MuscleParams::profile_cutoff`]: 4 widths, where a profile is
+/// `e^{−8} ≈ 3.4e-4` of its peak and the tails beyond hold 6e-5 of its integral. Its windows are
+/// a third shorter than the plant's, and so are the law's muscle forces and Gram products
+/// (docs/MODEL.md, "Choices"); the design and the law share it, so the law is exact at its
+/// designed equilibrium.
+pub const CONTROLLER_PROFILE_CUTOFF: f64 = 4.0;
+
 /// Geometry and material of the arm (docs/MODEL.md §1). SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmParams {
@@ -45,6 +56,11 @@ pub struct MuscleParams {
     pub lever_ratio: f64,
     /// Muscle area as a fraction of the local cross-section, `A_m / A`. Default 1.
     pub area_fraction: f64,
+    /// Half-width of each muscle's support, in its profile's widths: the Gaussian is cut to
+    /// zero beyond it, so that each muscle acts on a compact window. Default
+    /// [`PLANT_PROFILE_CUTOFF`]; the controller's model takes [`CONTROLLER_PROFILE_CUTOFF`]
+    /// ([`ArmParams::controller_model`]).
+    pub profile_cutoff: f64,
     /// Hill's force–length–velocity law.
     pub hill: HillParams,
 }
@@ -86,6 +102,7 @@ impl Default for MuscleParams {
             transverse_width: 0.025,
             lever_ratio: 2.0 / 3.0,
             area_fraction: 1.0,
+            profile_cutoff: PLANT_PROFILE_CUTOFF,
             hill: HillParams::default(),
         }
     }
@@ -174,6 +191,13 @@ impl ArmParams {
         self.muscles.validate()
     }
 
+    /// This arm as the controller models it: its muscle profiles cut at
+    /// [`CONTROLLER_PROFILE_CUTOFF`] widths (the plant's at [`PLANT_PROFILE_CUTOFF`]).
+    pub fn controller_model(mut self) -> Self {
+        self.muscles.profile_cutoff = CONTROLLER_PROFILE_CUTOFF;
+        self
+    }
+
     /// Radius `φ(s) = φ_base + (φ_tip − φ_base)·s/L0` at rest arclength `s` (m), in m.
     pub fn radius_at(&self, s: f64) -> f64 {
         self.base_radius + (self.tip_radius - self.base_radius) * s / self.rest_length
@@ -216,6 +240,7 @@ impl MuscleParams {
         if self.area_fraction > 1.0 {
             return Err(ParamError::OutOfRange("muscles.area_fraction"));
         }
+        positive("muscles.profile_cutoff", self.profile_cutoff)?;
         self.hill.validate()
     }
 }

@@ -191,46 +191,53 @@ fn step_of<T: Real, const M: usize>(
     amax(x.iter().zip(&probe).map(|(&a, &b)| a - b))
 }
 
-/// Solves `A x = r` by Cholesky, `A = L Lᵀ`, for the symmetric `A` in `l` (its lower
-/// triangle read, `L` written over it); `None` unless `A` is positive definite (or NaN).
+/// Solves `A x = r` by Cholesky, `A = L Lᵀ`, for the symmetric `m × m` matrix `A` in the
+/// leading block of `l` (its lower triangle read, `L` written over it) and the leading `m`
+/// entries of `r`, into the leading `m` entries of the answer (the rest are `r`'s); `None`
+/// unless `A` is positive definite (or NaN).
 ///
-/// Always the full `M × M`: the polish passes its free set's system with the fixed variables'
-/// rows and columns replaced by the identity's, whose factor's entries come out exactly 0 and
-/// 1, so that the free entries are those of the free set's own factorisation while the loops
-/// keep fixed bounds (no index arithmetic, no bounds checks: on a Cortex-M4F the packed
-/// factorisation of a variable-size free set spent most of its instructions on both). Divides
-/// by each diagonal entry once and multiplies after.
+/// The polish passes its free variables' system packed into the leading block, in their
+/// order, so that it costs `m³/6` multiply-adds, not `M³/6`. Rows 0–11 are expanded at compile
+/// time, each with its loop lengths known (no index arithmetic, no bounds checks: on a
+/// Cortex-M4F a factorisation with run-time loop bounds spent most of its instructions on
+/// both), and the factorisation stops after row `m`. Divides by each diagonal entry once and
+/// multiplies after.
 #[inline(never)]
-fn cholesky_solve<T: Real, const M: usize>(l: &mut Symmetric<T, M>, r: &[T; M]) -> Option<[T; M]> {
+fn cholesky_solve<T: Real, const M: usize>(
+    l: &mut Symmetric<T, M>,
+    r: &[T; M],
+    m: usize,
+) -> Option<[T; M]> {
+    let m = m.min(M);
     let mut inverse = [T::zero(); M];
     // Rows 0–11 with their lengths known at compile time, so that the compiler expands their
     // loops (the control law's QP has 12 variables); any further rows in a loop.
     macro_rules! rows {
         ($($i:literal)*) => {
             $(
-                if $i < M && !factor_row::<T, M, $i>(l, &mut inverse) {
+                if $i < m && !factor_row::<T, M, $i>(l, &mut inverse) {
                     return None;
                 }
             )*
         };
     }
     rows!(0 1 2 3 4 5 6 7 8 9 10 11);
-    for i in 12..M {
+    for i in 12..m {
         if !factor_row_at(l, &mut inverse, i) {
             return None;
         }
     }
     let mut x = *r;
-    for i in 0..M {
+    for i in 0..m {
         let mut v = x[i];
         for k in 0..i {
             v -= l[i][k] * x[k];
         }
         x[i] = v * inverse[i];
     }
-    for i in (0..M).rev() {
+    for i in (0..m).rev() {
         let mut v = x[i];
-        for k in i + 1..M {
+        for k in i + 1..m {
             v -= l[k][i] * x[k];
         }
         x[i] = v * inverse[i];
@@ -551,8 +558,8 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         // The last feasible point and its gradient.
         let (mut current, mut current_gradient) = (*x, g);
         for pass in 0..M + 2 {
-            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, with the fixed ones
-            // held at their bounds by identity rows (see [`cholesky_solve`]).
+            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, the fixed ones at
+            // their bounds.
             let mut bounds = [T::zero(); M];
             for i in 0..M {
                 match at[i] {
@@ -561,22 +568,28 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                     Bound::Free => {}
                 }
             }
-            for (i, row) in factor.iter_mut().enumerate() {
-                for (j, a) in row[..=i].iter_mut().enumerate() {
-                    *a = match (at[i], at[j]) {
-                        (Bound::Free, Bound::Free) => h[i][j],
-                        _ if i == j => T::one(),
-                        _ => T::zero(),
-                    };
+            // Packed: the free variables in order, their system in the leading block.
+            let (mut free, mut m) = ([0; M], 0);
+            for (i, &a) in at.iter().enumerate() {
+                if a == Bound::Free {
+                    free[m] = i;
+                    m += 1;
                 }
             }
-            // The free entries of `bounds` are 0.
-            let r: [T; M] = core::array::from_fn(|i| match at[i] {
-                Bound::Free => z[i] - dot(&h[i], &bounds),
-                _ => bounds[i],
-            });
+            let mut r = [T::zero(); M];
+            for (row, &i) in free[..m].iter().enumerate() {
+                for (c, &j) in free[..=row].iter().enumerate() {
+                    factor[row][c] = h[i][j];
+                }
+                // The free entries of `bounds` are 0.
+                r[row] = z[i] - dot(&h[i], &bounds);
+            }
             *budget = budget.checked_sub(1)?;
-            let sol = cholesky_solve(factor, &r)?;
+            let packed = cholesky_solve(factor, &r, m)?;
+            let mut sol = bounds;
+            for (&i, &v) in free[..m].iter().zip(&packed) {
+                sol[i] = v;
+            }
             if !sol.iter().all(|v| v.is_finite()) {
                 return None;
             }

@@ -602,18 +602,22 @@ pub mod fast {
     ///
     /// `x = k π/2 + r` with `|r| ≤ π/4` (three-part Cody–Waite `π/2`), Taylor polynomials for
     /// `sin r` through `r⁹` and `cos r` through `r⁸` (truncation ≤ 2.5e-8), quadrant from `k`.
+    /// `k` is `x·2/π` rounded by adding and subtracting `1.5·2²³` (exact for `|x·2/π| < 2²²`),
+    /// whose sum's low bits are `k`'s; a non-finite `x` makes `r` NaN, so no test is needed.
     #[inline]
     pub fn sin_cos(x: f32) -> (f32, f32) {
-        if !x.is_finite() {
-            return (f32::NAN, f32::NAN);
-        }
         const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
         // π/2 = P1 + P2 + P3 with the low 12 bits of P1 and P2 zero: k·P1, k·P2 exact for
         // |k| < 4096.
         const P1: f32 = f32::from_bits(0x3fc9_0000);
         const P2: f32 = f32::from_bits(0x39fd_a000);
         const P3: f32 = f32::from_bits(0x33a2_2169);
-        let k = round(x * TWO_OVER_PI);
+        // 1.5·2²³: a sum with it in [2²³, 2²⁴) has unit spacing, so it is rounded to an integer
+        // (ties to even), `2²² + k` in its mantissa.
+        const SHIFT: f32 = 12_582_912.0;
+        let shifted = x * TWO_OVER_PI + SHIFT;
+        let k = shifted - SHIFT;
+        let quadrant = shifted.to_bits() & 3;
         let r = ((x - k * P1) - k * P2) - k * P3;
         let r2 = r * r;
         let s = r
@@ -621,7 +625,7 @@ pub mod fast {
                 + r2 * (-1.0 / 6.0
                     + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0)))));
         let c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0))));
-        match (k as i32) & 3 {
+        match quadrant {
             0 => (s, c),
             1 => (c, -s),
             2 => (-s, -c),
@@ -965,7 +969,10 @@ pub mod fast {
                     .max((f64::from(c) - ec).abs());
             }
             assert!(worst <= 2e-7, "worst absolute error {worst:e}");
-            assert!(sin_cos(f32::INFINITY).0.is_nan());
+            for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+                let (s, c) = sin_cos(bad);
+                assert!(s.is_nan() && c.is_nan(), "sin_cos({bad}) = ({s}, {c})");
+            }
         }
     }
 }

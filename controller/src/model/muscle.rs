@@ -147,14 +147,11 @@ impl<T: Real> Hill<T> {
     }
 }
 
-/// Beyond this many widths from its centre a muscle's Gaussian profile is cut to zero
-/// (`e^{−½·6²} ≈ 1.5e-8` of the peak, below single precision's resolution), so that each muscle
-/// has a compact support that the control law skips outside of. Plant, law and design all use
-/// the cut profile.
-pub const PROFILE_CUTOFF: f64 = 6.0;
-
 /// Force magnitudes at unit activation without Hill's factors, `A_m n_max g_i(s)` in N, of all
-/// twelve muscles at rest arclength `s` (m); zero past [`PROFILE_CUTOFF`] widths.
+/// twelve muscles at rest arclength `s` (m); zero more than
+/// [`MuscleParams::profile_cutoff`](crate::MuscleParams::profile_cutoff) widths from the
+/// muscle's centre, so that each muscle has a compact support that the control law skips
+/// outside of.
 pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
     let m = &p.muscles;
     let area = m.area_fraction * geometry::area_at(p, s);
@@ -164,7 +161,7 @@ pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
             Group::Transverse => (m.transverse_max_stress, m.transverse_width),
         };
         let z = (s / p.rest_length - m.centres[i % 4]) / width;
-        if z.abs() > PROFILE_CUTOFF {
+        if z.abs() > m.profile_cutoff {
             T::zero()
         } else {
             T::lit(area * max_stress * libm::exp(-0.5 * z * z))

@@ -28,12 +28,30 @@ pub fn generalised_force<T: Real>(
     couple: &[T],
     out: &mut [Wrench<T>],
 ) {
+    generalised_force_then(rest_length, directors, nu, stress, couple, out, |_, _| {});
+}
+
+/// [`generalised_force`], handing each segment `j`'s force to `finish(j, &mut out[j])` as soon
+/// as it is complete (once element `j + 1`'s force is on it), in order, so that a caller can
+/// transform it in the same pass: the control law weights its offset so.
+#[inline(always)]
+pub fn generalised_force_then<T: Real>(
+    rest_length: T,
+    directors: &[Rotation<T>],
+    nu: &[Vector<T>],
+    stress: &[Vector<T>],
+    couple: &[T],
+    out: &mut [Wrench<T>],
+    mut finish: impl FnMut(usize, &mut Wrench<T>),
+) {
     let n = out
         .len()
         .min(directors.len())
         .min(nu.len())
         .min(stress.len())
         .min(couple.len());
+    // Element j's lab-frame force and torque, whose force also lands on segment j − 1.
+    let (mut fx0, mut fy0, mut torque0) = (T::zero(), T::zero(), T::zero());
     for j in 0..n {
         let [c, s] = directors[j];
         let [n1, n2] = stress[j];
@@ -41,15 +59,18 @@ pub fn generalised_force<T: Real>(
         let fx = n1 * c - n2 * s;
         let fy = n1 * s + n2 * c;
         let next = if j + 1 < n { couple[j + 1] } else { T::zero() };
-        out[j] = [
-            -fx,
-            -fy,
-            next - couple[j] + rest_length * (nu1 * n2 - nu2 * n1),
-        ];
+        let torque = next - couple[j] + rest_length * (nu1 * n2 - nu2 * n1);
         if j > 0 {
-            out[j - 1][0] += fx;
-            out[j - 1][1] += fy;
+            let mut f = [fx - fx0, fy - fy0, torque0];
+            finish(j - 1, &mut f);
+            out[j - 1] = f;
         }
+        (fx0, fy0, torque0) = (fx, fy, torque);
+    }
+    if n > 0 {
+        let mut f = [-fx0, -fy0, torque0];
+        finish(n - 1, &mut f);
+        out[n - 1] = f;
     }
 }
 

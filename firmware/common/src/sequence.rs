@@ -263,8 +263,11 @@ pub fn adversarial_qps(counter: &mut impl Counter) -> (u64, u32) {
     (worst, capped)
 }
 
-/// Sets `law` up in place for the default arm (Hill on).
+/// Sets `law` up in place for the default arm as the controller models it (Hill on).
 pub fn init(law: &mut Law) -> bool {
-    law.init(&ArmParams::default(), LawSettings::default())
-        .is_ok()
+    law.init(
+        &ArmParams::default().controller_model(),
+        LawSettings::default(),
+    )
+    .is_ok()
 }
