@@ -18,11 +18,17 @@ fn arm(hill: bool) -> ArmParams {
     a
 }
 
-/// Runs `seconds` of closed loop from `initial` (the straight arm if `None`); returns the
-/// largest |u − α| seen, the final tip and the design's tip.
-fn run(hill: bool, seconds: f64, start_at_design: bool) -> (f64, [f64; 2], [f64; 2]) {
-    let arm = arm(hill);
-    let model = Model::<f64, ELEMENTS>::new(&arm).unwrap();
+/// Runs `seconds` of closed loop of the controller for the arm `model` on the plant `arm`,
+/// from the straight arm or from the design; returns the largest |u − α| seen, the final tip
+/// and the design's tip.
+fn run(
+    arm: ArmParams,
+    model: ArmParams,
+    seconds: f64,
+    start_at_design: bool,
+) -> (f64, [f64; 2], [f64; 2]) {
+    let law_arm = model;
+    let model = Model::<f64, ELEMENTS>::new(&law_arm).unwrap();
     let d = design::design(
         &model,
         Task::Reach {
@@ -30,7 +36,7 @@ fn run(hill: bool, seconds: f64, start_at_design: bool) -> (f64, [f64; 2], [f64;
         },
         &DesignSettings::default(),
     );
-    let mut law = Controller::<f64, ELEMENTS>::new(&arm, LawSettings::default()).unwrap();
+    let mut law = Controller::<f64, ELEMENTS>::new(&law_arm, LawSettings::default()).unwrap();
     law.set_target(&d.strains).unwrap();
     let mut rod = Rod::new(PlantConfig {
         arm,
@@ -71,7 +77,7 @@ fn run(hill: bool, seconds: f64, start_at_design: bool) -> (f64, [f64; 2], [f64;
 /// 1 mm at 2 s).
 #[test]
 fn hill_off_closed_loop_holds_u_at_alpha() {
-    let (worst, tip, design_tip) = run(false, 2.0, false);
+    let (worst, tip, design_tip) = run(arm(false), arm(false), 2.0, false);
     let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
     println!(
         "max |u − α| over 2 s: {worst:.2e}; tip {tip:?}, design {design_tip:?}, miss {miss:.2e} m"
@@ -86,13 +92,31 @@ fn hill_off_closed_loop_holds_u_at_alpha() {
 /// arm stays (tip within 1e-14 m after 0.5 s) and the law keeps returning α.
 #[test]
 fn hill_on_design_is_an_equilibrium_of_the_closed_loop() {
-    let (worst, tip, design_tip) = run(true, 0.5, true);
+    let (worst, tip, design_tip) = run(arm(true), arm(true), 0.5, true);
     let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
     println!("max |u − α| over 0.5 s: {worst:.2e}; tip moved {miss:.2e} m");
     // Measured 1.9e-12 and 8.9e-16 m: round-off of the plant's step accumulated over 5e4
     // steps, fed back through the law; 2e-11 and 1e-14 m are about 10× those.
     assert!(worst <= 2e-11, "u left α by {worst}");
     assert!(miss < 1e-14, "tip drifted {miss} m");
+}
+
+/// The controller's model cuts its muscle profiles at 4 widths, the plant at 6: started on the
+/// controller's design, the plant's arm settles a few micrometres away from it, and the law
+/// stays near α.
+#[test]
+fn the_controller_s_cut_profiles_move_its_equilibrium_by_micrometres() {
+    let plant = arm(true);
+    let (worst, tip, design_tip) = run(plant, plant.controller_model(), 1.0, true);
+    let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
+    println!(
+        "max |u − α| over 1 s: {worst:.2e}; tip moved {:.2} µm",
+        miss * 1e6
+    );
+    // Measured 3.1e-5 and 4.7 µm (the tails beyond 4 widths hold 6e-5 of each profile's
+    // integral); the bounds are 10× those.
+    assert!(worst <= 3e-4, "u left α by {worst}");
+    assert!(miss < 5e-5, "tip moved {miss} m");
 }
 
 /// The experiments as the board runs them (`Controller<f32, 100>` on the plant's state rounded

@@ -60,9 +60,11 @@ fn reach_closed_loop_over_shared_memory() {
             to_design < 5e-4,
             "phase {i}: tip {to_design} m from the design"
         );
-        // Measured 4.5e-4 and 1.6e-4; 2e-3 is 4× the larger.
+        // Measured 2.4e-3 and 1.9e-3: where the controller's model parts from the plant's (its
+        // profiles cut at 4 widths, the plant's at 6; with one model, 4.5e-4 and 1.6e-4, the
+        // arm still settling). 1e-2 is 4× the larger.
         assert!(
-            p["error_ratio_end"].as_f64().unwrap() < 2e-3,
+            p["error_ratio_end"].as_f64().unwrap() < 1e-2,
             "phase {i}: the error did not decay"
         );
     }

@@ -114,9 +114,10 @@ fn a_short_pil_run_is_deterministic_and_tracks_hil() {
         "{stack} B, {ram} B"
     );
 
-    // Measured 10.8 µm and 39.1 µm apart after 0.1 s of fast motion each (the tip moves tens
-    // of mm; single against double precision): the bound is 10× the worse, inside the 1 mm
-    // the full runs must meet.
+    // Measured 16.6 µm and 17.5 µm apart after 0.1 s of fast motion each (the tip moves tens
+    // of mm; single against double precision): the bound is 23× the worse (it was 10× of
+    // 39.1 µm before the controller's profiles were cut at 4 widths), inside the 1 mm the
+    // full runs must meet.
     let gaps = tip_gaps(&pil, &h);
     for (p, (to_hil, _)) in gaps.iter().enumerate() {
         println!("phase {}: PIL tip {:.3} µm from HIL", p + 1, to_hil * 1e6);
@@ -151,28 +152,35 @@ fn the_pil_reach_settles_with_hil() {
             to_hil * 1e6,
             to_design * 1e6
         );
-        // Measured 0.6 µm and 19.6 µm (the second target's designs differ by 19 µm between
-        // f32 and f64, as it is out of reach): 1 mm is the requirement, 0.2 mm 10× the worst.
+        // Measured 0.1 µm and 15.4 µm (the second target's designs differ between f32 and
+        // f64, as it is out of reach): 1 mm is the requirement, 0.2 mm 13× the worst.
         assert!(to_hil < 2e-4, "phase {}: {to_hil:e} m from HIL", p + 1);
-        // Measured 135 µm and 31 µm (the same as HIL's): 2 mm required, 1.35 mm 10× the worst.
+        // Measured 143 µm and 26 µm (as HIL's): 2 mm required, 1.35 mm 9.5× the worst.
         assert!(
             to_design < 1.35e-3,
             "phase {}: {to_design:e} m from design",
             p + 1
         );
-        // Measured 5.9e-4 and 2.7e-4 against HIL's 4.5e-4 and 1.6e-4.
-        assert!(rp < 3.0 * rh && rp < 2e-3, "phase {}: ratio {rp:e}", p + 1);
+        // Measured 2.44e-3 and 1.86e-3 against HIL's 2.35e-3 and 1.89e-3: both at the floor
+        // of the controller's model error (its profiles cut at 4 widths, the plant's at 6).
+        assert!(rp < 3.0 * rh && rp < 1e-2, "phase {}: ratio {rp:e}", p + 1);
     }
-    assert_step_guard(&pil, "reach");
+    assert_step_floor(&pil, "reach");
 }
 
-/// The plant grid's largest step over a full PIL run has not regressed. The floor is
-/// 84,000 instructions, not met yet; this guards what the step costs today, a golden value of
-/// this code: 94,647 (reach) and 95,562 (grasp) measured, 98,000 is 2.6 % above the larger.
-fn assert_step_guard(pil: &Value, scenario: &str) {
+/// The real-time floor at the plant's grid: over a full PIL run (N = 100, Hill on) no control
+/// step takes more than 84,000 instructions, half a 1 ms period at 168 MHz. Measured 81,192
+/// (reach) and 80,824 (grasp).
+fn assert_step_floor(pil: &Value, scenario: &str) {
     let max = pil["instructions"]["max"].as_u64().unwrap();
-    assert!(max <= 98_000, "{scenario}: a step took {max} instructions");
+    assert!(
+        max <= STEP_FLOOR,
+        "{scenario}: a step took {max} instructions, above the floor of {STEP_FLOOR}"
+    );
 }
+
+/// Half a 1 ms control period at 168 MHz, in instructions (one a cycle at best).
+const STEP_FLOOR: u64 = 84_000;
 
 /// The grasp in PIL: the arm wraps the disc as in HIL, without penetrating it.
 #[test]
@@ -194,14 +202,14 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
         penetration * 1e6,
         distal * 1e6
     );
-    // Measured 0.4 µm, 0.4 µm, 2.08 µm (as HIL), 0.4 µm and 2.1e-4 (single precision's floor
-    // of ‖e‖; HIL reaches 2e-6). The bounds are 10× those, the penetration's 5× (the HIL
-    // grasp test's bound).
-    assert!(to_hil < 4e-6 && to_design < 4e-6);
+    // Measured 0.6 µm, 2.1 µm, 2.09 µm (as HIL), 2.1 µm and 1.7e-3 (the floor of the
+    // controller's model error, its profiles cut at 4 widths, the plant's at 6; HIL's is
+    // 1.5e-3). The bounds are 6–10× those, the penetration's 5× (the HIL grasp test's bound).
+    assert!(to_hil < 4e-6 && to_design < 2e-5);
     assert!(penetration < 1e-5);
-    assert!(distal < 4e-6);
-    assert!(ratio < 2e-3);
-    assert_step_guard(&pil, "grasp");
+    assert!(distal < 2e-5);
+    assert!(ratio < 1e-2);
+    assert_step_floor(&pil, "grasp");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
