@@ -115,15 +115,14 @@ fn a_short_pil_run_is_deterministic_and_tracks_hil() {
     );
 
     // Measured 16.6 µm and 17.5 µm apart after 0.1 s of fast motion each (the tip moves tens
-    // of mm; single against double precision): the bound is 23× the worse (it was 10× of
-    // 39.1 µm before the controller's profiles were cut at 4 widths), inside the 1 mm the
-    // full runs must meet.
+    // of mm; single against double precision): the bound is 11× the worse, inside the 1 mm
+    // the full runs must meet.
     let gaps = tip_gaps(&pil, &h);
     for (p, (to_hil, _)) in gaps.iter().enumerate() {
         println!("phase {}: PIL tip {:.3} µm from HIL", p + 1, to_hil * 1e6);
     }
     for (p, (to_hil, _)) in gaps.iter().enumerate() {
-        assert!(*to_hil < 4e-4, "phase {}: {to_hil:e} m from HIL", p + 1);
+        assert!(*to_hil < 2e-4, "phase {}: {to_hil:e} m from HIL", p + 1);
     }
 }
 
