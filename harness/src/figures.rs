@@ -368,7 +368,8 @@ fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
     Ok(())
 }
 
-/// The board's instructions per control step over time, with the 1 ms period at 168 MHz.
+/// The board's instructions per control step over time, with the 1 ms period at 168 MHz
+/// (dashed) and half of it (dotted), the step's floor.
 fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
     let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -384,7 +385,7 @@ fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), E
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "{}: instructions per control step on the board (dashed: 1 ms at 168 MHz)",
+                "{}: instructions per control step on the board (dashed: 1 ms at 168 MHz, dotted: half)",
                 scenario.name
             ),
             ("sans-serif", 22),
@@ -410,6 +411,12 @@ fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), E
         vec![(0.0, budget), (t1, budget)],
         8,
         5,
+        PHASE_COLOURS[1].stroke_width(2),
+    ))?;
+    chart.draw_series(DashedLineSeries::new(
+        vec![(0.0, budget / 2.0), (t1, budget / 2.0)],
+        2,
+        4,
         PHASE_COLOURS[1].stroke_width(2),
     ))?;
     for p in scenario.phases.iter().skip(1) {
