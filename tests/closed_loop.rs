@@ -101,13 +101,13 @@ fn hill_on_design_is_an_equilibrium_of_the_closed_loop() {
     assert!(miss < 1e-14, "tip drifted {miss} m");
 }
 
-/// The controller's model cuts its muscle profiles at 4 widths, the plant at 6: started on the
-/// controller's design, the plant's arm settles a few micrometres away from it, and the law
-/// stays near α.
+/// A board's controller cuts its muscle profiles at 4 widths, the plant at 6: started on the
+/// board's design, the plant's arm settles a few micrometres away from it, and the law stays
+/// near α.
 #[test]
-fn the_controller_s_cut_profiles_move_its_equilibrium_by_micrometres() {
+fn the_board_s_cut_profiles_move_its_equilibrium_by_micrometres() {
     let plant = arm(true);
-    let (worst, tip, design_tip) = run(plant, plant.controller_model(), 1.0, true);
+    let (worst, tip, design_tip) = run(plant, plant.for_board(), 1.0, true);
     let miss = (tip[0] - design_tip[0]).hypot(tip[1] - design_tip[1]);
     println!(
         "max |u − α| over 1 s: {worst:.2e}; tip moved {:.2} µm",
@@ -119,8 +119,9 @@ fn the_controller_s_cut_profiles_move_its_equilibrium_by_micrometres() {
     assert!(miss < 5e-5, "tip moved {miss} m");
 }
 
-/// The experiments as the board runs them (`Controller<f32, 100>` on the plant's state rounded
-/// to single precision, re-designed for each phase with the host's settings): the QP's work per
+/// The experiments as the board runs them (`Controller<f32, 100>` of the board's model on the
+/// plant's state rounded to single precision, re-designed for each phase with the host's
+/// settings): the QP's work per
 /// step stays well inside the law's caps, so the caps never change a trajectory; and every
 /// step converges.
 #[test]
@@ -135,7 +136,7 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
         let mut rod = harness::run::plant(&scenario).unwrap();
         let mut law = Box::new(
             Controller::<f32, ELEMENTS>::new(
-                &harness::brain::arm(&scenario),
+                &harness::brain::arm(&scenario).for_board(),
                 LawSettings::default(),
             )
             .unwrap(),

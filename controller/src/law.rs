@@ -270,8 +270,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         Ok(())
     }
 
-    /// Lists the muscle pairs whose windows overlap and zeroes the Gram matrix, whose other
-    /// entries stay zero.
+    /// Lists the muscle pairs whose windows overlap (each muscle's own window among them,
+    /// unless empty) and zeroes the Gram matrix and `z`, whose other entries stay zero.
     fn find_overlaps(&mut self) {
         self.overlap_count = 0;
         for i in 0..MUSCLES {
@@ -292,6 +292,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             }
         }
         self.qp.h = SMatrix::zeros();
+        self.qp.z = SVector::zeros();
     }
 
     /// The model the law evaluates.
@@ -518,24 +519,20 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// `Ĝ` and `z` from the weighted muscle forces and offset, on the windows and their
-    /// overlaps (`Ĝ`'s other entries are zero from [`Controller::init`]).
+    /// `Ĝ` and `z` from the weighted muscle forces and offset, on the windows' overlaps: `z_i`
+    /// with `Ĝ_ii`, on muscle `i`'s whole window (the entries of muscles with empty windows,
+    /// and `Ĝ`'s off the overlaps, are zero from [`Controller::init`]).
     #[inline(never)]
     fn assemble(&mut self) {
-        for (i, &(a, b)) in self.windows.iter().enumerate() {
-            self.qp.z[i] = -T::dot(
-                self.fields[i][a..b].as_flattened(),
-                self.offset[a..b].as_flattened(),
-            );
-        }
         for o in &self.overlaps[..self.overlap_count] {
             let [i, k, start, end] = [o.i, o.k, o.start, o.end].map(usize::from);
-            let hik = T::dot(
-                self.fields[i][start..end].as_flattened(),
-                self.fields[k][start..end].as_flattened(),
-            );
+            let gi = self.fields[i][start..end].as_flattened();
+            let hik = T::dot(gi, self.fields[k][start..end].as_flattened());
             self.qp.h[(i, k)] = hik;
             self.qp.h[(k, i)] = hik;
+            if i == k {
+                self.qp.z[i] = -T::dot(gi, self.offset[start..end].as_flattened());
+            }
         }
     }
 }

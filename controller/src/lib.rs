@@ -47,8 +47,7 @@ pub mod qp;
 pub mod real;
 
 pub use params::{
-    ArmParams, CONTROLLER_PROFILE_CUTOFF, HillParams, MuscleParams, PLANT_PROFILE_CUTOFF,
-    ParamError,
+    ArmParams, BOARD_PROFILE_CUTOFF, HillParams, MuscleParams, PROFILE_CUTOFF, ParamError,
 };
 
 /// The arm's default number of elements N (docs/MODEL.md §1): the plant's default, the

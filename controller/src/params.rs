@@ -6,16 +6,17 @@
 
 use core::fmt;
 
-/// The plant's [`MuscleParams::profile_cutoff`], the default: 6 widths, where a profile is
-/// `e^{−18} ≈ 1.5e-8` of its peak (below single precision's resolution).
-pub const PLANT_PROFILE_CUTOFF: f64 = 6.0;
+/// The default [`MuscleParams::profile_cutoff`], the model's, in the plant and the host's
+/// controller: 6 widths, where a profile is `e^{−18} ≈ 1.5e-8` of its peak (below single
+/// precision's resolution).
+pub const PROFILE_CUTOFF: f64 = 6.0;
 
-/// The controller's [`MuscleParams::profile_cutoff`]: 4 widths, where a profile is
-/// `e^{−8} ≈ 3.4e-4` of its peak and the tails beyond hold 6e-5 of its integral. Its windows are
-/// a third shorter than the plant's, and so are the law's muscle forces and Gram products
-/// (docs/MODEL.md, "Choices"); the design and the law share it, so the law is exact at its
+/// The board's [`MuscleParams::profile_cutoff`] ([`ArmParams::for_board`]): 4 widths, where a
+/// profile is `e^{−8} ≈ 3.4e-4` of its peak and the tails beyond hold 6e-5 of its integral. The
+/// windows of a control step's muscle forces and products are a third shorter (docs/MODEL.md,
+/// "Choices"); the board's law and its re-designs share it, so its law is exact at its
 /// designed equilibrium.
-pub const CONTROLLER_PROFILE_CUTOFF: f64 = 4.0;
+pub const BOARD_PROFILE_CUTOFF: f64 = 4.0;
 
 /// Geometry and material of the arm (docs/MODEL.md §1). SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,8 +59,8 @@ pub struct MuscleParams {
     pub area_fraction: f64,
     /// Half-width of each muscle's support, in its profile's widths: the Gaussian is cut to
     /// zero beyond it, so that each muscle acts on a compact window. Default
-    /// [`PLANT_PROFILE_CUTOFF`]; the controller's model takes [`CONTROLLER_PROFILE_CUTOFF`]
-    /// ([`ArmParams::controller_model`]).
+    /// [`PROFILE_CUTOFF`]; the board's controller takes [`BOARD_PROFILE_CUTOFF`]
+    /// ([`ArmParams::for_board`]).
     pub profile_cutoff: f64,
     /// Hill's force–length–velocity law.
     pub hill: HillParams,
@@ -102,7 +103,7 @@ impl Default for MuscleParams {
             transverse_width: 0.025,
             lever_ratio: 2.0 / 3.0,
             area_fraction: 1.0,
-            profile_cutoff: PLANT_PROFILE_CUTOFF,
+            profile_cutoff: PROFILE_CUTOFF,
             hill: HillParams::default(),
         }
     }
@@ -191,10 +192,11 @@ impl ArmParams {
         self.muscles.validate()
     }
 
-    /// This arm as the controller models it: its muscle profiles cut at
-    /// [`CONTROLLER_PROFILE_CUTOFF`] widths (the plant's at [`PLANT_PROFILE_CUTOFF`]).
-    pub fn controller_model(mut self) -> Self {
-        self.muscles.profile_cutoff = CONTROLLER_PROFILE_CUTOFF;
+    /// This arm as a board's controller models it: its muscle profiles cut at
+    /// [`BOARD_PROFILE_CUTOFF`] widths (the model's at [`PROFILE_CUTOFF`]), which makes a
+    /// control step at 100 elements about a sixth cheaper.
+    pub fn for_board(mut self) -> Self {
+        self.muscles.profile_cutoff = BOARD_PROFILE_CUTOFF;
         self
     }
 

@@ -28,7 +28,9 @@ pub fn collect<const N: usize>(
     report: &LinkReport,
     steps: &[u64],
 ) -> Result<BoardRun<N>, String> {
-    let model = Model::<f64, N>::new(&brain::arm(scenario))
+    // The board's model (its profiles cut at `BOARD_PROFILE_CUTOFF`), on which its α is a
+    // design.
+    let model = Model::<f64, N>::new(&brain::arm(scenario).for_board())
         .map_err(|e| format!("the scenario's arm: {e:?}"))?;
     let weights = DesignSettings::default().weights;
     let mut designs = Vec::new();

@@ -11,11 +11,9 @@ use crate::ELEMENTS;
 use crate::scenario::Scenario;
 use crate::wire::{ActuationMsg, StateMsg, status_code};
 
-/// The arm's parameters a scenario implies, as the controller models it (its profiles cut at
-/// [`controller::CONTROLLER_PROFILE_CUTOFF`]; the plant's arm is [`crate::scenario::PlantSpec::arm`]
-/// of it).
+/// The arm's parameters a scenario implies.
 pub fn arm(scenario: &Scenario) -> ArmParams {
-    let mut arm = ArmParams::default().controller_model();
+    let mut arm = ArmParams::default();
     arm.muscles = arm.muscles.scaled(scenario.muscle_strength);
     arm.muscles.hill.enabled = scenario.hill;
     arm

@@ -467,7 +467,7 @@ fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> 
     if !(common.strength.is_finite() && common.strength > 0.0 && common.strength <= 10.0) {
         return Err(format!("--strength must be in (0, 10], got {}", common.strength).into());
     }
-    let mut arm = ArmParams::default().controller_model();
+    let mut arm = ArmParams::default();
     arm.muscles = arm.muscles.scaled(common.strength);
     arm.muscles.hill.enabled = common.hill.is_on();
     let settings = DesignSettings {

@@ -121,11 +121,9 @@ impl PlantSpec {
         ]
     }
 
-    /// The plant's arm: the controller's `model` with these factors applied, and its muscle
-    /// profiles cut where the plant cuts them ([`controller::PLANT_PROFILE_CUTOFF`]).
+    /// The plant's arm: the controller's `model` with these factors applied.
     pub fn arm(&self, model: &controller::ArmParams) -> controller::ArmParams {
         let mut arm = *model;
-        arm.muscles.profile_cutoff = controller::PLANT_PROFILE_CUTOFF;
         arm.youngs_modulus *= self.youngs_modulus;
         arm.shear_modulus *= self.shear_modulus;
         arm.density *= self.density;

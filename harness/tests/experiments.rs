@@ -54,21 +54,19 @@ fn reach_closed_loop_over_shared_memory() {
             p["design_tip_distance"].as_f64().unwrap(),
             p["error_ratio_end"].as_f64().unwrap()
         );
-        // Measured 0.14 mm and 0.03 mm: the arm still settling 2 s after a switch; 0.5 mm
+        // Measured 0.13 mm and 0.03 mm: the arm still settling 2 s after a switch; 0.5 mm
         // is 4× the larger.
         assert!(
             to_design < 5e-4,
             "phase {i}: tip {to_design} m from the design"
         );
-        // Measured 2.4e-3 and 1.9e-3: where the controller's model parts from the plant's (its
-        // profiles cut at 4 widths, the plant's at 6; with one model, 4.5e-4 and 1.6e-4, the
-        // arm still settling). 1e-2 is 4× the larger.
+        // Measured 4.5e-4 and 1.6e-4; 2e-3 is 4× the larger.
         assert!(
-            p["error_ratio_end"].as_f64().unwrap() < 1e-2,
+            p["error_ratio_end"].as_f64().unwrap() < 2e-3,
             "phase {i}: the error did not decay"
         );
     }
-    // Measured 0.14 mm (the design itself is 8e-8 m from the target).
+    // Measured 0.13 mm (the design itself is 8e-8 m from the target).
     assert!(
         phases[0]["final_tip_distance"].as_f64().unwrap() < 5e-4,
         "the first target is reachable"
@@ -543,7 +541,7 @@ fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
 }
 
 /// `scenarios/reach-paper.toml` (the table's muscles × 1.5): both of Fig. 2a's targets are
-/// designed within 1 mm and reached in closed loop (measured: 0.14 mm and 0.03 mm from them at
+/// designed within 1 mm and reached in closed loop (measured: 0.13 mm and 0.04 mm from them at
 /// the phases' ends, the first phase not quite settled after 2 s).
 #[test]
 fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
@@ -566,7 +564,7 @@ fn a_plant_unlike_the_model_settles_away_from_the_design() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("mismatch");
     let mut nominal_alpha = None;
-    for (factor, expected) in [(1.0, 0.142e-3), (1.2, 29.58e-3), (0.8, 40.50e-3)] {
+    for (factor, expected) in [(1.0, 0.135e-3), (1.2, 29.58e-3), (0.8, 40.46e-3)] {
         let text = format!(
             "name = \"mismatch\"\nduration = 2.0\n[plant]\nyoungs_modulus = {factor}\n\
              shear_modulus = {factor}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"

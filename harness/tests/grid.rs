@@ -65,8 +65,8 @@ fn a_coarse_controller_settles_near_its_design() {
     let s = summary(&dir);
     let p = &s["phases"][0];
     let to_design = p["final_to_design_distance"].as_f64().unwrap();
-    // Measured 1.49 mm: 15 mm is 10× above it; 0.3 mm, 5× below, is clear of the plant
-    // grid's 0.142 mm ("near, not on").
+    // Measured 1.51 mm: 15 mm is 10× above it; 0.3 mm, 5× below, is clear of the plant
+    // grid's 0.135 mm ("near, not on").
     assert!((3e-4..1.5e-2).contains(&to_design), "{to_design}");
     // The design on 20 elements still reaches the first target.
     assert!(p["design_tip_distance"].as_f64().unwrap() < 1e-6);

@@ -94,7 +94,7 @@ impl<'a, const N: usize> Board<'a, N> {
     }
 
     fn configure(&mut self, request: &Request<N>) -> u32 {
-        let mut arm = ArmParams::default().controller_model();
+        let mut arm = ArmParams::default().for_board();
         arm.muscles = arm.muscles.scaled(request.settings.strength);
         arm.muscles.hill.enabled = request.settings.hill != 0;
         let settings = LawSettings {

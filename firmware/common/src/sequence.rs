@@ -263,11 +263,8 @@ pub fn adversarial_qps(counter: &mut impl Counter) -> (u64, u32) {
     (worst, capped)
 }
 
-/// Sets `law` up in place for the default arm as the controller models it (Hill on).
+/// Sets `law` up in place for the default arm as a board models it (Hill on).
 pub fn init(law: &mut Law) -> bool {
-    law.init(
-        &ArmParams::default().controller_model(),
-        LawSettings::default(),
-    )
-    .is_ok()
+    law.init(&ArmParams::default().for_board(), LawSettings::default())
+        .is_ok()
 }
