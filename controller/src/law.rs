@@ -142,9 +142,10 @@ pub struct Controller<T: Real, const N: usize> {
     /// Whether [`Controller::init`] has run.
     configured: bool,
     /// Square roots of the L2 product's weights: per segment `√(1/ℓ_j)` for both force
-    /// components (m^-½), and `√(w_θ/Δs)` for every torque (m^-3/2). The forces `G_i` and the
-    /// offset `b` are stored scaled by them, so that every product is a plain dot product.
+    /// components (m^-½). The forces `G_i` and the offset `b` are stored scaled by them and by
+    /// `couple_weight`, so that every product is a plain dot product.
     force_weights: [T; N],
+    /// `√(w_θ/Δs)` for every torque (m^-3/2).
     couple_weight: T,
     /// Segments `[start, end)` where `G_i` may be non-zero: the profile's window and the
     /// segment before it (the operator puts an element's force on the node before).
@@ -273,13 +274,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// Lists the muscle pairs whose windows overlap (each muscle's own window among them,
     /// unless empty) and zeroes the Gram matrix and `z`, whose other entries stay zero.
     fn find_overlaps(&mut self) {
+        const {
+            assert!(
+                N <= u16::MAX as usize,
+                "segment indices are stored in 16 bits"
+            )
+        };
         self.overlap_count = 0;
         for i in 0..MUSCLES {
             for k in i..MUSCLES {
                 let ((ai, bi), (ak, bk)) = (self.windows[i], self.windows[k]);
                 let (start, end) = (ai.max(ak), bi.min(bk));
                 if start < end {
-                    // `N` segments fit: a rod of 2¹⁶ elements would not fit a controller's RAM.
+                    // Exact: `i, k < 12` and `start < end ≤ N < 2¹⁶` (asserted above).
                     let narrow = |v: usize| v as u16;
                     self.overlaps[self.overlap_count] = Overlap {
                         i: narrow(i),

@@ -194,7 +194,7 @@ impl ArmParams {
 
     /// This arm as a board's controller models it: its muscle profiles cut at
     /// [`BOARD_PROFILE_CUTOFF`] widths (the model's at [`PROFILE_CUTOFF`]), which makes a
-    /// control step at 100 elements about a sixth cheaper.
+    /// control step at 100 elements about 11 % cheaper (the README's firmware section).
     pub fn for_board(mut self) -> Self {
         self.muscles.profile_cutoff = BOARD_PROFILE_CUTOFF;
         self
@@ -275,7 +275,7 @@ mod tests {
     #[test]
     fn each_bad_field_is_rejected_by_name() {
         let base = ArmParams::default();
-        let cases: [(ArmParams, ParamError); 9] = [
+        let cases: [(ArmParams, ParamError); 11] = [
             (
                 ArmParams {
                     rest_length: 0.0,
@@ -334,6 +334,26 @@ mod tests {
                     ..base
                 },
                 ParamError::OutOfRange("muscles.centres"),
+            ),
+            (
+                ArmParams {
+                    muscles: MuscleParams {
+                        profile_cutoff: 0.0,
+                        ..base.muscles
+                    },
+                    ..base
+                },
+                ParamError::NotPositive("muscles.profile_cutoff"),
+            ),
+            (
+                ArmParams {
+                    muscles: MuscleParams {
+                        profile_cutoff: f64::NAN,
+                        ..base.muscles
+                    },
+                    ..base
+                },
+                ParamError::NotFinite("muscles.profile_cutoff"),
             ),
             (
                 ArmParams {

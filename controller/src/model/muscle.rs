@@ -414,6 +414,22 @@ mod tests {
         assert!((prof[1] - expect).abs() < 1e-15);
     }
 
+    /// A profile is its Gaussian up to `profile_cutoff` widths from its centre, the same in the
+    /// board's model as in the plant's, and zero past it.
+    #[test]
+    fn profiles_are_cut_at_their_cutoff() {
+        let full = ArmParams::default();
+        for p in [full, full.for_board()] {
+            let k = p.muscles.profile_cutoff;
+            let (centre, width) = (0.4 * p.rest_length, 0.05 * p.rest_length);
+            let at = |widths: f64| -> [f64; MUSCLES] { profile(&p, centre + widths * width) };
+            let (inside, outside) = (at(k - 0.01), at(k + 0.01));
+            let reference: [f64; MUSCLES] = profile(&full, centre + (k - 0.01) * width);
+            assert!(inside[1] > 0.0 && inside[1] == reference[1], "{k} widths");
+            assert_eq!(outside[1], 0.0, "{k} widths");
+        }
+    }
+
     #[test]
     fn hill_is_one_at_rest_and_off() {
         let h: Hill<f64> = Hill::new(&HillParams::default());
