@@ -18,16 +18,15 @@ fn arm(hill: bool) -> ArmParams {
     a
 }
 
-/// Runs `seconds` of closed loop of the controller for the arm `model` on the plant `arm`,
-/// from the straight arm or from the design; returns the largest |u − α| seen, the final tip
-/// and the design's tip.
+/// Runs `seconds` of closed loop of the controller (design and law) for the arm `law_arm` on
+/// the plant `arm`, from the straight arm or from the design; returns the largest |u − α|
+/// seen, the final tip and the design's tip.
 fn run(
     arm: ArmParams,
-    model: ArmParams,
+    law_arm: ArmParams,
     seconds: f64,
     start_at_design: bool,
 ) -> (f64, [f64; 2], [f64; 2]) {
-    let law_arm = model;
     let model = Model::<f64, ELEMENTS>::new(&law_arm).unwrap();
     let d = design::design(
         &model,

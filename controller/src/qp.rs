@@ -560,20 +560,17 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         for pass in 0..M + 2 {
             // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, the fixed ones at
             // their bounds.
-            let mut bounds = [T::zero(); M];
-            for i in 0..M {
-                match at[i] {
-                    Bound::Lo => bounds[i] = lo[i],
-                    Bound::Hi => bounds[i] = hi[i],
-                    Bound::Free => {}
-                }
-            }
             // Packed: the free variables in order, their system in the leading block.
+            let mut bounds = [T::zero(); M];
             let (mut free, mut m) = ([0; M], 0);
             for (i, &a) in at.iter().enumerate() {
-                if a == Bound::Free {
-                    free[m] = i;
-                    m += 1;
+                match a {
+                    Bound::Lo => bounds[i] = lo[i],
+                    Bound::Hi => bounds[i] = hi[i],
+                    Bound::Free => {
+                        free[m] = i;
+                        m += 1;
+                    }
                 }
             }
             let mut r = [T::zero(); M];

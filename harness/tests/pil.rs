@@ -170,8 +170,8 @@ fn the_pil_reach_settles_with_hil() {
 }
 
 /// The real-time floor at the plant's grid: over a full PIL run (N = 100, Hill on) no control
-/// step takes more than 84,000 instructions, half a 1 ms period at 168 MHz. Measured 80,797
-/// (reach) and 80,430 (grasp).
+/// step takes more than 84,000 instructions, half a 1 ms period at 168 MHz. Measured 80,690
+/// (reach) and 80,340 (grasp).
 fn assert_step_floor(pil: &Value, scenario: &str) {
     let max = pil["instructions"]["max"].as_u64().unwrap();
     assert!(

@@ -31,9 +31,10 @@ pub fn generalised_force<T: Real>(
     generalised_force_then(rest_length, directors, nu, stress, couple, out, |_, _| {});
 }
 
-/// [`generalised_force`], handing each segment `j`'s force to `finish(j, &mut out[j])` as soon
-/// as it is complete (once element `j + 1`'s force is on it), in order, so that a caller can
-/// transform it in the same pass: the control law weights its offset so.
+/// [`generalised_force`], handing each segment `j`'s force to `finish(j, &mut f)` as soon as
+/// it is complete (once element `j + 1`'s force is on it), in order, before it is stored in
+/// `out[j]`, so that a caller can transform it in the same pass: the control law weights its
+/// offset so.
 #[inline(always)]
 pub fn generalised_force_then<T: Real>(
     rest_length: T,
