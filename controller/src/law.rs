@@ -20,7 +20,8 @@
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
-use crate::math::{Rotation, Vector, Wrench};
+use crate::groups::{GROUPS, Group, LONGITUDINAL};
+use crate::math::{DIM, Rotation, Vector, WRENCH, Wrench};
 use crate::model::{Activations, MUSCLES, Model, MuscleFields, muscle, operator, strain};
 pub use crate::model::{ArmState, Strains};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
@@ -159,10 +160,10 @@ pub struct Controller<T: Real, const N: usize> {
     kappa_rate: [T; N],
     /// Per element, each group's tension `n1` per unit profile: Hill's factor, negated for
     /// the transverse group (top, bottom, transverse).
-    unit_tensions: [[T; 3]; N],
+    unit_tensions: [[T; GROUPS]; N],
     /// Per Voronoi point, each longitudinal group's couple `m` per unit profile: `∓φ` times
     /// Hill's factor (top, bottom; the transverse muscles make none).
-    unit_couples: [[T; 2]; N],
+    unit_couples: [[T; LONGITUDINAL]; N],
     offset: [Wrench<T>; N],
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
@@ -197,17 +198,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
         force_weights: [T::ZERO; N],
         couple_weight: T::ZERO,
         windows: [(0, 0); MUSCLES],
-        desired_stress: [[T::ZERO; 2]; N],
+        desired_stress: [[T::ZERO; DIM]; N],
         desired_couple: [T::ZERO; N],
-        directors: [[T::ZERO; 2]; N],
-        nu: [[T::ZERO; 2]; N],
+        directors: [[T::ZERO; DIM]; N],
+        nu: [[T::ZERO; DIM]; N],
         kappa: [T::ZERO; N],
-        nu_rate: [[T::ZERO; 2]; N],
+        nu_rate: [[T::ZERO; DIM]; N],
         kappa_rate: [T::ZERO; N],
-        unit_tensions: [[T::ZERO; 3]; N],
-        unit_couples: [[T::ZERO; 2]; N],
-        offset: [[T::ZERO; 3]; N],
-        fields: [[[T::ZERO; 3]; N]; MUSCLES],
+        unit_tensions: [[T::ZERO; GROUPS]; N],
+        unit_couples: [[T::ZERO; LONGITUDINAL]; N],
+        offset: [[T::ZERO; WRENCH]; N],
+        fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
         forces_current: false,
         qp: BoxQp {
             h: SMatrix::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]; MUSCLES])),
@@ -259,10 +260,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
         for j in 0..N {
             let lever = self.model.voronoi[j].muscle_lever;
             (self.unit_tensions[j], self.unit_couples[j]) =
-                unit_stresses(lever, [T::one(); 3], [T::one(); 2]);
+                unit_stresses(lever, [T::one(); GROUPS], [T::one(); LONGITUDINAL]);
         }
         // The rest strains' elastic stress is zero: the initial target is the straight arm.
-        self.desired_stress = [[T::zero(); 2]; N];
+        self.desired_stress = [[T::zero(); DIM]; N];
         self.desired_couple = [T::zero(); N];
         self.last = Actuation::NONE;
         // The force buffer holds nothing of this model yet.
@@ -489,13 +490,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
             kappa_rate: &self.kappa_rate,
         };
         for j in 0..N {
-            let levers = [
+            let levers = (
                 self.model.elements[j].muscle_lever,
                 self.model.voronoi[j].muscle_lever,
-            ];
+            );
             let (element, voronoi) = muscle::point_factors(&hill, levers, &field, j);
             (self.unit_tensions[j], self.unit_couples[j]) =
-                unit_stresses(levers[1], element, voronoi);
+                unit_stresses(levers.1, element, voronoi);
         }
     }
 
@@ -519,9 +520,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
             };
             let window = self.windows[i];
             let (tensions, couples) = (&self.unit_tensions, &self.unit_couples);
-            match i / 4 {
-                g @ (0 | 1) => k.fill::<true>(field, i, g, window, tensions, couples),
-                _ => k.fill::<false>(field, i, 2, window, tensions, couples),
+            // The longitudinal groups make a couple, the transverse one none.
+            match Group::index_of(i) {
+                g @ 0..LONGITUDINAL => k.fill::<true>(field, i, g, window, tensions, couples),
+                g => k.fill::<false>(field, i, g, window, tensions, couples),
             }
         }
     }
@@ -590,8 +592,8 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
         i: usize,
         g: usize,
         (a, b): (usize, usize),
-        tensions: &[[T; 3]; N],
-        couples: &[[T; 2]; N],
+        tensions: &[[T; GROUPS]; N],
+        couples: &[[T; LONGITUDINAL]; N],
     ) {
         let (model, i, ds) = (self.model, i % MUSCLES, self.model.rest_length);
         let b = b.min(N);
@@ -599,11 +601,12 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
             return;
         }
         let zero = T::zero();
-        let (g, gc) = (g.min(2), g.min(1));
-        let stress = |pe: &[T; MUSCLES], pv: &[T; MUSCLES], n: &[T; 3], c: &[T; 2]| {
-            let m = if COUPLE { pv[i] * c[gc] } else { zero };
-            (pe[i] * n[g], m)
-        };
+        let (g, gc) = (g.min(GROUPS - 1), g.min(LONGITUDINAL - 1));
+        let stress =
+            |pe: &[T; MUSCLES], pv: &[T; MUSCLES], n: &[T; GROUPS], c: &[T; LONGITUDINAL]| {
+                let m = if COUPLE { pv[i] * c[gc] } else { zero };
+                (pe[i] * n[g], m)
+            };
         let (mut t0, mut m0) = stress(
             &model.element_profiles[a],
             &model.voronoi_profiles[a],
@@ -647,7 +650,11 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
 /// element and its Voronoi point, whose lever arm is `lever` (top: `+n`, `−φn`; bottom:
 /// `+n`, `+φn`; transverse: `−n`, no couple).
 #[inline(always)]
-fn unit_stresses<T: Real>(lever: T, element: [T; 3], voronoi: [T; 2]) -> ([T; 3], [T; 2]) {
+fn unit_stresses<T: Real>(
+    lever: T,
+    element: [T; GROUPS],
+    voronoi: [T; LONGITUDINAL],
+) -> ([T; GROUPS], [T; LONGITUDINAL]) {
     (
         [element[0], element[1], -element[2]],
         [-(lever * voronoi[0]), lever * voronoi[1]],

@@ -39,6 +39,7 @@
 extern crate std;
 
 pub mod design;
+pub mod groups;
 pub mod law;
 pub mod math;
 pub mod model;
@@ -54,8 +55,31 @@ pub use params::{
 /// harness's controller and the firmware's.
 pub const ELEMENTS: usize = 100;
 
-/// The controller grids the stack builds: the divisors of [`ELEMENTS`] from 10 up, so that a
-/// controller of any of them sees the plant at plant nodes (the harness's
-/// `controller_elements`, the PIL firmware's `CYBEROCTOPUS_CONTROLLER_ELEMENTS`).
-pub const GRIDS: [usize; 5] = [10, 20, 25, 50, ELEMENTS];
+/// Defines [`GRIDS`] and [`at_grid!`] from one list of the grids below [`ELEMENTS`] (the
+/// leading `$` lets the inner macro name its own metavariables).
+macro_rules! grids {
+    ($d:tt [$($g:literal),+]) => {
+        /// The controller grids the stack builds: the divisors of [`ELEMENTS`] from 10 up, so
+        /// that a controller of any of them sees the plant at plant nodes (the harness's
+        /// `controller_elements`, the PIL firmware's `CYBEROCTOPUS_CONTROLLER_ELEMENTS`).
+        pub const GRIDS: [usize; [$($g),+].len() + 1] = [$($g,)+ ELEMENTS];
+
+        /// Calls the generic function `f::<NC>(args…)` with `NC` the run-time grid `nc`, one
+        /// of [`GRIDS`](crate::GRIDS) (a caller checks it first; any other value gets
+        /// [`ELEMENTS`](crate::ELEMENTS)): each grid is built in, since sizes are const
+        /// generics.
+        #[macro_export]
+        macro_rules! at_grid {
+            ($d nc:expr, $d f:ident ( $d ($d arg:expr),* $d (,)? )) => {
+                match $d nc {
+                    $($g => $d f::<$g>($d ($d arg),*),)+
+                    _ => $d f::<{ $crate::ELEMENTS }>($d ($d arg),*),
+                }
+            };
+        }
+    };
+}
+
+grids!($ [10, 20, 25, 50]);
+
 pub use real::Real;

@@ -6,6 +6,8 @@
 
 use core::fmt;
 
+use crate::groups::PER_GROUP;
+
 /// The default [`MuscleParams::profile_cutoff`], the model's, in the plant and the host's
 /// controller: 6 widths, where a profile is `e^{−18} ≈ 1.5e-8` of its peak (below single
 /// precision's resolution).
@@ -43,7 +45,7 @@ pub struct ArmParams {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MuscleParams {
     /// Centres `s0 / L0` of the four muscles of each group, in (0, 1). Default 0.2, 0.4, 0.6, 0.8.
-    pub centres: [f64; 4],
+    pub centres: [f64; PER_GROUP],
     /// Maximum stress `n_max` of a longitudinal muscle, Pa. Default 1e3 (1 kPa).
     pub longitudinal_max_stress: f64,
     /// Maximum stress `n_max` of a transverse muscle, Pa. Default 1.5e3.

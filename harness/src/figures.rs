@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use controller::ArmParams;
+use controller::groups::GROUPS;
 use controller::model::{Activations, MUSCLES, geometry, muscle};
 
 use crate::brain;
@@ -128,7 +129,7 @@ pub(crate) const PHASE_COLOURS: [RGBColor; 3] = [
 
 /// Local activation level of each group at rest arclength `s` (m), for shading: the
 /// activation-weighted profiles over the group's full-activation force there, capped at 1.
-fn shading(arm: &ArmParams, u: &Activations<f64>, s: f64) -> [f64; 3] {
+fn shading(arm: &ArmParams, u: &Activations<f64>, s: f64) -> [f64; GROUPS] {
     let weights = muscle::group_weights(&muscle::profile::<f64>(arm, s), u);
     let area = arm.muscles.area_fraction * geometry::area_at(arm, s);
     let full = [
@@ -251,7 +252,7 @@ fn disc_outline(d: &DiscSpec) -> Vec<(f64, f64)> {
 struct Section {
     top: Vec<(f64, f64)>,
     bottom: Vec<(f64, f64)>,
-    level: [f64; 3],
+    level: [f64; GROUPS],
 }
 
 /// The arm's surface at snapshot `s`, element by element: the centre line offset by the

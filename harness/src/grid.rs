@@ -1,21 +1,15 @@
 //! The controller's grid: how many elements its model has, apart from the plant's
 //! [`crate::ELEMENTS`]. The controller is generic in its size at compile time, so each
-//! supported grid is built in, and [`at_grid!`](crate::at_grid) picks one at run time.
+//! supported grid is built in, and [`at_grid!`] picks one at run time; both come from the one
+//! list in the `controller` crate.
 
-/// The controller grids a scenario may name (`controller_elements`).
-pub use controller::GRIDS;
+pub use controller::{GRIDS, at_grid};
 
-/// Calls the generic function `f::<NC>(args…)` with `NC` the run-time grid `nc`, one of
-/// [`GRIDS`] (the scenario checks it; any other value gets the plant's grid).
-#[macro_export]
-macro_rules! at_grid {
-    ($nc:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
-        match $nc {
-            10 => $f::<10>($($arg),*),
-            20 => $f::<20>($($arg),*),
-            25 => $f::<25>($($arg),*),
-            50 => $f::<50>($($arg),*),
-            _ => $f::<{ $crate::ELEMENTS }>($($arg),*),
-        }
-    };
+/// Whether `nc` is one of [`GRIDS`]; if not, what it must be (for the caller to name `nc`).
+pub fn check(nc: usize) -> Result<(), String> {
+    if GRIDS.contains(&nc) {
+        Ok(())
+    } else {
+        Err(format!("must be one of {GRIDS:?}"))
+    }
 }

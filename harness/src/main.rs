@@ -78,9 +78,12 @@ struct RunArgs {
     /// PIL: the firmware's ELF (default: built from this source tree).
     #[arg(long)]
     firmware: Option<PathBuf>,
-    /// The controller's grid (overrides the scenario's `controller_elements`): its model has
-    /// NC elements and sees the plant's state at NC + 1 nodes; one of 10, 20, 25, 50, 100.
-    #[arg(long, value_name = "NC")]
+    // The help lists the grids the stack builds.
+    #[arg(long, value_name = "NC", help = format!(
+        "The controller's grid (overrides the scenario's `controller_elements`): its model has \
+         NC elements and sees the plant's state at NC + 1 nodes; one of {:?}",
+        harness::grid::GRIDS
+    ))]
     controller_elements: Option<usize>,
     /// PIL, for tests: the board faults on purpose at this state.
     #[arg(long, hide = true)]
@@ -324,13 +327,7 @@ fn report(summary: &Summary, out: &std::path::Path) -> Result<(), Box<dyn std::e
 fn run_experiment(args: RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     let mut scenario = load(args.scenario.as_ref())?;
     if let Some(nc) = args.controller_elements {
-        if !harness::grid::GRIDS.contains(&nc) {
-            return Err(format!(
-                "--controller-elements must be one of {:?}, got {nc}",
-                harness::grid::GRIDS
-            )
-            .into());
-        }
+        harness::grid::check(nc).map_err(|e| format!("--controller-elements {e}, got {nc}"))?;
         scenario.controller_elements = nc;
     }
     let mut opts = options(&scenario, args.mode, args.out, &args.timing)?;

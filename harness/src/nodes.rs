@@ -13,7 +13,7 @@ use crate::wire::{ActuationMsg, StateMsg};
 /// until the plant sends its last one or goes away (it exits cleanly, with `Ok`, in both
 /// cases); returns the number of states answered.
 pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
-    crate::at_grid!(scenario.controller_elements, serve_at(prefix, scenario))
+    controller::at_grid!(scenario.controller_elements, serve_at(prefix, scenario))
 }
 
 /// The controller node on a grid of `N` elements.

@@ -121,7 +121,7 @@ const GRID_VARIABLE: &str = "CYBEROCTOPUS_CONTROLLER_ELEMENTS";
 /// The bridge: starts the board, sets it up for `scenario` and serves the plant under
 /// `prefix` until its last state; returns the number of states answered.
 pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
-    crate::at_grid!(
+    controller::at_grid!(
         scenario.controller_elements,
         bridge_at(prefix, scenario, opts)
     )

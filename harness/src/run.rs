@@ -212,7 +212,7 @@ pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
-    crate::at_grid!(scenario.controller_elements, run_at(scenario, opts))
+    controller::at_grid!(scenario.controller_elements, run_at(scenario, opts))
 }
 
 /// [`run`] with the controller on a grid of `N` elements.
@@ -246,7 +246,7 @@ fn run_at<const N: usize>(scenario: &Scenario, opts: &RunOptions) -> Result<Summ
 
 /// Runs `scenario` in process, writing nothing: what a sweep does with each of its runs.
 pub fn in_memory(scenario: &Scenario) -> Result<Summary, RunError> {
-    crate::at_grid!(scenario.controller_elements, in_memory_at(scenario))
+    controller::at_grid!(scenario.controller_elements, in_memory_at(scenario))
 }
 
 /// [`in_memory`] with the controller on a grid of `N` elements.

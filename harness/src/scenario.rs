@@ -428,11 +428,10 @@ impl Scenario {
         positive("control_period", self.control_period)?;
         positive("couple_weight", self.couple_weight)?;
         positive("muscle_strength", self.muscle_strength)?;
-        if !crate::grid::GRIDS.contains(&self.controller_elements) {
+        if let Err(e) = crate::grid::check(self.controller_elements) {
             return invalid(format!(
-                "`controller_elements` = {} must be one of {:?}",
-                self.controller_elements,
-                crate::grid::GRIDS
+                "`controller_elements` = {} {e}",
+                self.controller_elements
             ));
         }
         self.plant.validate()?;

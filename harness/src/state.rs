@@ -2,6 +2,7 @@
 //! run-time-sized vectors to the controller's fixed-size layout, at the controller's grid.
 
 use controller::law::ArmState;
+use controller::math::Vector;
 use plant::RodState;
 
 /// The plant's state at the controller's grid of `NC` elements, as from `NC` sensors along
@@ -56,7 +57,7 @@ pub fn measure<const NC: usize>(from: &RodState) -> Option<ArmState<f64, NC>> {
 /// `from` rounded to single precision into `to`, as a sensor with `f32` output (or a board's
 /// bridge) gives it.
 pub fn to_single<const N: usize>(from: &ArmState<f64, N>, to: &mut ArmState<f32, N>) {
-    let round = |v: [f64; 2]| v.map(|x| x as f32);
+    let round = |v: Vector<f64>| v.map(|x| x as f32);
     for (t, f) in to.positions.iter_mut().zip(&from.positions) {
         *t = round(*f);
     }

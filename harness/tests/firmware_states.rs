@@ -90,7 +90,11 @@ fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
          windows of {PERIODS} consecutive control periods,\n//! rounded to f32.\n",
         WINDOWS.len()
     );
-    let _ = writeln!(s, "use controller::law::{{ArmState, Strains}};\n");
+    let _ = writeln!(
+        s,
+        "use controller::ELEMENTS;\nuse controller::law::{{ArmState, Strains}};\nuse \
+         controller::math::Vector;\n"
+    );
     let _ = writeln!(
         s,
         "/// States in the table.\npub const COUNT: usize = {n};\n"
@@ -117,14 +121,14 @@ fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
     );
     let _ = writeln!(
         s,
-        "/// The phases' tip targets, m.\npub static TARGETS: [[f32; 2]; {}] = [{}];\n",
+        "/// The phases' tip targets, m.\npub static TARGETS: [Vector<f32>; {}] = [{}];\n",
         targets.len(),
         targets.join(", ")
     );
     let _ = writeln!(
         s,
         "/// The first phase's desired strains: the host's f64 design, rounded to \
-         f32.\n#[rustfmt::skip]\npub static FIRST_STRAINS: Strains<f32, {ELEMENTS}> = Strains {{\n    \
+         f32.\n#[rustfmt::skip]\npub static FIRST_STRAINS: Strains<f32, ELEMENTS> = Strains {{\n    \
          nu: [{}],\n    kappa: [{}],\n}};\n",
         pairs(&first.nu),
         list(first.kappa)
@@ -132,7 +136,7 @@ fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
     let _ = writeln!(
         s,
         "/// The recorded states.\n#[rustfmt::skip]\npub static STATES: [ArmState<f32, \
-         {ELEMENTS}>; COUNT] = ["
+         ELEMENTS>; COUNT] = ["
     );
     for r in records {
         let m = &r.state.state;

@@ -8,7 +8,7 @@
 //! disc of radius `R` by at most `Δs²/(8R)` (0.025 mm for `Δs` = 2 mm, `R` = 20 mm).
 //! The stiffness limits the time step: `Δt < 2/√(kℓ/m)` (≈ 1e-4 s at `N = 100`).
 
-use controller::math::Vector;
+use controller::math::{DIM, Vector};
 
 /// A rigid disc fixed in the plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,7 +60,7 @@ impl Disc {
     ) -> (Vector<f64>, f64) {
         let (delta, n) = self.penetration(r, node_radius);
         if delta <= 0.0 {
-            return ([0.0; 2], 0.0);
+            return ([0.0; DIM], 0.0);
         }
         let vn = v[0] * n[0] + v[1] * n[1];
         let f = length * (self.stiffness * delta - self.damping * vn).max(0.0);

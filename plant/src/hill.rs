@@ -21,15 +21,17 @@
 use core::ops::Range;
 
 use controller::Real;
+use controller::groups::{GROUPS, Group, LONGITUDINAL};
 use controller::model::{ElementProps, Hill, VoronoiProps, muscle, strain};
 use controller::real::fast;
 use multiversion::multiversion;
 
-/// Kinds of group-point (see the module).
-const KINDS: usize = 5;
+/// Kinds of group-point (see the module): every group at the elements, then the longitudinal
+/// groups at the Voronoi points.
+const KINDS: usize = GROUPS + LONGITUDINAL;
 
 /// The transverse kind.
-const TRANSVERSE: usize = 2;
+const TRANSVERSE: usize = Group::Transverse.index();
 
 /// Work arrays for the factors of an `n`-element rod.
 #[derive(Clone, Debug)]
@@ -73,12 +75,20 @@ impl HillBatch {
 
     /// Finds the runs of group-points whose weight (`element_weights`, `voronoi_weights`, N) is
     /// non-zero, and zeroes every factor.
-    pub(crate) fn activate(&mut self, element_weights: &[[f64; 3]], voronoi_weights: &[[f64; 3]]) {
+    pub(crate) fn activate(
+        &mut self,
+        element_weights: &[[f64; GROUPS]],
+        voronoi_weights: &[[f64; GROUPS]],
+    ) {
         for (kind, runs) in self.active.iter_mut().enumerate() {
             runs.clear();
             let weights = element_weights.iter().zip(voronoi_weights);
             for (j, (e, v)) in weights.enumerate() {
-                let w = if kind < 3 { e[kind] } else { v[kind - 3] };
+                let w = if kind < GROUPS {
+                    e[kind]
+                } else {
+                    v[kind - GROUPS]
+                };
                 match runs.last_mut() {
                     _ if w == 0.0 => {}
                     Some(run) if run.end == j => run.end = j + 1,
@@ -117,13 +127,13 @@ impl HillBatch {
     }
 
     /// The factors of the three groups at element `j`.
-    pub(crate) fn element(&self, j: usize) -> [f64; 3] {
-        [self.factors[0][j], self.factors[1][j], self.factors[2][j]]
+    pub(crate) fn element(&self, j: usize) -> [f64; GROUPS] {
+        core::array::from_fn(|g| self.factors[g][j])
     }
 
     /// The factors of the two longitudinal groups at Voronoi point `j`.
-    pub(crate) fn voronoi(&self, j: usize) -> [f64; 2] {
-        [self.factors[3][j], self.factors[4][j]]
+    pub(crate) fn voronoi(&self, j: usize) -> [f64; LONGITUDINAL] {
+        core::array::from_fn(|g| self.factors[GROUPS + g][j])
     }
 }
 
@@ -179,7 +189,7 @@ fn element_arguments(
     hill: &Hill<f64>,
     levers: &[f64],
     field: &muscle::StrainField<'_, f64>,
-    [top, bottom]: [&mut Arguments; 2],
+    [top, bottom]: [&mut Arguments; LONGITUDINAL],
 ) {
     let n = levers.len();
     let (nu, nu_rate) = (&field.nu[..n], &field.nu_rate[..n]);
@@ -207,7 +217,7 @@ fn voronoi_arguments(
     hill: &Hill<f64>,
     levers: &[f64],
     field: &muscle::StrainField<'_, f64>,
-    [top, bottom]: [&mut Arguments; 2],
+    [top, bottom]: [&mut Arguments; LONGITUDINAL],
 ) {
     let n = levers.len();
     let (nu, nu_rate) = (&field.nu[..n], &field.nu_rate[..n]);

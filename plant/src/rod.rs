@@ -1,7 +1,8 @@
 //! The rod: state, configuration and position-Verlet time stepping.
 
 use controller::ArmParams;
-use controller::math::{Rotation, Vector, Wrench};
+use controller::groups::{GROUPS, LONGITUDINAL};
+use controller::math::{DIM, Rotation, Vector, WRENCH, Wrench};
 use controller::model::{
     self, Activations, ElementProps, Hill, MUSCLES, NodeProps, VoronoiProps, geometry, muscle,
     operator, strain,
@@ -44,7 +45,7 @@ impl Default for PlantConfig {
             elements: controller::ELEMENTS,
             dt: 1e-5,
             damping: Damping::default(),
-            tip_force: [0.0; 2],
+            tip_force: [0.0; DIM],
             tip_couple: 0.0,
             disc: None,
         }
@@ -71,7 +72,7 @@ impl RodState {
             positions: (0..elements)
                 .map(|i| [geometry::node_s(arm, elements, i), 0.0])
                 .collect(),
-            velocities: vec![[0.0; 2]; elements],
+            velocities: vec![[0.0; DIM]; elements],
             thetas: vec![0.0; elements],
             omegas: vec![0.0; elements],
         }
@@ -154,8 +155,8 @@ pub struct Rod {
     steps: u64,
     activations: Activations<f64>,
     active: bool,
-    element_weights: Vec<[f64; 3]>,
-    voronoi_weights: Vec<[f64; 3]>,
+    element_weights: Vec<[f64; GROUPS]>,
+    voronoi_weights: Vec<[f64; GROUPS]>,
     max_penetration: f64,
 
     nu: Vec<Vector<f64>>,
@@ -224,16 +225,16 @@ impl Rod {
             steps: 0,
             activations: [0.0; MUSCLES],
             active: false,
-            element_weights: vec![[0.0; 3]; n],
-            voronoi_weights: vec![[0.0; 3]; n],
+            element_weights: vec![[0.0; GROUPS]; n],
+            voronoi_weights: vec![[0.0; GROUPS]; n],
             max_penetration: 0.0,
             nu: vec![[1.0, 0.0]; n],
             kappa: vec![0.0; n],
-            nu_rate: vec![[0.0; 2]; n],
+            nu_rate: vec![[0.0; DIM]; n],
             kappa_rate: vec![0.0; n],
-            stress: vec![[0.0; 2]; n],
+            stress: vec![[0.0; DIM]; n],
             couple: vec![0.0; n],
-            force: vec![[0.0; 3]; n],
+            force: vec![[0.0; WRENCH]; n],
             hill_batch,
             state,
             config,
@@ -376,8 +377,8 @@ impl Rod {
     /// Strains of the current state: `(ν1, ν2)` per element and `κ` (m⁻¹) per Voronoi point.
     pub fn strains(&self) -> (Vec<Vector<f64>>, Vec<f64>) {
         let n = self.config.elements;
-        let (mut nu, mut kappa) = (vec![[0.0; 2]; n], vec![0.0; n]);
-        let mut directors = vec![[0.0; 2]; n];
+        let (mut nu, mut kappa) = (vec![[0.0; DIM]; n], vec![0.0; n]);
+        let mut directors = vec![[0.0; DIM]; n];
         strain::directors(&self.state.thetas, &mut directors);
         strain::strains(
             self.ds,
@@ -538,7 +539,7 @@ impl Rod {
             let factors = if hill.enabled {
                 self.hill_batch.element(j)
             } else {
-                [1.0; 3]
+                [1.0; GROUPS]
             };
             self.stress[j][0] += muscle::tension(w, factors);
 
@@ -547,7 +548,7 @@ impl Rod {
             let factors = if hill.enabled {
                 self.hill_batch.voronoi(j)
             } else {
-                [1.0; 2]
+                [1.0; LONGITUDINAL]
             };
             self.couple[j] += muscle::couple(lever, w, factors);
         }

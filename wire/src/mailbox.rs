@@ -20,6 +20,7 @@
 use core::cell::UnsafeCell;
 use core::sync::atomic::{AtomicU32, Ordering, fence};
 
+use controller::math::{DIM, Vector};
 use controller::model::{Activations, ArmState, MUSCLES};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
@@ -139,7 +140,7 @@ pub struct TaskMsg {
     /// 1: reach `point`; 2: grasp the disc of centre `point` and radius `radius`.
     pub kind: u32,
     /// The target or the disc's centre, m.
-    pub point: [f32; 2],
+    pub point: Vector<f32>,
     /// The disc's radius, m (0 for a reach).
     pub radius: f32,
 }
@@ -152,7 +153,7 @@ impl TaskMsg {
     /// No task.
     pub const NONE: Self = Self {
         kind: 0,
-        point: [0.0; 2],
+        point: [0.0; DIM],
         radius: 0.0,
     };
 }

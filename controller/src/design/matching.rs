@@ -18,8 +18,16 @@
 //! theorem), used by the optimiser's gradients.
 
 use crate::Real;
+use crate::groups::{GROUPS, LONGITUDINAL};
 use crate::model::Strains;
 use crate::model::{Activations, Group, Model, MuscleFields, muscle};
+
+/// A pair of the unknowns' ordering: `[κ_j, ν1_j]`, Voronoi point `j` then element `j` (rows
+/// `2j` and `2j + 1`).
+type Pair<T> = [T; 2];
+
+/// A row of the tridiagonal Jacobian: `[sub, diag, super]`.
+type Band<T> = [T; 3];
 
 /// Iteration cap of Newton's method.
 const MAX_ITERATIONS: u32 = 50;
@@ -69,8 +77,8 @@ fn residual<T: Real, const N: usize>(
     model: &Model<T, N>,
     alpha: &Activations<T>,
     w: &Strains<T, N>,
-    scaled: &mut [[T; 2]; N],
-    mut jacobian: Option<&mut [[[T; 3]; 2]; N]>,
+    scaled: &mut [Pair<T>; N],
+    mut jacobian: Option<&mut [Pair<Band<T>>; N]>,
 ) -> T {
     let hill = model.hill;
     let half = T::lit(0.5);
@@ -124,9 +132,9 @@ fn residual<T: Real, const N: usize>(
 
 /// Solves the tridiagonal system `J x = rhs` in place (Thomas algorithm; `J` diagonally
 /// dominant). Entry `[j][0]` is row `2j`, `[j][1]` row `2j + 1`.
-fn solve_tridiagonal<T: Real, const N: usize>(jac: &[[[T; 3]; 2]; N], rhs: &mut [[T; 2]; N]) {
+fn solve_tridiagonal<T: Real, const N: usize>(jac: &[Pair<Band<T>>; N], rhs: &mut [Pair<T>; N]) {
     let row = |i: usize| jac[i / 2][i % 2];
-    let mut diag = [[T::zero(); 2]; N];
+    let mut diag: [Pair<T>; N] = [[T::zero(); 2]; N];
     let mut prev_diag = T::one();
     let mut prev_super = T::zero();
     let mut prev_rhs = T::zero();
@@ -160,8 +168,8 @@ pub fn solve<T: Real, const N: usize>(
     for nu in out.nu.iter_mut() {
         nu[1] = T::zero();
     }
-    let mut scaled = [[T::zero(); 2]; N];
-    let mut jac = [[[T::zero(); 3]; 2]; N];
+    let mut scaled: [Pair<T>; N] = [[T::zero(); 2]; N];
+    let mut jac: [Pair<Band<T>>; N] = [[[T::zero(); 3]; 2]; N];
     let mut trial = out.clone();
     let tol = tolerance::<T>();
     let mut iterations = 0;
@@ -169,7 +177,7 @@ pub fn solve<T: Real, const N: usize>(
     while iterations < MAX_ITERATIONS && !scaled.iter().flatten().all(|r| r.abs() <= tol) {
         iterations += 1;
         // Newton step: J Δx = −R (unscaled residuals).
-        let mut step = [[T::zero(); 2]; N];
+        let mut step: [Pair<T>; N] = [[T::zero(); 2]; N];
         for j in 0..N {
             step[j][0] =
                 -scaled[j][0] * model.voronoi[j].bend_stiffness / model.voronoi[j].muscle_lever;
@@ -214,13 +222,13 @@ pub fn sensitivities<T: Real, const N: usize>(
     w: &Strains<T, N>,
     out: &mut MuscleFields<T, N>,
 ) {
-    let mut scaled = [[T::zero(); 2]; N];
-    let mut jac = [[[T::zero(); 3]; 2]; N];
+    let mut scaled: [Pair<T>; N] = [[T::zero(); 2]; N];
+    let mut jac: [Pair<Band<T>>; N] = [[[T::zero(); 3]; 2]; N];
     residual(model, alpha, w, &mut scaled, Some(&mut jac));
     // The static Hill factors depend on the group, not the muscle: once per point.
     let hill = model.hill;
-    let mut voronoi_factors = [[T::zero(); 2]; N];
-    let mut element_factors = [[T::zero(); 3]; N];
+    let mut voronoi_factors = [[T::zero(); LONGITUDINAL]; N];
+    let mut element_factors = [[T::zero(); GROUPS]; N];
     for j in 0..N {
         let lever = model.voronoi[j].muscle_lever;
         let (_, f) = muscle::voronoi_static(&hill, lever, &w.nu, &w.kappa, j);
@@ -230,15 +238,15 @@ pub fn sensitivities<T: Real, const N: usize>(
         element_factors[j] = [-f[0], -f[1], f[2]];
     }
     for (i, d) in out.iter_mut().enumerate() {
-        let g = Group::of(i) as usize;
-        let mut rhs = [[T::zero(); 2]; N];
+        let g = Group::index_of(i);
+        let mut rhs: [Pair<T>; N] = [[T::zero(); 2]; N];
         for (j, r) in rhs.iter_mut().enumerate() {
             let p = model.voronoi_profiles[j][i];
             r[0] = match voronoi_factors[j].get(g) {
                 Some(&f) => f * p,
                 None => T::zero(),
             };
-            r[1] = model.element_profiles[j][i] * element_factors[j][g % 3];
+            r[1] = model.element_profiles[j][i] * element_factors[j][g % GROUPS];
         }
         solve_tridiagonal(&jac, &mut rhs);
         for (dj, r) in d.iter_mut().zip(&rhs) {

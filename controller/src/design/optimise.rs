@@ -24,7 +24,7 @@ use super::matching;
 use super::shooting;
 use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
-use crate::math::Rotation;
+use crate::math::{DIM, Rotation, WRENCH};
 use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
 
@@ -168,7 +168,7 @@ impl<T: Real, const N: usize> DesignWorkspace<T, N> {
         state: ArmState::ZERO,
         constraints: [T::ZERO; N],
         multipliers: [T::ZERO; N],
-        directors: [[T::ZERO; 2]; N],
+        directors: [[T::ZERO; DIM]; N],
     };
 }
 
@@ -233,10 +233,10 @@ impl<T: Real, K: TaskCost<T>, const N: usize> Problem<'_, T, K, N> {
         let tip = self.ws.state.positions[N - 1];
         let constrained = self.task.constrained();
         let mut g = SVector::<T, MUSCLES>::zeros();
-        let mut dtip = [SVector::<T, MUSCLES>::zeros(); 2];
+        let mut dtip = [SVector::<T, MUSCLES>::zeros(); DIM];
         for (i, dw) in self.fields.iter_mut().enumerate() {
             let mut dtheta = T::zero();
-            let mut dr = [T::zero(); 2];
+            let mut dr = [T::zero(); DIM];
             let mut dj = T::zero();
             for j in 0..N {
                 let (e, v) = (&model.elements[j], &model.voronoi[j]);
@@ -403,7 +403,7 @@ pub fn design<T: Real, K: TaskCost<T>, const N: usize>(
     settings: &DesignSettings,
 ) -> Design<T, N> {
     let mut workspace = DesignWorkspace::EMPTY;
-    let mut fields = [[[T::zero(); 3]; N]; MUSCLES];
+    let mut fields = [[[T::zero(); WRENCH]; N]; MUSCLES];
     design_in(model, task, settings, &mut workspace, &mut fields)
 }
 
@@ -591,7 +591,7 @@ fn final_design<T: Real, const N: usize>(
     ws.w.set_rest();
     let matching_converged = matching::solve(model, alpha, &mut ws.w).all_converged();
     shooting::shoot(model, &ws.w, &mut ws.state.positions, &mut ws.state.thetas);
-    ws.state.velocities.fill([T::zero(); 2]);
+    ws.state.velocities.fill([T::zero(); DIM]);
     ws.state.omegas.fill(T::zero());
     matching_converged
 }

@@ -6,7 +6,7 @@
 //! [`crate::model::strain::strains`].
 
 use crate::Real;
-use crate::math::Vector;
+use crate::math::{DIM, Vector};
 use crate::model::Model;
 use crate::model::{ArmState, Strains};
 
@@ -19,7 +19,7 @@ pub fn shoot<T: Real, const N: usize>(
 ) {
     let ds = model.rest_length;
     let mut theta = T::zero();
-    let mut r = [T::zero(); 2];
+    let mut r = [T::zero(); DIM];
     for j in 0..N {
         theta += model.voronoi[j].length * w.kappa[j];
         let (s, c) = theta.fast_sin_cos();
@@ -37,8 +37,8 @@ pub fn rest_state<T: Real, const N: usize>(
     w: &Strains<T, N>,
 ) -> ArmState<T, N> {
     let mut state = ArmState {
-        positions: [[T::zero(); 2]; N],
-        velocities: [[T::zero(); 2]; N],
+        positions: [[T::zero(); DIM]; N],
+        velocities: [[T::zero(); DIM]; N],
         thetas: [T::zero(); N],
         omegas: [T::zero(); N],
     };

@@ -15,17 +15,19 @@ pub mod operator;
 pub mod state;
 pub mod strain;
 
+pub use crate::groups::{Group, MUSCLES};
 pub use geometry::{ElementProps, NodeProps, VoronoiProps};
-pub use muscle::{Activations, Group, Hill, MUSCLES};
+pub use muscle::{Activations, Hill};
 pub use state::{ArmState, Strains};
 
+use crate::math::Wrench;
 use crate::{ArmParams, ParamError, Real};
 
-/// Three scalars per point for each of the twelve muscles: the law's weighted muscle forces
-/// `G_i` per segment (`F_x`, `F_y`, `τ`), or the design's sensitivities per point
-/// (`∂κ/∂α_i`, `∂ν1/∂α_i` and a constrained task's `∂c_j/∂α_i`). One buffer serves both on a
-/// board.
-pub type MuscleFields<T, const N: usize> = [[[T; 3]; N]; MUSCLES];
+/// A wrench's three scalars per point for each of the twelve muscles: the law's weighted muscle
+/// forces `G_i` per segment (`F_x`, `F_y`, `τ`), or the design's sensitivities per point in
+/// the same slots (`∂κ/∂α_i`, `∂ν1/∂α_i` and a constrained task's `∂c_j/∂α_i`). One buffer
+/// serves both on a board.
+pub type MuscleFields<T, const N: usize> = [[Wrench<T>; N]; MUSCLES];
 
 /// The precomputed arm of `N` elements in precision `T`: every field that does not depend on
 /// the state (sections, stiffnesses, masses, muscle profiles).

@@ -17,36 +17,12 @@
 //! kernels compute three factors per point, not twelve.
 
 use super::{geometry, strain};
-use crate::math::Vector;
+use crate::groups::{GROUPS, Group, LONGITUDINAL, MUSCLES, centre_of};
+use crate::math::{DIM, Vector};
 use crate::{ArmParams, HillParams, Real};
-
-/// Number of muscles.
-pub const MUSCLES: usize = 12;
 
 /// One activation per muscle, in [0, 1], in the muscles' order (LMt 0–3, LMb 0–3, TM 0–3).
 pub type Activations<T> = [T; MUSCLES];
-
-/// A muscle group.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Group {
-    /// Longitudinal, top (`+φ_LM b`): contracts and bends counter-clockwise.
-    Top = 0,
-    /// Longitudinal, bottom (`−φ_LM b`): contracts and bends clockwise.
-    Bottom = 1,
-    /// Transverse: squeezes the section and so extends the arm.
-    Transverse = 2,
-}
-
-impl Group {
-    /// The group of muscle `i` (0–3 top, 4–7 bottom, 8–11 transverse).
-    pub const fn of(i: usize) -> Self {
-        match i / 4 {
-            0 => Self::Top,
-            1 => Self::Bottom,
-            _ => Self::Transverse,
-        }
-    }
-}
 
 /// Hill's law in working precision (see [`HillParams`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,7 +136,7 @@ pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
             Group::Top | Group::Bottom => (m.longitudinal_max_stress, m.longitudinal_width),
             Group::Transverse => (m.transverse_max_stress, m.transverse_width),
         };
-        let z = (s / p.rest_length - m.centres[i % 4]) / width;
+        let z = (s / p.rest_length - m.centres[centre_of(i)]) / width;
         if z.abs() > m.profile_cutoff {
             T::zero()
         } else {
@@ -172,10 +148,10 @@ pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
 /// Activation-weighted magnitudes of each group, `Σ_{i ∈ g} u_i P_i` (N), from a point's
 /// [`profile`] and the activations `u`.
 #[inline]
-pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3] {
-    let mut w = [T::zero(); 3];
+pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; GROUPS] {
+    let mut w = [T::zero(); GROUPS];
     for (i, (&p, &a)) in profile.iter().zip(u).enumerate() {
-        w[i / 4] += p * a;
+        w[Group::index_of(i)] += p * a;
     }
     w
 }
@@ -183,7 +159,7 @@ pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; 3
 /// Stretches `ν_m` of the three groups at an element, from its strains `ν = (ν1, ν2)`, the
 /// curvature carried to it `κ̄` (m⁻¹) and the lever arm `φ_LM` (m).
 #[inline]
-pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; 3] {
+pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; GROUPS] {
     let [top, bottom] = longitudinal_stretches(lever, nu[0], kappa);
     [top, bottom, transverse_stretch(nu)]
 }
@@ -191,7 +167,7 @@ pub fn element_stretches<T: Real>(lever: T, nu: Vector<T>, kappa: T) -> [T; 3] {
 /// The transverse group's stretch `1/|ν|` at an element of strains `ν`.
 #[inline(always)]
 pub fn transverse_stretch<T: Real>(nu: Vector<T>) -> T {
-    transverse(nu, [T::zero(); 2], T::fast_sqrt).0
+    transverse(nu, [T::zero(); DIM], T::fast_sqrt).0
 }
 
 /// The transverse group's stretch rate `−(ν·ν̇)/|ν|³` (s⁻¹) at an element of strains `ν` and
@@ -220,7 +196,7 @@ pub fn element_stretch_rates<T: Real>(
     nu: Vector<T>,
     nu_rate: Vector<T>,
     kappa_rate: T,
-) -> [T; 3] {
+) -> [T; GROUPS] {
     let [top, bottom] = longitudinal_stretches(lever, nu_rate[0], kappa_rate);
     [top, bottom, transverse_stretch_rate(nu, nu_rate)]
 }
@@ -230,7 +206,7 @@ pub fn element_stretch_rates<T: Real>(
 /// [`element_stretches`] and [`voronoi_factors`]) and the lever arm `φ_LM`; with the rates of
 /// `ν1` and `κ`, their stretch rates.
 #[inline(always)]
-pub fn longitudinal_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; 2] {
+pub fn longitudinal_stretches<T: Real>(lever: T, nu1: T, kappa: T) -> [T; LONGITUDINAL] {
     [nu1 - lever * kappa, nu1 + lever * kappa]
 }
 
@@ -259,15 +235,19 @@ pub fn element_factors<T: Real>(
     lever: T,
     field: &StrainField<'_, T>,
     j: usize,
-    active: [bool; 3],
-) -> [T; 3] {
+    active: [bool; GROUPS],
+) -> [T; GROUPS] {
     let (stretch, rate) = element_arguments(lever, field, j);
     gated_factors(hill, stretch, rate, active)
 }
 
 /// The three groups' stretches and stretch rates at element `j` (see [`element_factors`]).
 #[inline(always)]
-fn element_arguments<T: Real>(lever: T, field: &StrainField<'_, T>, j: usize) -> ([T; 3], [T; 3]) {
+fn element_arguments<T: Real>(
+    lever: T,
+    field: &StrainField<'_, T>,
+    j: usize,
+) -> ([T; GROUPS], [T; GROUPS]) {
     let stretch = element_stretches(lever, field.nu[j], strain::kappa_at_element(field.kappa, j));
     let rate = element_stretch_rates(
         lever,
@@ -286,8 +266,8 @@ pub fn voronoi_factors<T: Real>(
     lever: T,
     field: &StrainField<'_, T>,
     j: usize,
-    active: [bool; 2],
-) -> [T; 2] {
+    active: [bool; LONGITUDINAL],
+) -> [T; LONGITUDINAL] {
     let (stretch, rate) = voronoi_arguments(lever, field, j);
     gated_factors(hill, stretch, rate, active)
 }
@@ -295,7 +275,11 @@ pub fn voronoi_factors<T: Real>(
 /// The two longitudinal groups' stretches and stretch rates at Voronoi point `j` (see
 /// [`voronoi_factors`]).
 #[inline(always)]
-fn voronoi_arguments<T: Real>(lever: T, field: &StrainField<'_, T>, j: usize) -> ([T; 2], [T; 2]) {
+fn voronoi_arguments<T: Real>(
+    lever: T,
+    field: &StrainField<'_, T>,
+    j: usize,
+) -> ([T; LONGITUDINAL], [T; LONGITUDINAL]) {
     let stretch =
         longitudinal_stretches(lever, strain::nu1_at_voronoi(field.nu, j), field.kappa[j]);
     let rate = longitudinal_stretches(
@@ -307,17 +291,17 @@ fn voronoi_arguments<T: Real>(lever: T, field: &StrainField<'_, T>, j: usize) ->
 }
 
 /// [`element_factors`] and [`voronoi_factors`] of point `j` (all groups active) at once, bit
-/// for bit, in one [`Hill::factors`] block: the control law's per-point kernel. `levers` are
-/// the element's and the Voronoi point's lever arms (m).
+/// for bit, in one [`Hill::factors`] block: the control law's per-point kernel. The levers
+/// are the element's and the Voronoi point's lever arms (m).
 #[inline(always)]
 pub fn point_factors<T: Real>(
     hill: &Hill<T>,
-    levers: [T; 2],
+    (element_lever, voronoi_lever): (T, T),
     field: &StrainField<'_, T>,
     j: usize,
-) -> ([T; 3], [T; 2]) {
-    let ([et, eb, ex], [rt, rb, rx]) = element_arguments(levers[0], field, j);
-    let ([vt, vb], [qt, qb]) = voronoi_arguments(levers[1], field, j);
+) -> ([T; GROUPS], [T; LONGITUDINAL]) {
+    let ([et, eb, ex], [rt, rb, rx]) = element_arguments(element_lever, field, j);
+    let ([vt, vb], [qt, qb]) = voronoi_arguments(voronoi_lever, field, j);
     let [a, b, c, d, e] = hill.factors([et, eb, ex, vt, vb], [rt, rb, rx, qt, qb]);
     ([a, b, c], [d, e])
 }
@@ -349,7 +333,7 @@ pub fn element_static<T: Real>(
     nu: &[Vector<T>],
     kappa: &[T],
     j: usize,
-) -> ([T; 3], [T; 3]) {
+) -> ([T; GROUPS], [T; GROUPS]) {
     let s = element_stretches(lever, nu[j], strain::kappa_at_element(kappa, j));
     let f = [
         hill.static_factor(s[0]),
@@ -368,35 +352,27 @@ pub fn voronoi_static<T: Real>(
     nu: &[Vector<T>],
     kappa: &[T],
     j: usize,
-) -> ([T; 2], [T; 2]) {
+) -> ([T; LONGITUDINAL], [T; LONGITUDINAL]) {
     let s = longitudinal_stretches(lever, strain::nu1_at_voronoi(nu, j), kappa[j]);
     (s, [hill.static_factor(s[0]), hill.static_factor(s[1])])
 }
 
 /// The muscles' axial stress `n1` (N) at an element from group weights and Hill factors.
 #[inline]
-pub fn tension<T: Real>(weights: [T; 3], factors: [T; 3]) -> T {
+pub fn tension<T: Real>(weights: [T; GROUPS], factors: [T; GROUPS]) -> T {
     weights[0] * factors[0] + weights[1] * factors[1] - weights[2] * factors[2]
 }
 
 /// The muscles' couple `m` (N·m) at a Voronoi point from the lever arm, the longitudinal group
 /// weights and their Hill factors.
 #[inline]
-pub fn couple<T: Real>(lever: T, weights: [T; 3], factors: [T; 2]) -> T {
+pub fn couple<T: Real>(lever: T, weights: [T; GROUPS], factors: [T; LONGITUDINAL]) -> T {
     lever * (weights[1] * factors[1] - weights[0] * factors[0])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn groups_follow_the_documented_order() {
-        assert_eq!(Group::of(0), Group::Top);
-        assert_eq!(Group::of(7), Group::Bottom);
-        assert_eq!(Group::of(8), Group::Transverse);
-        assert_eq!(Group::of(11), Group::Transverse);
-    }
 
     #[test]
     fn profile_peaks_at_the_centre_with_the_section_force() {
@@ -449,7 +425,7 @@ mod tests {
         // Couple of LMt alone is negative, so the elastic equilibrium EI κ = −m has κ > 0.
         let m = couple(0.01, [1.0, 0.0, 0.0], [1.0, 1.0]);
         assert!(m < 0.0);
-        assert!(tension([1.0, 0.0, 0.0], [1.0; 3]) > 0.0);
-        assert!(tension([0.0, 0.0, 1.0], [1.0; 3]) < 0.0);
+        assert!(tension([1.0, 0.0, 0.0], [1.0; GROUPS]) > 0.0);
+        assert!(tension([0.0, 0.0, 1.0], [1.0; GROUPS]) < 0.0);
     }
 }

@@ -2,7 +2,7 @@
 //! time (see the crate docs for the index spaces).
 
 use crate::Real;
-use crate::math::Vector;
+use crate::math::{DIM, Vector};
 
 /// A measured state of the arm (see the crate docs for the index spaces). `#[repr(C)]`: its
 /// four arrays in order, no padding, so that a message can carry it as bytes.
@@ -22,8 +22,8 @@ pub struct ArmState<T, const N: usize> {
 impl<T: Real, const N: usize> ArmState<T, N> {
     /// All zero: every node at the base, at rest (a placeholder for static storage).
     pub const ZERO: Self = Self {
-        positions: [[T::ZERO; 2]; N],
-        velocities: [[T::ZERO; 2]; N],
+        positions: [[T::ZERO; DIM]; N],
+        velocities: [[T::ZERO; DIM]; N],
         thetas: [T::ZERO; N],
         omegas: [T::ZERO; N],
     };
@@ -50,7 +50,7 @@ pub struct Strains<T, const N: usize> {
 impl<T: Real, const N: usize> Strains<T, N> {
     /// All zero (a placeholder for static storage; not a physical state).
     pub const ZERO: Self = Self {
-        nu: [[T::ZERO; 2]; N],
+        nu: [[T::ZERO; DIM]; N],
         kappa: [T::ZERO; N],
     };
 

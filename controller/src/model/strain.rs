@@ -12,7 +12,7 @@
 
 use super::{ElementProps, VoronoiProps};
 use crate::Real;
-use crate::math::{Rotation, Vector};
+use crate::math::{DIM, Rotation, Vector};
 
 /// Directors `(cos θ, sin θ)` of each element from its angle `θ` (rad, counter-clockwise from
 /// lab x).
@@ -35,7 +35,7 @@ pub fn strains<T: Real>(
     kappa: &mut [T],
 ) {
     let inv_ds = T::one() / rest_length;
-    let mut prev = [T::zero(); 2];
+    let mut prev = [T::zero(); DIM];
     let mut prev_theta = T::zero();
     let it = positions.iter().zip(directors).zip(thetas).zip(voronoi);
     for ((((&r, &[c, s]), &theta), v), (nu, kappa)) in it.zip(nu.iter_mut().zip(kappa)) {
@@ -65,7 +65,7 @@ pub fn strain_rates<T: Real>(
     kappa_rate: &mut [T],
 ) {
     let inv_ds = T::one() / rest_length;
-    let mut prev = [T::zero(); 2];
+    let mut prev = [T::zero(); DIM];
     let mut prev_omega = T::zero();
     let it = velocities
         .iter()

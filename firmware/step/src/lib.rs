@@ -51,7 +51,7 @@ const fn parse(text: &str) -> usize {
     }
     assert!(
         known,
-        "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be 10, 20, 25, 50 or 100"
+        "CYBEROCTOPUS_CONTROLLER_ELEMENTS must be one of controller::GRIDS"
     );
     n
 }
