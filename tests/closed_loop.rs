@@ -2,7 +2,7 @@
 //! exactness as a discrete equilibrium).
 
 use controller::ArmParams;
-use controller::design::{self, DesignSettings, Task};
+use controller::design::{self, DesignSettings, Grasp, Reach, Task};
 use controller::law::{Controller, LawSettings};
 use controller::model::Model;
 use controller::qp::QpStatus;
@@ -30,9 +30,7 @@ fn run(
     let model = Model::<f64, ELEMENTS>::new(&law_arm).unwrap();
     let d = design::design(
         &model,
-        Task::Reach {
-            target: [0.10, 0.12],
-        },
+        Task::reach([0.10, 0.12]),
         &DesignSettings::default(),
     );
     let mut law = Controller::<f64, ELEMENTS>::new(&law_arm, LawSettings::default()).unwrap();
@@ -147,13 +145,10 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
             let p = scenario.phase_at(rod.time());
             if phase != Some(p) {
                 let task = match scenario.task(p) {
-                    Task::Reach { target } => Task::Reach {
-                        target: target.map(|v| v as f32),
-                    },
-                    Task::Grasp { centre, radius } => Task::Grasp {
-                        centre: centre.map(|v| v as f32),
-                        radius: radius as f32,
-                    },
+                    Task::Reach(Reach { target }) => Task::reach(target.map(|v| v as f32)),
+                    Task::Grasp(Grasp { centre, radius }) => {
+                        Task::grasp(centre.map(|v| v as f32), radius as f32)
+                    }
                 };
                 law.redesign(task, &DesignSettings::default(), &mut workspace);
                 phase = Some(p);

@@ -46,9 +46,7 @@ fn reach_design(c: &mut Criterion) {
         b.iter(|| {
             black_box(design::design(
                 &model,
-                Task::Reach {
-                    target: [0.10, 0.12],
-                },
+                Task::reach([0.10, 0.12]),
                 &DesignSettings::default(),
             ))
         })

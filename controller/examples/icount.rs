@@ -58,9 +58,7 @@ fn main() {
             for _ in 0..count {
                 black_box(design::design(
                     &model,
-                    Task::Reach {
-                        target: [0.10, 0.12],
-                    },
+                    Task::reach([0.10, 0.12]),
                     &DesignSettings::default(),
                 ));
             }
@@ -72,13 +70,7 @@ fn main() {
                 ..DesignSettings::default()
             };
             for _ in 0..count {
-                black_box(design::design(
-                    &model,
-                    Task::Reach {
-                        target: [0.0, 0.04],
-                    },
-                    &settings,
-                ));
+                black_box(design::design(&model, Task::reach([0.0, 0.04]), &settings));
             }
         }
         other => {

@@ -151,9 +151,7 @@ fn random_search(model: &Model<f64, N>, task: Task<f64>, samples: usize) -> f64 
 fn reach_the_first_target_exactly() {
     for hill in [true, false] {
         let m = model(hill);
-        let task = Task::Reach {
-            target: [0.10, 0.12],
-        };
+        let task = Task::reach([0.10, 0.12]);
         let start = Instant::now();
         let d = design::design(&m, task, &DesignSettings::default());
         report(
@@ -179,9 +177,7 @@ fn reach_the_first_target_exactly() {
 #[test]
 fn reach_the_unreachable_mouth_as_close_as_the_muscles_allow() {
     let m = model(true);
-    let task = Task::Reach {
-        target: [0.0, 0.04],
-    };
+    let task = Task::reach([0.0, 0.04]);
     let start = Instant::now();
     let d = design::design(&m, task, &DesignSettings::default());
     report(
@@ -214,10 +210,7 @@ fn reach_the_unreachable_mouth_as_close_as_the_muscles_allow() {
 #[test]
 fn grasp_the_disc_without_penetrating_it() {
     let m = model(true);
-    let task = Task::Grasp {
-        centre: [0.06, 0.05],
-        radius: 0.02,
-    };
+    let task = Task::grasp([0.06, 0.05], 0.02);
     let start = Instant::now();
     let d = design::design(&m, task, &DesignSettings::default());
     report(
@@ -258,25 +251,9 @@ fn designs_meet_the_first_order_conditions() {
     // 2.7e-6, 3.5e-7 and 2.8e-8: the optimiser's stopping test (a predicted decrease below
     // 1e-13 J) and the differences' O(h²) and round-off errors; each bound is 4–10× that.
     let cases = [
-        (
-            Task::Reach {
-                target: [0.10, 0.12],
-            },
-            1e-5,
-        ),
-        (
-            Task::Reach {
-                target: [0.0, 0.04],
-            },
-            3e-6,
-        ),
-        (
-            Task::Grasp {
-                centre: [0.06, 0.05],
-                radius: 0.02,
-            },
-            3e-7,
-        ),
+        (Task::reach([0.10, 0.12]), 1e-5),
+        (Task::reach([0.0, 0.04]), 3e-6),
+        (Task::grasp([0.06, 0.05], 0.02), 3e-7),
     ];
     for (task, tolerance) in cases {
         let d = design::design(&m, task, &DesignSettings::default());
@@ -284,7 +261,7 @@ fn designs_meet_the_first_order_conditions() {
         let (g, jac) = derivatives(&m, task, &d.alpha, 1e-6);
         // A reach has no constraints (all read zero); a grasp's active ones are those within
         // the design's feasibility tolerance of the disc.
-        let grasp = matches!(task, Task::Grasp { .. });
+        let grasp = matches!(task, Task::Grasp(_));
         let active: Vec<[f64; 12]> = (0..N)
             .filter(|&j| grasp && c[j] > -1e-6)
             .map(|j| jac[j])

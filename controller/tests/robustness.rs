@@ -93,7 +93,7 @@ proptest! {
         let mut law = law();
         let mut workspace = Box::new(DesignWorkspace::EMPTY);
         let settings = DesignSettings { starts: 1, max_iterations: 30, ..DesignSettings::default() };
-        let d = law.redesign(Task::Reach { target: [x, y] }, &settings, &mut workspace);
+        let d = law.redesign(Task::reach([x, y]), &settings, &mut workspace);
         prop_assert!(in_unit_box(&d.alpha), "{:?}", d.alpha);
         let act = law.step(&state(10.0, &[]));
         prop_assert!(in_unit_box(&act.activations), "{:?}", act);

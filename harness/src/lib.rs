@@ -17,6 +17,7 @@ pub mod perturb;
 pub mod pil;
 pub mod record;
 pub mod report;
+pub mod request;
 pub mod run;
 pub mod scenario;
 pub mod shared_ram;

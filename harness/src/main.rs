@@ -5,10 +5,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use controller::ArmParams;
-use controller::design::{DesignSettings, Task};
+use controller::design::{DesignSettings, MAX_STARTS, Task};
 use controller::math::Vector;
 use harness::run::{self, MissPolicy, Mode, RunOptions};
-use harness::scenario::Scenario;
+use harness::scenario::{MAX_STRENGTH, Scenario};
 use harness::summary::Summary;
 use harness::sweep::{self, SweepOptions, spec::Plan, stats::SweepSummary};
 use harness::{design, nodes, pil};
@@ -201,8 +201,9 @@ struct Common {
     /// Hill's force–length law in the design.
     #[arg(long, value_enum, default_value_t = Switch::On)]
     hill: Switch,
-    /// Starting points of the multi-start (1–16).
-    #[arg(long, default_value_t = 4)]
+    // Starting points of the multi-start.
+    #[arg(long, default_value_t = DesignSettings::default().starts,
+          help = format!("Starting points of the multi-start (1–{MAX_STARTS})"))]
     starts: usize,
     /// A uniform scale of both muscle groups' maximum stresses `n_max` (1: the paper's table).
     #[arg(long, default_value_t = 1.0)]
@@ -445,24 +446,26 @@ fn report_sweep(
 
 fn run_design(command: DesignCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (task, common) = match command {
-        DesignCommand::Reach { target, common } => (Task::Reach { target }, common),
+        DesignCommand::Reach { target, common } => (Task::reach(target), common),
         DesignCommand::Grasp {
             center,
             radius,
             common,
-        } => (
-            Task::Grasp {
-                centre: center,
-                radius,
-            },
-            common,
-        ),
+        } => (Task::grasp(center, radius), common),
     };
-    if !(1..=16).contains(&common.starts) {
-        return Err(format!("--starts must be in 1..=16, got {}", common.starts).into());
+    if !(1..=MAX_STARTS).contains(&common.starts) {
+        return Err(format!(
+            "--starts must be in 1..={MAX_STARTS}, got {}",
+            common.starts
+        )
+        .into());
     }
-    if !(common.strength.is_finite() && common.strength > 0.0 && common.strength <= 10.0) {
-        return Err(format!("--strength must be in (0, 10], got {}", common.strength).into());
+    if !(common.strength.is_finite() && common.strength > 0.0 && common.strength <= MAX_STRENGTH) {
+        return Err(format!(
+            "--strength must be in (0, {MAX_STRENGTH}], got {}",
+            common.strength
+        )
+        .into());
     }
     let mut arm = ArmParams::default();
     arm.muscles = arm.muscles.scaled(common.strength);

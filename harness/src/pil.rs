@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use controller::design::Task;
+use controller::design::{Grasp, Reach, Task};
 use wire::mailbox::{
     Answer, MAILBOX_VERSION, Mailbox, Request, SettingsMsg, TaskMsg, code, command,
 };
@@ -194,12 +194,12 @@ fn actuation(answer: &Answer) -> ActuationMsg {
 /// A task as the board receives it, in single precision.
 fn task_msg(task: Task<f64>) -> TaskMsg {
     match task {
-        Task::Reach { target } => TaskMsg {
+        Task::Reach(Reach { target }) => TaskMsg {
             kind: TaskMsg::REACH,
             point: target.map(|v| v as f32),
             radius: 0.0,
         },
-        Task::Grasp { centre, radius } => TaskMsg {
+        Task::Grasp(Grasp { centre, radius }) => TaskMsg {
             kind: TaskMsg::GRASP,
             point: centre.map(|v| v as f32),
             radius: radius as f32,

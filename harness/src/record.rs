@@ -7,7 +7,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use controller::design::{Design, Task};
+use controller::design::{Design, Task, TaskWeights};
 use controller::math::Vector;
 use controller::qp::QpStatus;
 use plant::Rod;
@@ -260,12 +260,14 @@ fn phase_summary<const N: usize>(
     // Design node i + 1 is plant node (i + 1)·k, k plant elements to one of the controller's.
     let k = end.positions.len() / N;
     let ds = arm.rest_length / N as f64;
+    // The distal arm: where the grasp's term counts.
+    let from = TaskWeights::default().grasp_from * arm.rest_length;
     let distal_to_design_max = d
         .shape
         .positions
         .iter()
         .enumerate()
-        .filter(|(i, _)| (i + 1) as f64 * ds >= 0.4 * arm.rest_length - 1e-12)
+        .filter(|(i, _)| (i + 1) as f64 * ds >= from - 1e-12)
         .map(|(i, q)| distance(end.positions[(i + 1) * k - 1], *q))
         .fold(0.0, f64::max);
     PhaseSummary {

@@ -2,7 +2,7 @@
 //! summary and figures do not match on the task: a new task implements [`TaskReport`] (for
 //! the `Task` enum, one more arm here).
 
-use controller::design::Task;
+use controller::design::{Grasp, Reach, Task};
 use controller::math::Vector;
 
 use crate::summary::{REACHED, Target};
@@ -27,29 +27,29 @@ pub trait TaskReport {
 impl TaskReport for Task<f64> {
     fn target(&self) -> Target {
         match *self {
-            Task::Reach { target } => Target::Reach(target),
-            Task::Grasp { centre, radius } => Target::Grasp { centre, radius },
+            Task::Reach(Reach { target }) => Target::Reach(target),
+            Task::Grasp(Grasp { centre, radius }) => Target::Grasp { centre, radius },
         }
     }
 
     fn tip_distance(&self, tip: Vector<f64>) -> f64 {
         match *self {
-            Task::Reach { target } => distance(tip, target),
-            Task::Grasp { centre, radius } => (distance(tip, centre) - radius).abs(),
+            Task::Reach(Reach { target }) => distance(tip, target),
+            Task::Grasp(Grasp { centre, radius }) => (distance(tip, centre) - radius).abs(),
         }
     }
 
     fn reached(&self, design_distance: f64) -> Option<bool> {
         match self {
-            Task::Reach { .. } => Some(design_distance <= REACHED),
-            Task::Grasp { .. } => None,
+            Task::Reach(_) => Some(design_distance <= REACHED),
+            Task::Grasp(_) => None,
         }
     }
 
     fn marker(&self) -> Option<Vector<f64>> {
         match *self {
-            Task::Reach { target } => Some(target),
-            Task::Grasp { .. } => None,
+            Task::Reach(Reach { target }) => Some(target),
+            Task::Grasp(_) => None,
         }
     }
 }

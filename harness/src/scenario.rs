@@ -28,7 +28,9 @@
 use std::path::Path;
 
 use controller::design::Task;
+use controller::law::LawSettings;
 use controller::math::Vector;
+use plant::{Damping, Disc, PlantConfig};
 use serde::{Deserialize, Serialize};
 
 /// The reach experiment of docs/MODEL.md §6.1, the default of `harness run`.
@@ -322,22 +324,22 @@ fn is_plant_grid(n: &usize) -> bool {
     *n == crate::ELEMENTS
 }
 fn default_dt() -> f64 {
-    1e-5
+    PlantConfig::DT
 }
 fn default_period() -> f64 {
     1e-3
 }
 fn default_damping() -> f64 {
-    8.0
+    Damping::DEFAULT_RATE
 }
 fn default_couple_weight() -> f64 {
-    1e4
+    LawSettings::<f64>::default().couple_weight
 }
 fn default_contact_stiffness() -> f64 {
-    1e6
+    Disc::STIFFNESS
 }
 fn default_contact_damping() -> f64 {
-    10.0
+    Disc::DAMPING
 }
 
 /// Why a scenario was refused.
@@ -397,11 +399,8 @@ impl Scenario {
     pub fn task(&self, p: usize) -> Task<f64> {
         let phase = &self.phases[p];
         match (phase.reach, self.disc) {
-            (Some(target), _) => Task::Reach { target },
-            (None, Some(d)) => Task::Grasp {
-                centre: d.centre,
-                radius: d.radius,
-            },
+            (Some(target), _) => Task::reach(target),
+            (None, Some(d)) => Task::grasp(d.centre, d.radius),
             (None, None) => unreachable!("validated: a grasp phase has a disc"),
         }
     }
@@ -502,7 +501,7 @@ impl Scenario {
                 ));
             }
             match (p.reach, p.grasp) {
-                (Some(t), None) => crate::design::check_target(&arm, t)
+                (Some(t), None) => crate::request::check_target(&arm, t)
                     .map_err(|e| ScenarioError::Invalid(format!("phase {i}: {e}")))?,
                 (None, Some(true)) if self.disc.is_some() => {}
                 (None, Some(true)) => {
@@ -517,7 +516,7 @@ impl Scenario {
         }
         if let Some(d) = self.disc {
             positive("disc.radius", d.radius)?;
-            crate::design::check_disc(&arm, d.centre, d.radius)
+            crate::request::check_disc(&arm, d.centre, d.radius)
                 .map_err(|e| ScenarioError::Invalid(e.to_string()))?;
         }
         Ok(())
@@ -575,7 +574,7 @@ mod tests {
         assert_eq!(r.phase_at(1.999), 0);
         assert_eq!(r.phase_at(2.0), 1);
         let g = Scenario::parse(include_str!("../../scenarios/grasp.toml")).unwrap();
-        assert!(matches!(g.task(0), Task::Grasp { .. }));
+        assert!(matches!(g.task(0), Task::Grasp(_)));
         let p = Scenario::parse(include_str!("../../scenarios/reach-paper.toml")).unwrap();
         assert_eq!((r.muscle_strength, p.muscle_strength), (1.0, 1.5));
         // The default strength and plant are not written out, so that a written scenario reads

@@ -12,7 +12,7 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use controller::design::Task;
+use controller::design::{Reach, Task};
 use harness::ELEMENTS;
 use harness::brain::Brain;
 use harness::run;
@@ -76,8 +76,8 @@ fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
     let n = records.len();
     let targets: Vec<String> = (0..scenario.phases.len())
         .map(|p| match scenario.task(p) {
-            Task::Reach { target } => format!("[{}]", list(target)),
-            Task::Grasp { .. } => unreachable!("the reach scenario has reach phases"),
+            Task::Reach(Reach { target }) => format!("[{}]", list(target)),
+            Task::Grasp(_) => unreachable!("the reach scenario has reach phases"),
         })
         .collect();
     let first = &brain.designs()[0].strains;

@@ -17,20 +17,26 @@ pub struct Disc {
     pub centre: Vector<f64>,
     /// Radius, m.
     pub radius: f64,
-    /// Normal stiffness per unit length of arm, N/m² (Pa). Default 1e6.
+    /// Normal stiffness per unit length of arm, N/m² (Pa). Default [`Disc::STIFFNESS`].
     pub stiffness: f64,
-    /// Normal damping per unit length of arm, N·s/m². Default 10.
+    /// Normal damping per unit length of arm, N·s/m². Default [`Disc::DAMPING`].
     pub damping: f64,
 }
 
 impl Disc {
+    /// The default contact stiffness per unit length, Pa: the plant's and a scenario's.
+    pub const STIFFNESS: f64 = 1e6;
+
+    /// The default contact damping per unit length, N·s/m².
+    pub const DAMPING: f64 = 10.0;
+
     /// A disc with the default contact stiffness and damping.
     pub fn new(centre: Vector<f64>, radius: f64) -> Self {
         Self {
             centre,
             radius,
-            stiffness: 1e6,
-            damping: 10.0,
+            stiffness: Self::STIFFNESS,
+            damping: Self::DAMPING,
         }
     }
 

@@ -6,7 +6,7 @@
 pub enum Damping {
     /// A uniform decay rate `γ` (s⁻¹): a force `−γ ρA v` and a couple `−γ ρI ω` per unit
     /// length (PyElastica's `AnalyticalLinearDamper` with a uniform constant). Every
-    /// underdamped mode decays at `γ/2`. `rate = 0` turns damping off. Default `γ = 8 s⁻¹`.
+    /// underdamped mode decays at `γ/2`. `rate = 0` turns damping off. The default.
     Uniform {
         /// `γ`, s⁻¹.
         rate: f64,
@@ -21,12 +21,19 @@ pub enum Damping {
 }
 
 impl Default for Damping {
+    /// A uniform decay rate of [`Damping::DEFAULT_RATE`].
     fn default() -> Self {
-        Self::Uniform { rate: 8.0 }
+        Self::Uniform {
+            rate: Self::DEFAULT_RATE,
+        }
     }
 }
 
 impl Damping {
+    /// The default's uniform decay rate `γ`, s⁻¹: the plant's, `plant simulate`'s and a
+    /// scenario's.
+    pub const DEFAULT_RATE: f64 = 8.0;
+
     /// Decay rate (s⁻¹) of a degree of freedom with inertia `inertia` (kg or kg·m²) standing
     /// for `length` (m) of arm.
     pub(crate) fn rate(&self, inertia: f64, length: f64) -> f64 {

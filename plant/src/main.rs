@@ -49,7 +49,7 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 1.0)]
     duration: f64,
     /// Time step, s.
-    #[arg(long, default_value_t = 1e-5)]
+    #[arg(long, default_value_t = PlantConfig::DT)]
     dt: f64,
     /// The twelve activations in [0, 1]: LMt×4, LMb×4, TM×4 (centres 0.2…0.8 L0).
     #[arg(long, value_parser = parse_activations, default_value = "0,0,0,0,0,0,0,0,0,0,0,0")]
@@ -58,7 +58,7 @@ struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = Switch::On)]
     hill: Switch,
     /// Damping: the decay rate γ in s⁻¹ (0 turns damping off).
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = Damping::DEFAULT_RATE)]
     damping: f64,
     /// How `--damping` is read.
     #[arg(long, value_enum, default_value_t = DampingForm::Uniform)]

@@ -26,7 +26,7 @@ pub struct PlantConfig {
     pub arm: ArmParams,
     /// Number of elements `N` (at least 2). Default 100.
     pub elements: usize,
-    /// Time step `Δt`, s. Default 1e-5 (the paper's).
+    /// Time step `Δt`, s. Default [`PlantConfig::DT`].
     pub dt: f64,
     /// Dissipation. Default a uniform decay rate of 8 s⁻¹.
     pub damping: Damping,
@@ -38,12 +38,18 @@ pub struct PlantConfig {
     pub disc: Option<Disc>,
 }
 
+impl PlantConfig {
+    /// The default time step `Δt`, s: the paper's 1e-5, the plant's, `plant simulate`'s and
+    /// a scenario's.
+    pub const DT: f64 = 1e-5;
+}
+
 impl Default for PlantConfig {
     fn default() -> Self {
         Self {
             arm: ArmParams::default(),
             elements: controller::ELEMENTS,
-            dt: 1e-5,
+            dt: Self::DT,
             damping: Damping::default(),
             tip_force: [0.0; DIM],
             tip_couple: 0.0,

@@ -15,9 +15,7 @@ pub fn setup<T: Real>() -> (Controller<T, N>, ArmState<T, N>) {
     let model = Model::<f64, N>::new(&arm).unwrap();
     let d = design::design(
         &model,
-        Task::Reach {
-            target: [0.10, 0.12],
-        },
+        Task::reach([0.10, 0.12]),
         &DesignSettings::default(),
     );
     let mut w = d.strains.clone();

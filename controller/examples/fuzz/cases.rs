@@ -155,7 +155,7 @@ pub fn setup() -> (Box<Controller<f32, N>>, [Box<Strains<f32, N>>; 2]) {
         ..DesignSettings::default()
     };
     let targets = [[0.10, 0.12], [0.0, 0.04]].map(|target| {
-        Box::new(design::design(law.model(), Task::Reach { target }, &settings).strains)
+        Box::new(design::design(law.model(), Task::reach(target), &settings).strains)
     });
     (law, targets)
 }

@@ -1,7 +1,7 @@
 //! Grasp a disc: `J = V + μ_grasp Σ_{s_i ≥ 0.4 L0} ℓ_i ||r_i − c| − R|` subject to no
 //! penetration at every free node, `c_i = R + φ_i − |r_i − c| ≤ 0` (m; docs/MODEL.md §4, §6.2).
 
-use super::task::{Evaluation, NodeGradient, TaskCost, TaskWeights, distance};
+use super::cost::{Evaluation, NodeGradient, TaskCost, TaskWeights, distance};
 use crate::Real;
 use crate::math::Vector;
 use crate::model::{ArmState, Model};

@@ -6,6 +6,7 @@
 //!   that the design is an exact equilibrium of the discrete closed loop;
 //! - [`shooting`]: eq. (1) integrated from the clamp on the discrete points.
 
+pub mod cost;
 pub mod grasp;
 pub mod matching;
 pub mod optimise;
@@ -13,10 +14,11 @@ pub mod reach;
 pub mod shooting;
 pub mod task;
 
+pub use cost::{Evaluation, NodeGradient, TaskCost, TaskWeights};
 pub use grasp::Grasp;
 pub use optimise::{
-    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, design, design_at,
-    design_in, design_summary_in,
+    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, MAX_STARTS, design,
+    design_at, design_in, design_summary_in,
 };
 pub use reach::Reach;
-pub use task::{Evaluation, NodeGradient, Task, TaskCost, TaskWeights};
+pub use task::Task;

@@ -20,9 +20,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::cost::{Evaluation, TaskCost, TaskWeights};
 use super::matching;
 use super::shooting;
-use super::task::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
 use crate::math::{DIM, Rotation, WRENCH};
 use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
@@ -75,8 +75,8 @@ pub struct DesignSettings {
     pub weights: TaskWeights,
     /// Iteration cap of one Levenberg–Marquardt solve. Default 200.
     pub max_iterations: u32,
-    /// Starting points of the multi-start (1–16): 0.25 everywhere, the rest state, then
-    /// seeded pseudo-random points. Default 4.
+    /// Starting points of the multi-start (1 to [`MAX_STARTS`]; more are taken as that
+    /// many): 0.25 everywhere, the rest state, then seeded pseudo-random points. Default 4.
     pub starts: usize,
     /// Seed of the pseudo-random starts.
     pub seed: u64,
@@ -85,6 +85,9 @@ pub struct DesignSettings {
     /// Largest penetration accepted as feasible, m. Default 1e-6.
     pub feasibility: f64,
 }
+
+/// The most starting points a design takes ([`DesignSettings::starts`]).
+pub const MAX_STARTS: usize = 16;
 
 impl Default for DesignSettings {
     fn default() -> Self {
@@ -478,7 +481,7 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
     let feasibility = T::lit(settings.feasibility);
     let mut best: Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
-    for start in 0..settings.starts.clamp(1, 16) {
+    for start in 0..settings.starts.clamp(1, MAX_STARTS) {
         let x0 = match start {
             0 => SVector::<T, MUSCLES>::repeat(T::lit(0.25)),
             1 => SVector::zeros(),
@@ -612,7 +615,7 @@ mod tests {
     #[test]
     fn a_design_is_rebuilt_from_its_activations() {
         let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
-        let task = Task::Reach { target: [0.1, 0.1] };
+        let task = Task::reach([0.1, 0.1]);
         let settings = DesignSettings {
             starts: 1,
             ..DesignSettings::default()
@@ -644,15 +647,7 @@ mod tests {
     fn gradient_matches_finite_differences() {
         let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
         let alpha = [0.3, 0.6, 0.5, 0.2, 0.05, 0.1, 0.0, 0.2, 0.3, 0.4, 0.2, 0.1];
-        let tasks = [
-            Task::Reach {
-                target: [0.1, 0.12],
-            },
-            Task::Grasp {
-                centre: [0.12, 0.06],
-                radius: 0.03,
-            },
-        ];
+        let tasks = [Task::reach([0.1, 0.12]), Task::grasp([0.12, 0.06], 0.03)];
         for task in tasks {
             let mut ws = DesignWorkspace::EMPTY;
             ws.w.set_rest();
@@ -691,9 +686,7 @@ mod tests {
     #[test]
     fn a_non_finite_cost_is_a_failure() {
         let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
-        let task = Task::Reach {
-            target: [1e308, -1e308],
-        };
+        let task = Task::reach([1e308, -1e308]);
         let d = design(&model, task, &DesignSettings::default());
         assert_eq!(d.status, DesignStatus::NonFinite);
         assert!(!d.status.converged());
@@ -709,9 +702,7 @@ mod tests {
             starts: 1,
             ..DesignSettings::default()
         };
-        let task = Task::Reach {
-            target: [0.1, 0.12],
-        };
+        let task = Task::reach([0.1, 0.12]);
         assert_eq!(
             design(&model, task, &settings).status,
             DesignStatus::IterationCap

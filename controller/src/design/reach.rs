@@ -1,6 +1,6 @@
 //! Reach: bring the tip to a target, `J = V + ½ μ_tip |r* − r_tip|²` (docs/MODEL.md §4).
 
-use super::task::{Evaluation, TaskCost, TaskWeights};
+use super::cost::{Evaluation, TaskCost, TaskWeights};
 use crate::Real;
 use crate::math::Vector;
 use crate::model::{ArmState, Model};

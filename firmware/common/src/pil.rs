@@ -127,11 +127,8 @@ impl<'a, const N: usize> Board<'a, N> {
 
     fn redesign(&mut self, task: &TaskMsg, counter: &mut impl Counter) -> DesignMsg {
         let task = match task.kind {
-            TaskMsg::GRASP => Task::Grasp {
-                centre: task.point,
-                radius: task.radius,
-            },
-            _ => Task::Reach { target: task.point },
+            TaskMsg::GRASP => Task::grasp(task.point, task.radius),
+            _ => Task::reach(task.point),
         };
         counter.restart();
         let start = counter.instructions();
@@ -227,9 +224,7 @@ mod tests {
 
         let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
         assert!(init(&mut host));
-        let task = Task::Reach {
-            target: [0.10, 0.12],
-        };
+        let task = Task::reach([0.10, 0.12]);
         let design = host.redesign(task, &DesignSettings::default(), &mut host_ws);
         for (k, phase) in [(0, 0), (1, 0), (2, 1)] {
             let mut step = request(command::STEP, k, phase);

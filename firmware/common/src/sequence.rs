@@ -121,9 +121,7 @@ pub fn run(
     for (k, state) in STATES.iter().enumerate() {
         if PHASES[k] != phase {
             phase = PHASES[k];
-            let task = Task::Reach {
-                target: TARGETS[usize::from(phase)],
-            };
+            let task = Task::reach(TARGETS[usize::from(phase)]);
             let settings = DesignSettings {
                 starts: 1,
                 ..DesignSettings::default()
