@@ -194,9 +194,19 @@ impl ArmParams {
         self.muscles.validate()
     }
 
+    /// The paper's arm ([`ArmParams::default`]) with both muscle groups' `n_max` scaled by
+    /// `strength` ([`MuscleParams::scaled`]) and Hill's law on or off: the controller's model
+    /// of a scenario, on the host and on a board alike.
+    pub fn nominal(strength: f64, hill: bool) -> Self {
+        let mut arm = Self::default();
+        arm.muscles = arm.muscles.scaled(strength);
+        arm.muscles.hill.enabled = hill;
+        arm
+    }
+
     /// This arm as a board's controller models it: its muscle profiles cut at
-    /// [`BOARD_PROFILE_CUTOFF`] widths (the model's at [`PROFILE_CUTOFF`]), which makes a
-    /// control step at 100 elements about 11 % cheaper (the README's firmware section).
+    /// [`BOARD_PROFILE_CUTOFF`] widths (the model's at [`PROFILE_CUTOFF`]), so that each
+    /// muscle's window of a control step is a third shorter.
     pub fn for_board(mut self) -> Self {
         self.muscles.profile_cutoff = BOARD_PROFILE_CUTOFF;
         self

@@ -295,6 +295,10 @@ enum Bound {
     Hi,
 }
 
+/// What the accelerated phase found: its last iterate, the iterations taken, whether they
+/// converged, and the point a polish finished the solve at, if one did.
+type Found<T, const M: usize> = ([T; M], u32, bool, Option<[T; M]>);
+
 /// The state of one FISTA iteration, with its products by `H`.
 struct Fista<T, const M: usize> {
     x: [T; M],
@@ -366,13 +370,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
 
     /// Solves from `start` (a warm start; projected onto the box first).
     pub fn solve(&self, start: &[T; M], settings: &QpSettings<T>) -> QpSolution<T, M> {
-        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
-        let mut x0 = if start.iter().all(|v| v.is_finite()) {
-            *start
-        } else {
-            *lo
-        };
-        project(&mut x0, lo, hi);
+        let x0 = self.projected_start(start);
         if !self.finite() {
             return QpSolution {
                 x: x0,
@@ -383,15 +381,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 cost: T::zero(),
             };
         }
-        let h = &self.h.data.0;
-        // Jacobi scaling: H' = D H D with unit diagonal where H_ii > 0.
-        let d: [T; M] = core::array::from_fn(|i| {
-            if h[i][i] > T::zero() {
-                T::one() / h[i][i].fast_sqrt()
-            } else {
-                T::one()
-            }
-        });
+        let d = self.jacobi_scaling();
         // The polishes' factorisations left, and their factor's storage.
         let mut budget = settings.max_factorizations;
         let mut factor = [[T::zero(); M]; M];
@@ -403,6 +393,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 self.polish_with_gradient(&x0, (&d, settings.tolerance), &mut budget, &mut factor)
             {
                 let g = g.unwrap_or_else(|| self.gradient(&p));
+                let (lo, hi) = (entries(&self.lo), entries(&self.hi));
                 if step_of(&p, &g, &d, lo, hi) <= settings.tolerance {
                     return QpSolution {
                         x: p,
@@ -415,36 +406,9 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
                 }
             }
         }
-        let (x, iterations, mut converged, polished) =
-            self.accelerated(&x0, &d, settings, &mut budget, &mut factor);
-        let (mut best, mut best_cost) = match polished {
-            Some(p) => (p, self.cost_at(&p)),
-            None => {
-                let mut best = x;
-                project(&mut best, lo, hi);
-                let mut best_cost = self.cost_at(&best);
-                if settings.polish {
-                    if let Some((p, _)) = self.polish_with_gradient(
-                        &best,
-                        (&d, settings.tolerance),
-                        &mut budget,
-                        &mut factor,
-                    ) {
-                        let cost = self.cost_at(&p);
-                        if cost <= best_cost {
-                            converged = converged || self.scaled_step(&p, &d) <= settings.tolerance;
-                            (best, best_cost) = (p, cost);
-                        }
-                    }
-                }
-                (best, best_cost)
-            }
-        };
-        if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost_at(&x0) {
-            best = x0;
-            best_cost = self.cost_at(&best);
-            converged = self.scaled_step(&best, &d) <= settings.tolerance;
-        }
+        let found = self.accelerated(&x0, &d, settings, &mut budget, &mut factor);
+        let (best, best_cost, converged) =
+            self.best_of(&x0, &d, settings, found, &mut budget, &mut factor);
         QpSolution {
             x: best,
             status: if converged {
@@ -452,11 +416,83 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             } else {
                 QpStatus::IterationCap
             },
-            iterations,
+            iterations: found.1,
             factorizations: used(budget),
             kkt_residual: self.kkt_residual_at(&best),
             cost: best_cost,
         }
+    }
+
+    /// `start` projected onto the box, or `lo` if `start` is not finite.
+    #[inline(always)]
+    fn projected_start(&self, start: &[T; M]) -> [T; M] {
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let mut x0 = if start.iter().all(|v| v.is_finite()) {
+            *start
+        } else {
+            *lo
+        };
+        project(&mut x0, lo, hi);
+        x0
+    }
+
+    /// The Jacobi scaling `D = diag(H)^{-½}` (1 where `H_ii ≤ 0`), so that `D H D` has a unit
+    /// diagonal.
+    #[inline(always)]
+    fn jacobi_scaling(&self) -> [T; M] {
+        let h = &self.h.data.0;
+        core::array::from_fn(|i| {
+            if h[i][i] > T::zero() {
+                T::one() / h[i][i].fast_sqrt()
+            } else {
+                T::one()
+            }
+        })
+    }
+
+    /// The best point of a solve after its accelerated phase (`found`: the last iterate, the
+    /// iterations, whether they converged, the point a polish finished the solve at): that
+    /// point if there is one, else the iterate in the box or its polish if no worse; the start
+    /// `x0` if the best is worse than it or not finite. Returns the point, its cost and
+    /// whether the solve converged.
+    #[inline(always)]
+    fn best_of(
+        &self,
+        x0: &[T; M],
+        d: &[T; M],
+        settings: &QpSettings<T>,
+        (x, _, mut converged, polished): Found<T, M>,
+        budget: &mut u32,
+        factor: &mut Symmetric<T, M>,
+    ) -> ([T; M], T, bool) {
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let (mut best, mut best_cost) = match polished {
+            Some(p) => (p, self.cost_at(&p)),
+            None => {
+                let mut best = x;
+                project(&mut best, lo, hi);
+                let mut best_cost = self.cost_at(&best);
+                if settings.polish {
+                    let tolerance = settings.tolerance;
+                    if let Some((p, _)) =
+                        self.polish_with_gradient(&best, (d, tolerance), budget, factor)
+                    {
+                        let cost = self.cost_at(&p);
+                        if cost <= best_cost {
+                            converged = converged || self.scaled_step(&p, d) <= tolerance;
+                            (best, best_cost) = (p, cost);
+                        }
+                    }
+                }
+                (best, best_cost)
+            }
+        };
+        if !best.iter().all(|v| v.is_finite()) || best_cost > self.cost_at(x0) {
+            best = *x0;
+            best_cost = self.cost_at(&best);
+            converged = self.scaled_step(&best, d) <= settings.tolerance;
+        }
+        (best, best_cost, converged)
     }
 
     /// FISTA with gradient restart on the Jacobi-scaled problem from `x0`, trying the polish
@@ -476,7 +512,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         settings: &QpSettings<T>,
         budget: &mut u32,
         factor: &mut Symmetric<T, M>,
-    ) -> ([T; M], u32, bool, Option<[T; M]>) {
+    ) -> Found<T, M> {
         let (h, z) = (&self.h.data.0, entries(&self.z));
         let (lo, hi) = (entries(&self.lo), entries(&self.hi));
         let lipschitz = amax(h.iter().zip(d).map(|(row, &di)| {
@@ -539,57 +575,14 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         budget: &mut u32,
         factor: &mut Symmetric<T, M>,
     ) -> Option<([T; M], Option<[T; M]>)> {
-        let (h, z) = (&self.h.data.0, entries(&self.z));
         let (lo, hi) = (entries(&self.lo), entries(&self.hi));
         let g = self.gradient(x);
-        // Which variables sit at a bound, from x and the sign of the gradient.
-        let tiny = T::default_epsilon() * T::lit(64.0);
-        let mut at = [Bound::Free; M];
-        for i in 0..M {
-            let span = hi[i] - lo[i];
-            let span = if span > T::one() { span } else { T::one() };
-            if x[i] - lo[i] <= tiny * span && g[i] >= T::zero() {
-                at[i] = Bound::Lo;
-            } else if hi[i] - x[i] <= tiny * span && g[i] <= T::zero() {
-                at[i] = Bound::Hi;
-            }
-        }
-        let wrong_sign = tiny * (T::one() + amax(z.iter().copied()));
+        let mut at = self.active_set(x, &g);
+        let wrong_sign = polish_tiny::<T>() * (T::one() + amax(entries(&self.z).iter().copied()));
         // The last feasible point and its gradient.
         let (mut current, mut current_gradient) = (*x, g);
         for pass in 0..M + 2 {
-            // The free variables' Newton system H_FF x_F = z_F − H_FB x_B, the fixed ones at
-            // their bounds.
-            // Packed: the free variables in order, their system in the leading block.
-            let mut bounds = [T::zero(); M];
-            let (mut free, mut m) = ([0; M], 0);
-            for (i, &a) in at.iter().enumerate() {
-                match a {
-                    Bound::Lo => bounds[i] = lo[i],
-                    Bound::Hi => bounds[i] = hi[i],
-                    Bound::Free => {
-                        free[m] = i;
-                        m += 1;
-                    }
-                }
-            }
-            let mut r = [T::zero(); M];
-            for (row, &i) in free[..m].iter().enumerate() {
-                for (c, &j) in free[..=row].iter().enumerate() {
-                    factor[row][c] = h[i][j];
-                }
-                // The free entries of `bounds` are 0.
-                r[row] = z[i] - dot(&h[i], &bounds);
-            }
-            *budget = budget.checked_sub(1)?;
-            let packed = cholesky_solve(factor, &r, m)?;
-            let mut sol = bounds;
-            for (&i, &v) in free[..m].iter().zip(&packed) {
-                sol[i] = v;
-            }
-            if !sol.iter().all(|v| v.is_finite()) {
-                return None;
-            }
+            let sol = self.newton_point(&at, budget, factor)?;
             let excess: [Option<T>; M] = core::array::from_fn(|i| {
                 let e = if lo[i] - sol[i] > sol[i] - hi[i] {
                     lo[i] - sol[i]
@@ -602,45 +595,8 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
             if excess.iter().all(Option::is_none) {
                 (current, current_gradient) = (sol, g);
             }
-            // At lo the gradient must be ≥ 0, at hi ≤ 0.
-            let wrong: [Option<T>; M] = core::array::from_fn(|i| {
-                let violation = match at[i] {
-                    Bound::Lo => -g[i],
-                    Bound::Hi => g[i],
-                    Bound::Free => return None,
-                };
-                // Beyond round-off, or large enough in the scaled step for the solve's test.
-                let absolute = violation - wrong_sign;
-                let scaled = violation * (d[i] * d[i]) - tolerance * T::lit(0.5);
-                (absolute > T::zero() || scaled > T::zero()).then_some(violation)
-            });
-            // A free variable outside the box is fixed at the bound it passed.
-            let passed = |i: usize| if sol[i] < lo[i] { Bound::Lo } else { Bound::Hi };
-            if pass < BLOCK_PIVOTS {
-                // Block pivots: fix every free variable outside the box and free every wrong
-                // multiplier at once (Júdice and Pires' block principal pivoting).
-                let mut changed = false;
-                for i in 0..M {
-                    if excess[i].is_some() {
-                        at[i] = passed(i);
-                        changed = true;
-                    } else if wrong[i].is_some() {
-                        at[i] = Bound::Free;
-                        changed = true;
-                    }
-                }
-                if !changed {
-                    break;
-                }
-                continue;
-            }
-            // Then one at a time: fix the free variable that leaves the box furthest; else
-            // free the most wrong multiplier.
-            if let Some(i) = worst(&excess) {
-                at[i] = passed(i);
-            } else if let Some(i) = worst(&wrong) {
-                at[i] = Bound::Free;
-            } else {
+            let wrong = wrong_multipliers(&at, &g, d, tolerance, wrong_sign);
+            if !pivot(pass, &mut at, &excess, &wrong, |i| sol[i] < lo[i]) {
                 break;
             }
         }
@@ -650,6 +606,136 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
         let gradient = (current == polished).then_some(current_gradient);
         Some((current, gradient))
     }
+
+    /// Which variables sit at a bound, from `x` and the sign of the gradient `g` there.
+    #[inline(always)]
+    fn active_set(&self, x: &[T; M], g: &[T; M]) -> [Bound; M] {
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let tiny = polish_tiny::<T>();
+        let mut at = [Bound::Free; M];
+        for i in 0..M {
+            let span = hi[i] - lo[i];
+            let span = if span > T::one() { span } else { T::one() };
+            if x[i] - lo[i] <= tiny * span && g[i] >= T::zero() {
+                at[i] = Bound::Lo;
+            } else if hi[i] - x[i] <= tiny * span && g[i] <= T::zero() {
+                at[i] = Bound::Hi;
+            }
+        }
+        at
+    }
+
+    /// The point whose fixed variables sit at their bounds (`at`) and whose free ones solve
+    /// their Newton system `H_FF x_F = z_F − H_FB x_B`, by one factorisation into `factor`
+    /// out of `budget`; `None` if the budget is spent, the system is not positive definite or
+    /// the point is not finite. The free variables' system is packed, in their order, into
+    /// the leading block.
+    #[inline(always)]
+    fn newton_point(
+        &self,
+        at: &[Bound; M],
+        budget: &mut u32,
+        factor: &mut Symmetric<T, M>,
+    ) -> Option<[T; M]> {
+        let (h, z) = (&self.h.data.0, entries(&self.z));
+        let (lo, hi) = (entries(&self.lo), entries(&self.hi));
+        let mut bounds = [T::zero(); M];
+        let (mut free, mut m) = ([0; M], 0);
+        for (i, &a) in at.iter().enumerate() {
+            match a {
+                Bound::Lo => bounds[i] = lo[i],
+                Bound::Hi => bounds[i] = hi[i],
+                Bound::Free => {
+                    free[m] = i;
+                    m += 1;
+                }
+            }
+        }
+        let mut r = [T::zero(); M];
+        for (row, &i) in free[..m].iter().enumerate() {
+            for (c, &j) in free[..=row].iter().enumerate() {
+                factor[row][c] = h[i][j];
+            }
+            // The free entries of `bounds` are 0.
+            r[row] = z[i] - dot(&h[i], &bounds);
+        }
+        *budget = budget.checked_sub(1)?;
+        let packed = cholesky_solve(factor, &r, m)?;
+        let mut sol = bounds;
+        for (&i, &v) in free[..m].iter().zip(&packed) {
+            sol[i] = v;
+        }
+        sol.iter().all(|v| v.is_finite()).then_some(sol)
+    }
+}
+
+/// The polish's round-off scale: 64 machine epsilons.
+#[inline(always)]
+fn polish_tiny<T: Real>() -> T {
+    T::default_epsilon() * T::lit(64.0)
+}
+
+/// The fixed variables' wrong multipliers at a polish's point of gradient `g` (at `lo` the
+/// gradient must be ≥ 0, at `hi` ≤ 0): each violation, where it is beyond round-off
+/// (`wrong_sign`) or large enough in the scaled step (scaling `d`) for the solve's test
+/// (`tolerance`); `None` for the free variables and the right ones.
+#[inline(always)]
+fn wrong_multipliers<T: Real, const M: usize>(
+    at: &[Bound; M],
+    g: &[T; M],
+    d: &[T; M],
+    tolerance: T,
+    wrong_sign: T,
+) -> [Option<T>; M] {
+    core::array::from_fn(|i| {
+        let violation = match at[i] {
+            Bound::Lo => -g[i],
+            Bound::Hi => g[i],
+            Bound::Free => return None,
+        };
+        let absolute = violation - wrong_sign;
+        let scaled = violation * (d[i] * d[i]) - tolerance * T::lit(0.5);
+        (absolute > T::zero() || scaled > T::zero()).then_some(violation)
+    })
+}
+
+/// Changes the active set `at` after polish pass `pass`, from the free variables outside the
+/// box (`excess`, and `below(i)`: whether variable `i` passed its lower bound) and the wrong
+/// multipliers: for the first [`BLOCK_PIVOTS`] passes every one at once (Júdice and Pires'
+/// block principal pivoting), then one at a time, the free variable that leaves the box
+/// furthest first, else the most wrong multiplier. Returns whether anything changed (if not,
+/// the polish is done).
+#[inline(always)]
+fn pivot<T: Real, const M: usize>(
+    pass: usize,
+    at: &mut [Bound; M],
+    excess: &[Option<T>; M],
+    wrong: &[Option<T>; M],
+    below: impl Fn(usize) -> bool,
+) -> bool {
+    // A free variable outside the box is fixed at the bound it passed.
+    let passed = |i: usize| if below(i) { Bound::Lo } else { Bound::Hi };
+    if pass < BLOCK_PIVOTS {
+        let mut changed = false;
+        for i in 0..M {
+            if excess[i].is_some() {
+                at[i] = passed(i);
+                changed = true;
+            } else if wrong[i].is_some() {
+                at[i] = Bound::Free;
+                changed = true;
+            }
+        }
+        return changed;
+    }
+    if let Some(i) = worst(excess) {
+        at[i] = passed(i);
+    } else if let Some(i) = worst(wrong) {
+        at[i] = Bound::Free;
+    } else {
+        return false;
+    }
+    true
 }
 
 impl<T: Real, const M: usize> Fista<T, M> {

@@ -28,8 +28,8 @@ impl<T: Real, const N: usize> ArmState<T, N> {
         omegas: [T::ZERO; N],
     };
 
-    /// Whether every entry is finite ([`Real::all_finite`] of each array: no branch an entry;
-    /// on a Cortex-M4F the test and branch of each entry cost 2,000 instructions more a step).
+    /// Whether every entry is finite ([`Real::all_finite`] of each array: no test and branch
+    /// an entry).
     pub fn is_finite(&self) -> bool {
         T::all_finite(self.positions.as_flattened())
             && T::all_finite(self.velocities.as_flattened())
