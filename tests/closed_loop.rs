@@ -6,6 +6,7 @@ use controller::design::{self, DesignSettings, Grasp, Reach, Task};
 use controller::law::{Controller, LawSettings};
 use controller::model::Model;
 use controller::qp::QpStatus;
+use harness::setup::Setup;
 use harness::{ELEMENTS, state};
 use plant::{PlantConfig, Rod, RodState};
 
@@ -130,10 +131,11 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
         Scenario::reach(),
         Scenario::load(&root.join("grasp.toml")).unwrap(),
     ] {
-        let mut rod = harness::run::plant(&scenario).unwrap();
+        let setup = Setup::of(&scenario);
+        let mut rod = Rod::new(setup.plant.clone()).unwrap();
         let mut law = Box::new(
             Controller::<f32, ELEMENTS>::new(
-                &harness::brain::arm(&scenario).for_board(),
+                &setup.controller.arm.for_board(),
                 LawSettings::default(),
             )
             .unwrap(),
@@ -141,10 +143,10 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
         let mut workspace = Box::new(design::DesignWorkspace::EMPTY);
         let mut single = Box::new(controller::model::ArmState::ZERO);
         let (mut phase, mut factorizations, mut iterations) = (None, 0, 0);
-        for _ in 0..scenario.periods() {
-            let p = scenario.phase_at(rod.time());
+        for _ in 0..setup.clock.periods {
+            let p = setup.schedule.phase_at(rod.time());
             if phase != Some(p) {
-                let task = match scenario.task(p) {
+                let task = match setup.schedule.task(p) {
                     Task::Reach(Reach { target }) => Task::reach(target.map(|v| v as f32)),
                     Task::Grasp(Grasp { centre, radius }) => {
                         Task::grasp(centre.map(|v| v as f32), radius as f32)
@@ -160,7 +162,7 @@ fn the_board_s_experiments_stay_inside_the_qp_caps() {
             factorizations = factorizations.max(act.factorizations);
             iterations = iterations.max(act.iterations);
             rod.set_activations(act.activations.map(f64::from)).unwrap();
-            rod.advance(scenario.hold()).unwrap();
+            rod.advance(setup.clock.hold).unwrap();
         }
         println!(
             "{}: at most {factorizations} factorisations and {iterations} iterations a step \

@@ -7,7 +7,8 @@ use std::time::{Duration, Instant};
 
 use harness::ELEMENTS;
 use harness::hil::PlantLink;
-use harness::run::{self, Mode, RunOptions};
+use harness::options::{Mode, RunOptions};
+use harness::run;
 use harness::scenario::Scenario;
 use harness::wire::Fill;
 
@@ -53,7 +54,7 @@ fn main() {
         let walls: Vec<f64> = (0..3)
             .map(|i| {
                 let mut opts = RunOptions::new(
-                    &scenario,
+                    scenario.control_period,
                     std::env::temp_dir().join(format!("cyberoctopus-bench-{mode:?}-{i}")),
                 );
                 opts.mode = mode;

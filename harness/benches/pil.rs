@@ -6,7 +6,8 @@
 //! p99, max), the on-board re-designs' instructions, the stack's high-water mark and the RAM
 //! used. Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target.
 
-use harness::run::{self, Mode, RunOptions};
+use harness::options::{self, Mode, RunOptions};
+use harness::run;
 use harness::scenario::Scenario;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -37,11 +38,11 @@ fn main() {
         let mut last = None;
         for i in 0..3 {
             let mut opts = RunOptions::new(
-                &scenario,
+                scenario.control_period,
                 std::env::temp_dir().join(format!("cyberoctopus-bench-pil-{name}-{i}")),
             );
             opts.mode = Mode::Pil;
-            opts.stall = run::DEFAULT_PIL_STALL;
+            opts.stall = options::DEFAULT_PIL_STALL;
             opts.controller_exe = Some(env!("CARGO_BIN_EXE_harness").into());
             let summary = run::run(&scenario, &opts).expect("a PIL run");
             loops.push(summary.wall_s);

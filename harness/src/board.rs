@@ -6,9 +6,8 @@
 use controller::design::{self, Design, DesignSettings};
 use controller::model::Model;
 
-use crate::brain;
 use crate::link::LinkReport;
-use crate::scenario::Scenario;
+use crate::setup::{ControllerSetup, Schedule};
 use crate::summary::{BoardSummary, Instructions};
 use crate::wire::BoardMsg;
 
@@ -20,22 +19,23 @@ pub struct BoardRun<const N: usize> {
     pub summary: BoardSummary,
 }
 
-/// Collects the board's reports in `report` for `scenario`; `steps` are the control steps'
-/// instruction counts. Fails if a phase has no design or the board sent no memory use (a run
-/// that did not end normally).
+/// Collects the board's reports in `report` for the phases of `schedule` of a board running
+/// `controller`; `steps` are the control steps' instruction counts. Fails if a phase has no
+/// design or the board sent no memory use (a run that did not end normally).
 pub fn collect<const N: usize>(
-    scenario: &Scenario,
+    controller: &ControllerSetup,
+    schedule: &Schedule,
     report: &LinkReport,
     steps: &[u64],
 ) -> Result<BoardRun<N>, String> {
     // The board's model (its profiles cut at `BOARD_PROFILE_CUTOFF`), on which its α is a
     // design.
-    let model = Model::<f64, N>::new(&brain::arm(scenario).for_board())
+    let model = Model::<f64, N>::new(&controller.arm.for_board())
         .map_err(|e| format!("the scenario's arm: {e:?}"))?;
     let weights = DesignSettings::default().weights;
     let mut designs = Vec::new();
     let mut redesign_instructions = Vec::new();
-    for p in 0..scenario.phases.len() {
+    for p in 0..schedule.len() {
         let d = report
             .board
             .iter()
@@ -44,7 +44,7 @@ pub fn collect<const N: usize>(
             .design;
         designs.push(design::design_at(
             &model,
-            scenario.task(p),
+            schedule.task(p),
             &weights,
             d.alpha.map(f64::from),
             wire::design_status(d.status),

@@ -5,18 +5,18 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use controller::ArmParams;
 use controller::design::Design;
+use controller::groups::GROUPS;
+use controller::math::Vector;
+use controller::model::{Activations, MUSCLES, geometry, muscle};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use controller::ArmParams;
-use controller::groups::GROUPS;
-use controller::model::{Activations, MUSCLES, geometry, muscle};
-
-use crate::brain;
 use crate::report::TaskReport;
-use crate::scenario::{DiscSpec, Scenario};
-use controller::math::Vector;
+use crate::scenario::DiscSpec;
+use crate::setup::{Schedule, Setup};
 
 /// Muscle names in the controller's order.
 pub const MUSCLE_NAMES: [&str; MUSCLES] = [
@@ -94,31 +94,26 @@ pub(crate) fn font() -> Result<(), Error> {
 }
 
 /// Draws `arm.png`, `activations.png` and `error.png` into `out`, and `instructions.png` if
-/// the trace has a board's instruction counts.
+/// the trace has a board's instruction counts, for the run of `setup` whose phases ran
+/// `designs`.
 pub fn draw<const N: usize>(
     out: &Path,
-    scenario: &Scenario,
+    setup: &Setup,
     designs: &[Design<f64, N>],
     trace: &Trace,
 ) -> Result<(), Error> {
     font()?;
-    arm_shapes(
-        &out.join("arm.png"),
-        &brain::arm(scenario),
-        scenario,
-        designs,
-        trace,
-    )?;
+    arm_shapes(&out.join("arm.png"), setup, designs, trace)?;
     activations(&out.join("activations.png"), trace)?;
-    error(&out.join("error.png"), scenario, trace)?;
+    error(&out.join("error.png"), &setup.schedule, trace)?;
     if !trace.instructions.is_empty() {
-        instructions(&out.join("instructions.png"), scenario, trace)?;
+        instructions(&out.join("instructions.png"), setup, trace)?;
     }
     Ok(())
 }
 
 /// A 1 ms control period on a 168 MHz Cortex-M4F, in cycles: the budget a step's instruction
-/// count is drawn against (instructions understate cycles; see the README).
+/// count is drawn against (instructions understate cycles; see docs/PIL.md).
 pub const PERIOD_CYCLES_168MHZ: u64 = 168_000;
 
 pub(crate) const PHASE_COLOURS: [RGBColor; 3] = [
@@ -146,10 +141,14 @@ fn mix(base: RGBColor, level: f64) -> RGBColor {
     RGBColor(c(base.0), c(base.1), c(base.2))
 }
 
+/// A chart of the plane, in metres.
+type Plane<'a> = ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The arm figure (Fig. 2a, 2c): the disc, the shapes every 0.25 s in grey, and at the end
+/// of each phase the arm shaded by its muscles' activity, its design dashed and its target.
 fn arm_shapes<const N: usize>(
     path: &Path,
-    arm: &ArmParams,
-    scenario: &Scenario,
+    setup: &Setup,
     designs: &[Design<f64, N>],
     trace: &Trace,
 ) -> Result<(), Error> {
@@ -160,7 +159,7 @@ fn arm_shapes<const N: usize>(
         .caption(
             format!(
                 "{}: arm shapes (grey: every 0.25 s; shaded: end of each phase)",
-                scenario.name
+                setup.name
             ),
             ("sans-serif", 22),
         )
@@ -174,8 +173,7 @@ fn arm_shapes<const N: usize>(
         .y_desc("y (m)")
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-
-    if let Some(d) = scenario.disc {
+    if let Some(d) = setup.disc {
         chart.draw_series(std::iter::once(Polygon::new(
             disc_outline(&d),
             RGBColor(200, 200, 200).filled(),
@@ -187,42 +185,11 @@ fn arm_shapes<const N: usize>(
             RGBColor(170, 170, 170).stroke_width(1),
         ))?;
     }
-    // The end of each phase: the last snapshot of the phase, shaded by muscle activity (top
-    // longitudinal red, bottom blue), with the design's centre line dashed.
-    let phases = scenario.phases.len();
-    for p in 0..phases {
-        let Some(s) = trace.snapshots.iter().rev().find(|s| s.phase == p) else {
-            continue;
-        };
-        for Section { top, bottom, level } in shaded_sections(arm, s) {
-            chart.draw_series(std::iter::once(Polygon::new(
-                top,
-                mix(RGBColor(220, 40, 40), level[0]).filled(),
-            )))?;
-            chart.draw_series(std::iter::once(Polygon::new(
-                bottom,
-                mix(RGBColor(40, 80, 220), level[1]).filled(),
-            )))?;
-        }
-        let colour = PHASE_COLOURS[p % PHASE_COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                s.nodes.iter().map(|r| (r[0], r[1])),
-                colour.stroke_width(2),
-            ))?
-            .label(format!("t = {:.2} s (phase {})", s.time, p + 1))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-        let design = std::iter::once((0.0, 0.0))
-            .chain(designs[p].shape.positions.iter().map(|r| (r[0], r[1])));
-        chart.draw_series(DashedLineSeries::new(design, 6, 4, BLACK.stroke_width(1)))?;
-        if let Some(target) = scenario.task(p).marker() {
-            chart.draw_series(std::iter::once(Cross::new(
-                (target[0], target[1]),
-                8,
-                colour.stroke_width(3),
-            )))?;
+    for (p, design) in designs.iter().enumerate().take(setup.schedule.len()) {
+        // The last snapshot of the phase.
+        if let Some(s) = trace.snapshots.iter().rev().find(|s| s.phase == p) {
+            let marker = setup.schedule.task(p).marker();
+            phase_end(&mut chart, &setup.controller.arm, s, design, marker)?;
         }
     }
     chart
@@ -231,6 +198,48 @@ fn arm_shapes<const N: usize>(
         .border_style(BLACK)
         .draw()?;
     root.present()?;
+    Ok(())
+}
+
+/// The arm at the end of its phase, snapshot `s`: shaded by muscle activity (top longitudinal
+/// red, bottom blue), its centre line in the phase's colour with a legend entry, the design's
+/// centre line dashed, and the task's `marker`.
+fn phase_end<const N: usize>(
+    chart: &mut Plane<'_>,
+    arm: &ArmParams,
+    s: &Snapshot,
+    design: &Design<f64, N>,
+    marker: Option<Vector<f64>>,
+) -> Result<(), Error> {
+    for Section { top, bottom, level } in shaded_sections(arm, s) {
+        chart.draw_series(std::iter::once(Polygon::new(
+            top,
+            mix(RGBColor(220, 40, 40), level[0]).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            bottom,
+            mix(RGBColor(40, 80, 220), level[1]).filled(),
+        )))?;
+    }
+    let p = s.phase;
+    let colour = PHASE_COLOURS[p % PHASE_COLOURS.len()];
+    chart
+        .draw_series(LineSeries::new(
+            s.nodes.iter().map(|r| (r[0], r[1])),
+            colour.stroke_width(2),
+        ))?
+        .label(format!("t = {:.2} s (phase {})", s.time, p + 1))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    let shape =
+        std::iter::once((0.0, 0.0)).chain(design.shape.positions.iter().map(|r| (r[0], r[1])));
+    chart.draw_series(DashedLineSeries::new(shape, 6, 4, BLACK.stroke_width(1)))?;
+    if let Some(target) = marker {
+        chart.draw_series(std::iter::once(Cross::new(
+            (target[0], target[1]),
+            8,
+            colour.stroke_width(3),
+        )))?;
+    }
     Ok(())
 }
 
@@ -298,7 +307,6 @@ fn activations(path: &Path, trace: &Trace) -> Result<(), Error> {
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(55)
-        .right_y_label_area_size(10)
         .build_cartesian_2d(0.0..t1, -0.02..1.02)?;
     chart
         .configure_mesh()
@@ -332,7 +340,8 @@ fn activations(path: &Path, trace: &Trace) -> Result<(), Error> {
     Ok(())
 }
 
-fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
+/// The normalised error against time (Fig. 3b), the phases' starts marked.
+fn error(path: &Path, schedule: &Schedule, trace: &Trace) -> Result<(), Error> {
     let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let t1 = trace.t.last().copied().unwrap_or(1.0).max(1e-3);
@@ -359,9 +368,10 @@ fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
             .map(|(&t, &r)| (t, r.clamp(floor, 2.0))),
         PHASE_COLOURS[0].stroke_width(2),
     ))?;
-    for p in scenario.phases.iter().skip(1) {
+    for p in 1..schedule.len() {
+        let start = schedule.start(p);
         chart.draw_series(LineSeries::new(
-            vec![(p.start, floor), (p.start, 2.0)],
+            vec![(start, floor), (start, 2.0)],
             BLACK.mix(0.4),
         ))?;
     }
@@ -371,7 +381,7 @@ fn error(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
 
 /// The board's instructions per control step over time, with the 1 ms period at 168 MHz
 /// (dashed) and half of it (dotted), the step's floor.
-fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), Error> {
+fn instructions(path: &Path, setup: &Setup, trace: &Trace) -> Result<(), Error> {
     let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let t1 = trace.t.last().copied().unwrap_or(1.0).max(1e-3);
@@ -387,7 +397,7 @@ fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), E
         .caption(
             format!(
                 "{}: instructions per control step on the board (dashed: 1 ms at 168 MHz, dotted: half)",
-                scenario.name
+                setup.name
             ),
             ("sans-serif", 22),
         )
@@ -420,9 +430,10 @@ fn instructions(path: &Path, scenario: &Scenario, trace: &Trace) -> Result<(), E
         4,
         PHASE_COLOURS[1].stroke_width(2),
     ))?;
-    for p in scenario.phases.iter().skip(1) {
+    for p in 1..setup.schedule.len() {
+        let start = setup.schedule.start(p);
         chart.draw_series(LineSeries::new(
-            vec![(p.start, 0.0), (p.start, top)],
+            vec![(start, 0.0), (start, top)],
             BLACK.mix(0.4),
         ))?;
     }

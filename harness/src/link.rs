@@ -1,8 +1,9 @@
 //! The lock-step exchange between the plant and a controller, whatever carries it: the plant
 //! sends a state and waits for its answer, once per control period, and closes the link with a
 //! report at the end. [`InProcess`] calls the controller directly; [`crate::hil::PlantLink`]
-//! reaches a controller node over iceoryx2 shared memory. An emulated or a real board plugs in
-//! here as one more implementation.
+//! reaches a controller node over iceoryx2 shared memory. A new transport is one more
+//! implementation; a board is not one: its bridge ([`crate::pil`]) is a controller node on
+//! the far side of a [`crate::hil::PlantLink`].
 
 use plant::RodState;
 

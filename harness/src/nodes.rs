@@ -7,18 +7,28 @@ use crate::brain::Brain;
 use crate::hil;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
+use crate::setup::{ControllerSetup, Schedule, Setup};
 use crate::wire::{ActuationMsg, StateMsg};
 
 /// The controller node: designs the scenario's phases, then answers states under `prefix`
 /// until the plant sends its last one or goes away (it exits cleanly, with `Ok`, in both
 /// cases); returns the number of states answered.
 pub fn controller_node(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
-    controller::at_grid!(scenario.controller_elements, serve_at(prefix, scenario))
+    let Setup {
+        controller,
+        schedule,
+        ..
+    } = Setup::of(scenario);
+    controller::at_grid!(controller.grid, serve_at(prefix, &controller, &schedule))
 }
 
 /// The controller node on a grid of `N` elements.
-fn serve_at<const N: usize>(prefix: &str, scenario: &Scenario) -> Result<u64, LinkError> {
-    let mut brain = Brain::<N>::new(scenario);
+fn serve_at<const N: usize>(
+    prefix: &str,
+    controller: &ControllerSetup,
+    schedule: &Schedule,
+) -> Result<u64, LinkError> {
+    let mut brain = Brain::<N>::new(controller, schedule);
     hil::serve(prefix, |msg| [brain.answer(msg)])
 }
 

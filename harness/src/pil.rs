@@ -25,13 +25,15 @@ use std::time::{Duration, Instant};
 
 use controller::design::{Grasp, Reach, Task};
 use wire::mailbox::{
-    Answer, MAILBOX_VERSION, Mailbox, Request, SettingsMsg, TaskMsg, code, command,
+    Answer, Code, Command as BoardCommand, MAILBOX_VERSION, Mailbox, Request, SettingsMsg,
+    TaskKind, TaskMsg,
 };
 
 use crate::ELEMENTS;
 use crate::hil::Server;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
+use crate::setup::{ControllerSetup, Schedule, Setup};
 use crate::shared_ram::{self, SharedRam};
 use crate::state;
 use crate::wire::{ActuationMsg, BoardMsg};
@@ -121,33 +123,40 @@ const GRID_VARIABLE: &str = "CYBEROCTOPUS_CONTROLLER_ELEMENTS";
 /// The bridge: starts the board, sets it up for `scenario` and serves the plant under
 /// `prefix` until its last state; returns the number of states answered.
 pub fn bridge(prefix: &str, scenario: &Scenario, opts: &BridgeOptions) -> Result<u64, LinkError> {
+    let Setup {
+        controller,
+        schedule,
+        ..
+    } = Setup::of(scenario);
     controller::at_grid!(
-        scenario.controller_elements,
-        bridge_at(prefix, scenario, opts)
+        controller.grid,
+        bridge_at(prefix, &controller, &schedule, opts)
     )
 }
 
 /// [`bridge`] to a board of `N` elements.
 fn bridge_at<const N: usize>(
     prefix: &str,
-    scenario: &Scenario,
+    controller: &ControllerSetup,
+    schedule: &Schedule,
     opts: &BridgeOptions,
 ) -> Result<u64, LinkError> {
     tight_sleeps();
     let mut board = BoardLink::<N>::start(&opts.firmware, &prefix.replace('/', "-"))?;
-    board.configure(scenario)?;
+    board.configure(controller)?;
     let mut server = Server::<N>::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
     let answered = server.serve(STATE_SPIN, |server, msg| {
-        let phase = scenario.phase_at(msg.time);
+        let phase = schedule.phase_at(msg.time);
         request.command = if opts.fault_at == Some(msg.seq) {
-            command::FAULT
+            BoardCommand::Fault
         } else {
-            command::STEP
-        };
+            BoardCommand::Step
+        }
+        .into();
         request.seq = msg.seq;
         request.phase = phase as u32;
-        request.task = task_msg(scenario.task(phase));
+        request.task = task_msg(schedule.task(phase));
         state::to_single(&msg.state, &mut request.state);
         board.answer(&request, server).map(|a| [a])
     })?;
@@ -161,13 +170,13 @@ fn bridge_at<const N: usize>(
 
 /// The mailbox's own round trip: boots the board on `firmware` (built for the plant's grid,
 /// [`ELEMENTS`]: `firmware(None, ELEMENTS)`) and times `trips` requests
-/// that it answers without work ([`command::ECHO`]); returns each trip's wall time, s.
+/// that it answers without work ([`BoardCommand::Echo`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();
     let mut board =
         BoardLink::<ELEMENTS>::start(firmware, &format!("echo-{}", std::process::id()))?;
     let mut request = Box::new(Request::EMPTY);
-    request.command = command::ECHO;
+    request.command = BoardCommand::Echo.into();
     let mut times = Vec::new();
     for seq in 0..trips {
         request.seq = seq;
@@ -195,12 +204,12 @@ fn actuation(answer: &Answer) -> ActuationMsg {
 fn task_msg(task: Task<f64>) -> TaskMsg {
     match task {
         Task::Reach(Reach { target }) => TaskMsg {
-            kind: TaskMsg::REACH,
+            kind: TaskKind::Reach.into(),
             point: target.map(|v| v as f32),
             radius: 0.0,
         },
         Task::Grasp(Grasp { centre, radius }) => TaskMsg {
-            kind: TaskMsg::GRASP,
+            kind: TaskKind::Grasp.into(),
             point: centre.map(|v| v as f32),
             radius: radius as f32,
         },
@@ -357,7 +366,7 @@ impl<const N: usize> BoardLink<N> {
     /// Stops the board (its answer carries the memory it used) and waits for QEMU to exit.
     fn stop(&mut self) -> Result<Answer, LinkError> {
         let mut request = Box::new(Request::EMPTY);
-        request.command = command::STOP;
+        request.command = BoardCommand::Stop.into();
         let answer = self.exchange(&request)?;
         self.emulator.wait(Duration::from_secs(2));
         Ok(answer)
@@ -397,16 +406,16 @@ impl<const N: usize> BoardLink<N> {
         }
     }
 
-    /// Sets the controller up: Hill's law, the couple weight and the muscle strength of
-    /// `scenario`.
-    fn configure(&mut self, scenario: &Scenario) -> Result<(), LinkError> {
+    /// Sets the controller up as `controller`: Hill's law, the couple weight and the muscle
+    /// strength.
+    fn configure(&mut self, controller: &ControllerSetup) -> Result<(), LinkError> {
         let mut request = Box::new(Request::EMPTY);
-        request.command = command::CONFIGURE;
+        request.command = BoardCommand::Configure.into();
         request.settings = SettingsMsg {
-            hill: u32::from(scenario.hill),
+            hill: u32::from(controller.arm.muscles.hill.enabled),
             _pad: 0,
-            couple_weight: scenario.couple_weight,
-            strength: scenario.muscle_strength,
+            couple_weight: controller.law.couple_weight,
+            strength: controller.strength,
         };
         self.exchange(&request).map(|_| ())
     }
@@ -423,12 +432,12 @@ impl<const N: usize> BoardLink<N> {
         loop {
             if let Ok(Some((seq, answer))) = self.mailbox().answer.read_new(self.seen, |a| *a) {
                 self.seen = seq;
-                return match answer.code {
-                    code::OK => Ok(answer),
-                    c => Err(LinkError::Ipc(format!(
+                return match Code::try_from(answer.code) {
+                    Ok(Code::Ok) => Ok(answer),
+                    code => Err(LinkError::Ipc(format!(
                         "the board refused request {} ({})",
                         request.seq,
-                        refusal(c)
+                        code.map_or("unknown answer code", Code::meaning)
                     ))),
                 };
             }
@@ -452,15 +461,5 @@ impl<const N: usize> BoardLink<N> {
             }),
             _ => None,
         }
-    }
-}
-
-/// What an answer code means.
-fn refusal(c: u32) -> &'static str {
-    match c {
-        code::INVALID_SETTINGS => "invalid settings",
-        code::UNKNOWN_COMMAND => "unknown command, or a step before the set-up",
-        code::TORN => "the request changed while the board read it",
-        _ => "unknown answer code",
     }
 }

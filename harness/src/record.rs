@@ -7,16 +7,17 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use controller::ArmParams;
 use controller::design::{Design, Task, TaskWeights};
 use controller::math::Vector;
 use controller::qp::QpStatus;
 use plant::Rod;
 
-use crate::brain;
+use crate::error::{RunError, io};
 use crate::figures::{self, Snapshot, Trace};
+use crate::options::RunOptions;
 use crate::report::{TaskReport, distance};
-use crate::run::{RunError, RunOptions, io};
-use crate::scenario::Scenario;
+use crate::setup::{Clock, Schedule, Setup};
 use crate::summary::{Latency, PhaseSummary, Summary};
 use crate::wire::{ActuationMsg, status_code, status_name};
 
@@ -54,11 +55,7 @@ struct Csv {
 impl Recorder {
     /// Opens `out/timeseries.csv` and writes its header (with the `instructions` column for
     /// a `board` in the loop); with no `out`, records in memory only.
-    pub(crate) fn create(
-        scenario: &Scenario,
-        out: Option<&Path>,
-        board: bool,
-    ) -> Result<Self, RunError> {
+    pub(crate) fn create(clock: &Clock, out: Option<&Path>, board: bool) -> Result<Self, RunError> {
         let csv = match out {
             Some(out) => {
                 let path = out.join("timeseries.csv");
@@ -80,14 +77,14 @@ impl Recorder {
             phase: 0,
             e0: f64::NAN,
             ratio: 0.0,
-            snapshot_every: (0.25 / scenario.control_period).round().max(1.0) as u64,
+            snapshot_every: (0.25 / clock.control_period).round().max(1.0) as u64,
             loop_start: Instant::now(),
         })
     }
 
-    /// Closes the phase in force if the scenario switches phase at the rod's time.
-    pub(crate) fn phase_switch(&mut self, scenario: &Scenario, rod: &Rod) {
-        let p = scenario.phase_at(rod.time());
+    /// Closes the phase in force if `schedule` switches phase at the rod's time.
+    pub(crate) fn phase_switch(&mut self, schedule: &Schedule, rod: &Rod) {
+        let p = schedule.phase_at(rod.time());
         if p != self.phase {
             self.end_phase(rod);
             self.phase = p;
@@ -150,27 +147,26 @@ impl Recorder {
     /// caller adds a board's report and the command's wall time).
     pub(crate) fn summarise<const N: usize>(
         &mut self,
-        scenario: &Scenario,
+        setup: &Setup,
         opts: &RunOptions,
         designs: &[Design<f64, N>],
         rod: &Rod,
         loop_wall: f64,
         rejected: u64,
     ) -> Summary {
-        let arm = brain::arm(scenario);
+        let (schedule, arm) = (&setup.schedule, &setup.controller.arm);
         let phases: Vec<PhaseSummary> = designs
             .iter()
             .zip(&self.phase_ends)
             .enumerate()
-            .map(|(p, (d, end))| {
-                phase_summary(scenario.phases[p].start, scenario.task(p), d, end, &arm)
-            })
+            .map(|(p, (d, end))| phase_summary(schedule.start(p), schedule.task(p), d, end, arm))
             .collect();
-        let distal = scenario
-            .disc
-            .and(phases.last().map(|p| p.distal_to_design_max));
+        let disc = setup.disc.is_some();
+        let distal = disc
+            .then(|| phases.last().map(|p| p.distal_to_design_max))
+            .flatten();
         Summary {
-            scenario: scenario.name.clone(),
+            scenario: setup.name.clone(),
             mode: opts.mode.name(),
             realtime: opts.realtime,
             phases,
@@ -184,7 +180,7 @@ impl Recorder {
             pacing_overruns: self.overruns,
             rejected_messages: rejected,
             qp_failures: self.qp_failures,
-            max_penetration: scenario.disc.map(|_| rod.max_penetration()),
+            max_penetration: disc.then(|| rod.max_penetration()),
             distal_to_design_max: distal,
             board: None,
             total_wall_s: 0.0,
@@ -254,7 +250,7 @@ fn phase_summary<const N: usize>(
     task: Task<f64>,
     d: &Design<f64, N>,
     end: &PhaseEnd,
-    arm: &controller::ArmParams,
+    arm: &ArmParams,
 ) -> PhaseSummary {
     let design_tip = d.evaluation.tip;
     // Design node i + 1 is plant node (i + 1)·k, k plant elements to one of the controller's.

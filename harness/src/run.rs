@@ -18,223 +18,56 @@ use std::time::{Duration, Instant};
 use controller::design::Design;
 use controller::model::MUSCLES;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use plant::{Disc, PlantConfig, Rod};
+use plant::Rod;
 
-use crate::ELEMENTS;
 use crate::brain::{self, Brain};
+use crate::error::{RunError, io};
 use crate::figures;
 use crate::hil::PlantLink;
-use crate::link::{self, Ending, Link, LinkError, LinkReport};
+use crate::link::{self, Ending, Link, LinkReport};
+use crate::options::{MissPolicy, Mode, RunOptions};
 use crate::perturb::{Actuator, Sensor};
 use crate::pil;
 use crate::record::Recorder;
 use crate::scenario::Scenario;
+use crate::setup::Setup;
 use crate::summary::{self, Summary};
-
-/// Where the controller runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mode {
-    /// A separate process over iceoryx2 shared memory (hardware in the loop).
-    Hil,
-    /// In this process, called directly.
-    InProcess,
-    /// The firmware on QEMU's emulated Cortex-M4F, behind a bridge process (processor in the
-    /// loop).
-    Pil,
-}
-
-impl Mode {
-    /// The mode's name in `summary.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Hil => "hil",
-            Self::InProcess => "in-process",
-            Self::Pil => "pil",
-        }
-    }
-}
-
-/// What a realtime run does when an answer misses its deadline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum MissPolicy {
-    /// Count the miss, use the late answer and go on.
-    Count,
-    /// Relax the muscles and end the run with an error (the data up to then are written).
-    Stop,
-}
-
-/// How to run.
-#[derive(Clone, Debug)]
-pub struct RunOptions {
-    /// Where the controller runs.
-    pub mode: Mode,
-    /// Output folder.
-    pub out: PathBuf,
-    /// An answer later than this (wall time from sending the state) is a deadline miss.
-    pub deadline: Duration,
-    /// How long the plant waits for an answer before it declares the controller stalled.
-    pub stall: Duration,
-    /// Pace the plant to the wall clock (one control period per period of wall time).
-    pub realtime: bool,
-    /// Realtime runs: what a deadline miss does.
-    pub on_miss: MissPolicy,
-    /// Show a progress bar on standard error.
-    pub progress: bool,
-    /// HIL: start the controller node as a child process (otherwise one is expected to be
-    /// started on its own under `prefix`).
-    pub spawn: bool,
-    /// HIL: the service-name prefix (a fresh per-run one if `None`).
-    pub prefix: Option<String>,
-    /// HIL: the `harness` executable to start as the controller node (this executable if
-    /// `None`, which is right for the `harness` command itself; a library user must name it).
-    pub controller_exe: Option<PathBuf>,
-    /// PIL: the firmware's ELF (built from this source tree if `None`).
-    pub firmware: Option<PathBuf>,
-    /// PIL, for tests: the state of this number makes the board fault on purpose.
-    pub fault_at: Option<u64>,
-}
-
-impl RunOptions {
-    /// The defaults for `scenario`: HIL, a spawned controller node, a deadline of one control
-    /// period, a stall timeout of 1 s, simulated time, output to `out`.
-    pub fn new(scenario: &Scenario, out: PathBuf) -> Self {
-        Self {
-            mode: Mode::Hil,
-            out,
-            deadline: Duration::from_secs_f64(scenario.control_period),
-            stall: DEFAULT_STALL,
-            realtime: false,
-            on_miss: MissPolicy::Count,
-            progress: false,
-            spawn: true,
-            prefix: None,
-            controller_exe: None,
-            firmware: None,
-            fault_at: None,
-        }
-    }
-}
-
-/// The default stall timeout: far above any scheduling delay of a loaded desktop, and short
-/// enough that a hung controller ends the run promptly.
-pub const DEFAULT_STALL: Duration = Duration::from_secs(1);
-
-/// The default stall timeout of a PIL run: its answer at a phase switch includes the
-/// on-board re-design, seconds of emulated work (the README's PIL section has the figures).
-pub const DEFAULT_PIL_STALL: Duration = Duration::from_secs(30);
-
-/// Why a run stopped early. Whatever was recorded up to then is on disk.
-#[derive(Debug)]
-pub enum RunError {
-    /// Files could not be written.
-    Io(String),
-    /// The controller link failed; the plant went to safe (zero) activations.
-    Link {
-        /// Simulated time of the failure, s.
-        time: f64,
-        /// What failed.
-        error: LinkError,
-    },
-    /// A realtime run with `--on-miss stop` missed a deadline; the plant went to safe (zero)
-    /// activations.
-    DeadlineMiss {
-        /// Simulated time of the state answered late, s.
-        time: f64,
-        /// How long the answer took, s.
-        latency: f64,
-        /// The deadline, s.
-        deadline: f64,
-    },
-    /// The controller could not be set up (the firmware, the emulator).
-    Setup(String),
-    /// The plant blew up.
-    Plant(plant::PlantError),
-    /// The run's results hold non-finite numbers (the keys are named); nothing is reported.
-    NonFinite(Vec<String>),
-}
-
-impl std::fmt::Display for RunError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Io(e) => write!(f, "{e}"),
-            Self::Link { time, error } => write!(
-                f,
-                "controller fault at t = {time:.3} s: {error}; the plant switched to safe \
-                 (zero) activations and the data up to then are written"
-            ),
-            Self::DeadlineMiss {
-                time,
-                latency,
-                deadline,
-            } => write!(
-                f,
-                "deadline miss at t = {time:.3} s: the answer took {:.3} ms, more than the \
-                 {:.3} ms deadline (--on-miss stop); the plant switched to safe (zero) \
-                 activations and the data up to then are written",
-                latency * 1e3,
-                deadline * 1e3
-            ),
-            Self::Setup(e) => write!(f, "{e}"),
-            Self::Plant(e) => write!(f, "plant: {e}"),
-            Self::NonFinite(keys) => write!(
-                f,
-                "the run's results are not finite at {}: not reported",
-                keys.join(", ")
-            ),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
-
-pub(crate) fn io(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
-    move |e| RunError::Io(format!("cannot write {}: {e}", what.display()))
-}
-
-/// The plant a scenario runs: its arm (the controller's model with the scenario's `[plant]`
-/// factors), step, damping and disc, straight at rest.
-pub fn plant(scenario: &Scenario) -> Result<Rod, plant::PlantError> {
-    Rod::new(PlantConfig {
-        arm: scenario.plant.arm(&brain::arm(scenario)),
-        elements: ELEMENTS,
-        dt: scenario.dt,
-        damping: plant::Damping::Uniform {
-            rate: scenario.damping * scenario.plant.damping,
-        },
-        disc: scenario.disc.map(|d| Disc {
-            stiffness: scenario.contact_stiffness,
-            damping: scenario.contact_damping,
-            ..Disc::new(d.centre, d.radius)
-        }),
-        ..PlantConfig::default()
-    })
-}
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
-    controller::at_grid!(scenario.controller_elements, run_at(scenario, opts))
-}
-
-/// [`run`] with the controller on a grid of `N` elements.
-fn run_at<const N: usize>(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
     let scenario_path = write_scenario(scenario, &opts.out)?;
+    let setup = Setup::of(scenario);
+    controller::at_grid!(
+        setup.controller.grid,
+        run_at(&setup, &scenario_path, opts, started)
+    )
+}
+
+/// [`run`] with the controller on a grid of `N` elements, the scenario written to
+/// `scenario_path` for a controller node.
+fn run_at<const N: usize>(
+    setup: &Setup,
+    scenario_path: &Path,
+    opts: &RunOptions,
+    started: Instant,
+) -> Result<Summary, RunError> {
     let pil = opts.mode == Mode::Pil;
     // A board in the loop makes its own designs, on board.
     let designs = if pil {
         Vec::new()
     } else {
-        brain::designs::<N>(scenario)
+        brain::designs::<N>(&setup.controller, &setup.schedule)
     };
     warn_failed_designs(&designs);
-    let mut rod = plant(scenario).map_err(RunError::Plant)?;
-    let link = connect(scenario, opts, &designs, &scenario_path)?;
-    let mut recorder = Recorder::create(scenario, Some(&opts.out), pil)?;
-    let (mut summary, designs) = execute(scenario, opts, &mut rod, designs, link, &mut recorder)?;
+    let mut rod = Rod::new(setup.plant.clone()).map_err(RunError::Plant)?;
+    let link = connect(setup, opts, &designs, scenario_path)?;
+    let mut recorder = Recorder::create(&setup.clock, Some(&opts.out), pil)?;
+    let (mut summary, designs) = execute(setup, opts, &mut rod, designs, link, &mut recorder)?;
     if pil {
         warn_failed_designs(&designs);
     }
-    figures::draw(&opts.out, scenario, &designs, &recorder.trace)
+    figures::draw(&opts.out, setup, &designs, &recorder.trace)
         .map_err(|e| RunError::Io(format!("figures: {e}")))?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
     finite(&summary)?;
@@ -246,22 +79,23 @@ fn run_at<const N: usize>(scenario: &Scenario, opts: &RunOptions) -> Result<Summ
 
 /// Runs `scenario` in process, writing nothing: what a sweep does with each of its runs.
 pub fn in_memory(scenario: &Scenario) -> Result<Summary, RunError> {
-    controller::at_grid!(scenario.controller_elements, in_memory_at(scenario))
+    let started = Instant::now();
+    let setup = Setup::of(scenario);
+    controller::at_grid!(setup.controller.grid, in_memory_at(&setup, started))
 }
 
 /// [`in_memory`] with the controller on a grid of `N` elements.
-fn in_memory_at<const N: usize>(scenario: &Scenario) -> Result<Summary, RunError> {
-    let started = Instant::now();
+fn in_memory_at<const N: usize>(setup: &Setup, started: Instant) -> Result<Summary, RunError> {
     let opts = RunOptions {
         mode: Mode::InProcess,
-        ..RunOptions::new(scenario, PathBuf::new())
+        ..RunOptions::new(setup.clock.control_period, PathBuf::new())
     };
-    let designs = brain::designs::<N>(scenario);
-    let mut rod = plant(scenario).map_err(RunError::Plant)?;
+    let designs = brain::designs::<N>(&setup.controller, &setup.schedule);
+    let mut rod = Rod::new(setup.plant.clone()).map_err(RunError::Plant)?;
     // In process, the link needs no scenario file.
-    let link = connect(scenario, &opts, &designs, Path::new(""))?;
-    let mut recorder = Recorder::create(scenario, None, false)?;
-    let (mut summary, _) = execute(scenario, &opts, &mut rod, designs, link, &mut recorder)?;
+    let link = connect(setup, &opts, &designs, Path::new(""))?;
+    let mut recorder = Recorder::create(&setup.clock, None, false)?;
+    let (mut summary, _) = execute(setup, &opts, &mut rod, designs, link, &mut recorder)?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
     finite(&summary)?;
     Ok(summary)
@@ -270,19 +104,19 @@ fn in_memory_at<const N: usize>(scenario: &Scenario) -> Result<Summary, RunError
 /// The closed loop over `link`, its ending, and the summary of what `recorder` saw. Returns
 /// the designs the phases ran (a board's, rebuilt from its report, in PIL).
 fn execute<const N: usize>(
-    scenario: &Scenario,
+    setup: &Setup,
     opts: &RunOptions,
     rod: &mut Rod,
     designs: Vec<Design<f64, N>>,
     mut link: Box<dyn Link>,
     recorder: &mut Recorder,
 ) -> Result<(Summary, Vec<Design<f64, N>>), RunError> {
-    let looped = closed_loop(scenario, opts, rod, link.as_mut(), recorder);
+    let looped = closed_loop(setup, opts, rod, link.as_mut(), recorder);
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
     let ending = match looped {
         Ok(()) => Ending::Completed {
             state: rod.state(),
-            seq: scenario.periods(),
+            seq: setup.clock.periods,
             time: rod.time(),
         },
         Err(_) => Ending::Failed,
@@ -293,12 +127,13 @@ fn execute<const N: usize>(
     looped?;
     let (designs, board) = if opts.mode == Mode::Pil {
         let steps = &recorder.trace.instructions;
-        let board = crate::board::collect(scenario, &report, steps).map_err(RunError::Setup)?;
+        let board = crate::board::collect(&setup.controller, &setup.schedule, &report, steps)
+            .map_err(RunError::Setup)?;
         (board.designs, Some(board.summary))
     } else {
         (designs, None)
     };
-    let mut summary = recorder.summarise(scenario, opts, &designs, rod, loop_wall, report.rejected);
+    let mut summary = recorder.summarise(setup, opts, &designs, rod, loop_wall, report.rejected);
     summary.board = board;
     Ok((summary, designs))
 }
@@ -357,13 +192,13 @@ fn warn_failed_designs<const N: usize>(designs: &[Design<f64, N>]) {
 /// Builds the link to the controller: in process (with the `designs` made already), or a
 /// controller node over iceoryx2 (spawned by this run unless `opts.spawn` is off).
 fn connect<const N: usize>(
-    scenario: &Scenario,
+    setup: &Setup,
     opts: &RunOptions,
     designs: &[Design<f64, N>],
     scenario_path: &Path,
 ) -> Result<Box<dyn Link>, RunError> {
     if opts.mode == Mode::InProcess {
-        let brain = Brain::with_designs(scenario, designs.to_vec());
+        let brain = Brain::with_designs(&setup.controller, &setup.schedule, designs.to_vec());
         return Ok(Box::new(link::InProcess::new(brain)));
     }
     let prefix = opts.prefix.clone().unwrap_or_else(fresh_prefix);
@@ -407,24 +242,24 @@ fn connect<const N: usize>(
 /// records the answer). On a failure the muscles are relaxed and the error returned; what was
 /// recorded stays with `recorder`.
 fn closed_loop(
-    scenario: &Scenario,
+    setup: &Setup,
     opts: &RunOptions,
     rod: &mut Rod,
     link: &mut dyn Link,
     recorder: &mut Recorder,
 ) -> Result<(), RunError> {
-    let periods = scenario.periods();
-    let bar = progress_bar(scenario, opts, periods);
-    let period = Duration::from_secs_f64(scenario.control_period);
+    let clock = setup.clock;
+    let bar = progress_bar(&setup.name, opts, clock.periods);
+    let period = Duration::from_secs_f64(clock.control_period);
     let mut pacer = opts.realtime.then(|| Pacer::new(period));
-    let mut sensor = Sensor::new(&scenario.sensor);
-    let mut actuator = Actuator::new(&scenario.actuator);
-    for k in 0..periods {
+    let mut sensor = Sensor::new(&setup.sensor);
+    let mut actuator = Actuator::new(&setup.actuator);
+    for k in 0..clock.periods {
         if let Some(p) = pacer.as_mut() {
             recorder.overruns += u64::from(p.wait(k));
         }
         let t = rod.time();
-        recorder.phase_switch(scenario, rod);
+        recorder.phase_switch(&setup.schedule, rod);
         let sent = Instant::now();
         let act = match link.exchange(k, t, sensor.measure(rod.state())) {
             Ok(a) => a,
@@ -445,7 +280,7 @@ fn closed_loop(
         rod.set_activations(actuator.apply(act.activations))
             .map_err(RunError::Plant)?;
         recorder.record(k, rod, &act)?;
-        rod.advance(scenario.hold()).map_err(RunError::Plant)?;
+        rod.advance(clock.hold).map_err(RunError::Plant)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -458,7 +293,8 @@ fn relax(rod: &mut Rod, error: RunError) -> RunError {
     error
 }
 
-fn progress_bar(scenario: &Scenario, opts: &RunOptions, periods: u64) -> ProgressBar {
+/// The loop's progress bar (hidden unless `opts.progress`), named after the scenario.
+fn progress_bar(name: &str, opts: &RunOptions, periods: u64) -> ProgressBar {
     let bar = if opts.progress {
         ProgressBar::new(periods)
     } else {
@@ -468,7 +304,7 @@ fn progress_bar(scenario: &Scenario, opts: &RunOptions, periods: u64) -> Progres
         bar.set_style(style.progress_chars("=> "));
     }
     let clock = if opts.realtime { ", realtime" } else { "" };
-    bar.set_message(format!("{} ({}{clock})", scenario.name, opts.mode.name()));
+    bar.set_message(format!("{name} ({}{clock})", opts.mode.name()));
     bar
 }
 

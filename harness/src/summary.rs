@@ -1,6 +1,6 @@
 //! `summary.json`: what a run reports, as typed records. Every number is finite (a run whose
-//! numbers are not has failed and says so before this is written); distances are in metres,
-//! times in seconds unless a key says otherwise.
+//! numbers are not finite has failed and says so before this is written); distances are in
+//! metres, times in seconds unless a key says otherwise.
 
 use controller::math::Vector;
 use controller::model::Activations;

@@ -15,9 +15,10 @@ use std::path::PathBuf;
 use controller::design::{Reach, Task};
 use harness::ELEMENTS;
 use harness::brain::Brain;
-use harness::run;
 use harness::scenario::Scenario;
+use harness::setup::{Schedule, Setup};
 use harness::wire::{Fill, StateMsg};
+use plant::Rod;
 
 /// The first control period of each recorded window: early in the first reach, settled on
 /// it, early in the second, settled on it.
@@ -33,8 +34,9 @@ struct Record {
 }
 
 fn record(scenario: &Scenario) -> (Brain, Vec<Record>) {
-    let mut brain = Brain::<ELEMENTS>::new(scenario);
-    let mut rod = run::plant(scenario).expect("the reach scenario's plant is valid");
+    let setup = Setup::of(scenario);
+    let mut brain = Brain::<ELEMENTS>::new(&setup.controller, &setup.schedule);
+    let mut rod = Rod::new(setup.plant).expect("the reach scenario's plant is valid");
     let mut msg = Box::new(StateMsg::ZERO);
     let end = WINDOWS[WINDOWS.len() - 1] + PERIODS;
     let mut records = Vec::new();
@@ -45,12 +47,12 @@ fn record(scenario: &Scenario) -> (Brain, Vec<Record>) {
         if WINDOWS.iter().any(|&w| (w..w + PERIODS).contains(&k)) {
             records.push(Record {
                 period: k,
-                phase: scenario.phase_at(t),
+                phase: setup.schedule.phase_at(t),
                 state: (*msg).clone(),
             });
         }
         rod.set_activations(act.activations).expect("finite");
-        rod.advance(scenario.hold()).expect("stable");
+        rod.advance(setup.clock.hold).expect("stable");
     }
     (brain, records)
 }
@@ -72,10 +74,10 @@ fn pairs(values: &[[f64; 2]]) -> String {
         .join(", ")
 }
 
-fn render(scenario: &Scenario, brain: &Brain, records: &[Record]) -> String {
+fn render(schedule: &Schedule, brain: &Brain, records: &[Record]) -> String {
     let n = records.len();
-    let targets: Vec<String> = (0..scenario.phases.len())
-        .map(|p| match scenario.task(p) {
+    let targets: Vec<String> = (0..schedule.len())
+        .map(|p| match schedule.task(p) {
             Task::Reach(Reach { target }) => format!("[{}]", list(target)),
             Task::Grasp(_) => unreachable!("the reach scenario has reach phases"),
         })
@@ -163,7 +165,7 @@ fn firmware_states_table_is_current() {
         records.iter().any(|r| r.phase == 0) && records.iter().any(|r| r.phase == 1),
         "the table covers both phases"
     );
-    let text = render(&scenario, &brain, &records);
+    let text = render(&Setup::of(&scenario).schedule, &brain, &records);
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../firmware/common/src/reach_states.rs");
     if std::env::var_os("UPDATE_FIRMWARE_STATES").is_some() {

@@ -7,9 +7,10 @@ use std::collections::HashSet;
 
 use harness::ELEMENTS;
 use harness::brain::Brain;
-use harness::run;
 use harness::scenario::{Scenario, ScenarioError};
+use harness::setup::Setup;
 use harness::wire::{Fill, StateMsg};
+use plant::Rod;
 
 const SHIPPED: [&str; 2] = [
     include_str!("../../scenarios/reach.toml"),
@@ -90,16 +91,17 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 /// A valid scenario's first `periods` control periods, in process: finite activations in the
 /// box, or a clear plant error.
 fn first_periods(scenario: &Scenario, periods: u64) {
-    let mut rod = match run::plant(scenario) {
+    let setup = Setup::of(scenario);
+    let mut rod = match Rod::new(setup.plant.clone()) {
         Ok(rod) => rod,
         Err(e) => {
             assert!(!e.to_string().is_empty());
             return;
         }
     };
-    let mut brain = Brain::<ELEMENTS>::new(scenario);
+    let mut brain = Brain::<ELEMENTS>::new(&setup.controller, &setup.schedule);
     let mut msg = Box::new(StateMsg::ZERO);
-    for k in 0..periods.min(scenario.periods()) {
+    for k in 0..periods.min(setup.clock.periods) {
         msg.fill(k, rod.time(), false, rod.state());
         let act = brain.answer(&msg);
         assert!(
@@ -109,7 +111,7 @@ fn first_periods(scenario: &Scenario, periods: u64) {
             "{scenario:?}: {act:?}"
         );
         rod.set_activations(act.activations).unwrap();
-        if let Err(e) = rod.advance(scenario.hold()) {
+        if let Err(e) = rod.advance(setup.clock.hold) {
             assert!(!e.to_string().is_empty());
             return;
         }

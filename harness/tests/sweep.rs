@@ -348,6 +348,10 @@ fn the_shipped_studies_expand() {
             (runs, columns),
             "{file}"
         );
-        assert!(plan.runs.iter().all(|r| r.scenario.periods() > 0));
+        assert!(
+            plan.runs
+                .iter()
+                .all(|r| harness::setup::Setup::of(&r.scenario).clock.periods > 0)
+        );
     }
 }

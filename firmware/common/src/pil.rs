@@ -12,7 +12,7 @@
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::law::{Actuation, ArmState, Controller, LawSettings};
-use wire::mailbox::{Answer, DesignMsg, Request, TaskMsg, UsageMsg, code, command};
+use wire::mailbox::{Answer, Code, Command, DesignMsg, Request, TaskKind, TaskMsg, UsageMsg};
 use wire::{design_status_code, status_code};
 
 use crate::sequence::Counter;
@@ -23,7 +23,7 @@ pub struct Board<'a, const N: usize> {
     law: &'a mut Controller<f32, N>,
     step: Step<N>,
     workspace: &'a mut DesignWorkspace<f32, N>,
-    /// Whether the controller is set up ([`command::CONFIGURE`] succeeded).
+    /// Whether the controller is set up ([`Command::Configure`] succeeded).
     configured: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
     phase: Option<u32>,
@@ -39,7 +39,7 @@ pub enum Next {
     Wait,
     /// Stop: the run is over.
     Stop,
-    /// Fault on purpose ([`command::FAULT`]).
+    /// Fault on purpose ([`Command::Fault`]).
     Fault,
 }
 
@@ -59,7 +59,7 @@ impl<'a, const N: usize> Board<'a, N> {
         }
     }
 
-    /// Handles `request` in place; `usage` measures the memory for [`command::STOP`].
+    /// Handles `request` in place; `usage` measures the memory for [`Command::Stop`].
     pub fn handle(
         &mut self,
         request: &Request<N>,
@@ -70,33 +70,32 @@ impl<'a, const N: usize> Board<'a, N> {
             seq: request.seq,
             ..Answer::EMPTY
         };
-        let next = match request.command {
-            command::CONFIGURE => {
-                answer.code = self.configure(request);
+        let next = match Command::try_from(request.command) {
+            Ok(Command::Configure) => {
+                answer.code = self.configure(request).into();
                 Next::Wait
             }
-            command::STEP if self.configured => {
+            Ok(Command::Step) if self.configured => {
                 self.step(request, counter, &mut answer);
                 Next::Wait
             }
-            command::STOP => {
+            Ok(Command::Stop) => {
                 answer.usage = usage();
                 Next::Stop
             }
-            command::FAULT => Next::Fault,
-            command::ECHO => Next::Wait,
-            _ => {
-                answer.code = code::UNKNOWN_COMMAND;
+            Ok(Command::Fault) => Next::Fault,
+            Ok(Command::Echo) => Next::Wait,
+            Ok(Command::Step) | Err(_) => {
+                answer.code = Code::UnknownCommand.into();
                 Next::Wait
             }
         };
         (answer, next)
     }
 
-    fn configure(&mut self, request: &Request<N>) -> u32 {
-        let mut arm = ArmParams::default().for_board();
-        arm.muscles = arm.muscles.scaled(request.settings.strength);
-        arm.muscles.hill.enabled = request.settings.hill != 0;
+    fn configure(&mut self, request: &Request<N>) -> Code {
+        let s = &request.settings;
+        let arm = ArmParams::nominal(s.strength, s.hill != 0).for_board();
         let settings = LawSettings {
             couple_weight: request.settings.couple_weight,
             ..LawSettings::default()
@@ -104,9 +103,9 @@ impl<'a, const N: usize> Board<'a, N> {
         self.configured = self.law.init(&arm, settings).is_ok();
         self.phase = None;
         if self.configured {
-            code::OK
+            Code::Ok
         } else {
-            code::INVALID_SETTINGS
+            Code::InvalidSettings
         }
     }
 
@@ -126,8 +125,8 @@ impl<'a, const N: usize> Board<'a, N> {
     }
 
     fn redesign(&mut self, task: &TaskMsg, counter: &mut impl Counter) -> DesignMsg {
-        let task = match task.kind {
-            TaskMsg::GRASP => Task::grasp(task.point, task.radius),
+        let task = match TaskKind::try_from(task.kind) {
+            Ok(TaskKind::Grasp) => Task::grasp(task.point, task.radius),
             _ => Task::reach(task.point),
         };
         counter.restart();
@@ -154,7 +153,7 @@ mod tests {
 
     use controller::design::{DesignSettings, Task};
     use controller::law::LawSettings;
-    use wire::mailbox::{SettingsMsg, TaskMsg, UsageMsg, code, command};
+    use wire::mailbox::{Code, Command, SettingsMsg, TaskKind, TaskMsg, UsageMsg};
 
     use super::{Board, Next};
     use crate::reach_states::STATES;
@@ -182,14 +181,14 @@ mod tests {
         }
     }
 
-    fn request(command: u32, seq: u64, phase: u32) -> Box<BoardRequest> {
+    fn request(command: impl Into<u32>, seq: u64, phase: u32) -> Box<BoardRequest> {
         let mut r = Box::new(BoardRequest::EMPTY);
-        r.command = command;
+        r.command = command.into();
         r.seq = seq;
         r.phase = phase;
         r.settings = settings(LawSettings::<f32>::default().couple_weight);
         r.task = TaskMsg {
-            kind: TaskMsg::REACH,
+            kind: TaskKind::Reach.into(),
             point: [0.10, 0.12],
             radius: 0.0,
         };
@@ -211,26 +210,30 @@ mod tests {
         let (mut law, mut workspace) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
         let mut board = Board::new(&mut law, &mut workspace, super::Controller::step);
         let mut ticks = Ticks(0);
-        let (early, next) = board.handle(&request(command::STEP, 0, 0), &mut ticks, usage);
-        assert_eq!((early.code, next), (code::UNKNOWN_COMMAND, Next::Wait));
-        let mut bad = request(command::CONFIGURE, 0, 0);
+        let (early, next) = board.handle(&request(Command::Step, 0, 0), &mut ticks, usage);
+        assert_eq!(
+            (early.code, next),
+            (u32::from(Code::UnknownCommand), Next::Wait)
+        );
+        let mut bad = request(Command::Configure, 0, 0);
         bad.settings = settings(f64::NAN);
         assert_eq!(
             board.handle(&bad, &mut ticks, usage).0.code,
-            code::INVALID_SETTINGS
+            u32::from(Code::InvalidSettings)
         );
-        let configure = request(command::CONFIGURE, 0, 0);
-        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, code::OK);
+        let configure = request(Command::Configure, 0, 0);
+        let ok = u32::from(Code::Ok);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
 
         let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
         assert!(init(&mut host));
         let task = Task::reach([0.10, 0.12]);
         let design = host.redesign(task, &DesignSettings::default(), &mut host_ws);
         for (k, phase) in [(0, 0), (1, 0), (2, 1)] {
-            let mut step = request(command::STEP, k, phase);
+            let mut step = request(Command::Step, k, phase);
             step.state = STATES[k as usize].clone();
             let (answer, next) = board.handle(&step, &mut ticks, usage);
-            assert_eq!((answer.code, answer.seq, next), (code::OK, k, Next::Wait));
+            assert_eq!((answer.code, answer.seq, next), (ok, k, Next::Wait));
             // A new phase re-designs first (phase 1 asks for the same target here, so the
             // host's one design still applies).
             assert_eq!(answer.design.done, u32::from(k != 1), "state {k}");
@@ -247,13 +250,16 @@ mod tests {
             assert_eq!(answer.iterations, act.iterations);
             assert_eq!(answer.instructions, 10);
         }
-        let (stop, next) = board.handle(&request(command::STOP, 9, 0), &mut ticks, usage);
+        let (stop, next) = board.handle(&request(Command::Stop, 9, 0), &mut ticks, usage);
         assert_eq!((stop.usage, next), (usage(), Next::Stop));
-        let fault = board.handle(&request(command::FAULT, 9, 0), &mut ticks, usage);
+        let fault = board.handle(&request(Command::Fault, 9, 0), &mut ticks, usage);
         assert_eq!(fault.1, Next::Fault);
         assert_eq!(
-            board.handle(&request(99, 9, 0), &mut ticks, usage).0.code,
-            code::UNKNOWN_COMMAND
+            board
+                .handle(&request(99u32, 9, 0), &mut ticks, usage)
+                .0
+                .code,
+            u32::from(Code::UnknownCommand)
         );
     }
 }

@@ -20,7 +20,7 @@ use core::fmt::{self, Write};
 
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
-use controller::law::{Controller, LawSettings, StepPart};
+use controller::law::{Actuation, ArmState, Controller, LawSettings, StepPart};
 
 use crate::reach_states::{COUNT, FIRST_STRAINS, PERIODS, PHASES, STATES, TARGETS};
 
@@ -74,6 +74,70 @@ pub struct Summary {
     pub ok: bool,
 }
 
+/// What a board measures of itself, for its summary line.
+#[derive(Clone, Copy, Debug)]
+pub struct Memory {
+    /// The deepest the stack has been, bytes.
+    pub stack_high_water_bytes: usize,
+    /// The statics, bytes.
+    pub static_ram_bytes: usize,
+    /// The clock the board's counter counts at, Hz.
+    pub core_hz: u64,
+}
+
+impl Summary {
+    /// Writes the summary line: the counts, a board's stack and RAM, the sizes of the law and
+    /// the workspace, a board's clock, `ok`, the step's parts ([`StepPart::ALL`]'s names) with
+    /// their medians and largest counts, and the adversarial QPs'. The host, which counts no
+    /// instructions and measures no memory, passes no `board`.
+    pub fn write(&self, out: &mut impl Write, board: Option<Memory>) -> fmt::Result {
+        write!(
+            out,
+            "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\
+             \"qp_instructions\":{},\"redesign_instructions\":{}",
+            self.steps,
+            self.step_instructions,
+            self.step_instructions_max,
+            self.qp_instructions,
+            self.redesign_instructions,
+        )?;
+        if let Some(m) = board {
+            let (stack, statics) = (m.stack_high_water_bytes, m.static_ram_bytes);
+            write!(
+                out,
+                ",\"stack_high_water_bytes\":{stack},\"static_ram_bytes\":{statics},\
+                 \"ram_used_bytes\":{}",
+                statics + stack
+            )?;
+        }
+        write!(
+            out,
+            ",\"controller_bytes\":{},\"workspace_bytes\":{}",
+            core::mem::size_of::<Law>(),
+            core::mem::size_of::<Workspace>()
+        )?;
+        if let Some(m) = board {
+            write!(out, ",\"core_hz\":{}", m.core_hz)?;
+        }
+        write!(out, ",\"ok\":{},\"parts\":\"", self.ok)?;
+        for (i, part) in StepPart::ALL.iter().enumerate() {
+            if i > 0 {
+                out.write_char(',')?;
+            }
+            out.write_str(part.name())?;
+        }
+        write!(out, "\",\"parts_median\":")?;
+        list(out, self.parts_median)?;
+        write!(out, ",\"parts_max\":")?;
+        list(out, self.parts_max)?;
+        writeln!(
+            out,
+            ",\"qp_worst_instructions\":{},\"qp_capped\":{}}}",
+            self.qp_worst_instructions, self.qp_capped
+        )
+    }
+}
+
 /// The median of `values` (sorted in place); 0 if empty.
 fn median(values: &mut [u64]) -> u64 {
     values.sort_unstable();
@@ -90,11 +154,11 @@ fn in_unit_box(u: &[f32]) -> bool {
 
 /// Writes `values` as a JSON list of bit patterns.
 fn bits(out: &mut impl Write, values: &[f32]) -> fmt::Result {
-    counts(out, values.iter().map(|v| u64::from(v.to_bits())))
+    list(out, values.iter().map(|v| u64::from(v.to_bits())))
 }
 
 /// Writes `values` as a JSON list.
-pub fn counts(out: &mut impl Write, values: impl IntoIterator<Item = u64>) -> fmt::Result {
+fn list(out: &mut impl Write, values: impl IntoIterator<Item = u64>) -> fmt::Result {
     out.write_char('[')?;
     for (i, v) in values.into_iter().enumerate() {
         if i > 0 {
@@ -121,62 +185,18 @@ pub fn run(
     for (k, state) in STATES.iter().enumerate() {
         if PHASES[k] != phase {
             phase = PHASES[k];
-            let task = Task::reach(TARGETS[usize::from(phase)]);
-            let settings = DesignSettings {
-                starts: 1,
-                ..DesignSettings::default()
-            };
-            let start = counter.instructions();
-            let d = law.redesign(task, &settings, workspace);
-            redesign_instructions = counter.instructions() - start;
-            ok &= in_unit_box(&d.alpha) && d.evaluation.tip_distance.is_finite();
-            let _ = write!(out, "{{\"redesign\":{{\"phase\":{phase},\"alpha\":");
-            let _ = bits(out, &d.alpha);
-            let _ = writeln!(
-                out,
-                ",\"tip_distance\":{},\"iterations\":{},\"evaluations\":{},\"converged\":{},\
-                 \"instructions\":{redesign_instructions}}}}}",
-                d.evaluation.tip_distance.to_bits(),
-                d.iterations,
-                d.evaluations,
-                d.status.converged()
-            );
+            let (instructions, designed) = redesign(law, workspace, counter, out, phase);
+            redesign_instructions = instructions;
+            ok &= designed;
         }
-        let warm = law.last_activations();
-        let start = counter.instructions();
-        let mut marks = [start; PARTS];
-        let act = law.step_probed(state, |part| {
-            marks[part as usize] = counter.instructions();
-        });
-        step_counts[k] = counter.instructions() - start;
-        let mut previous = start;
-        for (counts, &mark) in part_counts.iter_mut().zip(&marks) {
-            counts[k] = mark - previous;
-            previous = mark;
+        let (counts, stepped) = step(law, state, counter);
+        ok &= stepped;
+        write_step(out, k, phase, &counts);
+        step_counts[k] = counts.step;
+        qp_counts[k] = counts.qp;
+        for (part, &count) in part_counts.iter_mut().zip(&counts.parts) {
+            part[k] = count;
         }
-        let qp_settings = LawSettings::<f32>::default().qp;
-        let start = counter.instructions();
-        let again = law.qp().solve(&warm, &qp_settings);
-        qp_counts[k] = counter.instructions() - start;
-        ok &= in_unit_box(&act.activations) && act.error_norm.is_finite();
-        ok &= again.x == act.activations;
-        let _ = write!(
-            out,
-            "{{\"state\":{k},\"period\":{},\"phase\":{phase},\"u\":",
-            PERIODS[k]
-        );
-        let _ = bits(out, &act.activations);
-        let _ = write!(
-            out,
-            ",\"error_norm\":{},\"status\":\"{}\",\"iterations\":{},\"step_instructions\":{},\
-             \"parts\":",
-            act.error_norm.to_bits(),
-            act.status.name(),
-            act.iterations,
-            step_counts[k],
-        );
-        let _ = counts(out, part_counts.iter().map(|c| c[k]));
-        let _ = writeln!(out, ",\"qp_instructions\":{}}}", qp_counts[k]);
     }
     ok &= finiteness_is_tested_on_board();
     let (qp_worst_instructions, qp_capped) = adversarial_qps(counter);
@@ -194,6 +214,106 @@ pub fn run(
         redesign_instructions,
         ok,
     }
+}
+
+/// The re-design for `phase`'s target (one start), and its line; returns its instructions and
+/// whether its α and tip distance are finite and in range.
+fn redesign(
+    law: &mut Law,
+    workspace: &mut Workspace,
+    counter: &mut impl Counter,
+    out: &mut impl Write,
+    phase: u8,
+) -> (u64, bool) {
+    let task = Task::reach(TARGETS[usize::from(phase)]);
+    let settings = DesignSettings {
+        starts: 1,
+        ..DesignSettings::default()
+    };
+    let start = counter.instructions();
+    let d = law.redesign(task, &settings, workspace);
+    let instructions = counter.instructions() - start;
+    let _ = write!(out, "{{\"redesign\":{{\"phase\":{phase},\"alpha\":");
+    let _ = bits(out, &d.alpha);
+    let _ = writeln!(
+        out,
+        ",\"tip_distance\":{},\"iterations\":{},\"evaluations\":{},\"converged\":{},\
+         \"instructions\":{instructions}}}}}",
+        d.evaluation.tip_distance.to_bits(),
+        d.iterations,
+        d.evaluations,
+        d.status.converged()
+    );
+    let ok = in_unit_box(&d.alpha) && d.evaluation.tip_distance.is_finite();
+    (instructions, ok)
+}
+
+/// One recorded state's control step: its answer and instructions, per part and for the QP
+/// solved again on its own from the same warm start.
+struct StepCounts {
+    act: Actuation<f32>,
+    step: u64,
+    parts: [u64; PARTS],
+    qp: u64,
+}
+
+/// The law's step on `state`, counted, and whether its answer is finite and in range and the
+/// QP solved again gives it.
+fn step(
+    law: &mut Law,
+    state: &ArmState<f32, ELEMENTS>,
+    counter: &mut impl Counter,
+) -> (StepCounts, bool) {
+    let warm = law.last_activations();
+    let start = counter.instructions();
+    let mut marks = [start; PARTS];
+    let act = law.step_probed(state, |part| {
+        marks[part as usize] = counter.instructions();
+    });
+    let step = counter.instructions() - start;
+    let mut parts = [0; PARTS];
+    let mut previous = start;
+    for (count, &mark) in parts.iter_mut().zip(&marks) {
+        *count = mark - previous;
+        previous = mark;
+    }
+    let qp_settings = LawSettings::<f32>::default().qp;
+    let start = counter.instructions();
+    let again = law.qp().solve(&warm, &qp_settings);
+    let qp = counter.instructions() - start;
+    let ok =
+        in_unit_box(&act.activations) && act.error_norm.is_finite() && again.x == act.activations;
+    (
+        StepCounts {
+            act,
+            step,
+            parts,
+            qp,
+        },
+        ok,
+    )
+}
+
+/// The line of state `k` (of `phase`).
+fn write_step(out: &mut impl Write, k: usize, phase: u8, counts: &StepCounts) {
+    let act = &counts.act;
+    let _ = write!(
+        out,
+        "{{\"state\":{k},\"period\":{},\"phase\":{phase},\"u\":",
+        PERIODS[k]
+    );
+    let _ = bits(out, &act.activations);
+    let _ = write!(
+        out,
+        ",\"error_norm\":{},\"status\":\"{}\",\"iterations\":{},\"step_instructions\":{},\
+         \"parts\":",
+        act.error_norm.to_bits(),
+        act.status.name(),
+        act.iterations,
+        counts.step,
+    );
+    let _ = list(out, counts.parts);
+    let _ = writeln!(out, ",\"qp_instructions\":{}}}", counts.qp);
 }
 
 /// The board's own finiteness test (`controller::real::fast::all_finite`, hand-written on a

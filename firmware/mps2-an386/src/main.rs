@@ -42,7 +42,7 @@ mod board {
     use controller::law::Controller;
     use firmware_common::cortex::{self, SysTickCounter, exit};
     use firmware_common::pil::{Board, Next};
-    use wire::mailbox::{Answer, Fault, Mailbox, Request, UsageMsg, code};
+    use wire::mailbox::{Answer, Code, Fault, Mailbox, Request, UsageMsg};
 
     /// The controller's elements (`CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time).
     const ELEMENTS: usize = firmware_step::ELEMENTS;
@@ -100,7 +100,7 @@ mod board {
                 Err(seq) => {
                     seen = seq;
                     let torn = Answer {
-                        code: code::TORN,
+                        code: Code::Torn.into(),
                         ..Answer::EMPTY
                     };
                     (torn, Next::Wait)

@@ -18,10 +18,8 @@ pub const ELEMENTS: usize = match option_env!("CYBEROCTOPUS_CONTROLLER_ELEMENTS"
     None => DEFAULT_ELEMENTS,
 };
 
-/// The grid a board runs unless told otherwise: 25 elements (k = 4 plant elements each),
-/// whose largest step is the smallest of the README's grid table (with 20 elements') and
-/// whose reach ends within 1.5 mm of both designs (20 elements end 1.5 mm out; 10 are 14 mm
-/// out; 50 and 100 cost 1.4–1.5× and 2.2–2.6× the instructions).
+/// The grid a board runs unless told otherwise: 25 elements (k = 4 plant elements each), the
+/// choice of docs/PIL.md's grid table for its step's cost and its reach's accuracy.
 pub const DEFAULT_ELEMENTS: usize = 25;
 
 /// A decimal number, at compile time (a build with a malformed one fails).

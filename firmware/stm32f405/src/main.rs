@@ -38,21 +38,9 @@ fn main() {
     }
     let mut out = String::new();
     let summary = sequence::run(&mut law, &mut workspace, &mut Zero, &mut out);
+    // The host counts no instructions and measures no memory: its counts read zero.
+    let _ = summary.write(&mut out, None);
     print!("{out}");
-    // The host counts no instructions: the counts read zero.
-    println!(
-        "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\
-         \"qp_instructions\":{},\"redesign_instructions\":{},\"controller_bytes\":{},\
-         \"workspace_bytes\":{},\"ok\":{}}}",
-        summary.steps,
-        summary.step_instructions,
-        summary.step_instructions_max,
-        summary.qp_instructions,
-        summary.redesign_instructions,
-        core::mem::size_of::<sequence::Law>(),
-        core::mem::size_of::<sequence::Workspace>(),
-        summary.ok
-    );
     if !summary.ok {
         std::process::exit(1);
     }
@@ -75,9 +63,6 @@ mod board {
 
     /// The core clock SysTick counts, Hz (the STM32F405's, as QEMU models it).
     const CORE_HZ: u64 = 168_000_000;
-
-    /// The step's parts, in the order of `parts_median` and `parts_max`.
-    const PART_NAMES: &str = "measure,hill,forces,assemble,qp,error_norm";
 
     /// The controller and the re-design's work arrays, in `.bss` (all zero until set up in
     /// place), so that neither is ever a stack temporary.
@@ -105,33 +90,12 @@ mod board {
             exit(false)
         }
         let summary = sequence::run(law, workspace, &mut counter, &mut out);
-        let (statics, stack) = (cortex::static_ram(), cortex::stack_high_water());
-        let _ = write!(
-            out,
-            "{{\"steps\":{},\"step_instructions\":{},\"step_instructions_max\":{},\
-             \"qp_instructions\":{},\"redesign_instructions\":{},\"stack_high_water_bytes\":\
-             {stack},\"static_ram_bytes\":{statics},\"ram_used_bytes\":{},\"controller_bytes\":{},\
-             \"workspace_bytes\":{},\"core_hz\":{CORE_HZ},\"ok\":{},\"parts\":\"{}\",\
-             \"parts_median\":",
-            summary.steps,
-            summary.step_instructions,
-            summary.step_instructions_max,
-            summary.qp_instructions,
-            summary.redesign_instructions,
-            statics + stack,
-            core::mem::size_of::<sequence::Law>(),
-            core::mem::size_of::<sequence::Workspace>(),
-            summary.ok,
-            PART_NAMES,
-        );
-        let _ = sequence::counts(&mut out, summary.parts_median);
-        let _ = write!(out, ",\"parts_max\":");
-        let _ = sequence::counts(&mut out, summary.parts_max);
-        let _ = writeln!(
-            out,
-            ",\"qp_worst_instructions\":{},\"qp_capped\":{}}}",
-            summary.qp_worst_instructions, summary.qp_capped
-        );
+        let memory = sequence::Memory {
+            stack_high_water_bytes: cortex::stack_high_water(),
+            static_ram_bytes: cortex::static_ram(),
+            core_hz: CORE_HZ,
+        };
+        let _ = summary.write(&mut out, Some(memory));
         let _ = out.flush();
         exit(summary.ok)
     }

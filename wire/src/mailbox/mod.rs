@@ -8,8 +8,11 @@
 //! board sees the slot's sequence number change, handles the request (a control step reads
 //! the state in place) and writes its [`Answer`] into [`Mailbox::answer`], echoing the
 //! request's `seq`; the host waits for that answer before it writes the next request. Each
-//! slot is a seqlock ([`Slot`]) with one writer, so that a reader never takes a half-written
-//! value for a whole one, even if a peer broke the lock-step.
+//! slot is a seqlock ([`Slot`], in [`slot`]) with one writer, so that a reader never takes a
+//! half-written value for a whole one, even if a peer broke the lock-step. The command, the
+//! answer's code and the task's kind travel as `u32` ([`Command`], [`Code`], [`TaskKind`] and
+//! their `TryFrom<u32>`), so that any bit pattern in the shared memory is a value to refuse,
+//! never an invalid enum.
 //!
 //! **Faults.** The board's HardFault handler writes a [`Fault`] record into
 //! [`Mailbox::fault`] before it stops; the host reads it when the board goes away.
@@ -17,13 +20,16 @@
 //! (`heapless`'s lock-free queues would need the same layout on both sides, and their indices
 //! are `usize`, whose size differs between the board and the host.)
 
-use core::cell::UnsafeCell;
-use core::sync::atomic::{AtomicU32, Ordering, fence};
+use core::sync::atomic::{AtomicU32, Ordering};
 
 use controller::math::{DIM, Vector};
 use controller::model::{Activations, ArmState, MUSCLES};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
+
+pub mod slot;
+
+pub use slot::Slot;
 
 /// The version of this layout: a bridge that finds another one refuses the board.
 pub const MAILBOX_VERSION: u32 = 3;
@@ -31,113 +37,129 @@ pub const MAILBOX_VERSION: u32 = 3;
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
 
-/// A value with one writer and readers that check it whole: a seqlock.
-///
-/// The writer makes the sequence number odd, writes the value and makes it even again, so an
-/// even number that is the same before and after a read means the read saw one whole value.
-/// The number starts at 0 and grows by 2 per write.
-#[repr(C)]
-pub struct Slot<T> {
-    seq: AtomicU32,
-    _pad: u32,
-    value: UnsafeCell<T>,
-}
-
-// SAFETY: every access to `value` goes through the seqlock protocol: one writer (the side
-// that owns the slot's direction) and readers that discard a read the writer overlapped.
-#[allow(unsafe_code)]
-unsafe impl<T: Send> Sync for Slot<T> {}
-
-impl<T> Slot<T> {
-    /// A slot holding `value`, sequence number 0.
-    pub const fn new(value: T) -> Self {
-        Self {
-            seq: AtomicU32::new(0),
-            _pad: 0,
-            value: UnsafeCell::new(value),
-        }
-    }
-
-    /// The sequence number: even when no write is under way, 2 × the writes so far.
-    pub fn seq(&self) -> u32 {
-        self.seq.load(Ordering::Acquire)
-    }
-
-    /// Writes the value in place with `fill`, then publishes it.
-    ///
-    /// # Safety
-    /// The caller is the slot's only writer: no other write to this slot, from this side or
-    /// the peer, may overlap this one.
-    #[allow(unsafe_code)]
-    pub unsafe fn write(&self, fill: impl FnOnce(&mut T)) {
-        let s = self.seq.load(Ordering::Relaxed);
-        self.seq.store(s.wrapping_add(1), Ordering::Relaxed);
-        fence(Ordering::Release);
-        // SAFETY: the caller is the only writer, and readers discard what they read while
-        // the number is odd or changes under them.
-        fill(unsafe { &mut *self.value.get() });
-        self.seq.store(s.wrapping_add(2), Ordering::Release);
-    }
-
-    /// Reads the value in place with `read` if a write newer than `seen` (a sequence number
-    /// from before) is complete; `Some((number, what read returned))` if the read saw one
-    /// whole value, `None` if nothing new is there yet. `Err(number)` if a write overlapped
-    /// the read: what `read` returned is then discarded.
-    #[allow(unsafe_code)]
-    pub fn read_new<R>(
-        &self,
-        seen: u32,
-        read: impl FnOnce(&T) -> R,
-    ) -> Result<Option<(u32, R)>, u32> {
-        let before = self.seq.load(Ordering::Acquire);
-        if before == seen || before % 2 == 1 {
-            return Ok(None);
-        }
-        // SAFETY: a shared reference for the duration of `read`; a concurrent write would be
-        // a broken protocol, which the second load detects, and the result is then dropped.
-        let r = read(unsafe { &*self.value.get() });
-        fence(Ordering::Acquire);
-        let after = self.seq.load(Ordering::Relaxed);
-        if after == before {
-            Ok(Some((before, r)))
-        } else {
-            Err(after)
-        }
-    }
-}
-
-/// What the host asks of the board ([`Request::command`]).
-pub mod command {
-    /// Set the controller up: Hill's law and the couple weight of [`super::Request::settings`].
-    pub const CONFIGURE: u32 = 1;
-    /// One control step on [`super::Request::state`], after a re-design for
-    /// [`super::Request::task`] if [`super::Request::phase`] is new.
-    pub const STEP: u32 = 2;
+/// What the host asks of the board ([`Request::command`], as its `u32`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Command {
+    /// Set the controller up: Hill's law and the couple weight of [`Request::settings`].
+    Configure = 1,
+    /// One control step on [`Request::state`], after a re-design for [`Request::task`] if
+    /// [`Request::phase`] is new.
+    Step = 2,
     /// The run is over: report the memory used, then stop.
-    pub const STOP: u32 = 3;
+    Stop = 3,
     /// Fault on purpose (an undefined instruction), to test the fault path.
-    pub const FAULT: u32 = 4;
+    Fault = 4,
     /// Answer at once, doing nothing: the transport's own round trip, for benchmarks.
-    pub const ECHO: u32 = 5;
+    Echo = 5,
 }
 
-/// What the board answers ([`Answer::code`]).
-pub mod code {
+impl TryFrom<u32> for Command {
+    /// The value, which names no command.
+    type Error = u32;
+
+    fn try_from(value: u32) -> Result<Self, u32> {
+        Ok(match value {
+            1 => Self::Configure,
+            2 => Self::Step,
+            3 => Self::Stop,
+            4 => Self::Fault,
+            5 => Self::Echo,
+            _ => return Err(value),
+        })
+    }
+}
+
+impl From<Command> for u32 {
+    fn from(command: Command) -> Self {
+        command as u32
+    }
+}
+
+/// What the board answers ([`Answer::code`], as its `u32`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Code {
     /// Done.
-    pub const OK: u32 = 0;
+    Ok = 0,
     /// The settings were refused (the controller is not set up).
-    pub const INVALID_SETTINGS: u32 = 1;
+    InvalidSettings = 1,
     /// The command is unknown, or a step came before the controller was set up.
-    pub const UNKNOWN_COMMAND: u32 = 2;
+    UnknownCommand = 2,
     /// The request changed while the board read it (a broken lock-step).
-    pub const TORN: u32 = 3;
+    Torn = 3,
+}
+
+impl Code {
+    /// What the code means, for a host's error message.
+    pub const fn meaning(self) -> &'static str {
+        match self {
+            Self::Ok => "done",
+            Self::InvalidSettings => "invalid settings",
+            Self::UnknownCommand => "unknown command, or a step before the set-up",
+            Self::Torn => "the request changed while the board read it",
+        }
+    }
+}
+
+impl TryFrom<u32> for Code {
+    /// The value, which names no code.
+    type Error = u32;
+
+    fn try_from(value: u32) -> Result<Self, u32> {
+        Ok(match value {
+            0 => Self::Ok,
+            1 => Self::InvalidSettings,
+            2 => Self::UnknownCommand,
+            3 => Self::Torn,
+            _ => return Err(value),
+        })
+    }
+}
+
+impl From<Code> for u32 {
+    fn from(code: Code) -> Self {
+        code as u32
+    }
+}
+
+/// What a [`TaskMsg`] asks for ([`TaskMsg::kind`], as its `u32`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum TaskKind {
+    /// No task.
+    None = 0,
+    /// Reach [`TaskMsg::point`].
+    Reach = 1,
+    /// Grasp the disc of centre [`TaskMsg::point`] and radius [`TaskMsg::radius`].
+    Grasp = 2,
+}
+
+impl TryFrom<u32> for TaskKind {
+    /// The value, which names no task.
+    type Error = u32;
+
+    fn try_from(value: u32) -> Result<Self, u32> {
+        Ok(match value {
+            0 => Self::None,
+            1 => Self::Reach,
+            2 => Self::Grasp,
+            _ => return Err(value),
+        })
+    }
+}
+
+impl From<TaskKind> for u32 {
+    fn from(kind: TaskKind) -> Self {
+        kind as u32
+    }
 }
 
 /// A design task as the board receives it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct TaskMsg {
-    /// 1: reach `point`; 2: grasp the disc of centre `point` and radius `radius`.
+    /// A [`TaskKind`].
     pub kind: u32,
     /// The target or the disc's centre, m.
     pub point: Vector<f32>,
@@ -146,19 +168,15 @@ pub struct TaskMsg {
 }
 
 impl TaskMsg {
-    /// Task kind: a reach.
-    pub const REACH: u32 = 1;
-    /// Task kind: a grasp.
-    pub const GRASP: u32 = 2;
     /// No task.
     pub const NONE: Self = Self {
-        kind: 0,
+        kind: TaskKind::None as u32,
         point: [0.0; DIM],
         radius: 0.0,
     };
 }
 
-/// The controller's settings, for [`command::CONFIGURE`].
+/// The controller's settings, for [`Command::Configure`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct SettingsMsg {
@@ -179,14 +197,14 @@ pub struct SettingsMsg {
 pub struct Request<const N: usize> {
     /// The number of the state (one per control period), echoed by the answer.
     pub seq: u64,
-    /// A [`command`].
+    /// A [`Command`].
     pub command: u32,
     /// The scenario's phase the state belongs to: when it changes, the board re-designs for
     /// `task` before the step.
     pub phase: u32,
     /// The phase's task.
     pub task: TaskMsg,
-    /// [`command::CONFIGURE`]'s settings.
+    /// [`Command::Configure`]'s settings.
     pub settings: SettingsMsg,
     /// The measured state, in the controller's layout and units, single precision.
     pub state: ArmState<f32, N>,
@@ -274,7 +292,7 @@ impl UsageMsg {
 pub struct Answer {
     /// The `seq` of the request answered.
     pub seq: u64,
-    /// A [`code`].
+    /// A [`Code`].
     pub code: u32,
     /// The QP's status, as [`crate::status_code`].
     pub status: u32,
@@ -288,7 +306,7 @@ pub struct Answer {
     pub instructions: u32,
     /// The re-design run before this step, if any.
     pub design: DesignMsg,
-    /// [`command::STOP`]: the memory used.
+    /// [`Command::Stop`]: the memory used.
     pub usage: UsageMsg,
 }
 
@@ -303,7 +321,7 @@ impl Answer {
     /// An empty answer.
     pub const EMPTY: Self = Self {
         seq: 0,
-        code: code::OK,
+        code: Code::Ok as u32,
         status: 0,
         activations: [0.0; MUSCLES],
         error_norm: 0.0,
@@ -417,6 +435,32 @@ mod tests {
 
     /// The offsets the board and the host must agree on, whatever their pointer size: the
     /// header, then each slot at 8-byte alignment.
+    /// Each command, code and task kind is its `u32` and back; every other value is refused.
+    #[test]
+    fn the_codes_round_trip_and_refuse_the_rest() {
+        use Command::*;
+        for c in [Configure, Step, Stop, Fault, Echo] {
+            assert_eq!(Command::try_from(u32::from(c)), Ok(c));
+        }
+        for c in [
+            Code::Ok,
+            Code::InvalidSettings,
+            Code::UnknownCommand,
+            Code::Torn,
+        ] {
+            assert_eq!(Code::try_from(u32::from(c)), Ok(c));
+        }
+        for k in [TaskKind::None, TaskKind::Reach, TaskKind::Grasp] {
+            assert_eq!(TaskKind::try_from(u32::from(k)), Ok(k));
+        }
+        for bad in [6, 0x4f43_544f, u32::MAX] {
+            assert_eq!(Command::try_from(bad), Err(bad));
+            assert_eq!(Code::try_from(bad), Err(bad));
+            assert_eq!(TaskKind::try_from(bad), Err(bad));
+        }
+        assert_eq!(Command::try_from(0), Err(0));
+    }
+
     #[test]
     fn the_layout_is_fixed() {
         // seq, command, phase, task (16), settings (24), then the state's 6 numbers per
@@ -433,28 +477,5 @@ mod tests {
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 16 + 8 + 2456);
         assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2480 + 8 + 152);
         assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2640 + 8 + 20 + 4);
-    }
-
-    #[test]
-    fn a_slot_reads_only_new_whole_values() {
-        let slot = Slot::new(0u64);
-        assert_eq!(slot.read_new(0, |v| *v), Ok(None));
-        // SAFETY: this test is the only writer.
-        #[allow(unsafe_code)]
-        unsafe {
-            slot.write(|v| *v = 7)
-        };
-        assert_eq!(slot.read_new(0, |v| *v), Ok(Some((2, 7))));
-        assert_eq!(slot.read_new(2, |v| *v), Ok(None));
-        // A write that overlaps the read is detected (a peer's write, as its sequence number
-        // moving under the read).
-        let torn = slot.read_new(0, |v| {
-            slot.seq.fetch_add(2, Ordering::Relaxed);
-            *v
-        });
-        assert_eq!(torn, Err(4));
-        // A write under way reads as nothing new.
-        slot.seq.store(5, Ordering::Relaxed);
-        assert_eq!(slot.read_new(4, |v| *v), Ok(None));
     }
 }
