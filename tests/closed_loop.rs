@@ -123,6 +123,7 @@ fn the_board_s_cut_profiles_move_its_equilibrium_by_micrometres() {
 /// step stays well inside the law's caps, so the caps never change a trajectory; and every
 /// step converges.
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn the_board_s_experiments_stay_inside_the_qp_caps() {
     use harness::scenario::Scenario;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");

@@ -435,7 +435,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// Directors, strains and the offset `b = operator(σ^d)` at the state.
     // Kept out of `step` (as are the two below): inlined, the step costs more on the
-    // Cortex-M4F, from register pressure (measured in the README's Firmware section).
+    // Cortex-M4F, from register pressure (docs/PIL.md, "Where a step's time goes").
     #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
         let ds = self.model.rest_length;
@@ -583,8 +583,8 @@ impl<T: Real, const N: usize> MuscleKernel<'_, T, N> {
     /// makes a couple), in one pass over the window's points: each segment takes its end
     /// point's `n1`, `m` and director from the segment before. Out of line: its loop keeps its
     /// pointers in registers whatever the caller's layout (inlined, the M4F build spilled them
-    /// in some layouts, 6k instructions a step more); the group is an argument, not a constant,
-    /// so that the two longitudinal groups share one copy.
+    /// in some layouts); the group is an argument, not a constant, so that the two
+    /// longitudinal groups share one copy.
     #[inline(never)]
     fn fill<const COUPLE: bool>(
         &self,

@@ -147,8 +147,7 @@ fn dot<T: Real, const M: usize>(a: &[T; M], b: &[T; M]) -> T {
 }
 
 /// `H·x` for a symmetric `H`, row by row. Out of line: the solver's one matrix product, so that
-/// it is compiled once (expanded at each of its uses, the solver's code was several times the
-/// size on a Cortex-M4F).
+/// it is compiled once, not at each of its uses (flash on a board).
 #[inline(never)]
 fn product<T: Real, const M: usize>(h: &Symmetric<T, M>, x: &[T; M]) -> [T; M] {
     let mut out = [T::zero(); M];
@@ -198,10 +197,10 @@ fn step_of<T: Real, const M: usize>(
 ///
 /// The polish passes its free variables' system packed into the leading block, in their
 /// order, so that it costs `m³/6` multiply-adds, not `M³/6`. Rows 0–11 are expanded at compile
-/// time, each with its loop lengths known (no index arithmetic, no bounds checks: on a
-/// Cortex-M4F a factorisation with run-time loop bounds spent most of its instructions on
-/// both), and the factorisation stops after row `m`. Divides by each diagonal entry once and
-/// multiplies after.
+/// time, each with its loop lengths known (no index arithmetic, no bounds checks, which a
+/// Cortex-M4F pays for in every entry of a factorisation with run-time loop bounds), and the
+/// factorisation stops after row `m`. Divides by each diagonal entry once and multiplies
+/// after.
 #[inline(never)]
 fn cholesky_solve<T: Real, const M: usize>(
     l: &mut Symmetric<T, M>,
@@ -356,8 +355,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     }
 
     /// Whether `H`, `z` and the bounds are finite and the bounds do not cross; `H` and `z` by
-    /// [`Real::all_finite`], no branch an entry (on a Cortex-M4F a branch an entry cost 2,500
-    /// instructions a step).
+    /// [`Real::all_finite`], no test and branch an entry.
     fn finite(&self) -> bool {
         T::all_finite(self.h.as_slice())
             && T::all_finite(self.z.as_slice())

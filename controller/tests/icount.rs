@@ -51,6 +51,7 @@ fn collected(bin: &PathBuf, args: &[&str]) -> u64 {
 }
 
 #[test]
+#[ignore = "slow: valgrind (cargo xtask test runs it)"]
 fn host_instruction_counts_repeat() {
     let bin = icount_binary();
     for args in [["step-f32", "20"], ["redesign-f32", "1"]] {

@@ -8,7 +8,7 @@
 //!
 //! **Spin, then wait.** A busy-poll round trip is a few microseconds, while a blocking event
 //! wait pays a scheduler wake-up (tens of microseconds on a VM), more than the controller's
-//! whole step (the README's Speed section has the figures, `cargo bench -p harness --bench hil`
+//! whole step (docs/PERFORMANCE.md has the figures, `cargo bench -p harness --bench hil`
 //! measures them). So each receive first spins on the subscriber for a bounded time, and only
 //! then waits on the event in slices of at most [`SLICE`], checking the peer's health between
 //! slices. The plant spins for [`PLANT_SPIN`], a few controller steps; the controller spins for

@@ -48,9 +48,9 @@ pub const QEMU: &str = "qemu-system-arm";
 /// How long the board may take to boot and announce itself.
 const BOOT: Duration = Duration::from_secs(20);
 
-/// How long the bridge sleeps between looks at the mailbox: a control step takes the emulated
-/// board about 0.4 ms, and a busy-polling bridge would take a core from QEMU or the plant (this
-/// machine has two).
+/// How long the bridge sleeps between looks at the mailbox: a fraction of an emulated control
+/// step, short enough to add little to its latency, long enough that the bridge does not take
+/// a core from QEMU or the plant as a busy poll would.
 const LOOK: Duration = Duration::from_micros(20);
 
 /// How long the bridge busy-polls for the plant's next state before it waits on the event:

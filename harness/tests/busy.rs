@@ -24,6 +24,7 @@ fn run(name: &str, args: &[&str]) -> (std::path::PathBuf, std::process::Output) 
 }
 
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn the_default_run_survives_a_busy_machine() {
     let (reference, out) = run("in-process", &["--mode", "in-process"]);
     assert!(out.status.success());

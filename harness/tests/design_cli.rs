@@ -135,7 +135,7 @@ fn mouth_distance(hill: &str, strength: f64) -> f64 {
     last_json(&out)["tip_distance"].as_f64().unwrap()
 }
 
-/// The strength threshold for the mouth, bisected (README, docs/MODEL.md §6.1): the table's
+/// The strength threshold for the mouth, bisected (README and docs/MODEL.md §6.1): the table's
 /// muscles stay 30.7 mm away with Hill on and 7.7 mm with Hill off; the smallest scales that
 /// reach it within 1 mm are 1.348 (Hill on) and 1.050 (Hill off). Golden values of this code's
 /// own designs, checked on either side of each threshold; the shipped `reach-paper.toml` uses

@@ -30,6 +30,7 @@ const SHORT: &str =
 /// normalised error decays after each switch; every activation is in [0, 1]; and the HIL
 /// trajectory equals the in-process one bit for bit.
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn reach_closed_loop_over_shared_memory() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hil = out_dir("reach-hil");
@@ -142,6 +143,7 @@ fn reach_closed_loop_over_shared_memory() {
 
 /// Grasp: no penetration beyond 10 µm; the settled distal arm within 5 µm of the design.
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn grasp_wraps_the_disc() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("grasp");
@@ -544,6 +546,7 @@ fn realtime_runs_are_paced_and_can_stop_at_a_miss() {
 /// designed within 1 mm and reached in closed loop (measured: 0.13 mm and 0.04 mm from them at
 /// the phases' ends, the first phase not quite settled after 2 s).
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("reach-paper");
@@ -560,6 +563,7 @@ fn the_paper_s_reach_gets_both_targets_with_stronger_muscles() {
 /// golden values of this code (29.6 mm for a stiffer plant, 40.5 mm for a softer one,
 /// in-process, 2 s), held to 10 %.
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn a_plant_unlike_the_model_settles_away_from_the_design() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("mismatch");

@@ -18,6 +18,7 @@ reach = [0.00, 0.04]
 "#;
 
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn a_coarse_controller_runs_alike_in_process_and_in_hil() {
     let dir = out_dir("grid-modes");
     for nc in harness::grid::GRIDS {
@@ -47,8 +48,9 @@ fn a_coarse_controller_runs_alike_in_process_and_in_hil() {
     assert_ne!(rows(&dir.join("fine")), rows(&dir.join("in-process")));
 }
 
-/// The 4 s reach at NC = 20 settles near its own design, not on it (README's grid table).
+/// The 4 s reach at NC = 20 settles near its own design, not on it (docs/PIL.md's grid table).
 #[test]
+#[ignore = "slow: a full-length run (cargo xtask test runs it)"]
 fn a_coarse_controller_settles_near_its_design() {
     let dir = out_dir("grid-reach");
     let out = harness(&[
@@ -102,6 +104,7 @@ fn grids_that_cannot_run_are_refused() {
 /// The board on a coarse grid: the firmware built for it answers as the host's f64 law does
 /// up to single precision; a firmware of another grid is refused at boot.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_coarse_controller_runs_on_the_board() {
     let dir = out_dir("grid-pil");
     let scenario = scenario_file(&dir, "short.toml", SHORT);
@@ -118,7 +121,7 @@ fn a_coarse_controller_runs_on_the_board() {
         assert!(apart < 1e-4, "phase {p}: PIL and HIL tips {apart} m apart");
     }
     // Fewer elements, less work: the full reach's median step is 30,000 instructions on 20
-    // elements and 84,700 on 100 (the README's grid table); 60,000 is 2× the former.
+    // elements and 84,700 on 100 (docs/PIL.md's grid table); 60,000 is 2× the former.
     let p50 = pil["instructions"]["p50"].as_u64().unwrap();
     assert!(p50 > 0 && p50 < 60_000, "{p50}");
 
@@ -148,6 +151,7 @@ fn a_coarse_controller_runs_on_the_board() {
 /// grid's step does not keep its budget yet: 95,562; `harness/tests/pil.rs` guards that
 /// figure.)
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_default_grid_keeps_the_budgets() {
     let dir = out_dir("grid-budget");
     let root = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));

@@ -73,6 +73,7 @@ fn instructions(dir: &Path) -> Vec<u64> {
 /// the counts are those of a control step (and the summary's distribution is theirs); the tip
 /// follows the f64 HIL run's; the board reports its re-designs and memory.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_short_pil_run_is_deterministic_and_tracks_hil() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-short");
@@ -129,6 +130,7 @@ fn a_short_pil_run_is_deterministic_and_tracks_hil() {
 /// The full reach in PIL: at the end of each phase the tip is within 1 mm of the HIL run's
 /// and within 2 mm of its own (on-board) design's tip, and the error decays as in HIL.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_pil_reach_settles_with_hil() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-reach");
@@ -185,6 +187,7 @@ const STEP_FLOOR: u64 = 84_000;
 
 /// The grasp in PIL: the arm wraps the disc as in HIL, without penetrating it.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_pil_grasp_wraps_the_disc_with_hil() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-grasp");
@@ -250,6 +253,7 @@ fn child_of(parent: u32) -> Option<u32> {
 /// `kill -9` of QEMU mid-run: the plant relaxes the muscles and ends with a clear error that
 /// names the emulator, the data up to then on disk.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_killed_emulator_ends_the_run_safely() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-kill");
@@ -271,6 +275,7 @@ fn a_killed_emulator_ends_the_run_safely() {
 /// record reaches the plant's error, and the 30 states before it are on disk, then the
 /// relaxed muscles at the fault.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_hard_fault_is_reported() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-fault");
@@ -302,6 +307,7 @@ fn a_hard_fault_is_reported() {
 /// A board that stops answering (QEMU stopped with SIGSTOP) ends the run as stalled after the
 /// stall timeout; the bridge is killed, and the emulator dies with it.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_stalled_board_ends_the_run_after_the_stall_timeout() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-stall");
@@ -325,6 +331,7 @@ fn a_stalled_board_ends_the_run_after_the_stall_timeout() {
 /// The plant node serves a bridge started on its own as it serves a controller node: the
 /// time series equals `harness run --mode pil`'s, byte for byte.
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_bridge_started_on_its_own_serves_the_plant_node() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = out_dir("pil-nodes");

@@ -300,7 +300,7 @@ fn merges_of_the_wrong_shards_are_refused() {
     assert!(err.contains("does not hold its share"), "{err}");
 }
 
-/// The README's Slurm script, run as its array's tasks would be (Slurm's variables set by
+/// The Slurm script of docs/SWEEPS.md, run as its array's tasks would be (Slurm's variables set by
 /// hand), then merged: the unsharded sweep's table.
 #[test]
 fn the_slurm_array_script_shards_the_sweep() {
@@ -331,7 +331,7 @@ fn the_slurm_array_script_shards_the_sweep() {
     );
 }
 
-/// The shipped studies expand as the README says (running them takes a minute each).
+/// The shipped studies expand as docs/SWEEPS.md says (running them takes a minute each).
 #[test]
 fn the_shipped_studies_expand() {
     let dir = format!("{}/../scenarios", env!("CARGO_MANIFEST_DIR"));

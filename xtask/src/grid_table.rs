@@ -1,4 +1,4 @@
-//! `cargo xtask grid-table`: the README's table of the controller's grids, from processor-in-
+//! `cargo xtask grid-table`: docs/PIL.md's table of the controller's grids, from processor-in-
 //! the-loop runs of the reach and the grasp at each grid of `controller::GRIDS` (QEMU's
 //! instruction counts, the board's RAM, the firmware's flash from `llvm-size`, the closed
 //! loop's accuracy), printed as Markdown.
@@ -11,8 +11,8 @@ use serde_json::Value;
 
 use crate::{Result, THUMB, llvm_size, root};
 
-/// Cycles per instruction of the step's loops on a Cortex-M4 (README, "Cycles"): 1.5 for the
-/// compiler's loads and multiplies to 2.4 over a whole step.
+/// Cycles per instruction of the step's loops on a Cortex-M4 (docs/PIL.md, "Cycles"): 1.5 for
+/// the compiler's loads and multiplies to 2.4 over a whole step.
 const CPI: [f64; 2] = [1.5, 2.4];
 
 /// One grid's runs.

@@ -6,10 +6,13 @@
 //!   when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
 //!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
-//!   --workspace` (the firmware's QEMU check and the processor-in-the-loop runs among the
-//!   tests), the firmware as the README runs
-//!   it, and its flash and RAM sizes.
-//! - `cargo xtask grid-table`: the README's table of the controller's grids (PIL runs of the
+//!   --workspace -- --include-ignored` (the slow tests, marked `#[ignore = "slow: …"]`, among
+//!   them: the firmware's QEMU check, the processor-in-the-loop runs and the full-length
+//!   experiments), the firmware as docs/PIL.md runs it, and its flash and RAM sizes.
+//! - `cargo xtask test --quick`: formatting, clippy on the host, and `cargo test --workspace`
+//!   without the slow tests: no set-up, no QEMU, no full-length run; for a change to be
+//!   checked in minutes. CI runs the full suite.
+//! - `cargo xtask grid-table`: docs/PIL.md's table of the controller's grids (PIL runs of the
 //!   reach and the grasp at each; needs what `setup` installs).
 
 mod grid_table;
@@ -32,9 +35,17 @@ fn main() -> ExitCode {
     let task = std::env::args().nth(1);
     let result = match task.as_deref() {
         Some("setup") => setup(),
-        Some("test") => setup().and_then(|()| test()),
+        Some("test") => match std::env::args().nth(2).as_deref() {
+            None => setup().and_then(|()| test()),
+            Some("--quick") => quick(),
+            Some(other) => Err(format!(
+                "unknown option {other} (the one option is --quick)"
+            )),
+        },
         Some("grid-table") => grid_table::grid_table(),
-        _ => Err("usage: cargo xtask setup | cargo xtask test | cargo xtask grid-table".into()),
+        _ => Err(
+            "usage: cargo xtask setup | cargo xtask test [--quick] | cargo xtask grid-table".into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -130,9 +141,13 @@ fn setup() -> Result {
     apt(&install)
 }
 
-fn test() -> Result {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let cargo = cargo.as_str();
+/// The cargo that runs this task.
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+/// Formatting and clippy on the host: the start of both tiers.
+fn lint(cargo: &str) -> Result {
     run(cargo, &["fmt", "--all", "--check"])?;
     run(
         cargo,
@@ -144,7 +159,20 @@ fn test() -> Result {
             "-D",
             "warnings",
         ],
-    )?;
+    )
+}
+
+/// The quick tier: [`lint`], then the tests that are not marked slow.
+fn quick() -> Result {
+    let cargo = cargo();
+    lint(&cargo)?;
+    run(&cargo, &["test", "--workspace"])
+}
+
+fn test() -> Result {
+    let cargo = cargo();
+    let cargo = cargo.as_str();
+    lint(cargo)?;
     run(
         cargo,
         &[
@@ -167,7 +195,7 @@ fn test() -> Result {
             "clippy", "-p", "wire", "--target", THUMB, "--", "-D", "warnings",
         ],
     )?;
-    run(cargo, &["test", "--workspace"])?;
+    run(cargo, &["test", "--workspace", "--", "--include-ignored"])?;
     run(
         cargo,
         &[

@@ -23,7 +23,7 @@ use firmware_common::{reach_states, sequence};
 
 use serde_json::Value;
 
-/// The keys of the board's summary line that the README and the issue name.
+/// The keys of the board's summary line that docs/PIL.md names.
 const SUMMARY_KEYS: [&str; 5] = [
     "step_instructions",
     "qp_instructions",
@@ -84,6 +84,7 @@ fn without_board_counts(mut v: Value) -> Value {
 }
 
 #[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn firmware_on_qemu_matches_the_host_and_repeats_its_counts() {
     let first = run_on_qemu();
     let second = run_on_qemu();

@@ -24,8 +24,8 @@ pub use single::{exp, gaussian, hill_block, sin_cos, tanh};
 /// [`super::dot`] for `f32`. On a hard-float Arm target (the Cortex-M4F) the whole of it is
 /// one `asm!` block (`dot_on_arm`): blocks of twelve by two multiple loads (`vldmia`)
 /// and twelve chained multiply-accumulates (`vmla.f32`, which rounds the product and then
-/// the sum, as `acc += x * y` does), 1.33 instructions a product where the compiler's loop
-/// takes 3.4, then the chunks of four, the single products and the accumulators' sum in
+/// the sum, as `acc += x * y` does), 16 instructions a block of twelve products, then the
+/// chunks of four, the single products and the accumulators' sum in
 /// [`super::dot`]'s order, so bit for bit its result. Elsewhere it is [`super::dot`].
 #[inline(always)]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
@@ -42,8 +42,8 @@ pub fn axpy(a: f32, x: &[f32], y: &mut [f32]) {
 
 /// Whether every value is finite ([`super::Real::all_finite`]). On a Cortex-M4F one `asm!` loop
 /// of a multiple load (`vldmia`) of twelve and twelve multiply-accumulates by zero into four
-/// accumulators (1.25 instructions a value; the compiler's loop took 2.8), the rest one by
-/// one; a sum of `v·0` in any order is 0 or NaN alike.
+/// accumulators (15 instructions a block of twelve), the rest one by one; a sum of `v·0` in any
+/// order is 0 or NaN alike.
 #[inline(always)]
 pub fn all_finite(values: &[f32]) -> bool {
     kernels::all_finite(values)
