@@ -11,8 +11,7 @@
 //! slot is a seqlock ([`Slot`], in [`slot`]) with one writer, so that a reader never takes a
 //! half-written value for a whole one, even if a peer broke the lock-step. The command, the
 //! answer's code and the task's kind travel as `u32` ([`Command`], [`Code`], [`TaskKind`] and
-//! their `TryFrom<u32>`), so that any bit pattern in the shared memory is a value to refuse,
-//! never an invalid enum.
+//! their `TryFrom<u32>`).
 //!
 //! **Faults.** The board's HardFault handler writes a [`Fault`] record into
 //! [`Mailbox::fault`] before it stops; the host reads it when the board goes away.
@@ -37,57 +36,68 @@ pub const MAILBOX_VERSION: u32 = 3;
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
 
-/// What the host asks of the board ([`Request::command`], as its `u32`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Command {
-    /// Set the controller up: Hill's law and the couple weight of [`Request::settings`].
-    Configure = 1,
-    /// One control step on [`Request::state`], after a re-design for [`Request::task`] if
-    /// [`Request::phase`] is new.
-    Step = 2,
-    /// The run is over: report the memory used, then stop.
-    Stop = 3,
-    /// Fault on purpose (an undefined instruction), to test the fault path.
-    Fault = 4,
-    /// Answer at once, doing nothing: the transport's own round trip, for benchmarks.
-    Echo = 5,
+/// A `#[repr(u32)]` enum of the mailbox, with `TryFrom<u32>` (the value back, if it names no
+/// variant) and `From<Self> for u32`, so that a field in shared memory stays a `u32` and any bit
+/// pattern there is a value to refuse, never an invalid enum.
+macro_rules! u32_enum {
+    ($(#[$meta:meta])* pub enum $name:ident {
+        $($(#[$variant_meta:meta])* $variant:ident = $value:literal,)+
+    }) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[repr(u32)]
+        pub enum $name {
+            $($(#[$variant_meta])* $variant = $value,)+
+        }
+
+        impl TryFrom<u32> for $name {
+            type Error = u32;
+
+            fn try_from(value: u32) -> Result<Self, u32> {
+                match value {
+                    $($value => Ok(Self::$variant),)+
+                    _ => Err(value),
+                }
+            }
+        }
+
+        impl From<$name> for u32 {
+            fn from(value: $name) -> Self {
+                value as u32
+            }
+        }
+    };
 }
 
-impl TryFrom<u32> for Command {
-    /// The value, which names no command.
-    type Error = u32;
-
-    fn try_from(value: u32) -> Result<Self, u32> {
-        Ok(match value {
-            1 => Self::Configure,
-            2 => Self::Step,
-            3 => Self::Stop,
-            4 => Self::Fault,
-            5 => Self::Echo,
-            _ => return Err(value),
-        })
+u32_enum! {
+    /// What the host asks of the board ([`Request::command`]).
+    pub enum Command {
+        /// Set the controller up: Hill's law and the couple weight of [`Request::settings`].
+        Configure = 1,
+        /// One control step on [`Request::state`], after a re-design for [`Request::task`] if
+        /// [`Request::phase`] is new.
+        Step = 2,
+        /// The run is over: report the memory used, then stop.
+        Stop = 3,
+        /// Fault on purpose (an undefined instruction), to test the fault path.
+        Fault = 4,
+        /// Answer at once, doing nothing: the transport's own round trip, for benchmarks.
+        Echo = 5,
     }
 }
 
-impl From<Command> for u32 {
-    fn from(command: Command) -> Self {
-        command as u32
+u32_enum! {
+    /// What the board answers ([`Answer::code`]).
+    pub enum Code {
+        /// Done.
+        Ok = 0,
+        /// The settings were refused (the controller is not set up).
+        InvalidSettings = 1,
+        /// The command is unknown, or a step came before the controller was set up.
+        UnknownCommand = 2,
+        /// The request changed while the board read it (a broken lock-step).
+        Torn = 3,
     }
-}
-
-/// What the board answers ([`Answer::code`], as its `u32`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Code {
-    /// Done.
-    Ok = 0,
-    /// The settings were refused (the controller is not set up).
-    InvalidSettings = 1,
-    /// The command is unknown, or a step came before the controller was set up.
-    UnknownCommand = 2,
-    /// The request changed while the board read it (a broken lock-step).
-    Torn = 3,
 }
 
 impl Code {
@@ -102,56 +112,15 @@ impl Code {
     }
 }
 
-impl TryFrom<u32> for Code {
-    /// The value, which names no code.
-    type Error = u32;
-
-    fn try_from(value: u32) -> Result<Self, u32> {
-        Ok(match value {
-            0 => Self::Ok,
-            1 => Self::InvalidSettings,
-            2 => Self::UnknownCommand,
-            3 => Self::Torn,
-            _ => return Err(value),
-        })
-    }
-}
-
-impl From<Code> for u32 {
-    fn from(code: Code) -> Self {
-        code as u32
-    }
-}
-
-/// What a [`TaskMsg`] asks for ([`TaskMsg::kind`], as its `u32`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum TaskKind {
-    /// No task.
-    None = 0,
-    /// Reach [`TaskMsg::point`].
-    Reach = 1,
-    /// Grasp the disc of centre [`TaskMsg::point`] and radius [`TaskMsg::radius`].
-    Grasp = 2,
-}
-
-impl TryFrom<u32> for TaskKind {
-    /// The value, which names no task.
-    type Error = u32;
-
-    fn try_from(value: u32) -> Result<Self, u32> {
-        Ok(match value {
-            0 => Self::None,
-            1 => Self::Reach,
-            2 => Self::Grasp,
-            _ => return Err(value),
-        })
-    }
-}
-
-impl From<TaskKind> for u32 {
-    fn from(kind: TaskKind) -> Self {
-        kind as u32
+u32_enum! {
+    /// What a [`TaskMsg`] asks for ([`TaskMsg::kind`]).
+    pub enum TaskKind {
+        /// No task.
+        None = 0,
+        /// Reach [`TaskMsg::point`].
+        Reach = 1,
+        /// Grasp the disc of centre [`TaskMsg::point`] and radius [`TaskMsg::radius`].
+        Grasp = 2,
     }
 }
 
