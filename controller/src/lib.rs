@@ -39,6 +39,7 @@
 extern crate std;
 
 pub mod design;
+pub mod estimate;
 pub mod groups;
 pub mod law;
 pub mod math;

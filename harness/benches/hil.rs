@@ -42,7 +42,7 @@ fn main() {
             .unwrap();
         lat.push(t.elapsed().as_secs_f64() * 1e6);
     }
-    link.finish(&state, trips, 0.0);
+    link.finish(trips, 0.0);
     let (p50, p99, p999, max) = percentiles(lat);
     println!(
         "round trip over {trips} trips: p50 {p50:.2} µs, p99 {p99:.2} µs, p99.9 {p999:.2} µs, max {max:.1} µs"

@@ -3,12 +3,13 @@
 //! each state with activations.
 
 use controller::design::{self, Design, DesignSettings};
+use controller::estimate::{Estimator, Health};
 use controller::law::Controller;
-use controller::model::Model;
+use controller::model::{MUSCLES, Model};
 
 use crate::ELEMENTS;
-use crate::setup::{ControllerSetup, Schedule};
-use crate::wire::{ActuationMsg, StateMsg, status_code};
+use crate::setup::{ControllerSetup, Schedule, Sensing};
+use crate::wire::{ActuationMsg, CountsMsg, SENSING_LOST, StateMsg, status_code};
 
 /// The static design of every phase of `schedule` for `controller`'s arm, on a grid of `N`
 /// elements.
@@ -29,6 +30,17 @@ pub struct Brain<const N: usize = ELEMENTS> {
     designs: Vec<Design<f64, N>>,
     law: Controller<f64, N>,
     phase: Option<usize>,
+    eyes: Eyes<N>,
+}
+
+/// How the brain sees the arm ([`Sensing`]).
+enum Eyes<const N: usize> {
+    /// The message's state.
+    State,
+    /// The message's state fitted onto the estimator's shapes.
+    Shapes(Box<Estimator<f64, N>>),
+    /// The message's reading, through the estimator.
+    Sensors(Box<Estimator<f64, N>>),
 }
 
 impl<const N: usize> Brain<N> {
@@ -44,11 +56,25 @@ impl<const N: usize> Brain<N> {
         designs: Vec<Design<f64, N>>,
     ) -> Self {
         let law = Controller::new(&controller.arm, controller.law).expect("validated scenario");
+        let estimator = |sensors, settings| {
+            let mut e = Box::new(Estimator::EMPTY);
+            e.init(law.model(), sensors, settings)
+                .expect("a validated scenario's sensors");
+            e
+        };
+        let eyes = match &controller.sensing {
+            Sensing::State => Eyes::State,
+            Sensing::Shapes(settings) => Eyes::Shapes(estimator(None, *settings)),
+            Sensing::Sensors(sensors, settings) => {
+                Eyes::Sensors(estimator(Some(sensors), *settings))
+            }
+        };
         Self {
             designs,
             schedule: schedule.clone(),
             law,
             phase: None,
+            eyes,
         }
     }
 
@@ -65,12 +91,40 @@ impl<const N: usize> Brain<N> {
             self.phase.unwrap_or(0)
         };
         if self.phase != Some(phase) {
+            let design = &self.designs[phase].strains;
             // A finite design always converts.
-            let _ = self.law.set_target(&self.designs[phase].strains);
+            let _ = self.law.set_target(design);
+            if let Eyes::Shapes(e) | Eyes::Sensors(e) = &mut self.eyes {
+                e.set_design(self.law.model(), design);
+            }
             self.phase = Some(phase);
         }
+        let model = self.law.model();
         // The state is read in place, in the controller's own layout.
-        let act = self.law.step(&msg.state);
+        let (state, counts) = match &mut self.eyes {
+            Eyes::State => (&msg.state, CountsMsg::default()),
+            Eyes::Shapes(e) => {
+                let counts = e.counts().into();
+                (e.fit_state(model, &msg.state), counts)
+            }
+            Eyes::Sensors(e) => {
+                let health = e.update(model, &msg.reading);
+                let counts = e.counts().into();
+                if health == Health::Lost {
+                    return ActuationMsg {
+                        seq: msg.seq,
+                        activations: [0.0; MUSCLES],
+                        error_norm: 0.0,
+                        status: SENSING_LOST,
+                        iterations: 0,
+                        instructions: 0,
+                        sensing: counts,
+                    };
+                }
+                (e.estimate(), counts)
+            }
+        };
+        let act = self.law.step(state);
         ActuationMsg {
             seq: msg.seq,
             activations: act.activations,
@@ -78,6 +132,7 @@ impl<const N: usize> Brain<N> {
             status: status_code(act.status),
             iterations: act.iterations,
             instructions: 0,
+            sensing: counts,
         }
     }
 }

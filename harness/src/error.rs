@@ -26,6 +26,14 @@ pub enum RunError {
         /// The deadline, s.
         deadline: f64,
     },
+    /// The controller had no accepted sensor frame for longer than its timeout; the plant went
+    /// to safe (zero) activations.
+    SensingLost {
+        /// Simulated time of the state answered as lost, s.
+        time: f64,
+        /// The timeout, s.
+        timeout: f64,
+    },
     /// The controller could not be set up (the firmware, the emulator).
     Setup(String),
     /// The plant blew up.
@@ -54,6 +62,13 @@ impl std::fmt::Display for RunError {
                  activations and the data up to then are written",
                 latency * 1e3,
                 deadline * 1e3
+            ),
+            Self::SensingLost { time, timeout } => write!(
+                f,
+                "the controller lost its estimate at t = {time:.3} s: no sensor frame accepted \
+                 for more than {:.1} ms (`sensing.timeout`); the plant switched to safe (zero) \
+                 activations and the data up to then are written",
+                timeout * 1e3
             ),
             Self::Setup(e) => write!(f, "{e}"),
             Self::Plant(e) => write!(f, "plant: {e}"),

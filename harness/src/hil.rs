@@ -28,11 +28,11 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
-use plant::RodState;
+use controller::estimate::Reading;
 
 use crate::ELEMENTS;
 use crate::link::{Ending, Link, LinkError, LinkReport};
-use crate::wire::{ActuationMsg, BoardMsg, Fill, LAYOUT_VERSION, StateMsg};
+use crate::wire::{ActuationMsg, BoardMsg, Fill, LAYOUT_VERSION, Measured, StateMsg};
 
 /// How long the plant busy-polls for an answer before it blocks on the event.
 pub const PLANT_SPIN: Duration = Duration::from_micros(200);
@@ -338,8 +338,11 @@ impl<const N: usize> PlantLink<N> {
     /// what a board's bridge reports on its way out. A board in the loop (one that reported a
     /// re-design) is given up to 2 s for its last report, the memory it used, whether this end
     /// started its bridge or not.
-    pub fn finish(&mut self, state: &RodState, seq: u64, time: f64) {
-        let _ = send_state(&self.publisher, |m| m.fill(seq, time, true, state));
+    pub fn finish(&mut self, seq: u64, time: f64) {
+        let nothing = Measured::Reading(&Reading::NONE);
+        let _ = send_state(&self.publisher, |m| {
+            m.fill_measured(seq, time, true, nothing)
+        });
         let _ = self.notifier.notify();
         let board = self.report.board.iter().any(|m| m.kind == BoardMsg::DESIGN);
         let start = Instant::now();
@@ -384,14 +387,14 @@ impl<const N: usize> Link for PlantLink<N> {
         &mut self,
         seq: u64,
         time: f64,
-        state: &RodState,
+        measured: Measured<'_>,
     ) -> Result<ActuationMsg, LinkError> {
-        self.exchange_with(|m| m.fill(seq, time, false, state), seq)
+        self.exchange_with(|m| m.fill_measured(seq, time, false, measured), seq)
     }
 
-    fn close(mut self: Box<Self>, ending: Ending<'_>) -> LinkReport {
+    fn close(mut self: Box<Self>, ending: Ending) -> LinkReport {
         match ending {
-            Ending::Completed { state, seq, time } => self.finish(state, seq, time),
+            Ending::Completed { seq, time } => self.finish(seq, time),
             Ending::Failed => self.abort(),
         }
         self.report

@@ -22,6 +22,7 @@ pub mod report;
 pub mod request;
 pub mod run;
 pub mod scenario;
+pub mod sensing;
 pub mod setup;
 pub mod shared_ram;
 pub mod state;

@@ -5,37 +5,34 @@
 //! implementation; a board is not one: its bridge ([`crate::pil`]) is a controller node on
 //! the far side of a [`crate::hil::PlantLink`].
 
-use plant::RodState;
-
 use crate::ELEMENTS;
 use crate::brain::Brain;
-use crate::wire::{ActuationMsg, BoardMsg, Fill, Rejection, StateMsg};
+use crate::wire::{ActuationMsg, BoardMsg, Fill, Measured, Rejection, StateMsg};
 use wire::mailbox::Fault;
 
 /// One end of the exchange, on the plant's side.
 pub trait Link {
-    /// Sends the state `seq` (simulated time `time`, s) and returns the controller's answer to
-    /// it; answers that fail [`ActuationMsg::check`] are counted and skipped.
+    /// Sends what the controller is given of period `seq` (simulated time `time`, s) and
+    /// returns the controller's answer to it; answers that fail [`ActuationMsg::check`] are
+    /// counted and skipped.
     fn exchange(
         &mut self,
         seq: u64,
         time: f64,
-        state: &RodState,
+        measured: Measured<'_>,
     ) -> Result<ActuationMsg, LinkError>;
 
     /// Ends the link. After a completed run the controller is told to stop (the last state,
     /// numbered `seq`, goes with the stop flag); after a failure a controller this link
     /// started is stopped by force.
-    fn close(self: Box<Self>, ending: Ending<'_>) -> LinkReport;
+    fn close(self: Box<Self>, ending: Ending) -> LinkReport;
 }
 
 /// How a run ended, for [`Link::close`].
 #[derive(Clone, Copy, Debug)]
-pub enum Ending<'a> {
-    /// Every period was exchanged; the plant's last state, its number and time (s).
+pub enum Ending {
+    /// Every period was exchanged; the stop message's number and time (s).
     Completed {
-        /// The plant's state after the last period.
-        state: &'a RodState,
         /// The number the stop message carries (the count of periods).
         seq: u64,
         /// Simulated time, s.
@@ -127,13 +124,13 @@ impl<const N: usize> Link for InProcess<N> {
         &mut self,
         seq: u64,
         time: f64,
-        state: &RodState,
+        measured: Measured<'_>,
     ) -> Result<ActuationMsg, LinkError> {
-        self.msg.fill(seq, time, false, state);
+        self.msg.fill_measured(seq, time, false, measured);
         Ok(self.brain.answer(&self.msg))
     }
 
-    fn close(self: Box<Self>, _: Ending<'_>) -> LinkReport {
+    fn close(self: Box<Self>, _: Ending) -> LinkReport {
         LinkReport::default()
     }
 }

@@ -8,7 +8,7 @@ use crate::hil;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
 use crate::setup::{ControllerSetup, Schedule, Setup};
-use crate::wire::{ActuationMsg, StateMsg};
+use crate::wire::{ActuationMsg, CountsMsg, StateMsg};
 
 /// The controller node: designs the scenario's phases, then answers states under `prefix`
 /// until the plant sends its last one or goes away (it exits cleanly, with `Ok`, in both
@@ -50,6 +50,7 @@ fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
         status: 0,
         iterations: 0,
         instructions: 0,
+        sensing: CountsMsg::default(),
     };
     if faulty == 0 || msg.seq % faulty != faulty - 1 {
         return vec![good];

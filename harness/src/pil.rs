@@ -36,7 +36,7 @@ use crate::scenario::Scenario;
 use crate::setup::{ControllerSetup, Schedule, Setup};
 use crate::shared_ram::{self, SharedRam};
 use crate::state;
-use crate::wire::{ActuationMsg, BoardMsg};
+use crate::wire::{ActuationMsg, BoardMsg, CountsMsg};
 
 /// The board's QEMU options besides the firmware and the shared RAM
 /// (`firmware/mps2-an386/pil.args`).
@@ -197,6 +197,7 @@ fn actuation(answer: &Answer) -> ActuationMsg {
         status: answer.status,
         iterations: answer.iterations,
         instructions: u64::from(answer.instructions),
+        sensing: CountsMsg::default(),
     }
 }
 

@@ -18,8 +18,8 @@ use crate::figures::{self, Snapshot, Trace};
 use crate::options::RunOptions;
 use crate::report::{TaskReport, distance};
 use crate::setup::{Clock, Schedule, Setup};
-use crate::summary::{Latency, PhaseSummary, Summary};
-use crate::wire::{ActuationMsg, status_code, status_name};
+use crate::summary::{Latency, PhaseSummary, SensingSummary, Summary};
+use crate::wire::{ActuationMsg, CountsMsg, status_code, status_name};
 
 /// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
 /// deadline misses and the arm at each phase's end.
@@ -36,6 +36,8 @@ pub(crate) struct Recorder {
     pub(crate) overruns: u64,
     /// Steps whose QP did not converge.
     qp_failures: u64,
+    /// What the controller's estimator refused and missed, as its last answer said.
+    sensing: CountsMsg,
     phase_ends: Vec<PhaseEnd>,
     phase: usize,
     /// `‖e‖` of the phase's first step, N/√m (NaN before it).
@@ -73,6 +75,7 @@ impl Recorder {
             misses: 0,
             overruns: 0,
             qp_failures: 0,
+            sensing: CountsMsg::default(),
             phase_ends: Vec::new(),
             phase: 0,
             e0: f64::NAN,
@@ -120,6 +123,7 @@ impl Recorder {
         let t = rod.time();
         let instructions = self.board.then_some(act.instructions);
         self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
+        self.sensing = act.sensing;
         if let Some(csv) = &mut self.csv {
             write_row(&mut csv.writer, t, rod.tip(), act, self.ratio, instructions)
                 .map_err(io(&csv.path))?;
@@ -132,6 +136,12 @@ impl Recorder {
                 .push(Snapshot::of(rod, self.phase, act.activations));
         }
         Ok(())
+    }
+
+    /// Keeps the counts of the answer that said the controller lost its estimate (no row is
+    /// recorded for it: the run ends there).
+    pub(crate) fn sensing_lost(&mut self, act: &ActuationMsg) {
+        self.sensing = act.sensing;
     }
 
     /// Flushes the CSV and closes the phase in force.
@@ -181,6 +191,7 @@ impl Recorder {
             rejected_messages: rejected,
             qp_failures: self.qp_failures,
             max_penetration: disc.then(|| rod.max_penetration()),
+            sensing: SensingSummary::of(&setup.controller.sensing, &setup.sensing, self.sensing),
             distal_to_design_max: distal,
             board: None,
             total_wall_s: 0.0,

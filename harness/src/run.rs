@@ -30,8 +30,10 @@ use crate::perturb::{Actuator, Sensor};
 use crate::pil;
 use crate::record::Recorder;
 use crate::scenario::Scenario;
+use crate::sensing::SensorModel;
 use crate::setup::Setup;
 use crate::summary::{self, Summary};
+use crate::wire::{Measured, SENSING_LOST};
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
@@ -115,7 +117,6 @@ fn execute<const N: usize>(
     let loop_wall = recorder.loop_start.elapsed().as_secs_f64();
     let ending = match looped {
         Ok(()) => Ending::Completed {
-            state: rod.state(),
             seq: setup.clock.periods,
             time: rod.time(),
         },
@@ -253,6 +254,7 @@ fn closed_loop(
     let period = Duration::from_secs_f64(clock.control_period);
     let mut pacer = opts.realtime.then(|| Pacer::new(period));
     let mut sensor = Sensor::new(&setup.sensor);
+    let mut sensing = SensorModel::new(&setup.sensing, &setup.plant.arm, clock.control_period);
     let mut actuator = Actuator::new(&setup.actuator);
     for k in 0..clock.periods {
         if let Some(p) = pacer.as_mut() {
@@ -261,10 +263,23 @@ fn closed_loop(
         let t = rod.time();
         recorder.phase_switch(&setup.schedule, rod);
         let sent = Instant::now();
-        let act = match link.exchange(k, t, sensor.measure(rod.state())) {
+        let reading;
+        let measured = match sensing.as_mut() {
+            Some(s) => {
+                reading = s.read(k, rod.state());
+                Measured::Reading(&reading)
+            }
+            None => Measured::State(sensor.measure(rod.state())),
+        };
+        let act = match link.exchange(k, t, measured) {
             Ok(a) => a,
             Err(error) => return Err(relax(rod, RunError::Link { time: t, error })),
         };
+        if act.status == SENSING_LOST {
+            recorder.sensing_lost(&act);
+            let timeout = setup.sensing.timeout;
+            return Err(relax(rod, RunError::SensingLost { time: t, timeout }));
+        }
         let latency = sent.elapsed();
         let late = recorder.answered(latency, opts.deadline);
         if late && opts.realtime && opts.on_miss == MissPolicy::Stop {

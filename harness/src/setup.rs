@@ -6,10 +6,11 @@
 
 use controller::ArmParams;
 use controller::design::Task;
+use controller::estimate::{EstimatorSettings, MAX_SENSORS, SensorKind, Sensors};
 use controller::law::LawSettings;
 use plant::{Damping, Disc, PlantConfig};
 
-use crate::scenario::{ActuatorSpec, DiscSpec, Scenario, SensorSpec};
+use crate::scenario::{ActuatorSpec, DiscSpec, Scenario, SensingModel, SensingSpec, SensorSpec};
 
 /// A scenario's parts.
 #[derive(Clone, Debug)]
@@ -29,6 +30,9 @@ pub struct Setup {
     pub sensor: SensorSpec,
     /// The muscles' actuation between the controller's answer and the plant.
     pub actuator: ActuatorSpec,
+    /// The plant-side sensors of `[sensing]` (the controller's view of them is in
+    /// [`ControllerSetup::sensing`]).
+    pub sensing: SensingSpec,
     /// The disc the grasp touches, as the summary and the figures show it (the plant's is in
     /// [`Setup::plant`]).
     pub disc: Option<DiscSpec>,
@@ -48,6 +52,19 @@ pub struct ControllerSetup {
     pub law: LawSettings<f64>,
     /// Elements of the controller's model, one of [`crate::grid::GRIDS`].
     pub grid: usize,
+    /// How the controller sees the arm.
+    pub sensing: Sensing,
+}
+
+/// How the controller sees the arm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sensing {
+    /// The plant's state, as the law reads it (full sensing).
+    State,
+    /// The plant's state, fitted onto the estimator's shapes (full sensing with `estimate`).
+    Shapes(EstimatorSettings<f64>),
+    /// A sensors' reading, through the estimator.
+    Sensors(Sensors<f64>, EstimatorSettings<f64>),
 }
 
 /// The phases: when each starts and what it designs for.
@@ -97,6 +114,7 @@ impl Setup {
             },
             sensor: scenario.sensor,
             actuator: scenario.actuator,
+            sensing: scenario.sensing.clone(),
             disc: scenario.disc,
         }
     }
@@ -113,7 +131,59 @@ impl ControllerSetup {
                 ..LawSettings::default()
             },
             grid: scenario.controller_elements,
+            sensing: Sensing::of(scenario),
         }
+    }
+}
+
+/// The least noise the estimator assumes of a sensor said to be exact: a marker's
+/// coordinates (m), an angle (rad), a mean curvature (m⁻¹), a stretch.
+const NOISE_FLOORS: [f64; 4] = [1e-6, 1e-5, 1e-3, 1e-5];
+
+impl Sensing {
+    /// The controller's view of a scenario's sensors.
+    fn of(scenario: &Scenario) -> Self {
+        let spec = &scenario.sensing;
+        let period = scenario.control_period;
+        let mut settings = EstimatorSettings::new(period);
+        settings.timeout = spec.timeout;
+        settings.acceleration = spec.acceleration;
+        // A frame `latency` old is on time; two periods more are the reading's rounding.
+        settings.max_age = settings.max_age.max(spec.latency + 2.0 * period);
+        let (kind, noise) = match spec.model {
+            SensingModel::Full if spec.estimate => return Self::Shapes(settings),
+            SensingModel::Full => return Self::State,
+            SensingModel::Markers => (
+                SensorKind::Marker,
+                [
+                    spec.position_noise.max(NOISE_FLOORS[0]),
+                    spec.angle_noise.max(NOISE_FLOORS[1]),
+                ],
+            ),
+            SensingModel::Strain => (
+                SensorKind::Strain,
+                [
+                    spec.curvature_noise.max(NOISE_FLOORS[2]),
+                    spec.stretch_noise.max(NOISE_FLOORS[3]),
+                ],
+            ),
+        };
+        let length = ArmParams::default().rest_length;
+        let mut places = [0.0; MAX_SENSORS];
+        for (p, f) in places.iter_mut().zip(spec.fractions()) {
+            *p = f * length;
+        }
+        let sensors = Sensors {
+            kind,
+            count: spec.count,
+            places,
+            second: match kind {
+                SensorKind::Marker => spec.angles,
+                SensorKind::Strain => spec.stretch,
+            },
+            noise,
+        };
+        Self::Sensors(sensors, settings)
     }
 }
 

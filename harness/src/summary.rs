@@ -6,6 +6,10 @@ use controller::math::Vector;
 use controller::model::Activations;
 use serde::Serialize;
 
+use crate::scenario::{SensingModel, SensingSpec};
+use crate::setup::Sensing;
+use crate::wire::CountsMsg;
+
 /// The whole run.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -47,11 +51,49 @@ pub struct Summary {
     /// Grasp: the last phase's [`PhaseSummary::distal_to_design_max`], m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distal_to_design_max: Option<f64>,
+    /// An estimating controller's frames (absent when it reads the state).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<SensingSummary>,
     /// PIL: what the board measured of itself (absent in other modes).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub board: Option<BoardSummary>,
     /// Wall time of the whole command (designs, loop, figures), s.
     pub total_wall_s: f64,
+}
+
+/// What an estimating controller was given and what it made of it.
+#[derive(Clone, Debug, Serialize)]
+pub struct SensingSummary {
+    /// `markers`, `strain`, or `full` (the state fitted onto the estimator's shapes).
+    pub model: &'static str,
+    /// Frames the controller accepted.
+    pub frames: u64,
+    /// Frames it refused whole: repeated or out of order, too old, too few valid sensors.
+    pub rejected_frames: u64,
+    /// Sensors it dropped from their frames: a value not finite, a marker off the arm.
+    pub rejected_values: u64,
+    /// Frames the sensors took that never reached it.
+    pub missed_frames: u64,
+}
+
+impl SensingSummary {
+    /// The summary of a run whose controller sees the arm as `sensing` with the plant-side
+    /// `spec`, from its last `counts`; `None` when it reads the state.
+    pub fn of(sensing: &Sensing, spec: &SensingSpec, counts: CountsMsg) -> Option<Self> {
+        let model = match (sensing, spec.model) {
+            (Sensing::State, _) => return None,
+            (_, SensingModel::Full) => "full",
+            (_, SensingModel::Markers) => "markers",
+            (_, SensingModel::Strain) => "strain",
+        };
+        Some(Self {
+            model,
+            frames: counts.frames.into(),
+            rejected_frames: counts.rejected_frames.into(),
+            rejected_values: counts.rejected_values.into(),
+            missed_frames: counts.missed_frames.into(),
+        })
+    }
 }
 
 /// PIL: the board's costs, in the summary's top level.

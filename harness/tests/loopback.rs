@@ -50,7 +50,7 @@ fn states_round_trip_between_two_processes() {
         );
     }
     assert_eq!(link.report.rejected, 0);
-    link.finish(&state, trips, 0.0);
+    link.finish(trips, 0.0);
     let answered: u64 = std::fs::read_to_string(&count_file)
         .expect("count file")
         .trim()
@@ -88,5 +88,5 @@ fn bad_answers_are_rejected_and_reported() {
         link.report.last_rejection,
         Some(harness::wire::Rejection::Sequence { .. })
     ));
-    link.finish(&state, 100, 0.0);
+    link.finish(100, 0.0);
 }

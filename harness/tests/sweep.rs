@@ -185,7 +185,7 @@ fn bad_specs_are_refused_with_the_reason() {
         (
             "[grid]\n\"plant\" = [1.0]",
             &[],
-            "is not a number or a boolean",
+            "is not a number, a boolean or a word",
         ),
         (
             "[grid]\n\"sensor.delay\" = [0.5]",
@@ -212,11 +212,7 @@ fn bad_specs_are_refused_with_the_reason() {
             "low < high",
         ),
         ("[[cases]]\nname = \"a,b\"", &[], "without commas"),
-        (
-            "[grid]\n\"name\" = [\"x\"]",
-            &[],
-            "`name` is not a number or a boolean",
-        ),
+        ("[grid]\n\"name\" = [\"x\"]", &[], "`name` is not a setting"),
         (
             "[monte_carlo]\ndraws = 2\nuniform = { \"plant.damping\" = [-1e308, 1e308] }",
             &[],

@@ -16,15 +16,17 @@
 pub mod mailbox;
 
 use controller::design::DesignStatus;
+use controller::estimate::{Counts, Reading};
 use controller::model::{Activations, ArmState, MUSCLES};
 use controller::qp::QpStatus;
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
-/// Plant → controller: the measured state at `time`, for an arm of `N` elements.
+/// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
+/// elements: its state (full sensing), or a sensors' reading with the state left zero.
 #[derive(Debug, Clone, PartialEq)]
 #[repr(C)]
 pub struct StateMsg<const N: usize> {
@@ -37,25 +39,29 @@ pub struct StateMsg<const N: usize> {
     /// [`LAYOUT_VERSION`] of the sender.
     pub version: u32,
     /// The state, in the controller's layout: free-node positions (m) and velocities (m/s),
-    /// element angles (rad) and angular velocities (rad/s).
+    /// element angles (rad) and angular velocities (rad/s). Zero when the controller is given
+    /// a reading.
     pub state: ArmState<f64, N>,
+    /// The sensors' reading of this period (none with full sensing, or when no frame arrived).
+    pub reading: Reading<f64>,
 }
 
 impl<const N: usize> StateMsg<N> {
-    /// Bytes of the message: the header and 6 numbers per element, no padding.
+    /// Bytes of the message: the header, 6 numbers per element and the reading, no padding.
     pub const SIZE: usize = {
-        let size = 24 + 6 * 8 * N;
+        let size = 24 + 6 * 8 * N + READING_SIZE;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
 
-    /// All zero but the version: sequence 0 at t = 0, every node at the base.
+    /// All zero but the version: sequence 0 at t = 0, every node at the base, no reading.
     pub const ZERO: Self = Self {
         seq: 0,
         time: 0.0,
         stop: 0,
         version: LAYOUT_VERSION,
         state: ArmState::ZERO,
+        reading: Reading::NONE,
     };
 
     /// Whether this is the last message of a run.
@@ -63,6 +69,45 @@ impl<const N: usize> StateMsg<N> {
         self.stop != 0
     }
 }
+
+/// Bytes of a double-precision reading: frame and presence, its age, three values for each of
+/// its sensors.
+const READING_SIZE: usize = {
+    let size = 8 + 8 + 3 * 8 * controller::estimate::MAX_SENSORS;
+    assert!(core::mem::size_of::<Reading<f64>>() == size);
+    size
+};
+
+/// What an estimating controller refused and missed so far (all zero otherwise), as the
+/// answers carry it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[repr(C)]
+pub struct CountsMsg {
+    /// Frames accepted.
+    pub frames: u32,
+    /// Frames refused whole.
+    pub rejected_frames: u32,
+    /// Sensors dropped from their frames.
+    pub rejected_values: u32,
+    /// Frames that never arrived.
+    pub missed_frames: u32,
+}
+
+impl From<Counts> for CountsMsg {
+    fn from(c: Counts) -> Self {
+        Self {
+            frames: c.frames,
+            rejected_frames: c.rejected_frames,
+            rejected_values: c.rejected_values,
+            missed_frames: c.missed_frames,
+        }
+    }
+}
+
+/// The status code of an answer whose controller has lost its estimate: no accepted frame for
+/// longer than its timeout. Its activations are zero; the plant ends the run.
+pub const SENSING_LOST: u32 = 3;
 
 /// Controller → plant: the activations answering state `seq`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,12 +128,14 @@ pub struct ActuationMsg {
     /// The instructions the control step took on the processor that ran it, if it counts
     /// them (a board in the loop); 0 if not counted.
     pub instructions: u64,
+    /// What the controller's estimator refused and missed so far.
+    pub sensing: CountsMsg,
 }
 
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 16;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -155,7 +202,8 @@ impl BoardMsg {
     }
 }
 
-/// The wire code of a QP status: 0 converged, 1 iteration cap, 2 non-finite input.
+/// The wire code of a QP status: 0 converged, 1 iteration cap, 2 non-finite input
+/// ([`SENSING_LOST`], 3, is not the QP's).
 pub fn status_code(s: QpStatus) -> u32 {
     match s {
         QpStatus::Converged => 0,
@@ -170,6 +218,7 @@ pub fn status_name(code: u32) -> &'static str {
         0 => QpStatus::Converged.name(),
         1 => QpStatus::IterationCap.name(),
         2 => QpStatus::NonFiniteInput.name(),
+        SENSING_LOST => "sensing_lost",
         _ => "unknown",
     }
 }
@@ -236,8 +285,9 @@ mod zero_copy {
     use super::{PlacementDefault, StateMsg, ZeroCopySend};
 
     // SAFETY: `StateMsg` is `#[repr(C)]` with a fixed size (`StateMsg::SIZE`), and holds only
-    // integers and floats (its `ArmState` is `#[repr(C)]` arrays of `f64`): no pointers, no
-    // references, nothing that depends on the process. Its type name is stable.
+    // integers and floats (its `ArmState` is `#[repr(C)]` arrays of `f64`, its `Reading`
+    // `#[repr(C)]` words and `f64`s): no pointers, no references, nothing that depends on the
+    // process. Its type name is stable.
     #[allow(unsafe_code)]
     unsafe impl<const N: usize> ZeroCopySend for StateMsg<N> {
         unsafe fn type_name() -> &'static str {
@@ -268,6 +318,7 @@ mod tests {
             status: 0,
             iterations: 3,
             instructions: 0,
+            sensing: CountsMsg::default(),
         };
         assert_eq!(ok.check(7), Ok(()));
         assert_eq!(
@@ -297,8 +348,8 @@ mod tests {
     /// order, with no padding anywhere.
     #[test]
     fn the_layout_is_fixed() {
-        assert_eq!(StateMsg::<100>::SIZE, 4824);
-        assert_eq!(ActuationMsg::SIZE, 128);
+        assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
+        assert_eq!(ActuationMsg::SIZE, 144);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
@@ -310,6 +361,7 @@ mod tests {
         );
         assert_eq!(at(core::ptr::addr_of!(m.state.thetas).cast()), 24 + 3200);
         assert_eq!(at(core::ptr::addr_of!(m.state.omegas).cast()), 24 + 4000);
+        assert_eq!(at(core::ptr::addr_of!(m.reading).cast()), 24 + 4800);
         assert_eq!(m.version, LAYOUT_VERSION);
     }
 }

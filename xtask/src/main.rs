@@ -23,6 +23,9 @@ use std::process::{Command, ExitCode};
 /// The firmware's target.
 const THUMB: &str = "thumbv7em-none-eabihf";
 
+/// The replay firmware's target folder: the one `firmware/stm32f405/tests/qemu.rs` builds it in.
+const FIRMWARE_TARGET: &str = "target/firmware-test";
+
 /// System commands the tests run, and the Debian package of each.
 const SYSTEM: [(&str, &str); 2] = [
     ("qemu-system-arm", "qemu-system-arm"),
@@ -196,6 +199,7 @@ fn test() -> Result {
         ],
     )?;
     run(cargo, &["test", "--workspace", "--", "--include-ignored"])?;
+    // In the folder the firmware's QEMU test built it in, so that it is not built twice.
     run(
         cargo,
         &[
@@ -205,6 +209,8 @@ fn test() -> Result {
             "firmware-stm32f405",
             "--target",
             THUMB,
+            "--target-dir",
+            FIRMWARE_TARGET,
         ],
     )?;
     firmware_size()
@@ -214,7 +220,7 @@ fn test() -> Result {
 /// the PIL firmware's are the PIL tests' build, in `target/pil`.
 fn firmware_size() -> Result {
     let tool = llvm_size();
-    let replay = format!("target/{THUMB}/release/firmware-stm32f405");
+    let replay = format!("{FIRMWARE_TARGET}/{THUMB}/release/firmware-stm32f405");
     let pil = format!("target/pil/{THUMB}/firmware/firmware-mps2-an386");
     let firmware: Vec<&str> = [replay.as_str(), pil.as_str()]
         .into_iter()

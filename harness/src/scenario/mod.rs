@@ -19,7 +19,8 @@
 //! [`crate::grid::GRIDS`]). The [`perturbation`] tables make the loop differ from the ideal:
 //! `[plant]` ([`PlantSpec`]) makes the plant differ from the controller's model by factors of
 //! its parameters; `[sensor]` ([`SensorSpec`]: noise, quantisation, delay) and `[actuator]`
-//! ([`ActuatorSpec`]: noise) perturb the loop. [`validate`] holds the checks.
+//! ([`ActuatorSpec`]: noise) perturb the loop. `[sensing]` ([`sensing`]) gives the controller a
+//! sensors' reading instead of the state. [`validate`] holds the checks.
 //!
 //! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
 //! starting with `.` (it names the output folder, which stays inside the output root);
@@ -36,9 +37,11 @@ use plant::{Damping, Disc, PlantConfig};
 use serde::{Deserialize, Serialize};
 
 pub mod perturbation;
+pub mod sensing;
 pub mod validate;
 
 pub use perturbation::{ActuatorSpec, MAX_DELAY, PLANT_FACTORS, PlantSpec, SensorSpec};
+pub use sensing::{SensingModel, SensingSpec};
 pub use validate::check_name;
 
 /// The reach experiment of docs/MODEL.md §6.1, the default of `harness run`.
@@ -137,6 +140,9 @@ pub struct Scenario {
     /// The muscles' actuation: exact by default.
     #[serde(default, skip_serializing_if = "ActuatorSpec::is_exact")]
     pub actuator: ActuatorSpec,
+    /// What the controller is given of the plant: its state by default.
+    #[serde(default, skip_serializing_if = "SensingSpec::is_full")]
+    pub sensing: SensingSpec,
     /// The phases, in order of `start`; the first starts at 0.
     pub phases: Vec<Phase>,
 }

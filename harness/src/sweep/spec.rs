@@ -25,11 +25,11 @@
 //! ```
 //!
 //! A setting is a scenario key, dotted into its tables (`plant.youngs_modulus`,
-//! `sensor.delay`, `muscle_strength`), set to a number or a boolean of the key's type. The
-//! runs are, in order, every case × grid point × draw × replicate (the last fastest); a
-//! missing section counts as one empty element. Replicate `r` sets the sensor's and the
-//! actuator's seeds to `seed + r` unless a setting names them, so that every setting sees
-//! the same noise for the same replicate. Every run's scenario is built and validated before
+//! `sensor.delay`, `muscle_strength`, `sensing.model`), set to a number, a boolean or a word
+//! of the key's type. The runs are, in order, every case × grid point × draw × replicate (the
+//! last fastest); a missing section counts as one empty element. Replicate `r` sets the
+//! `[sensor]`'s, the `[actuator]`'s and the `[sensing]`'s seeds to `seed + r` unless a
+//! setting names them, so that every setting sees the same noise for the same replicate. Every run's scenario is built and validated before
 //! any runs.
 
 use std::collections::BTreeMap;
@@ -404,7 +404,7 @@ fn planned(
     let mut table = base.clone();
     let named = |key: &str| settings.iter().any(|s| s.contains_key(key));
     let seed_value = Value::Integer(i64::try_from(seed).unwrap_or(i64::MAX));
-    for key in ["sensor.seed", "actuator.seed"] {
+    for key in ["sensor.seed", "actuator.seed", "sensing.seed"] {
         if !named(key) {
             set(&mut table, key, &seed_value).map_err(context)?;
         }
@@ -430,8 +430,8 @@ fn planned(
 }
 
 /// The scenario as a table with every key present, the sections and keys a nominal scenario
-/// leaves out (`plant`, `sensor`, `actuator`, `muscle_strength`, `controller_elements`)
-/// included, so that any key can be set and read.
+/// leaves out (`plant`, `sensor`, `actuator`, `sensing`, `muscle_strength`,
+/// `controller_elements`) included, so that any key can be set and read.
 fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
     let as_table = |v: Result<Value, toml::ser::Error>| match v {
         Ok(Value::Table(t)) => Ok(t),
@@ -451,6 +451,10 @@ fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
         "actuator".into(),
         Value::Table(as_table(Value::try_from(scenario.actuator))?),
     );
+    table.insert(
+        "sensing".into(),
+        Value::Table(as_table(Value::try_from(scenario.sensing.clone()))?),
+    );
     // Keys a scenario leaves out at their defaults.
     table.insert(
         "muscle_strength".into(),
@@ -467,9 +471,13 @@ fn build(table: &Table) -> Result<Scenario, SpecError> {
     Scenario::parse(&text).map_err(|e| SpecError(e.to_string()))
 }
 
-/// Sets dotted `key` in `table` to `value`: the key must name a number or a boolean of the
-/// scenario, and `value` have its type (an integer for a float is taken as a float).
+/// Sets dotted `key` in `table` to `value`: the key must name a number, a boolean or a word
+/// (`sensing.model`) of the scenario, and `value` have its type (an integer for a float is
+/// taken as a float).
 fn set(table: &mut Table, key: &str, value: &Value) -> Result<(), SpecError> {
+    if key == "name" {
+        return refuse("`name` is not a setting: a sweep names its runs itself");
+    }
     let (path, last) = match key.rsplit_once('.') {
         Some((path, last)) => (Some(path), last),
         None => (None, key),
@@ -488,15 +496,15 @@ fn set(table: &mut Table, key: &str, value: &Value) -> Result<(), SpecError> {
     *slot = match (&*slot, value) {
         (Value::Float(_), Value::Float(f)) => Value::Float(*f),
         (Value::Float(_), Value::Integer(i)) => Value::Float(*i as f64),
-        (Value::Integer(_), Value::Integer(_)) | (Value::Boolean(_), Value::Boolean(_)) => {
-            value.clone()
-        }
-        (Value::Float(_) | Value::Integer(_) | Value::Boolean(_), _) => {
+        (Value::Integer(_), Value::Integer(_))
+        | (Value::Boolean(_), Value::Boolean(_))
+        | (Value::String(_), Value::String(_)) => value.clone(),
+        (Value::Float(_) | Value::Integer(_) | Value::Boolean(_) | Value::String(_), _) => {
             return refuse(format!("`{key}` takes {}, not {value}", type_name(slot)));
         }
         _ => {
             return refuse(format!(
-                "`{key}` is not a number or a boolean, not a setting"
+                "`{key}` is not a number, a boolean or a word, not a setting"
             ));
         }
     };
@@ -508,6 +516,7 @@ fn type_name(v: &Value) -> &'static str {
         Value::Float(_) => "a number",
         Value::Integer(_) => "an integer",
         Value::Boolean(_) => "a boolean",
+        Value::String(_) => "a word",
         _ => "something else",
     }
 }

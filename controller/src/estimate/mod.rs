@@ -1,0 +1,495 @@
+//! The state the law needs, from what a real arm's sensors give (docs/MODEL.md §7): markers'
+//! positions, or strain sensors' mean curvatures, in frames slower than the control period,
+//! late, noisy and sometimes missing.
+//!
+//! - **In space** ([`basis`], [`fit`]): the strains are a combination of a few shapes, far
+//!   fewer than the elements: the current design's, the four curls one muscle pair makes, and
+//!   the curvatures of a load at the tip; orthonormal in the rod's elastic energy. Each frame is
+//!   fitted by Gauss–Newton on the forward kinematics ([`shape`]), from the prediction.
+//! - **In time** ([`track`]): each coefficient is tracked by a Kalman filter of a
+//!   constant-rate model with a decaying rate, updated with the frame's fit at the time the
+//!   frame was taken and predicted to every control period in between, which gives the rates
+//!   Hill's `Fv` needs.
+//! - **Out:** the estimate as an [`ArmState`] on the controller's grid, the one the law reads,
+//!   consistent with its strains by construction.
+//!
+//! **Bad readings** are refused and counted ([`Counts`]): a value that is not finite or a
+//! marker outside the arm's reach drops that sensor from its frame; a frame that repeats or
+//! precedes the last one, is older than [`EstimatorSettings::max_age`] or keeps fewer than
+//! [`EstimatorSettings::min_sensors`] sensors is refused whole. The estimate predicts across
+//! refused and missing frames; after [`EstimatorSettings::timeout`] without an accepted frame
+//! it is [`Health::Lost`], and the caller relaxes the muscles.
+
+pub mod basis;
+pub mod fit;
+pub mod shape;
+pub mod track;
+
+use crate::Real;
+use crate::model::{ArmState, Model, Strains};
+
+use basis::Basis;
+use fit::Place;
+use track::Track;
+
+/// The most sensors a reading carries.
+pub const MAX_SENSORS: usize = 16;
+
+/// The most values one sensor gives: a marker's x, y and angle; a strain sensor's mean
+/// curvature and mean stretch.
+pub const SENSOR_VALUES: usize = 3;
+
+/// The most shapes the strains are a combination of ([`basis`]).
+pub const BASIS: usize = 10;
+
+/// What a sensor measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SensorKind {
+    /// A marker on the centre line at a rest arclength: its position `(x, y)`, m, and, if
+    /// [`Sensors::second`], the arm's angle there, rad.
+    Marker,
+    /// A strain sensor over a span of rest arclength: its mean curvature, m⁻¹, and, if
+    /// [`Sensors::second`], its mean stretch.
+    Strain,
+}
+
+/// The sensors as the controller knows them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensors<T> {
+    /// What they measure.
+    pub kind: SensorKind,
+    /// How many there are, at most [`MAX_SENSORS`].
+    pub count: usize,
+    /// Markers: each one's rest arclength, m, in `(0, L0]`. Strain sensors: each span's end,
+    /// m, ascending; span `k` starts where span `k − 1` ends, the first at the base.
+    pub places: [T; MAX_SENSORS],
+    /// Whether each sensor's second value is read: a marker's angle, a strain sensor's stretch.
+    pub second: bool,
+    /// The noise σ of the first value (a marker's coordinates, m; a mean curvature, m⁻¹) and
+    /// of the second (an angle, rad; a stretch).
+    pub noise: [T; 2],
+}
+
+impl<T> Sensors<T> {
+    /// Whether the sensors see the arm's stretch: markers do, strain sensors if they read it.
+    pub fn sees_stretch(&self) -> bool {
+        self.kind == SensorKind::Marker || self.second
+    }
+}
+
+/// One frame of the sensors as it reaches the controller, or none (`present == 0`).
+/// `#[repr(C)]` of 32-bit words and `T`s only, no padding, so that a message carries it as
+/// bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Reading<T> {
+    /// The frame's number: the sensors number their frames 0, 1, 2, …
+    pub frame: u32,
+    /// Which sensors report in this frame, bit `k` for sensor `k`; 0 if no new frame reached
+    /// the controller this period.
+    pub present: u32,
+    /// How long before this control period the frame was taken, s (its latency).
+    pub age: T,
+    /// Each sensor's values: a marker's `x`, `y` (m) and angle (rad); a strain sensor's mean
+    /// curvature (m⁻¹) and mean stretch.
+    pub values: [[T; SENSOR_VALUES]; MAX_SENSORS],
+}
+
+impl<T: Real> Reading<T> {
+    /// No frame.
+    pub const NONE: Self = Self {
+        frame: 0,
+        present: 0,
+        age: T::ZERO,
+        values: [[T::ZERO; SENSOR_VALUES]; MAX_SENSORS],
+    };
+}
+
+/// Settings of the estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorSettings<T> {
+    /// The control period, s: the estimator's clock advances by it at each update.
+    pub period: T,
+    /// Gauss–Newton iterations of a frame's fit. Default 3.
+    pub iterations: u32,
+    /// The spectral density of a coefficient's acceleration, the tracks' process noise
+    /// (coefficient² s⁻³): smaller trusts the frames less and smooths more. Default 1e-4.
+    pub acceleration: T,
+    /// The rate at which a coefficient's rate decays when no frame corrects it, s⁻¹. Default 8
+    /// (the arm's own damping rate).
+    pub rate_decay: T,
+    /// The prediction's weight in a frame's fit, relative to the data's mean: it holds the
+    /// shapes no sensor of the frame sees. Default 1e-6.
+    pub prior: T,
+    /// How long the estimate may go without an accepted frame before it is lost, s.
+    /// Default 0.1.
+    pub timeout: T,
+    /// The oldest frame accepted, s. Default 0.05.
+    pub max_age: T,
+    /// The fewest valid sensors of an accepted frame. Default 3.
+    pub min_sensors: usize,
+}
+
+impl<T: Real> EstimatorSettings<T> {
+    /// The defaults for a control period of `period` s.
+    pub fn new(period: T) -> Self {
+        Self {
+            period,
+            iterations: 3,
+            acceleration: T::lit(1e-4),
+            rate_decay: T::lit(8.0),
+            prior: T::lit(1e-6),
+            timeout: T::lit(0.1),
+            max_age: T::lit(0.05),
+            min_sensors: 3,
+        }
+    }
+}
+
+/// Why the sensors or the settings were refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EstimatorError {
+    /// No sensor, or more than [`MAX_SENSORS`].
+    Count,
+    /// A place outside the arm, not increasing where it must be, or not finite.
+    Place,
+    /// A noise or a setting that is not positive and finite.
+    Setting,
+}
+
+/// How the estimate stands after an update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Health {
+    /// A frame was accepted this period.
+    Updated,
+    /// No frame was accepted this period: the estimate is predicted from the last one.
+    Predicted,
+    /// No frame has been accepted for longer than [`EstimatorSettings::timeout`].
+    Lost,
+}
+
+/// What the estimator refused and missed, since it was set up.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Frames accepted.
+    pub frames: u32,
+    /// Frames refused whole: repeated or out of order, too old, or with too few valid
+    /// sensors.
+    pub rejected_frames: u32,
+    /// Sensors dropped from their frames: a value not finite, a marker out of the arm's reach.
+    pub rejected_values: u32,
+    /// Frames the sensors took that never reached the controller (gaps in the numbers).
+    pub missed_frames: u32,
+}
+
+/// The estimator of an arm of `N` elements, in precision `T`.
+#[derive(Clone, Debug)]
+pub struct Estimator<T: Real, const N: usize> {
+    sensors: Sensors<T>,
+    settings: EstimatorSettings<T>,
+    /// Where each sensor sits on the grid.
+    places: [Place<T>; MAX_SENSORS],
+    basis: Basis<T, N>,
+    tracks: [Track<T>; BASIS],
+    /// Time since the set-up, s.
+    now: T,
+    /// The time the tracks are at (the last accepted frame's), s.
+    tracked: T,
+    /// The last accepted frame's number.
+    last_frame: Option<u32>,
+    counts: Counts,
+    estimate: ArmState<T, N>,
+}
+
+impl<T: Real, const N: usize> Estimator<T, N> {
+    /// Not set up: a placeholder for static storage, to be set up by [`Estimator::init`].
+    pub const EMPTY: Self = Self {
+        sensors: Sensors {
+            kind: SensorKind::Marker,
+            count: 0,
+            places: [T::ZERO; MAX_SENSORS],
+            second: false,
+            noise: [T::ZERO; 2],
+        },
+        settings: EstimatorSettings {
+            period: T::ZERO,
+            iterations: 0,
+            acceleration: T::ZERO,
+            rate_decay: T::ZERO,
+            prior: T::ZERO,
+            timeout: T::ZERO,
+            max_age: T::ZERO,
+            min_sensors: 0,
+        },
+        places: [Place::NONE; MAX_SENSORS],
+        basis: Basis::EMPTY,
+        tracks: [Track::ZERO; BASIS],
+        now: T::ZERO,
+        tracked: T::ZERO,
+        last_frame: None,
+        counts: Counts {
+            frames: 0,
+            rejected_frames: 0,
+            rejected_values: 0,
+            missed_frames: 0,
+        },
+        estimate: ArmState::ZERO,
+    };
+
+    /// Sets the estimator up in place for `sensors` on `model`, the arm straight and at rest
+    /// (as a run starts) and the design the rest strains; with no sensors it only fits states
+    /// onto its shapes ([`Estimator::fit_state`]). On error it is left unchanged.
+    pub fn init(
+        &mut self,
+        model: &Model<T, N>,
+        sensors: Option<&Sensors<T>>,
+        settings: EstimatorSettings<T>,
+    ) -> Result<(), EstimatorError> {
+        check_settings(&settings)?;
+        if let Some(sensors) = sensors {
+            check_sensors(model, sensors)?;
+        }
+        self.sensors = sensors.copied().unwrap_or(Self::EMPTY.sensors);
+        self.settings = settings;
+        for (k, p) in self.places.iter_mut().enumerate().take(self.sensors.count) {
+            *p = Place::of(model, &self.sensors, k);
+        }
+        let zero = [T::zero(); N];
+        self.basis.build(model, &Strains::rest(), (&zero, &zero));
+        self.tracks = [Track::ZERO; BASIS];
+        self.now = T::zero();
+        self.tracked = T::zero();
+        self.last_frame = None;
+        self.counts = Counts::default();
+        self.shape_ahead(model, T::zero());
+        Ok(())
+    }
+
+    /// Makes `design` one of the shapes (a phase's new target), keeping the estimated strains
+    /// and their rates. Sensors that do not see the stretch (strain sensors of curvature
+    /// alone) leave it at the design's: the stretch the law is steering to.
+    pub fn set_design(&mut self, model: &Model<T, N>, design: &Strains<T, N>) {
+        let old = self.basis.clone();
+        let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
+        let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
+        old.strains(&values, &mut kappa, &mut stretch);
+        self.basis.build(model, design, (&kappa, &stretch));
+        self.basis.carry_over(model, &old, &mut self.tracks);
+        if !self.sensors.sees_stretch() {
+            let design_stretch = design.nu.map(|nu| nu[0] - T::one());
+            let c = self.basis.project(model, &[T::zero(); N], &design_stretch);
+            for (t, &v) in self
+                .tracks
+                .iter_mut()
+                .zip(&c)
+                .take(self.basis.count)
+                .skip(self.basis.first_stretch)
+            {
+                *t = Track {
+                    value: v,
+                    ..Track::ZERO
+                };
+            }
+        }
+    }
+
+    /// What was refused and missed so far.
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+
+    /// The estimate of the last update.
+    pub fn estimate(&self) -> &ArmState<T, N> {
+        &self.estimate
+    }
+
+    /// The state fitted onto the shapes: its strains and their rates (the law's, from node
+    /// differences) projected onto them in the energy, and the shape of the projection. For a
+    /// controller given the exact state, it measures what the shapes alone cost.
+    pub fn fit_state(&mut self, model: &Model<T, N>, state: &ArmState<T, N>) -> &ArmState<T, N> {
+        let mut strains = shape::Strains::ZERO;
+        shape::strains_of(model, state, &mut strains);
+        let values = self.basis.project(model, &strains.kappa, &strains.stretch);
+        let rates = self
+            .basis
+            .project(model, &strains.kappa_rate, &strains.stretch_rate);
+        for (t, (&v, &r)) in self.tracks.iter_mut().zip(values.iter().zip(&rates)) {
+            *t = Track {
+                value: v,
+                rate: r,
+                covariance: [T::zero(); 3],
+            };
+        }
+        self.tracked = self.now;
+        self.shape_ahead(model, T::zero());
+        &self.estimate
+    }
+
+    /// One control period: the clock advances, a new frame in `reading` (if any) is checked
+    /// and fitted, and the estimate is predicted to now.
+    pub fn update(&mut self, model: &Model<T, N>, reading: &Reading<T>) -> Health {
+        self.now += self.settings.period;
+        let updated = reading.present != 0 && self.accept(model, reading);
+        let lead = self.now - self.tracked;
+        self.shape_ahead(model, lead);
+        if updated {
+            Health::Updated
+        } else if lead > self.settings.timeout {
+            Health::Lost
+        } else {
+            Health::Predicted
+        }
+    }
+
+    /// Checks, fits and tracks a frame; whether it was accepted.
+    fn accept(&mut self, model: &Model<T, N>, reading: &Reading<T>) -> bool {
+        if let Some(last) = self.last_frame {
+            if reading.frame <= last {
+                self.counts.rejected_frames += 1;
+                return false;
+            }
+        }
+        let age = reading.age;
+        let taken = self.now - age;
+        if !(age >= T::zero() && age <= self.settings.max_age) || taken < self.tracked {
+            self.counts.rejected_frames += 1;
+            return false;
+        }
+        let (valid, dropped) = shape::valid_sensors(&self.sensors, reading);
+        self.counts.rejected_values += dropped;
+        if (valid.count_ones() as usize) < self.settings.min_sensors {
+            self.counts.rejected_frames += 1;
+            return false;
+        }
+        let dt = taken - self.tracked;
+        for t in &mut self.tracks {
+            t.predict(dt, &self.settings);
+        }
+        let prediction: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
+        let fitted = fit::solve(
+            model,
+            &self.basis,
+            &self.sensors,
+            &self.places,
+            reading,
+            valid,
+            &prediction,
+            &self.settings,
+        );
+        let Some((values, variances)) = fitted else {
+            self.counts.rejected_frames += 1;
+            return false;
+        };
+        let first = self.last_frame.is_none();
+        if !first {
+            self.fade(&values, &variances);
+        }
+        for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
+            if first {
+                t.start(z, r);
+            } else {
+                t.correct(z, r);
+            }
+        }
+        self.tracked = taken;
+        if let Some(last) = self.last_frame {
+            self.counts.missed_frames += reading.frame - last - 1;
+        } else {
+            self.counts.missed_frames += reading.frame;
+        }
+        self.last_frame = Some(reading.frame);
+        self.counts.frames += 1;
+        true
+    }
+}
+
+/// How far beyond its expected size a frame's normalised innovation may be before the tracks
+/// forget faster: by its ratio to the expected (the coefficients' count).
+const FADE_BEYOND: f64 = 3.0;
+
+impl<T: Real, const N: usize> Estimator<T, N> {
+    /// The estimate: the tracks' shape `lead` s past the last accepted frame.
+    fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
+        self.basis.state(
+            model,
+            &self.tracks,
+            lead,
+            &self.settings,
+            &mut self.estimate,
+        );
+    }
+
+    /// Fading memory: when a frame's fit departs from the prediction by more than its
+    /// covariance explains (the normalised innovation `Σ (z − c)²/(P_cc + r)` beyond
+    /// [`FADE_BEYOND`] times the coefficients' count, as when the arm starts to move), every
+    /// track's covariance grows by that ratio, so that the small process noise that averages
+    /// the frames at rest does not make the estimate lag a transient.
+    fn fade(&mut self, values: &[T; BASIS], variances: &[T; BASIS]) {
+        let count = self.basis.count;
+        let mut nis = T::zero();
+        for ((t, &z), &r) in self.tracks.iter().zip(values).zip(variances).take(count) {
+            let s = t.covariance[0] + r;
+            if s > T::zero() {
+                nis += (z - t.value) * (z - t.value) / s;
+            }
+        }
+        let expected = T::lit(count.max(1) as f64);
+        if nis.is_finite() && nis > T::lit(FADE_BEYOND) * expected {
+            let boost = nis / expected;
+            for t in &mut self.tracks {
+                t.covariance = t.covariance.map(|p| p * boost);
+            }
+        }
+    }
+}
+
+/// Whether `v` is positive and finite.
+fn positive<T: Real>(v: T) -> bool {
+    v.is_finite() && v > T::zero()
+}
+
+/// Checks sensors against the arm of `model`: their count, their places on the arm, their
+/// noises.
+fn check_sensors<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    sensors: &Sensors<T>,
+) -> Result<(), EstimatorError> {
+    if sensors.count == 0 || sensors.count > MAX_SENSORS {
+        return Err(EstimatorError::Count);
+    }
+    let length = model.rest_length * T::lit(N as f64);
+    let mut previous = T::zero();
+    for &s in &sensors.places[..sensors.count] {
+        let increasing = sensors.kind == SensorKind::Marker || s > previous;
+        if !(s.is_finite() && s > T::zero() && s <= length && increasing) {
+            return Err(EstimatorError::Place);
+        }
+        previous = s;
+    }
+    if !(positive(sensors.noise[0]) && (!sensors.second || positive(sensors.noise[1]))) {
+        return Err(EstimatorError::Setting);
+    }
+    Ok(())
+}
+
+/// Checks the settings: times and weights positive, rates not negative, an iteration at
+/// least.
+fn check_settings<T: Real>(settings: &EstimatorSettings<T>) -> Result<(), EstimatorError> {
+    let timing = [
+        settings.period,
+        settings.timeout,
+        settings.max_age,
+        settings.prior,
+    ];
+    let rates = [settings.acceleration, settings.rate_decay];
+    if !(timing.into_iter().all(positive)
+        && rates.into_iter().all(|r| r.is_finite() && r >= T::zero())
+        && settings.iterations > 0)
+    {
+        return Err(EstimatorError::Setting);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,354 @@
+//! The estimator against designed shapes of the controller's own grid: the readings are the
+//! sensors' exact view of a shape the design's shooting made (docs/MODEL.md §4), so what is
+//! tested is the fit's and the tracks' inversion of that view; the plant's readings of the
+//! plant's rod are tested in the harness.
+
+use super::*;
+use crate::ArmParams;
+use crate::design::{matching, shooting};
+use crate::model::Activations;
+
+const N: usize = 100;
+const PERIOD: f64 = 1e-3;
+/// Control periods per frame: 125 Hz, near the default 120 Hz, with frames on periods.
+const EVERY: u32 = 8;
+const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+
+fn designed(alpha: &Activations<f64>) -> (Model<f64, N>, Strains<f64, N>, ArmState<f64, N>) {
+    let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+    let mut w = Strains::rest();
+    assert!(matching::solve(&model, alpha, &mut w).all_converged());
+    let state = shooting::rest_state(&model, &w);
+    (model, w, state)
+}
+
+/// `count` markers evenly spaced to the tip (on element ends: a marker there sits on the
+/// chord the reading below interpolates).
+fn markers(count: usize) -> Sensors<f64> {
+    let mut places = [0.0; MAX_SENSORS];
+    for (k, p) in places.iter_mut().enumerate().take(count) {
+        *p = 0.2 * (k + 1) as f64 / count as f64;
+    }
+    Sensors {
+        kind: SensorKind::Marker,
+        count,
+        places,
+        second: false,
+        noise: [1e-6, 1e-5],
+    }
+}
+
+/// `count` strain sensors end to end over the arm.
+fn strain_sensors(count: usize) -> Sensors<f64> {
+    Sensors {
+        kind: SensorKind::Strain,
+        noise: [1e-3, 1e-5],
+        ..markers(count)
+    }
+}
+
+/// The sensors' exact reading of `state`, frame `frame`, every sensor present: a marker's
+/// position interpolated along its element's chord; a strain sensor's angle change over its
+/// span, the angle interpolated between element centres.
+fn read(
+    model: &Model<f64, N>,
+    sensors: &Sensors<f64>,
+    state: &ArmState<f64, N>,
+    frame: u32,
+) -> Reading<f64> {
+    let mut r = Reading {
+        frame,
+        present: (1 << sensors.count) - 1,
+        ..Reading::NONE
+    };
+    for k in 0..sensors.count {
+        r.values[k] = match sensors.kind {
+            SensorKind::Marker => {
+                let (e, f) = shape::locate(model, sensors.places[k]);
+                let a = if e == 0 {
+                    [0.0, 0.0]
+                } else {
+                    state.positions[e - 1]
+                };
+                let b = state.positions[e];
+                [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), 0.0]
+            }
+            SensorKind::Strain => {
+                let (a, b) = shape::span(sensors, k);
+                let theta = |s: f64| shape::at(&shape::angle_weights(model, s), &state.thetas);
+                let start = if a > 0.0 { theta(a) } else { 0.0 };
+                [(theta(b) - start) / (b - a), 1.0, 0.0]
+            }
+        };
+    }
+    r
+}
+
+/// The largest distance between the estimate's nodes and `state`'s, m.
+fn worst(estimate: &ArmState<f64, N>, state: &ArmState<f64, N>) -> f64 {
+    (0..N)
+        .map(|j| {
+            let (a, b) = (estimate.positions[j], state.positions[j]);
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        })
+        .fold(0.0, f64::max)
+}
+
+/// An estimator for `sensors`, with `design` its design, whose tracks follow exact frames
+/// closely (a process noise of 1, against the default 1e-4 that smooths noisy ones).
+fn estimator(
+    model: &Model<f64, N>,
+    sensors: &Sensors<f64>,
+    design: &Strains<f64, N>,
+) -> Estimator<f64, N> {
+    let mut e = Estimator::<f64, N>::EMPTY;
+    let settings = EstimatorSettings {
+        acceleration: 1.0,
+        ..EstimatorSettings::new(PERIOD)
+    };
+    e.init(model, Some(sensors), settings).unwrap();
+    e.set_design(model, design);
+    e
+}
+
+/// Runs `periods` control periods on the still `state`, a frame every [`EVERY`]; the last
+/// health.
+fn hold(
+    model: &Model<f64, N>,
+    e: &mut Estimator<f64, N>,
+    sensors: &Sensors<f64>,
+    state: &ArmState<f64, N>,
+    periods: u32,
+) -> Health {
+    let mut health = Health::Predicted;
+    for k in 0..periods {
+        let r = if k % EVERY == 0 {
+            read(model, sensors, state, k / EVERY)
+        } else {
+            Reading::NONE
+        };
+        health = e.update(model, &r);
+    }
+    health
+}
+
+#[test]
+fn exact_markers_of_a_design_give_its_shape() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    assert_ne!(hold(&model, &mut e, &sensors, &state, 40), Health::Lost);
+    // The design is one of the shapes: measured 9e-8 m (the fit's prior and its three
+    // iterations); 1 µm is 10× that.
+    let error = worst(e.estimate(), &state);
+    assert!(error < 1e-6, "{error:e} m");
+    assert_eq!(e.counts().frames, 5);
+}
+
+#[test]
+fn exact_strain_sensors_of_a_design_give_its_shape() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = strain_sensors(10);
+    let mut e = estimator(&model, &sensors, &w);
+    hold(&model, &mut e, &sensors, &state, 40);
+    let error = worst(e.estimate(), &state);
+    // Measured 8e-9 m; 1e-7 is 10× that.
+    assert!(error < 1e-7, "{error:e} m");
+}
+
+/// A shape outside the design (another design's) is fitted from the straight arm by the
+/// muscles' curls it is a combination of (eq. 18 with Hill off; with Hill on, nearly).
+#[test]
+fn a_shape_other_than_the_design_is_fitted() {
+    let (model, w, _) = designed(&ALPHA);
+    let (_, _, other) = designed(&[0.5, 0.0, 0.3, 0.6, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.4, 0.0]);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    hold(&model, &mut e, &sensors, &other, 40);
+    let error = worst(e.estimate(), &other);
+    // Measured 0.33 mm: the shape's Hill part is not in the shapes; 1 mm is 3× that.
+    assert!(error < 1e-3, "{error:e} m");
+}
+
+/// The arm curling into its design over 0.5 s and stopping there is followed between frames
+/// (the tracks' rates) and settles on it.
+#[test]
+fn a_moving_arm_is_followed() {
+    let (model, w, _) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    let mut largest = 0.0f64;
+    let mut end = f64::NAN;
+    for k in 0..1000u32 {
+        let a = ((k + 1) as f64 * PERIOD / 0.5).min(1.0);
+        let mut now = Strains::rest();
+        for j in 0..N {
+            now.kappa[j] = a * w.kappa[j];
+            now.nu[j][0] = 1.0 + a * (w.nu[j][0] - 1.0);
+        }
+        let state = shooting::rest_state(&model, &now);
+        let r = if k % EVERY == 0 {
+            read(&model, &sensors, &state, k / EVERY)
+        } else {
+            Reading::NONE
+        };
+        assert_ne!(e.update(&model, &r), Health::Lost);
+        largest = largest.max(worst(e.estimate(), &state));
+
+        end = worst(e.estimate(), &state);
+    }
+    // Measured 0.53 mm, as the motion stops (the tracks' rates decay over 1/8 s); 1 mm is
+    // 2× that. At rest again the shape is the design's to round-off (measured 1e-16 m).
+    assert!(largest < 1e-3, "{largest:e} m");
+    assert!(end < 1e-12, "{end:e} m");
+}
+
+#[test]
+fn a_non_finite_or_unreachable_marker_is_dropped_and_the_frame_kept() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    let mut r = read(&model, &sensors, &state, 0);
+    r.values[3][1] = f64::NAN;
+    // Farther from the base than the whole arm stretched by half.
+    r.values[9] = [0.31, 0.0, 0.0];
+    assert_eq!(e.update(&model, &r), Health::Updated);
+    let counts = e.counts();
+    assert_eq!(
+        (
+            counts.frames,
+            counts.rejected_values,
+            counts.rejected_frames
+        ),
+        (1, 2, 0)
+    );
+    // One frame's fit from the straight arm, eight markers: measured 2.1 µm (three
+    // Gauss–Newton iterations); 10 µm is 5× that.
+    let error = worst(e.estimate(), &state);
+    assert!(error < 1e-5, "{error:e} m");
+}
+
+#[test]
+fn repeated_stale_and_thin_frames_are_refused() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    let good = read(&model, &sensors, &state, 3);
+    assert_eq!(e.update(&model, &good), Health::Updated);
+    // The same frame again, and an earlier one.
+    assert_eq!(e.update(&model, &good), Health::Predicted);
+    assert_eq!(
+        e.update(&model, &Reading { frame: 2, ..good }),
+        Health::Predicted
+    );
+    // Older than `max_age`.
+    assert_eq!(
+        e.update(
+            &model,
+            &Reading {
+                frame: 4,
+                age: 0.06,
+                ..good
+            }
+        ),
+        Health::Predicted
+    );
+    // Two markers, fewer than `min_sensors`.
+    assert_eq!(
+        e.update(
+            &model,
+            &Reading {
+                frame: 5,
+                present: 0b11,
+                ..good
+            }
+        ),
+        Health::Predicted
+    );
+    // A later frame is taken again.
+    assert_eq!(
+        e.update(&model, &Reading { frame: 6, ..good }),
+        Health::Updated
+    );
+    let counts = e.counts();
+    assert_eq!((counts.rejected_frames, counts.frames), (4, 2));
+    assert!(worst(e.estimate(), &state) < 1e-6);
+}
+
+/// Without frames the estimate holds the still arm, and is lost past the timeout.
+#[test]
+fn the_estimate_holds_then_is_lost_after_the_timeout() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    hold(&model, &mut e, &sensors, &state, 41);
+    let timeout = EstimatorSettings::<f64>::new(PERIOD).timeout;
+    // The last frame was at period 40 (0-based): `timeout` later, less a period, still held.
+    let held = (timeout / PERIOD).round() as u32 - 1;
+    for _ in 0..held {
+        assert_eq!(e.update(&model, &Reading::NONE), Health::Predicted);
+    }
+    assert!(worst(e.estimate(), &state) < 1e-6);
+    let mut lost = false;
+    for _ in 0..3 {
+        lost |= e.update(&model, &Reading::NONE) == Health::Lost;
+    }
+    assert!(lost);
+}
+
+#[test]
+fn missing_frames_are_counted() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = estimator(&model, &sensors, &w);
+    for frame in [0, 1, 4, 9] {
+        assert_eq!(
+            e.update(&model, &read(&model, &sensors, &state, frame)),
+            Health::Updated
+        );
+    }
+    assert_eq!(e.counts().missed_frames, 2 + 4);
+}
+
+#[test]
+fn bad_sensors_and_settings_are_refused() {
+    let (model, _, _) = designed(&ALPHA);
+    let mut e = Estimator::<f64, N>::EMPTY;
+    let settings = EstimatorSettings::new(PERIOD);
+    let none = Sensors {
+        count: 0,
+        ..markers(10)
+    };
+    assert_eq!(
+        e.init(&model, Some(&none), settings),
+        Err(EstimatorError::Count)
+    );
+    let mut beyond = markers(10);
+    beyond.places[2] = 0.25;
+    assert_eq!(
+        e.init(&model, Some(&beyond), settings),
+        Err(EstimatorError::Place)
+    );
+    let mut unordered = strain_sensors(10);
+    unordered.places.swap(2, 3);
+    assert_eq!(
+        e.init(&model, Some(&unordered), settings),
+        Err(EstimatorError::Place)
+    );
+    let noiseless = Sensors {
+        noise: [0.0, 0.0],
+        ..markers(10)
+    };
+    assert_eq!(
+        e.init(&model, Some(&noiseless), settings),
+        Err(EstimatorError::Setting)
+    );
+    let never = EstimatorSettings {
+        timeout: f64::NAN,
+        ..settings
+    };
+    assert_eq!(
+        e.init(&model, Some(&markers(10)), never),
+        Err(EstimatorError::Setting)
+    );
+}

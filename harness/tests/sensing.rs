@@ -1,0 +1,219 @@
+//! Sensing and the estimator (docs/MODEL.md §7).
+//!
+//! - **The estimator on the plant's readings:** the plant's rod held in a designed shape, read
+//!   by the plant-side sensors ([`harness::sensing`]) on the plant's grid, fitted by the
+//!   controller's estimator on its grid, and compared with the plant's own strains
+//!   (`plant::Rod::strains`): three independent computations of one shape.
+//! - **The closed loop through `harness run`:** the first reach phase on noisy markers, the
+//!   same stream over HIL as in process, and a reading that stays bad.
+
+use controller::ArmParams;
+use controller::design::{matching, shooting};
+use controller::estimate::shape::{self, Strains};
+use controller::estimate::{Estimator, Health};
+use controller::model::{Activations, Model};
+use harness::scenario::Scenario;
+use harness::sensing::SensorModel;
+use harness::setup::{Sensing, Setup};
+use plant::{PlantConfig, Rod, RodState};
+use std::sync::Mutex;
+
+mod support;
+
+use support::{assert_ok, harness, out_dir, rows, scenario_file, summary};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+const N: usize = 100;
+const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+
+/// The plant's rod at rest in the shape the design of `ALPHA` settles to, and the design.
+fn held_rod() -> (Rod, controller::model::Strains<f64, N>) {
+    let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+    let mut w = controller::model::Strains::rest();
+    assert!(matching::solve(&model, &ALPHA, &mut w).all_converged());
+    let state = shooting::rest_state(&model, &w);
+    let mut rod = Rod::new(PlantConfig::default()).unwrap();
+    rod.set_state(RodState {
+        positions: state.positions.to_vec(),
+        velocities: vec![[0.0; 2]; N],
+        thetas: state.thetas.to_vec(),
+        omegas: vec![0.0; N],
+    })
+    .unwrap();
+    (rod, w)
+}
+
+/// The estimate after `periods` control periods of `sensing` (a `[sensing]` table's body) on
+/// the held rod, its design the estimator's (as a phase's is): the largest errors of its curvature (m⁻¹, over the Voronoi points) and of its
+/// nodes (m) against the plant's.
+fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
+    let text = format!(
+        "name = \"e\"\nduration = 1.0\n[sensing]\n{sensing}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
+    );
+    let scenario = Scenario::parse(&text).unwrap();
+    let setup = Setup::of(&scenario);
+    let Sensing::Sensors(sensors, settings) = setup.controller.sensing else {
+        panic!("a sensors' scenario");
+    };
+    let model = Model::<f64, N>::new(&setup.controller.arm).unwrap();
+    let mut estimator = Box::new(Estimator::<f64, N>::EMPTY);
+    estimator.init(&model, Some(&sensors), settings).unwrap();
+    let (rod, design) = held_rod();
+    estimator.set_design(&model, &design);
+    let mut reader = SensorModel::new(&setup.sensing, &setup.plant.arm, scenario.control_period)
+        .expect("sensors");
+    for k in 0..periods {
+        let reading = reader.read(k, rod.state());
+        assert_ne!(estimator.update(&model, &reading), Health::Lost);
+    }
+    let mut estimated = Strains::<f64, N>::ZERO;
+    shape::strains_of(&model, estimator.estimate(), &mut estimated);
+    let (_, kappa) = rod.strains();
+    let curvature = (0..N)
+        .map(|j| (estimated.kappa[j] - kappa[j]).abs())
+        .fold(0.0, f64::max);
+    let position = (0..N)
+        .map(|j| {
+            let (a, b) = (estimator.estimate().positions[j], rod.state().positions[j]);
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "{}: curvature {curvature:.3e} m⁻¹, nodes {position:.3e} m",
+        sensing.replace('\n', "; ")
+    );
+    (curvature, position)
+}
+
+/// Exact readings of a shape the estimator's design holds: round-off. Measured 2e-10 m and
+/// 1e-7 m⁻¹ (the fit's prior); the bounds are 10× that.
+#[test]
+fn exact_markers_give_the_plants_shape() {
+    let (curvature, position) = fitted("model = \"markers\"", 200);
+    assert!(position < 2e-9, "{position:e} m");
+    assert!(curvature < 1e-6, "{curvature:e} m⁻¹");
+}
+
+/// Measured 9e-14 m and 5e-11 m⁻¹; the bounds are 10× that.
+#[test]
+fn exact_strain_sensors_give_the_plants_shape() {
+    let (curvature, position) = fitted("model = \"strain\"", 200);
+    assert!(position < 1e-12, "{position:e} m");
+    assert!(curvature < 5e-10, "{curvature:e} m⁻¹");
+}
+
+/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.86 mm at the worst node and
+/// 0.72 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
+/// 2.3× and 4×: another seed moves them by about 2×.
+#[test]
+fn noisy_markers_give_the_plants_shape_within_their_noise() {
+    let (curvature, position) = fitted(
+        "model = \"markers\"\nposition_noise = 1.5e-4\nseed = 3",
+        1000,
+    );
+    assert!(position < 2e-3, "{position:e} m");
+    assert!(curvature < 3.0, "{curvature:e} m⁻¹");
+}
+
+/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 0.42 mm and 2.2 m⁻¹ (seed 3); bounds 5× and
+/// 2.3×.
+#[test]
+fn noisy_strain_sensors_give_the_plants_shape_within_their_noise() {
+    let (curvature, position) = fitted("model = \"strain\"\ncurvature_noise = 0.5\nseed = 3", 1000);
+    assert!(position < 2e-3, "{position:e} m");
+    assert!(curvature < 5.0, "{curvature:e} m⁻¹");
+}
+
+/// The first reach phase with `[sensing]` `sensing` for `duration` s.
+fn first_phase(duration: f64, sensing: &str) -> String {
+    format!(
+        "name = \"sensing\"\nduration = {duration}\n[sensing]\n{sensing}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
+    )
+}
+
+/// Runs `text` in `mode`; the output folder and the process's output.
+fn run(name: &str, text: &str, mode: &str) -> (std::path::PathBuf, std::process::Output) {
+    let dir = out_dir(name);
+    let file = scenario_file(&dir, "scenario.toml", text);
+    let out_folder = dir.join("out");
+    let out = harness(&[
+        "run",
+        file.to_str().unwrap(),
+        "--mode",
+        mode,
+        "--quiet",
+        "--deadline-ms",
+        "1000",
+        "--out",
+        out_folder.to_str().unwrap(),
+    ]);
+    (out_folder, out)
+}
+
+/// Ten markers at 120 Hz, σ = 0.15 mm: the tip ends the 2 s phase within the 2 mm
+/// floor of its design, on three seeds, and every frame is counted.
+#[test]
+fn noisy_markers_reach_the_first_target() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    for seed in 1..=3 {
+        let text = first_phase(
+            2.0,
+            &format!("model = \"markers\"\nposition_noise = 1.5e-4\nseed = {seed}"),
+        );
+        let (out, output) = run(&format!("markers-{seed}"), &text, "in-process");
+        assert_ok(&output);
+        let s = summary(&out);
+        let to_design = s["phases"][0]["final_to_design_distance"].as_f64().unwrap();
+        println!("seed {seed}: tip {:.3} mm from the design", to_design * 1e3);
+        // Measured 0.87, 0.38 and 0.03 mm (seeds 1–3): the floor, 2 mm.
+        assert!(to_design < 2e-3, "seed {seed}: {to_design} m");
+        let sensing = &s["sensing"];
+        assert_eq!(sensing["model"], "markers");
+        // 120 Hz for 2 s, a frame at t = 0 among them.
+        assert_eq!(sensing["frames"], 240);
+        assert_eq!(sensing["rejected_frames"], 0);
+        assert_eq!(sensing["missed_frames"], 0);
+    }
+}
+
+/// The readings are drawn on the plant's side: a HIL run sees the stream an in-process run
+/// does, and writes the same trajectory, bit for bit.
+#[test]
+fn markers_over_hil_equal_in_process() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let text = first_phase(
+        0.3,
+        "model = \"markers\"\nposition_noise = 1.5e-4\ndropout = 0.1\nseed = 5",
+    );
+    let (a, output) = run("stream-in-process", &text, "in-process");
+    assert_ok(&output);
+    let (b, output) = run("stream-hil", &text, "hil");
+    assert_ok(&output);
+    let read = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert_eq!(read(&a), read(&b));
+    assert_eq!(summary(&a)["sensing"], summary(&b)["sensing"]);
+}
+
+/// Every marker hidden from 0.1 s on: the estimate predicts for the timeout, then is lost;
+/// the run ends with the error, the muscles relaxed, and its data up to then written.
+#[test]
+fn a_reading_that_stays_bad_ends_the_run_relaxed() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let text = first_phase(
+        0.5,
+        "model = \"markers\"\nocclusion = [0.1, 1.0]\ntimeout = 0.05",
+    );
+    let (out, output) = run("lost", &text, "in-process");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("lost its estimate"), "{stderr}");
+    let table = rows(&out);
+    let last = table.last().unwrap();
+    let t: f64 = last[0].parse().unwrap();
+    // The last frame is taken at or before 0.1 s; lost past 0.05 s later.
+    assert!((0.14..0.17).contains(&t), "ended at {t} s");
+    // The lost answer is not a row: the plant took zero activations instead (`run::relax`,
+    // as for a deadline miss with `--on-miss stop`).
+    assert!(stderr.contains("safe (zero)"), "{stderr}");
+}
