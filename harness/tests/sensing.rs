@@ -103,7 +103,7 @@ fn exact_strain_sensors_give_the_plants_shape() {
     assert!(curvature < 5e-10, "{curvature:e} m⁻¹");
 }
 
-/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.86 mm at the worst node and
+/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.87 mm at the worst node and
 /// 0.72 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
 /// 2.3× and 4×: another seed moves them by about 2×.
 #[test]
@@ -116,8 +116,8 @@ fn noisy_markers_give_the_plants_shape_within_their_noise() {
     assert!(curvature < 3.0, "{curvature:e} m⁻¹");
 }
 
-/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 0.42 mm and 2.2 m⁻¹ (seed 3); bounds 5× and
-/// 2.3×.
+/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 1.4 mm and 1.8 m⁻¹ (seed 3: the stretch is
+/// held at the design's, the curvature carries the noise into the nodes); bounds 2.8×.
 #[test]
 fn noisy_strain_sensors_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted("model = \"strain\"\ncurvature_noise = 0.5\nseed = 3", 1000);
@@ -151,30 +151,46 @@ fn run(name: &str, text: &str, mode: &str) -> (std::path::PathBuf, std::process:
     (out_folder, out)
 }
 
+/// The first reach phase for 2 s on `sensing` with seeds 1–3: the tip's distance to its
+/// design at the end, m, each seed's run checked for its frames.
+fn first_reach(name: &str, sensing: &str) -> Vec<f64> {
+    (1..=3)
+        .map(|seed| {
+            let text = first_phase(2.0, &format!("{sensing}\nseed = {seed}"));
+            let (out, output) = run(&format!("{name}-{seed}"), &text, "in-process");
+            assert_ok(&output);
+            let s = summary(&out);
+            let counts = &s["sensing"];
+            // 120 Hz for 2 s, a frame at t = 0 among them, none refused or lost.
+            assert_eq!(counts["frames"], 240);
+            assert_eq!(counts["rejected_frames"], 0);
+            assert_eq!(counts["missed_frames"], 0);
+            let to_design = s["phases"][0]["final_to_design_distance"].as_f64().unwrap();
+            println!(
+                "{name}, seed {seed}: tip {:.3} mm from the design",
+                to_design * 1e3
+            );
+            to_design
+        })
+        .collect()
+}
+
 /// Ten markers at 120 Hz, σ = 0.15 mm: the tip ends the 2 s phase within the 2 mm
-/// floor of its design, on three seeds, and every frame is counted.
+/// floor of its design. Measured 0.51, 0.01 and 0.12 mm (seeds 1–3).
 #[test]
 fn noisy_markers_reach_the_first_target() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    for seed in 1..=3 {
-        let text = first_phase(
-            2.0,
-            &format!("model = \"markers\"\nposition_noise = 1.5e-4\nseed = {seed}"),
-        );
-        let (out, output) = run(&format!("markers-{seed}"), &text, "in-process");
-        assert_ok(&output);
-        let s = summary(&out);
-        let to_design = s["phases"][0]["final_to_design_distance"].as_f64().unwrap();
-        println!("seed {seed}: tip {:.3} mm from the design", to_design * 1e3);
-        // Measured 0.87, 0.38 and 0.03 mm (seeds 1–3): the floor, 2 mm.
-        assert!(to_design < 2e-3, "seed {seed}: {to_design} m");
-        let sensing = &s["sensing"];
-        assert_eq!(sensing["model"], "markers");
-        // 120 Hz for 2 s, a frame at t = 0 among them.
-        assert_eq!(sensing["frames"], 240);
-        assert_eq!(sensing["rejected_frames"], 0);
-        assert_eq!(sensing["missed_frames"], 0);
-    }
+    let ends = first_reach("markers", "model = \"markers\"\nposition_noise = 1.5e-4");
+    assert!(ends.iter().all(|&d| d < 2e-3), "{ends:?}");
+}
+
+/// Ten strain sensors over the arm at 120 Hz, σ = 0.5 m⁻¹: within the 2 mm floor. Measured
+/// 1.67, 0.08 and 0.98 mm (seeds 1–3).
+#[test]
+fn noisy_strain_sensors_reach_the_first_target() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let ends = first_reach("strain", "model = \"strain\"\ncurvature_noise = 0.5");
+    assert!(ends.iter().all(|&d| d < 2e-3), "{ends:?}");
 }
 
 /// The readings are drawn on the plant's side: a HIL run sees the stream an in-process run

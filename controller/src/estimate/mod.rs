@@ -381,9 +381,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             return false;
         };
         let first = self.last_frame.is_none();
-        if !first {
-            self.fade(&values, &variances);
-        }
         for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
             if first {
                 t.start(z, r);
@@ -403,10 +400,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 }
 
-/// How far beyond its expected size a frame's normalised innovation may be before the tracks
-/// forget faster: by its ratio to the expected (the coefficients' count).
-const FADE_BEYOND: f64 = 3.0;
-
 impl<T: Real, const N: usize> Estimator<T, N> {
     /// The estimate: the tracks' shape `lead` s past the last accepted frame.
     fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
@@ -417,29 +410,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             &self.settings,
             &mut self.estimate,
         );
-    }
-
-    /// Fading memory: when a frame's fit departs from the prediction by more than its
-    /// covariance explains (the normalised innovation `Σ (z − c)²/(P_cc + r)` beyond
-    /// [`FADE_BEYOND`] times the coefficients' count, as when the arm starts to move), every
-    /// track's covariance grows by that ratio, so that the small process noise that averages
-    /// the frames at rest does not make the estimate lag a transient.
-    fn fade(&mut self, values: &[T; BASIS], variances: &[T; BASIS]) {
-        let count = self.basis.count;
-        let mut nis = T::zero();
-        for ((t, &z), &r) in self.tracks.iter().zip(values).zip(variances).take(count) {
-            let s = t.covariance[0] + r;
-            if s > T::zero() {
-                nis += (z - t.value) * (z - t.value) / s;
-            }
-        }
-        let expected = T::lit(count.max(1) as f64);
-        if nis.is_finite() && nis > T::lit(FADE_BEYOND) * expected {
-            let boost = nis / expected;
-            for t in &mut self.tracks {
-                t.covariance = t.covariance.map(|p| p * boost);
-            }
-        }
     }
 }
 
