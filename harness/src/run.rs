@@ -38,6 +38,13 @@ use crate::wire::{Measured, SENSING_LOST};
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
+    if opts.mode == Mode::Pil && scenario.sensing.reads() {
+        return Err(RunError::Setup(
+            "`--mode pil` gives the board the plant's state, not a sensors' reading (the \
+             estimator is not in the firmware yet): run `[sensing]` in process or over HIL"
+                .into(),
+        ));
+    }
     let scenario_path = write_scenario(scenario, &opts.out)?;
     let setup = Setup::of(scenario);
     controller::at_grid!(

@@ -233,3 +233,14 @@ fn a_reading_that_stays_bad_ends_the_run_relaxed() {
     // as for a deadline miss with `--on-miss stop`).
     assert!(stderr.contains("safe (zero)"), "{stderr}");
 }
+
+/// PIL's board reads the state, not a reading: a `[sensing]` scenario is refused up front, and
+/// nothing is written.
+#[test]
+fn pil_refuses_a_sensors_scenario() {
+    let (out, output) = run("pil", &first_phase(0.1, "model = \"markers\""), "pil");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("--mode pil"), "{stderr}");
+    assert!(!out.exists());
+}
