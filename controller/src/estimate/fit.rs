@@ -57,6 +57,23 @@ impl<T: Real> Place<T> {
     }
 }
 
+/// One frame as the fit sees it: the controller's grid, the shapes, the sensors and where
+/// they sit, the reading, and which of its sensors are valid (bit `k` for sensor `k`).
+pub struct Frame<'a, T: Real, const N: usize> {
+    /// The controller's model of the arm.
+    pub model: &'a Model<T, N>,
+    /// The shapes the strains are a combination of.
+    pub basis: &'a Basis<T, N>,
+    /// The sensors.
+    pub sensors: &'a Sensors<T>,
+    /// Where each sensor sits on the grid.
+    pub places: &'a [Place<T>; MAX_SENSORS],
+    /// The frame's values.
+    pub reading: &'a Reading<T>,
+    /// The sensors used, as a mask.
+    pub valid: u32,
+}
+
 /// The normal equations of a fit, `A` (its lower triangle and mirror) and `g`, and the data
 /// term of the cost, `Σ w e²`.
 pub(super) struct Normal<T> {
@@ -93,33 +110,19 @@ impl<T: Real> Normal<T> {
 /// Halvings of a Gauss–Newton step before the fit stops where it is.
 const HALVINGS: u32 = 4;
 
-/// The fit of `reading`'s sensors in `valid` (see the module), from `prediction`: Gauss–Newton
+/// The fit of `frame`'s valid sensors (see the module), from `prediction`: Gauss–Newton
 /// steps, each halved until the cost falls; `None` if a normal matrix is not positive definite
 /// or the answer not finite.
-#[allow(clippy::too_many_arguments)]
 pub fn solve<T: Real, const N: usize>(
-    model: &Model<T, N>,
-    basis: &Basis<T, N>,
-    sensors: &Sensors<T>,
-    places: &[Place<T>; MAX_SENSORS],
-    reading: &Reading<T>,
-    valid: u32,
+    frame: &Frame<'_, T, N>,
     prediction: &[T; BASIS],
     settings: &EstimatorSettings<T>,
 ) -> Option<([T; BASIS], [T; BASIS])> {
+    let basis = frame.basis;
     let n = basis.count;
     let at = |c: &[T; BASIS]| {
         let mut normal = Normal::new(n);
-        observe(
-            model,
-            basis,
-            sensors,
-            places,
-            reading,
-            valid,
-            c,
-            &mut normal,
-        );
+        observe(frame, c, &mut normal);
         let trace = (0..n).fold(T::zero(), |s, i| s + normal.a[i][i]);
         let lambda = settings.prior * trace / T::lit(n.max(1) as f64);
         for i in 0..n {
@@ -163,17 +166,19 @@ pub fn solve<T: Real, const N: usize>(
 }
 
 /// The normal equations of the valid sensors at coefficients `c`, into `normal`.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn observe<T: Real, const N: usize>(
-    model: &Model<T, N>,
-    basis: &Basis<T, N>,
-    sensors: &Sensors<T>,
-    places: &[Place<T>; MAX_SENSORS],
-    reading: &Reading<T>,
-    valid: u32,
+    frame: &Frame<'_, T, N>,
     c: &[T; BASIS],
     normal: &mut Normal<T>,
 ) {
+    let &Frame {
+        model,
+        basis,
+        sensors,
+        places,
+        reading,
+        valid,
+    } = frame;
     let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
     basis.strains(c, &mut kappa, &mut stretch);
     let mut theta = [T::zero(); N];

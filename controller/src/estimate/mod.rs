@@ -366,16 +366,15 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             t.predict(dt, &self.settings);
         }
         let prediction: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
-        let fitted = fit::solve(
+        let frame = fit::Frame {
             model,
-            &self.basis,
-            &self.sensors,
-            &self.places,
+            basis: &self.basis,
+            sensors: &self.sensors,
+            places: &self.places,
             reading,
             valid,
-            &prediction,
-            &self.settings,
-        );
+        };
+        let fitted = fit::solve(&frame, &prediction, &self.settings);
         let Some((values, variances)) = fitted else {
             self.counts.rejected_frames += 1;
             return false;
