@@ -125,6 +125,9 @@ impl<const N: usize> Brain<N> {
             }
         };
         let act = self.law.step(state);
+        if let Eyes::Sensors(e) = &mut self.eyes {
+            e.actuated(self.law.model(), &act.activations);
+        }
         ActuationMsg {
             seq: msg.seq,
             activations: act.activations,

@@ -45,8 +45,9 @@ fn held_rod() -> (Rod, controller::model::Strains<f64, N>) {
 }
 
 /// The estimate after `periods` control periods of `sensing` (a `[sensing]` table's body) on
-/// the held rod, its design the estimator's (as a phase's is): the largest errors of its curvature (m⁻¹, over the Voronoi points) and of its
-/// nodes (m) against the plant's.
+/// the held rod, its design the estimator's (as a phase's is) and its activations the ones
+/// the estimator is told: the largest errors of its curvature (m⁻¹, over the Voronoi points)
+/// and of its nodes (m) against the plant's.
 fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
     let text = format!(
         "name = \"e\"\nduration = 1.0\n[sensing]\n{sensing}\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n"
@@ -66,6 +67,8 @@ fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
     for k in 0..periods {
         let reading = reader.read(k, rod.state());
         assert_ne!(estimator.update(&model, &reading), Health::Lost);
+        // The activations that hold the rod, as the law's answer would be.
+        estimator.actuated(&model, &ALPHA);
     }
     let mut estimated = Strains::<f64, N>::ZERO;
     shape::strains_of(&model, estimator.estimate(), &mut estimated);
@@ -86,26 +89,27 @@ fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
     (curvature, position)
 }
 
-/// Exact readings of a shape the estimator's design holds: round-off. Measured 2e-10 m and
-/// 1e-7 m⁻¹ (the fit's prior); the bounds are 10× that.
+/// Exact readings of a shape the estimator's design holds, for 2 s: the first frame is fitted
+/// on the stretch the activations hold on the straight arm, and the tracks average that frame
+/// out. Measured 9e-10 m and 5e-7 m⁻¹; the bounds are 10× that.
 #[test]
 fn exact_markers_give_the_plants_shape() {
-    let (curvature, position) = fitted("model = \"markers\"", 200);
-    assert!(position < 2e-9, "{position:e} m");
-    assert!(curvature < 1e-6, "{curvature:e} m⁻¹");
+    let (curvature, position) = fitted("model = \"markers\"", 2000);
+    assert!(position < 1e-8, "{position:e} m");
+    assert!(curvature < 5e-6, "{curvature:e} m⁻¹");
 }
 
-/// Measured 9e-14 m and 5e-11 m⁻¹; the bounds are 10× that.
+/// Measured 2.3e-11 m and 1.3e-8 m⁻¹; the bounds are 10× that.
 #[test]
 fn exact_strain_sensors_give_the_plants_shape() {
-    let (curvature, position) = fitted("model = \"strain\"", 200);
-    assert!(position < 1e-12, "{position:e} m");
-    assert!(curvature < 5e-10, "{curvature:e} m⁻¹");
+    let (curvature, position) = fitted("model = \"strain\"", 2000);
+    assert!(position < 2.5e-10, "{position:e} m");
+    assert!(curvature < 1.5e-7, "{curvature:e} m⁻¹");
 }
 
-/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.87 mm at the worst node and
-/// 0.72 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
-/// 2.3× and 4×: another seed moves them by about 2×.
+/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.62 mm at the worst node and
+/// 0.62 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
+/// 3.2× and 4.8×: another seed moves them by about 2×.
 #[test]
 fn noisy_markers_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted(
@@ -116,12 +120,12 @@ fn noisy_markers_give_the_plants_shape_within_their_noise() {
     assert!(curvature < 3.0, "{curvature:e} m⁻¹");
 }
 
-/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 1.4 mm and 1.8 m⁻¹ (seed 3: the stretch is
-/// held at the design's, the curvature carries the noise into the nodes); bounds 2.8×.
+/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 2.0 mm and 1.4 m⁻¹ (seed 3: the curvature
+/// carries the noise into the nodes); bounds 2× and 3.5×.
 #[test]
 fn noisy_strain_sensors_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted("model = \"strain\"\ncurvature_noise = 0.5\nseed = 3", 1000);
-    assert!(position < 2e-3, "{position:e} m");
+    assert!(position < 4e-3, "{position:e} m");
     assert!(curvature < 5.0, "{curvature:e} m⁻¹");
 }
 

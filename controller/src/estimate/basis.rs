@@ -15,6 +15,9 @@
 //!    sees, and more such shapes take more of the sensors' noise into the law;
 //! 5. the design's stretch `ν1d − 1`, and the estimated one when the design was set;
 //! 6. the stretch of an axial load along the arm, `(1 − s/L0)/EA`.
+//!
+//! Where the sensors do not see the stretch, 5 and 6 are left out and every combination
+//! carries the stretch the muscles hold instead ([`Basis::held`]).
 
 use super::EstimatorSettings;
 use super::shape;
@@ -38,6 +41,9 @@ pub struct Basis<T, const N: usize> {
     pub stretch: [[T; N]; BASIS],
     /// Each shape's angle per element, `Σ_{k ≤ j} D_k κ_k`, rad per unit coefficient.
     pub angle: [[T; N]; BASIS],
+    /// The stretch `ν1 − 1` per element that every combination carries: the one the muscles
+    /// hold ([`super::held`]) where no shape is of stretch, else zero.
+    pub held: [T; N],
 }
 
 impl<T: Real, const N: usize> Basis<T, N> {
@@ -48,15 +54,18 @@ impl<T: Real, const N: usize> Basis<T, N> {
         kappa: [[T::ZERO; N]; BASIS],
         stretch: [[T::ZERO; N]; BASIS],
         angle: [[T::ZERO; N]; BASIS],
+        held: [T::ZERO; N],
     };
 
     /// The shapes of `model` with `design` the design and `current` the estimated strains
-    /// `(κ, ν1 − 1)` (see the module), orthonormalised.
+    /// `(κ, ν1 − 1)` (see the module), orthonormalised; with `stretch` false, of curvature
+    /// alone (`with_stretch` false). [`Basis::held`] is kept.
     pub fn build(
         &mut self,
         model: &Model<T, N>,
         design: &Strains<T, N>,
         current: (&[T; N], &[T; N]),
+        with_stretch: bool,
     ) {
         self.count = 0;
         let length = model.rest_length * T::lit(N as f64);
@@ -65,6 +74,9 @@ impl<T: Real, const N: usize> Basis<T, N> {
         for candidate in 0..BASIS {
             if candidate == STRETCH {
                 self.first_stretch = self.count;
+                if !with_stretch {
+                    break;
+                }
             }
             for k in 0..N {
                 let v = &model.voronoi[k];
@@ -157,8 +169,17 @@ impl<T: Real, const N: usize> Basis<T, N> {
     }
 
     /// The strains of coefficients `c`: curvature per Voronoi point and stretch `ν1 − 1` per
-    /// element, into `kappa` and `stretch`.
+    /// element ([`Basis::held`] among it), into `kappa` and `stretch`.
     pub fn strains(&self, c: &[T; BASIS], kappa: &mut [T; N], stretch: &mut [T; N]) {
+        self.combine(c, kappa, stretch);
+        for (s, &h) in stretch.iter_mut().zip(&self.held) {
+            *s += h;
+        }
+    }
+
+    /// `Σ c_i` times the shapes alone, into `kappa` and `stretch`: the strains' rates of
+    /// coefficient rates `c`.
+    fn combine(&self, c: &[T; BASIS], kappa: &mut [T; N], stretch: &mut [T; N]) {
         *kappa = [T::zero(); N];
         *stretch = [T::zero(); N];
         for i in 0..self.count {
@@ -187,7 +208,7 @@ impl<T: Real, const N: usize> Basis<T, N> {
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
         let (mut kappa_rate, mut stretch_rate) = ([T::zero(); N], [T::zero(); N]);
         self.strains(&values, &mut kappa, &mut stretch);
-        self.strains(&rates, &mut kappa_rate, &mut stretch_rate);
+        self.combine(&rates, &mut kappa_rate, &mut stretch_rate);
         shape::shoot(model, [&kappa, &stretch], [&kappa_rate, &stretch_rate], out);
     }
 }

@@ -58,7 +58,8 @@ impl<T: Real> Place<T> {
 }
 
 /// One frame as the fit sees it: the controller's grid, the shapes, the sensors and where
-/// they sit, the reading, and which of its sensors are valid (bit `k` for sensor `k`).
+/// they sit, the reading, which of its sensors are valid (bit `k` for sensor `k`), and the
+/// estimator's settings.
 pub struct Frame<'a, T: Real, const N: usize> {
     /// The controller's model of the arm.
     pub model: &'a Model<T, N>,
@@ -72,6 +73,8 @@ pub struct Frame<'a, T: Real, const N: usize> {
     pub reading: &'a Reading<T>,
     /// The sensors used, as a mask.
     pub valid: u32,
+    /// The estimator's settings.
+    pub settings: &'a EstimatorSettings<T>,
 }
 
 /// The normal equations of a fit, `A` (its lower triangle and mirror) and `g`, and the data
@@ -116,9 +119,8 @@ const HALVINGS: u32 = 4;
 pub fn solve<T: Real, const N: usize>(
     frame: &Frame<'_, T, N>,
     prediction: &[T; BASIS],
-    settings: &EstimatorSettings<T>,
 ) -> Option<([T; BASIS], [T; BASIS])> {
-    let basis = frame.basis;
+    let (basis, settings) = (frame.basis, frame.settings);
     let n = basis.count;
     let at = |c: &[T; BASIS]| {
         let mut normal = Normal::new(n);
@@ -178,6 +180,7 @@ pub(super) fn observe<T: Real, const N: usize>(
         places,
         reading,
         valid,
+        settings,
     } = frame;
     let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
     basis.strains(c, &mut kappa, &mut stretch);
@@ -187,7 +190,15 @@ pub(super) fn observe<T: Real, const N: usize>(
         angle += model.voronoi[k].length * kappa[k];
         theta[k] = angle;
     }
-    let [w1, w2] = sensors.noise.map(|s| T::one() / (s * s));
+    let shape_error = match sensors.kind {
+        SensorKind::Marker => settings.shape_error[0],
+        SensorKind::Strain => settings.shape_error[1],
+    };
+    let [n1, n2] = sensors.noise;
+    let (w1, w2) = (
+        T::one() / (n1 * n1 + shape_error * shape_error),
+        T::one() / (n2 * n2),
+    );
     let valid_sensors = (0..sensors.count).filter(|&k| valid & (1 << k) != 0);
     match sensors.kind {
         SensorKind::Marker => {

@@ -22,11 +22,12 @@
 
 pub mod basis;
 pub mod fit;
+pub mod held;
 pub mod shape;
 pub mod track;
 
 use crate::Real;
-use crate::model::{ArmState, Model, Strains};
+use crate::model::{Activations, ArmState, Model, Strains};
 
 use basis::Basis;
 use fit::Place;
@@ -71,9 +72,13 @@ pub struct Sensors<T> {
 }
 
 impl<T> Sensors<T> {
-    /// Whether the sensors see the arm's stretch: markers do, strain sensors if they read it.
+    /// Whether the estimator fits the arm's stretch to these sensors: strain sensors that read
+    /// it. Markers see a stretch only through the length of the centre line before them, a
+    /// per cent over an element moving a marker by a fiftieth of a millimetre, while the law
+    /// weighs a stretch error by the axial stiffness: fitted, it takes up what the shapes miss
+    /// of the curvature. Elsewhere the stretch is the one the muscles hold ([`held`]).
     pub fn sees_stretch(&self) -> bool {
-        self.kind == SensorKind::Marker || self.second
+        self.kind == SensorKind::Strain && self.second
     }
 }
 
@@ -128,6 +133,11 @@ pub struct EstimatorSettings<T> {
     pub max_age: T,
     /// The fewest valid sensors of an accepted frame. Default 3.
     pub min_sensors: usize,
+    /// What the shapes miss of a moving arm, as the sensors' first value sees it: a marker's
+    /// coordinate (m, default 1e-4) and a strain sensor's mean curvature (m⁻¹, default 0.5).
+    /// The fit weighs a value by its noise and this in quadrature, so that exact readings do
+    /// not pass the shapes' own error on to the law at the frames' rate.
+    pub shape_error: [T; 2],
 }
 
 impl<T: Real> EstimatorSettings<T> {
@@ -142,6 +152,7 @@ impl<T: Real> EstimatorSettings<T> {
             timeout: T::lit(0.1),
             max_age: T::lit(0.05),
             min_sensors: 3,
+            shape_error: [T::lit(1e-4), T::lit(0.5)],
         }
     }
 }
@@ -199,6 +210,8 @@ pub struct Estimator<T: Real, const N: usize> {
     last_frame: Option<u32>,
     counts: Counts,
     estimate: ArmState<T, N>,
+    /// The law's last activations ([`Estimator::actuated`]).
+    activations: Activations<T>,
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
@@ -220,6 +233,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             timeout: T::ZERO,
             max_age: T::ZERO,
             min_sensors: 0,
+            shape_error: [T::ZERO; 2],
         },
         places: [Place::NONE; MAX_SENSORS],
         basis: Basis::EMPTY,
@@ -234,6 +248,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             missed_frames: 0,
         },
         estimate: ArmState::ZERO,
+        activations: [T::ZERO; crate::model::MUSCLES],
     };
 
     /// Sets the estimator up in place for `sensors` on `model`, the arm straight and at rest
@@ -255,42 +270,54 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             *p = Place::of(model, &self.sensors, k);
         }
         let zero = [T::zero(); N];
-        self.basis.build(model, &Strains::rest(), (&zero, &zero));
+        self.basis.held = zero;
+        self.basis
+            .build(model, &Strains::rest(), (&zero, &zero), self.fits_stretch());
         self.tracks = [Track::ZERO; BASIS];
         self.now = T::zero();
         self.tracked = T::zero();
         self.last_frame = None;
         self.counts = Counts::default();
+        self.activations = Self::EMPTY.activations;
         self.shape_ahead(model, T::zero());
         Ok(())
     }
 
     /// Makes `design` one of the shapes (a phase's new target), keeping the estimated strains
-    /// and their rates. Sensors that do not see the stretch (strain sensors of curvature
-    /// alone) leave it at the design's: the stretch the law is steering to.
+    /// and their rates.
     pub fn set_design(&mut self, model: &Model<T, N>, design: &Strains<T, N>) {
         let old = self.basis.clone();
         let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
         old.strains(&values, &mut kappa, &mut stretch);
-        self.basis.build(model, design, (&kappa, &stretch));
+        self.basis
+            .build(model, design, (&kappa, &stretch), self.fits_stretch());
         self.basis.carry_over(model, &old, &mut self.tracks);
-        if !self.sensors.sees_stretch() {
-            let design_stretch = design.nu.map(|nu| nu[0] - T::one());
-            let c = self.basis.project(model, &[T::zero(); N], &design_stretch);
-            for (t, &v) in self
-                .tracks
-                .iter_mut()
-                .zip(&c)
-                .take(self.basis.count)
-                .skip(self.basis.first_stretch)
-            {
-                *t = Track {
-                    value: v,
-                    ..Track::ZERO
-                };
-            }
+    }
+
+    /// The activations the law answered, in force until the next update: where the stretch is
+    /// not fitted, it becomes the one they hold on the estimated curvature ([`held`]).
+    pub fn actuated(&mut self, model: &Model<T, N>, activations: &Activations<T>) {
+        self.activations = *activations;
+        let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
+        self.hold_stretch(model, &values);
+    }
+
+    /// The stretch the last activations hold on the curvature of coefficients `c`, where it is
+    /// not fitted.
+    fn hold_stretch(&mut self, model: &Model<T, N>, c: &[T; BASIS]) {
+        if self.fits_stretch() {
+            return;
         }
+        let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
+        self.basis.strains(c, &mut kappa, &mut stretch);
+        held::held_stretch(model, &self.activations, &kappa, &mut self.basis.held);
+    }
+
+    /// Whether the stretch is among the shapes: fitted to sensors that see it, or projected
+    /// from an exact state (no sensors).
+    fn fits_stretch(&self) -> bool {
+        self.sensors.count == 0 || self.sensors.sees_stretch()
     }
 
     /// What was refused and missed so far.
@@ -366,20 +393,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             t.predict(dt, &self.settings);
         }
         let prediction: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
-        let frame = fit::Frame {
-            model,
-            basis: &self.basis,
-            sensors: &self.sensors,
-            places: &self.places,
-            reading,
-            valid,
-        };
-        let fitted = fit::solve(&frame, &prediction, &self.settings);
-        let Some((values, variances)) = fitted else {
+        let first = self.last_frame.is_none();
+        let Some(fitted) = self.fit(model, reading, valid, &prediction) else {
             self.counts.rejected_frames += 1;
             return false;
         };
-        let first = self.last_frame.is_none();
+        let (values, variances) = fitted;
         for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
             if first {
                 t.start(z, r);
@@ -400,6 +419,26 @@ impl<T: Real, const N: usize> Estimator<T, N> {
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
+    /// The fit of `reading`'s `valid` sensors from `from` ([`fit::solve`]).
+    fn fit(
+        &self,
+        model: &Model<T, N>,
+        reading: &Reading<T>,
+        valid: u32,
+        from: &[T; BASIS],
+    ) -> Option<([T; BASIS], [T; BASIS])> {
+        let frame = fit::Frame {
+            model,
+            basis: &self.basis,
+            sensors: &self.sensors,
+            places: &self.places,
+            reading,
+            valid,
+            settings: &self.settings,
+        };
+        fit::solve(&frame, from)
+    }
+
     /// The estimate: the tracks' shape `lead` s past the last accepted frame.
     fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
         self.basis.state(
@@ -441,8 +480,8 @@ fn check_sensors<T: Real, const N: usize>(
     Ok(())
 }
 
-/// Checks the settings: times and weights positive, rates not negative, an iteration at
-/// least.
+/// Checks the settings: times and weights positive, rates and shape errors not negative, an
+/// iteration at least.
 fn check_settings<T: Real>(settings: &EstimatorSettings<T>) -> Result<(), EstimatorError> {
     let timing = [
         settings.period,
@@ -450,7 +489,12 @@ fn check_settings<T: Real>(settings: &EstimatorSettings<T>) -> Result<(), Estima
         settings.max_age,
         settings.prior,
     ];
-    let rates = [settings.acceleration, settings.rate_decay];
+    let rates = [
+        settings.acceleration,
+        settings.rate_decay,
+        settings.shape_error[0],
+        settings.shape_error[1],
+    ];
     if !(timing.into_iter().all(positive)
         && rates.into_iter().all(|r| r.is_finite() && r >= T::zero())
         && settings.iterations > 0)

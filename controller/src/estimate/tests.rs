@@ -111,12 +111,25 @@ fn estimator(
     e
 }
 
-/// Runs `periods` control periods on the still `state`, a frame every [`EVERY`]; the last
-/// health.
+/// One control period as the loop runs it: the update, then the law's activations `alpha`
+/// (those that hold the arm's stretch).
+fn update(
+    model: &Model<f64, N>,
+    e: &mut Estimator<f64, N>,
+    reading: &Reading<f64>,
+    alpha: &Activations<f64>,
+) -> Health {
+    let health = e.update(model, reading);
+    e.actuated(model, alpha);
+    health
+}
+
+/// Runs `periods` control periods on the still `state`, held by `alpha`, a frame every
+/// [`EVERY`]; the last health.
 fn hold(
     model: &Model<f64, N>,
     e: &mut Estimator<f64, N>,
-    sensors: &Sensors<f64>,
+    (sensors, alpha): (&Sensors<f64>, &Activations<f64>),
     state: &ArmState<f64, N>,
     periods: u32,
 ) -> Health {
@@ -127,7 +140,7 @@ fn hold(
         } else {
             Reading::NONE
         };
-        health = e.update(model, &r);
+        health = update(model, e, &r, alpha);
     }
     health
 }
@@ -137,12 +150,16 @@ fn exact_markers_of_a_design_give_its_shape() {
     let (model, w, state) = designed(&ALPHA);
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
-    assert_ne!(hold(&model, &mut e, &sensors, &state, 40), Health::Lost);
-    // The design is one of the shapes: measured 9e-8 m (the fit's prior and its three
-    // iterations); 1 µm is 10× that.
+    assert_ne!(
+        hold(&model, &mut e, (&sensors, &ALPHA), &state, 320),
+        Health::Lost
+    );
+    // The design is one of the shapes, and its activations hold its stretch: the first frame
+    // is fitted on the straight arm's muscle stretches, which the later ones correct. Measured
+    // 2.6e-11 m after 40 frames; 3e-10 is about 10× that.
     let error = worst(e.estimate(), &state);
-    assert!(error < 1e-6, "{error:e} m");
-    assert_eq!(e.counts().frames, 5);
+    assert!(error < 3e-10, "{error:e} m");
+    assert_eq!(e.counts().frames, 40);
 }
 
 #[test]
@@ -150,10 +167,28 @@ fn exact_strain_sensors_of_a_design_give_its_shape() {
     let (model, w, state) = designed(&ALPHA);
     let sensors = strain_sensors(10);
     let mut e = estimator(&model, &sensors, &w);
-    hold(&model, &mut e, &sensors, &state, 40);
+    hold(&model, &mut e, (&sensors, &ALPHA), &state, 320);
     let error = worst(e.estimate(), &state);
     // Measured 8e-9 m; 1e-7 is 10× that.
     assert!(error < 1e-7, "{error:e} m");
+}
+
+/// The stretch the design's activations hold on its curvature is the design's: the matching
+/// condition's Newton solve (an independent computation) meets the axial balance.
+#[test]
+fn the_design_activations_hold_the_design_stretch() {
+    let (model, w, _) = designed(&ALPHA);
+    let mut stretch = [0.0; N];
+    // Six periods' passes from the unstretched arm, as the loop warms it.
+    for _ in 0..6 {
+        held::held_stretch(&model, &ALPHA, &w.kappa, &mut stretch);
+    }
+    let error = (0..N)
+        .map(|j| (stretch[j] - (w.nu[j][0] - 1.0)).abs())
+        .fold(0.0, f64::max);
+    // Measured 4.9e-10 against stretches up to 8.5e-2 (the Hill factors' fixed point cuts the
+    // error about fivefold a pass); 5e-9 is 10× that.
+    assert!(error < 5e-9, "{error:e}");
 }
 
 /// A shape outside the design (another design's) is fitted from the straight arm by the
@@ -161,10 +196,11 @@ fn exact_strain_sensors_of_a_design_give_its_shape() {
 #[test]
 fn a_shape_other_than_the_design_is_fitted() {
     let (model, w, _) = designed(&ALPHA);
-    let (_, _, other) = designed(&[0.5, 0.0, 0.3, 0.6, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.4, 0.0]);
+    let beta = [0.5, 0.0, 0.3, 0.6, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.4, 0.0];
+    let (_, _, other) = designed(&beta);
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
-    hold(&model, &mut e, &sensors, &other, 40);
+    hold(&model, &mut e, (&sensors, &beta), &other, 40);
     let error = worst(e.estimate(), &other);
     // Measured 0.33 mm: the shape's Hill part is not in the shapes; 1 mm is 3× that.
     assert!(error < 1e-3, "{error:e} m");
@@ -192,7 +228,9 @@ fn a_moving_arm_is_followed() {
         } else {
             Reading::NONE
         };
-        assert_ne!(e.update(&model, &r), Health::Lost);
+        // The muscles ramp with the shape, so that they hold about its stretch.
+        let u = ALPHA.map(|x| a * x);
+        assert_ne!(update(&model, &mut e, &r, &u), Health::Lost);
         largest = largest.max(worst(e.estimate(), &state));
 
         end = worst(e.estimate(), &state);
@@ -212,7 +250,17 @@ fn a_non_finite_or_unreachable_marker_is_dropped_and_the_frame_kept() {
     r.values[3][1] = f64::NAN;
     // Farther from the base than the whole arm stretched by half.
     r.values[9] = [0.31, 0.0, 0.0];
-    assert_eq!(e.update(&model, &r), Health::Updated);
+    // The frame is the same as one without those two markers.
+    let mut without = e.clone();
+    let absent = Reading {
+        present: r.present & !(1 << 3) & !(1 << 9),
+        ..r
+    };
+    assert_eq!(update(&model, &mut e, &r, &ALPHA), Health::Updated);
+    assert_eq!(
+        update(&model, &mut without, &absent, &ALPHA),
+        Health::Updated
+    );
     let counts = e.counts();
     assert_eq!(
         (
@@ -222,10 +270,7 @@ fn a_non_finite_or_unreachable_marker_is_dropped_and_the_frame_kept() {
         ),
         (1, 2, 0)
     );
-    // One frame's fit from the straight arm, eight markers: measured 2.1 µm (three
-    // Gauss–Newton iterations); 10 µm is 5× that.
-    let error = worst(e.estimate(), &state);
-    assert!(error < 1e-5, "{error:e} m");
+    assert_eq!(e.estimate(), without.estimate());
 }
 
 #[test]
@@ -234,45 +279,55 @@ fn repeated_stale_and_thin_frames_are_refused() {
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
     let good = read(&model, &sensors, &state, 3);
-    assert_eq!(e.update(&model, &good), Health::Updated);
+    assert_eq!(update(&model, &mut e, &good, &ALPHA), Health::Updated);
+    // A twin that gets no frame where these are refused.
+    let mut twin = e.clone();
+    for _ in 0..4 {
+        update(&model, &mut twin, &Reading::NONE, &ALPHA);
+    }
+    update(&model, &mut twin, &Reading { frame: 6, ..good }, &ALPHA);
     // The same frame again, and an earlier one.
-    assert_eq!(e.update(&model, &good), Health::Predicted);
+    assert_eq!(update(&model, &mut e, &good, &ALPHA), Health::Predicted);
     assert_eq!(
-        e.update(&model, &Reading { frame: 2, ..good }),
+        update(&model, &mut e, &Reading { frame: 2, ..good }, &ALPHA),
         Health::Predicted
     );
     // Older than `max_age`.
     assert_eq!(
-        e.update(
+        update(
             &model,
+            &mut e,
             &Reading {
                 frame: 4,
                 age: 0.06,
                 ..good
-            }
+            },
+            &ALPHA,
         ),
         Health::Predicted
     );
     // Two markers, fewer than `min_sensors`.
     assert_eq!(
-        e.update(
+        update(
             &model,
+            &mut e,
             &Reading {
                 frame: 5,
                 present: 0b11,
                 ..good
-            }
+            },
+            &ALPHA,
         ),
         Health::Predicted
     );
     // A later frame is taken again.
     assert_eq!(
-        e.update(&model, &Reading { frame: 6, ..good }),
+        update(&model, &mut e, &Reading { frame: 6, ..good }, &ALPHA),
         Health::Updated
     );
     let counts = e.counts();
     assert_eq!((counts.rejected_frames, counts.frames), (4, 2));
-    assert!(worst(e.estimate(), &state) < 1e-6);
+    assert_eq!(e.estimate(), twin.estimate());
 }
 
 /// Without frames the estimate holds the still arm, and is lost past the timeout.
@@ -281,17 +336,20 @@ fn the_estimate_holds_then_is_lost_after_the_timeout() {
     let (model, w, state) = designed(&ALPHA);
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
-    hold(&model, &mut e, &sensors, &state, 41);
+    hold(&model, &mut e, (&sensors, &ALPHA), &state, 321);
     let timeout = EstimatorSettings::<f64>::new(PERIOD).timeout;
-    // The last frame was at period 40 (0-based): `timeout` later, less a period, still held.
+    // The last frame was at period 320 (0-based): `timeout` later, less a period, still held.
     let held = (timeout / PERIOD).round() as u32 - 1;
     for _ in 0..held {
-        assert_eq!(e.update(&model, &Reading::NONE), Health::Predicted);
+        assert_eq!(
+            update(&model, &mut e, &Reading::NONE, &ALPHA),
+            Health::Predicted
+        );
     }
     assert!(worst(e.estimate(), &state) < 1e-6);
     let mut lost = false;
     for _ in 0..3 {
-        lost |= e.update(&model, &Reading::NONE) == Health::Lost;
+        lost |= update(&model, &mut e, &Reading::NONE, &ALPHA) == Health::Lost;
     }
     assert!(lost);
 }
@@ -303,7 +361,12 @@ fn missing_frames_are_counted() {
     let mut e = estimator(&model, &sensors, &w);
     for frame in [0, 1, 4, 9] {
         assert_eq!(
-            e.update(&model, &read(&model, &sensors, &state, frame)),
+            update(
+                &model,
+                &mut e,
+                &read(&model, &sensors, &state, frame),
+                &ALPHA
+            ),
             Health::Updated
         );
     }
