@@ -5,7 +5,10 @@
 //! - **In space** ([`basis`], [`fit`]): the strains are a combination of a few shapes, far
 //!   fewer than the elements: the current design's, the four curls one muscle pair makes, and
 //!   the curvatures of a load at the tip; orthonormal in the rod's elastic energy. Each frame is
-//!   fitted by Gauss–Newton on the forward kinematics ([`shape`]), from the prediction.
+//!   fitted by Gauss–Newton on the forward kinematics ([`shape`]), from the prediction, each
+//!   value weighed by its noise and the shapes' own error.
+//! - **The stretch** ([`held`]): where no sensor reads it, the one the law's last activations
+//!   hold on the estimated curvature ([`Estimator::actuated`]).
 //! - **In time** ([`track`]): each coefficient is tracked by a Kalman filter of a
 //!   constant-rate model with a decaying rate, updated with the frame's fit at the time the
 //!   frame was taken and predicted to every control period in between, which gives the rates
