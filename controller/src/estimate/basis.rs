@@ -58,8 +58,8 @@ impl<T: Real, const N: usize> Basis<T, N> {
     };
 
     /// The shapes of `model` with `design` the design and `current` the estimated strains
-    /// `(κ, ν1 − 1)` (see the module), orthonormalised; with `stretch` false, of curvature
-    /// alone (`with_stretch` false). [`Basis::held`] is kept.
+    /// `(κ, ν1 − 1)` (see the module), orthonormalised; of curvature alone if `with_stretch` is
+    /// false. [`Basis::held`] is kept.
     pub fn build(
         &mut self,
         model: &Model<T, N>,

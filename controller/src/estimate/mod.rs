@@ -213,8 +213,6 @@ pub struct Estimator<T: Real, const N: usize> {
     last_frame: Option<u32>,
     counts: Counts,
     estimate: ArmState<T, N>,
-    /// The law's last activations ([`Estimator::actuated`]).
-    activations: Activations<T>,
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
@@ -251,7 +249,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             missed_frames: 0,
         },
         estimate: ArmState::ZERO,
-        activations: [T::ZERO; crate::model::MUSCLES],
     };
 
     /// Sets the estimator up in place for `sensors` on `model`, the arm straight and at rest
@@ -281,7 +278,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.tracked = T::zero();
         self.last_frame = None;
         self.counts = Counts::default();
-        self.activations = Self::EMPTY.activations;
         self.shape_ahead(model, T::zero());
         Ok(())
     }
@@ -301,20 +297,13 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// The activations the law answered, in force until the next update: where the stretch is
     /// not fitted, it becomes the one they hold on the estimated curvature ([`held`]).
     pub fn actuated(&mut self, model: &Model<T, N>, activations: &Activations<T>) {
-        self.activations = *activations;
-        let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
-        self.hold_stretch(model, &values);
-    }
-
-    /// The stretch the last activations hold on the curvature of coefficients `c`, where it is
-    /// not fitted.
-    fn hold_stretch(&mut self, model: &Model<T, N>, c: &[T; BASIS]) {
         if self.fits_stretch() {
             return;
         }
+        let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
-        self.basis.strains(c, &mut kappa, &mut stretch);
-        held::held_stretch(model, &self.activations, &kappa, &mut self.basis.held);
+        self.basis.strains(&values, &mut kappa, &mut stretch);
+        held::held_stretch(model, activations, &kappa, &mut self.basis.held);
     }
 
     /// Whether the stretch is among the shapes: fitted to sensors that see it, or projected
@@ -396,12 +385,20 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             t.predict(dt, &self.settings);
         }
         let prediction: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
-        let first = self.last_frame.is_none();
-        let Some(fitted) = self.fit(model, reading, valid, &prediction) else {
+        let frame = fit::Frame {
+            model,
+            basis: &self.basis,
+            sensors: &self.sensors,
+            places: &self.places,
+            reading,
+            valid,
+            settings: &self.settings,
+        };
+        let Some((values, variances)) = fit::solve(&frame, &prediction) else {
             self.counts.rejected_frames += 1;
             return false;
         };
-        let (values, variances) = fitted;
+        let first = self.last_frame.is_none();
         for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
             if first {
                 t.start(z, r);
@@ -422,26 +419,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
-    /// The fit of `reading`'s `valid` sensors from `from` ([`fit::solve`]).
-    fn fit(
-        &self,
-        model: &Model<T, N>,
-        reading: &Reading<T>,
-        valid: u32,
-        from: &[T; BASIS],
-    ) -> Option<([T; BASIS], [T; BASIS])> {
-        let frame = fit::Frame {
-            model,
-            basis: &self.basis,
-            sensors: &self.sensors,
-            places: &self.places,
-            reading,
-            valid,
-            settings: &self.settings,
-        };
-        fit::solve(&frame, from)
-    }
-
     /// The estimate: the tracks' shape `lead` s past the last accepted frame.
     fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
         self.basis.state(
