@@ -7,7 +7,7 @@ use controller::design::{self, Design, DesignSettings};
 use controller::model::Model;
 
 use crate::link::LinkReport;
-use crate::setup::{ControllerSetup, Schedule};
+use crate::setup::{ControllerSetup, Schedule, Sensing};
 use crate::summary::{BoardSummary, Instructions};
 use crate::wire::BoardMsg;
 
@@ -20,13 +20,14 @@ pub struct BoardRun<const N: usize> {
 }
 
 /// Collects the board's reports in `report` for the phases of `schedule` of a board running
-/// `controller`; `steps` are the control steps' instruction counts. Fails if a phase has no
+/// `controller`; `steps` are the control steps' instruction counts and the estimator's part of
+/// each. Fails if a phase has no
 /// design or the board sent no memory use (a run that did not end normally).
 pub fn collect<const N: usize>(
     controller: &ControllerSetup,
     schedule: &Schedule,
     report: &LinkReport,
-    steps: &[u64],
+    (steps, estimator): (&[u64], &[u64]),
 ) -> Result<BoardRun<N>, String> {
     // The board's model (its profiles cut at `BOARD_PROFILE_CUTOFF`), on which its α is a
     // design.
@@ -62,6 +63,8 @@ pub fn collect<const N: usize>(
         designs,
         summary: BoardSummary {
             instructions: Instructions::of(&mut steps.to_vec()),
+            estimator_instructions: matches!(controller.sensing, Sensing::Sensors(..))
+                .then(|| Instructions::of(&mut estimator.to_vec())),
             redesign_instructions,
             stack_high_water_bytes: usage.stack_high_water_bytes,
             ram_used_bytes: usage.ram_used_bytes,

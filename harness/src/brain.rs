@@ -118,6 +118,7 @@ impl<const N: usize> Brain<N> {
                         status: SENSING_LOST,
                         iterations: 0,
                         instructions: 0,
+                        estimator_instructions: 0,
                         sensing: counts,
                     };
                 }
@@ -135,6 +136,7 @@ impl<const N: usize> Brain<N> {
             status: status_code(act.status),
             iterations: act.iterations,
             instructions: 0,
+            estimator_instructions: 0,
             sensing: counts,
         }
     }

@@ -50,6 +50,7 @@ fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
         status: 0,
         iterations: 0,
         instructions: 0,
+        estimator_instructions: 0,
         sensing: CountsMsg::default(),
     };
     if faulty == 0 || msg.seq % faulty != faulty - 1 {

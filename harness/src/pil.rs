@@ -8,8 +8,10 @@
 //! The bridge is a controller node to the plant (the same services, [`Server`]) and the
 //! host's end of the board's mailbox ([`wire::mailbox`]) to the firmware: it starts QEMU with
 //! the board's PSRAM backed by a file it maps ([`SharedRam`]), sets the controller up, and
-//! then turns each state into a request (single precision, with the phase's task) and each
-//! answer into an [`ActuationMsg`] with the step's instruction count. A re-design the board ran
+//! then turns each state into a request (single precision, with the phase's task; the
+//! sensors' reading instead of the state when the scenario has sensors, which the board's
+//! estimator takes) and each answer into an [`ActuationMsg`] with the step's instruction
+//! count, the estimator's part and its counts. A re-design the board ran
 //! and, at the end, its memory use go to the plant as [`BoardMsg`]s. A real board would sit
 //! behind another bridge (serial, USB) that keeps the same two ends.
 //!
@@ -25,18 +27,18 @@ use std::time::{Duration, Instant};
 
 use controller::design::{Grasp, Reach, Task};
 use wire::mailbox::{
-    Answer, Code, Command as BoardCommand, MAILBOX_VERSION, Mailbox, Request, SettingsMsg,
-    TaskKind, TaskMsg,
+    Answer, Code, Command as BoardCommand, MAILBOX_VERSION, Mailbox, Request, SensingMsg,
+    SettingsMsg, TaskKind, TaskMsg,
 };
 
 use crate::ELEMENTS;
 use crate::hil::Server;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
-use crate::setup::{ControllerSetup, Schedule, Setup};
+use crate::setup::{ControllerSetup, Schedule, Sensing, Setup};
 use crate::shared_ram::{self, SharedRam};
 use crate::state;
-use crate::wire::{ActuationMsg, BoardMsg, CountsMsg};
+use crate::wire::{ActuationMsg, BoardMsg};
 
 /// The board's QEMU options besides the firmware and the shared RAM
 /// (`firmware/mps2-an386/pil.args`).
@@ -68,12 +70,16 @@ pub struct BridgeOptions {
 }
 
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
-/// controller of `elements` elements (`firmware-mps2-an386` for `thumbv7em-none-eabihf` with
-/// the workspace's `firmware` profile, in
-/// `target/pil` for the plant's grid and `target/pil-nc<elements>` for another, folders of
-/// their own, so that the build never waits for an outer cargo's lock). A no-op build when up
-/// to date.
-pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, String> {
+/// controller of `elements` elements, with the estimator if `estimator` (`firmware-mps2-an386`
+/// for `thumbv7em-none-eabihf` with the workspace's `firmware` profile, and its `estimator`
+/// feature, in `target/pil` for the plant's grid and `target/pil-nc<elements>` for another,
+/// `-estimator` appended with the estimator: folders of their own, so that the build never
+/// waits for an outer cargo's lock). A no-op build when up to date.
+pub fn firmware(
+    firmware: Option<&Path>,
+    elements: usize,
+    estimator: bool,
+) -> Result<PathBuf, String> {
     if let Some(path) = firmware {
         return if path.is_file() {
             Ok(path.to_path_buf())
@@ -86,11 +92,15 @@ pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, Str
         .filter(|r| r.join("firmware/mps2-an386/Cargo.toml").is_file())
         .ok_or("the firmware's source is not here: pass --firmware ELF")?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let target_dir = if elements == ELEMENTS {
-        root.join("target/pil")
+    let mut folder = if elements == ELEMENTS {
+        "target/pil".to_string()
     } else {
-        root.join(format!("target/pil-nc{elements}"))
+        format!("target/pil-nc{elements}")
     };
+    if estimator {
+        folder.push_str("-estimator");
+    }
+    let target_dir = root.join(folder);
     let status = Command::new(cargo)
         .current_dir(root)
         .env(GRID_VARIABLE, elements.to_string())
@@ -104,6 +114,7 @@ pub fn firmware(firmware: Option<&Path>, elements: usize) -> Result<PathBuf, Str
         ])
         .args(["--target", "thumbv7em-none-eabihf", "--target-dir"])
         .arg(&target_dir)
+        .args(estimator.then_some("--features=estimator"))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .status()
@@ -146,6 +157,7 @@ fn bridge_at<const N: usize>(
     board.configure(controller)?;
     let mut server = Server::<N>::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
+    let reads = matches!(controller.sensing, Sensing::Sensors(..));
     let answered = server.serve(STATE_SPIN, |server, msg| {
         let phase = schedule.phase_at(msg.time);
         request.command = if opts.fault_at == Some(msg.seq) {
@@ -157,7 +169,11 @@ fn bridge_at<const N: usize>(
         request.seq = msg.seq;
         request.phase = phase as u32;
         request.task = task_msg(schedule.task(phase));
-        state::to_single(&msg.state, &mut request.state);
+        if reads {
+            state::reading_to_single(&msg.reading, &mut request.reading);
+        } else {
+            state::to_single(&msg.state, &mut request.state);
+        }
         board.answer(&request, server).map(|a| [a])
     })?;
     let usage = board.stop()?.usage;
@@ -169,7 +185,7 @@ fn bridge_at<const N: usize>(
 }
 
 /// The mailbox's own round trip: boots the board on `firmware` (built for the plant's grid,
-/// [`ELEMENTS`]: `firmware(None, ELEMENTS)`) and times `trips` requests
+/// [`ELEMENTS`]: `firmware(None, ELEMENTS, false)`) and times `trips` requests
 /// that it answers without work ([`BoardCommand::Echo`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();
@@ -197,7 +213,8 @@ fn actuation(answer: &Answer) -> ActuationMsg {
         status: answer.status,
         iterations: answer.iterations,
         instructions: u64::from(answer.instructions),
-        sensing: CountsMsg::default(),
+        estimator_instructions: u64::from(answer.estimator_instructions),
+        sensing: answer.sensing,
     }
 }
 
@@ -407,8 +424,8 @@ impl<const N: usize> BoardLink<N> {
         }
     }
 
-    /// Sets the controller up as `controller`: Hill's law, the couple weight and the muscle
-    /// strength.
+    /// Sets the controller up as `controller`: Hill's law, the couple weight, the muscle
+    /// strength and the sensors its estimator reads, if any.
     fn configure(&mut self, controller: &ControllerSetup) -> Result<(), LinkError> {
         let mut request = Box::new(Request::EMPTY);
         request.command = BoardCommand::Configure.into();
@@ -417,6 +434,11 @@ impl<const N: usize> BoardLink<N> {
             _pad: 0,
             couple_weight: controller.law.couple_weight,
             strength: controller.strength,
+            sensing: match &controller.sensing {
+                Sensing::Sensors(sensors, settings) => SensingMsg::of(sensors, settings),
+                // `run` refuses the shapes' fit of an exact state in PIL.
+                Sensing::State | Sensing::Shapes(_) => SensingMsg::STATE,
+            },
         };
         self.exchange(&request).map(|_| ())
     }

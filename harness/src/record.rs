@@ -31,6 +31,8 @@ pub(crate) struct Recorder {
     latencies_us: Vec<f64>,
     /// PIL: whether the answers carry instruction counts (a CSV column, a figure).
     board: bool,
+    /// PIL: the estimator's part of each step's instructions.
+    pub(crate) estimator_instructions: Vec<u64>,
     misses: u64,
     /// Realtime runs: periods the plant started late (see `Summary::pacing_overruns`).
     pub(crate) overruns: u64,
@@ -72,6 +74,7 @@ impl Recorder {
             trace: Trace::default(),
             latencies_us: Vec::new(),
             board,
+            estimator_instructions: Vec::new(),
             misses: 0,
             overruns: 0,
             qp_failures: 0,
@@ -122,6 +125,9 @@ impl Recorder {
         };
         let t = rod.time();
         let instructions = self.board.then_some(act.instructions);
+        if self.board {
+            self.estimator_instructions.push(act.estimator_instructions);
+        }
         self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
         self.sensing = act.sensing;
         if let Some(csv) = &mut self.csv {

@@ -31,17 +31,18 @@ use crate::pil;
 use crate::record::Recorder;
 use crate::scenario::Scenario;
 use crate::sensing::SensorModel;
-use crate::setup::Setup;
+use crate::setup::{Sensing, Setup};
 use crate::summary::{self, Summary};
 use crate::wire::{Measured, SENSING_LOST};
 
 /// Runs `scenario`; returns the summary (also written to `out/summary.json`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> {
     let started = Instant::now();
-    if opts.mode == Mode::Pil && scenario.sensing.reads() {
+    if opts.mode == Mode::Pil && !scenario.sensing.reads() && scenario.sensing.estimate {
         return Err(RunError::Setup(
-            "`--mode pil` gives the board the plant's state, not a sensors' reading (the \
-             estimator is not in the firmware yet): run `[sensing]` in process or over HIL"
+            "`--mode pil` runs the board on the plant's state or on a sensors' reading; the \
+             fit of the exact state onto the estimator's shapes (`[sensing] estimate = true` \
+             with `model = \"full\"`) runs in process or over HIL"
                 .into(),
         ));
     }
@@ -134,7 +135,10 @@ fn execute<const N: usize>(
     recorder.finish(rod)?;
     looped?;
     let (designs, board) = if opts.mode == Mode::Pil {
-        let steps = &recorder.trace.instructions;
+        let steps = (
+            recorder.trace.instructions.as_slice(),
+            recorder.estimator_instructions.as_slice(),
+        );
         let board = crate::board::collect(&setup.controller, &setup.schedule, &report, steps)
             .map_err(RunError::Setup)?;
         (board.designs, Some(board.summary))
@@ -217,7 +221,9 @@ fn connect<const N: usize>(
         };
         let mut command = Command::new(exe);
         if opts.mode == Mode::Pil {
-            let firmware = pil::firmware(opts.firmware.as_deref(), N).map_err(RunError::Setup)?;
+            let estimator = matches!(setup.controller.sensing, Sensing::Sensors(..));
+            let firmware =
+                pil::firmware(opts.firmware.as_deref(), N, estimator).map_err(RunError::Setup)?;
             command.arg("pil-bridge").arg("--firmware").arg(firmware);
             if let Some(k) = opts.fault_at {
                 command.args(["--fault-at", &k.to_string()]);

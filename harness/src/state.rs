@@ -1,6 +1,7 @@
 //! The plant's state as the controller measures it: the one conversion from the plant's
 //! run-time-sized vectors to the controller's fixed-size layout, at the controller's grid.
 
+use controller::estimate::Reading;
 use controller::law::ArmState;
 use controller::math::Vector;
 use plant::RodState;
@@ -69,6 +70,16 @@ pub fn to_single<const N: usize>(from: &ArmState<f64, N>, to: &mut ArmState<f32,
     }
     for (t, f) in to.omegas.iter_mut().zip(&from.omegas) {
         *t = *f as f32;
+    }
+}
+
+/// A reading in single precision, as a board receives it.
+pub fn reading_to_single(from: &Reading<f64>, to: &mut Reading<f32>) {
+    to.frame = from.frame;
+    to.present = from.present;
+    to.age = from.age as f32;
+    for (t, f) in to.values.iter_mut().zip(&from.values) {
+        *t = f.map(|v| v as f32);
     }
 }
 

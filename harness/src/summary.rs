@@ -99,8 +99,12 @@ impl SensingSummary {
 /// PIL: the board's costs, in the summary's top level.
 #[derive(Clone, Debug, Serialize)]
 pub struct BoardSummary {
-    /// Instructions per control step over the run.
+    /// Instructions per control step over the run, the estimator's included.
     pub instructions: Instructions,
+    /// With sensors: the estimator's part of each step's instructions (the update on the
+    /// reading and the stretch the activations hold).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimator_instructions: Option<Instructions>,
     /// Instructions of each on-board re-design, one per phase, in order.
     pub redesign_instructions: Vec<u64>,
     /// The deepest the board's stack has been, bytes.

@@ -216,6 +216,48 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
     assert_step_floor(&pil, "grasp");
 }
 
+/// The paper's reach and the grasp with ten markers at 120 Hz (σ = 0.15 mm, seed 1) on the
+/// firmware's default grid (25 elements): the board's estimator (f32, the board's muscle
+/// profiles) reads the same frames as the host's (f64) and the tips end each phase with HIL's;
+/// the summary gives the estimator's part of the steps.
+#[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn with_markers_pil_tracks_hil() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-markers");
+    let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
+                   position_noise = 1.5e-4\nseed = 1\n";
+    for name in ["reach.toml", "grasp.toml"] {
+        let text = std::fs::read_to_string(bundled(name)).unwrap();
+        // The top-level keys, then the sensing, then the scenario's tables.
+        let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+        let scenario = scenario_file(&dir, name, &format!("{head}{sensing}{tables}"));
+        let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
+        let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
+        for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {
+            println!(
+                "{name} phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design",
+                p + 1,
+                to_hil * 1e6,
+                to_design * 1e6
+            );
+            // Measured 12 µm and 37 µm (the reach), 10 µm (the grasp): 1 mm is the
+            // requirement, 0.3 mm 8× the worst.
+            assert!(
+                to_hil < 3e-4,
+                "{name} phase {}: {to_hil:e} m from HIL",
+                p + 1
+            );
+        }
+        // Both estimators took every frame (4 s and 3 s at 120 Hz).
+        assert_eq!(pil["sensing"], hil["sensing"], "{name}");
+        let (steps, estimator) = (&pil["instructions"], &pil["estimator_instructions"]);
+        println!("{name}: steps {steps}, the estimator's part {estimator}");
+        let part = estimator["max"].as_u64().unwrap();
+        assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
+    }
+}
+
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
 /// until it has written part of its time series, and returns it with its emulator's pid.
 fn start_pil(args: &[&str], dir: &Path) -> (Child, u32) {

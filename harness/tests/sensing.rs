@@ -238,11 +238,12 @@ fn a_reading_that_stays_bad_ends_the_run_relaxed() {
     assert!(stderr.contains("safe (zero)"), "{stderr}");
 }
 
-/// PIL's board reads the state, not a reading: a `[sensing]` scenario is refused up front, and
-/// nothing is written.
+/// PIL's board reads the state or a reading, and does not fit an exact state onto the shapes:
+/// `full` sensing with `estimate` is refused up front, and nothing is written. (The board's
+/// estimator on markers: `tests/pil.rs`.)
 #[test]
-fn pil_refuses_a_sensors_scenario() {
-    let (out, output) = run("pil", &first_phase(0.1, "model = \"markers\""), "pil");
+fn pil_refuses_the_shapes_fit_of_an_exact_state() {
+    let (out, output) = run("pil", &first_phase(0.1, "estimate = true"), "pil");
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("--mode pil"), "{stderr}");

@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 3;
+pub const LAYOUT_VERSION: u32 = 4;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -128,6 +128,8 @@ pub struct ActuationMsg {
     /// The instructions the control step took on the processor that ran it, if it counts
     /// them (a board in the loop); 0 if not counted.
     pub instructions: u64,
+    /// The estimator's part of `instructions` (0 if not counted or not estimating).
+    pub estimator_instructions: u64,
     /// What the controller's estimator refused and missed so far.
     pub sensing: CountsMsg,
 }
@@ -135,7 +137,7 @@ pub struct ActuationMsg {
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 16;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 16;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -318,6 +320,7 @@ mod tests {
             status: 0,
             iterations: 3,
             instructions: 0,
+            estimator_instructions: 0,
             sensing: CountsMsg::default(),
         };
         assert_eq!(ok.check(7), Ok(()));
@@ -349,7 +352,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 144);
+        assert_eq!(ActuationMsg::SIZE, 152);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

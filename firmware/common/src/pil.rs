@@ -5,32 +5,80 @@
 //! A step request whose phase is new first re-designs for the phase's task on board
 //! (`Controller::redesign`, with the host's design settings, so that the two make the same
 //! design up to single precision); the answer carries the re-design with its instruction
-//! count, and the step's own count. Counts come from a [`Counter`] restarted before each
-//! counted region, so that they depend only on the instructions run, never on how long the
-//! board waited for the host.
+//! count, and the step's own count. With sensors (the set-up's [`SensingMsg`]) the law reads
+//! the estimator's estimate after the request's reading, in the order of the host's
+//! controller: the design becomes one of the estimator's shapes with the re-design, then each
+//! step updates the estimate, runs the law on it and tells the estimator its activations; an
+//! estimate that is lost answers zero activations and `wire::SENSING_LOST`. The step's count
+//! includes the estimator's, which the answer also gives apart. Counts come from a
+//! [`Counter`] restarted before each counted region, so that they depend only on the
+//! instructions run, never on how long the board waited for the host.
+//!
+//! [`Mailbox`]: wire::mailbox::Mailbox
+//! [`SensingMsg`]: wire::mailbox::SensingMsg
 
 use controller::ArmParams;
 use controller::design::{DesignSettings, DesignWorkspace, Task};
-use controller::law::{Actuation, ArmState, Controller, LawSettings};
+use controller::estimate::{
+    Estimator, EstimatorError, EstimatorSettings, Health, Reading, Sensors,
+};
+use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
+use controller::model::{Activations, Model};
 use wire::mailbox::{Answer, Code, Command, DesignMsg, Request, TaskKind, TaskMsg, UsageMsg};
-use wire::{design_status_code, status_code};
+use wire::{SENSING_LOST, design_status_code, status_code};
 
 use crate::sequence::Counter;
 
-/// The controller on a grid of `N` elements, its re-design's work arrays and what it has
-/// been told.
+/// The controller on a grid of `N` elements, its re-design's work arrays, its estimator if the
+/// firmware has one, and what it has been told.
 pub struct Board<'a, const N: usize> {
     law: &'a mut Controller<f32, N>,
-    step: Step<N>,
     workspace: &'a mut DesignWorkspace<f32, N>,
+    step: Step<N>,
+    eyes: Option<Eyes<'a, N>>,
     /// Whether the controller is set up ([`Command::Configure`] succeeded).
     configured: bool,
+    /// Whether the law reads the estimate (sensors) rather than the request's state.
+    estimating: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
     phase: Option<u32>,
 }
 
-/// The control step a board runs.
+/// The law's control step a board runs.
 pub type Step<const N: usize> = fn(&mut Controller<f32, N>, &ArmState<f32, N>) -> Actuation<f32>;
+
+/// The estimator's set-up ([`Estimator::init`]).
+pub type Init<const N: usize> = fn(
+    &mut Estimator<f32, N>,
+    &Model<f32, N>,
+    Option<&Sensors<f32>>,
+    EstimatorSettings<f32>,
+) -> Result<(), EstimatorError>;
+
+/// A new design among the estimator's shapes ([`Estimator::set_design`]).
+pub type SetDesign<const N: usize> = fn(&mut Estimator<f32, N>, &Model<f32, N>, &Strains<f32, N>);
+
+/// The estimator's period ([`Estimator::update`]): a reading in, the estimate predicted to now.
+pub type Sense<const N: usize> =
+    fn(&mut Estimator<f32, N>, &Model<f32, N>, &Reading<f32>) -> Health;
+
+/// The estimator told the law's activations ([`Estimator::actuated`]).
+pub type Actuated<const N: usize> = fn(&mut Estimator<f32, N>, &Model<f32, N>, &Activations<f32>);
+
+/// A firmware's estimator: its storage and its functions, which the firmware names (and
+/// compiles where it chooses), so that a firmware without one never instantiates them.
+pub struct Eyes<'a, const N: usize> {
+    /// The estimator, in static storage.
+    pub estimator: &'a mut Estimator<f32, N>,
+    /// Its set-up.
+    pub init: Init<N>,
+    /// A phase's design among its shapes.
+    pub set_design: SetDesign<N>,
+    /// Its update, each period.
+    pub sense: Sense<N>,
+    /// The law's activations, each period.
+    pub actuated: Actuated<N>,
+}
 
 /// What [`Board::handle`] leaves to the board after answering.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,17 +92,22 @@ pub enum Next {
 }
 
 impl<'a, const N: usize> Board<'a, N> {
-    /// A board on the controller and work arrays of static storage.
+    /// A board on the controller and work arrays of static storage, running `step` (compiled
+    /// where the firmware chooses, so that nothing else instantiates it), with `eyes` if the
+    /// firmware has an estimator (without one it refuses a set-up with sensors).
     pub fn new(
         law: &'a mut Controller<f32, N>,
         workspace: &'a mut DesignWorkspace<f32, N>,
         step: Step<N>,
+        eyes: Option<Eyes<'a, N>>,
     ) -> Self {
         Self {
             law,
-            step,
             workspace,
+            step,
+            eyes,
             configured: false,
+            estimating: false,
             phase: None,
         }
     }
@@ -100,13 +153,26 @@ impl<'a, const N: usize> Board<'a, N> {
             couple_weight: request.settings.couple_weight,
             ..LawSettings::default()
         };
-        self.configured = self.law.init(&arm, settings).is_ok();
-        self.phase = None;
-        if self.configured {
-            Code::Ok
-        } else {
-            Code::InvalidSettings
+        self.configured = false;
+        let Ok(sensing) = s.sensing.sensors() else {
+            return Code::InvalidSettings;
+        };
+        if self.law.init(&arm, settings).is_err() {
+            return Code::InvalidSettings;
         }
+        if let Some((sensors, settings)) = &sensing {
+            let Some(eyes) = &mut self.eyes else {
+                return Code::NoEstimator;
+            };
+            let model = self.law.model();
+            if (eyes.init)(eyes.estimator, model, Some(sensors), *settings).is_err() {
+                return Code::InvalidSettings;
+            }
+        }
+        self.configured = true;
+        self.estimating = sensing.is_some();
+        self.phase = None;
+        Code::Ok
     }
 
     fn step(&mut self, request: &Request<N>, counter: &mut impl Counter, answer: &mut Answer) {
@@ -116,8 +182,22 @@ impl<'a, const N: usize> Board<'a, N> {
         }
         counter.restart();
         let start = counter.instructions();
-        let act = (self.step)(self.law, &request.state);
+        let act = match &mut self.eyes {
+            Some(eyes) if self.estimating => step_on_estimate(
+                self.law,
+                self.step,
+                eyes,
+                &request.reading,
+                (counter, start),
+                answer,
+            ),
+            _ => Some((self.step)(self.law, &request.state)),
+        };
         answer.instructions = (counter.instructions() - start) as u32;
+        let Some(act) = act else {
+            answer.status = SENSING_LOST;
+            return;
+        };
         answer.activations = act.activations;
         answer.error_norm = act.error_norm;
         answer.status = status_code(act.status);
@@ -134,6 +214,11 @@ impl<'a, const N: usize> Board<'a, N> {
         let d = self
             .law
             .redesign(task, &DesignSettings::default(), self.workspace);
+        if let Some(eyes) = &mut self.eyes {
+            if self.estimating {
+                (eyes.set_design)(eyes.estimator, self.law.model(), self.workspace.strains());
+            }
+        }
         DesignMsg {
             done: 1,
             status: design_status_code(d.status),
@@ -145,6 +230,32 @@ impl<'a, const N: usize> Board<'a, N> {
     }
 }
 
+/// The estimator's update on `reading`, the law's `step` on its estimate, the estimator told
+/// the activations; `None` if the estimate is lost (the answer's activations stay zero, the
+/// muscles relaxed). The estimator's instructions since `start` (the step's count) go into
+/// `answer`, with its counts.
+fn step_on_estimate<const N: usize>(
+    law: &mut Controller<f32, N>,
+    step: Step<N>,
+    eyes: &mut Eyes<'_, N>,
+    reading: &Reading<f32>,
+    (counter, start): (&mut impl Counter, u64),
+    answer: &mut Answer,
+) -> Option<Actuation<f32>> {
+    let health = (eyes.sense)(eyes.estimator, law.model(), reading);
+    let sensed = counter.instructions();
+    answer.sensing = eyes.estimator.counts().into();
+    if health == Health::Lost {
+        answer.estimator_instructions = (sensed - start) as u32;
+        return None;
+    }
+    let act = step(law, eyes.estimator.estimate());
+    let stepped = counter.instructions();
+    (eyes.actuated)(eyes.estimator, law.model(), &act.activations);
+    answer.estimator_instructions = (sensed - start + counter.instructions() - stepped) as u32;
+    Some(act)
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
@@ -152,12 +263,16 @@ mod tests {
     use std::boxed::Box;
 
     use controller::design::{DesignSettings, Task};
-    use controller::law::LawSettings;
-    use wire::mailbox::{Code, Command, SettingsMsg, TaskKind, TaskMsg, UsageMsg};
+    use controller::estimate::{
+        Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors,
+    };
+    use controller::law::{ArmState, Controller, LawSettings};
+    use wire::mailbox::{Code, Command, SensingMsg, SettingsMsg, TaskKind, TaskMsg, UsageMsg};
 
-    use super::{Board, Next};
+    use super::{Board, Eyes, Next};
     use crate::reach_states::STATES;
     use crate::sequence::{Counter, ELEMENTS, Law, Workspace, init};
+    use wire::SENSING_LOST;
     use wire::mailbox::Request;
 
     type BoardRequest = Request<ELEMENTS>;
@@ -178,7 +293,65 @@ mod tests {
             _pad: 0,
             couple_weight,
             strength: 1.0,
+            sensing: SensingMsg::STATE,
         }
+    }
+
+    /// A board in storage of its own (boxed: too large for a test's stack).
+    struct Boxed {
+        law: Box<Law>,
+        estimator: Box<Estimator<f32, ELEMENTS>>,
+        workspace: Box<Workspace>,
+    }
+
+    impl Boxed {
+        fn new() -> Self {
+            Self {
+                law: Box::new(Law::EMPTY),
+                estimator: Box::new(Estimator::EMPTY),
+                workspace: Box::new(Workspace::EMPTY),
+            }
+        }
+
+        /// The board, with the host's estimator if `eyes`.
+        fn board(&mut self, eyes: bool) -> Board<'_, ELEMENTS> {
+            let eyes = eyes.then_some(Eyes {
+                estimator: &mut self.estimator,
+                init: Estimator::init,
+                set_design: Estimator::set_design,
+                sense: Estimator::update,
+                actuated: Estimator::actuated,
+            });
+            Board::new(&mut self.law, &mut self.workspace, Controller::step, eyes)
+        }
+    }
+
+    /// Ten markers on the recorded arm's nodes 10, 20, …, 100, positions only.
+    fn markers() -> SensingMsg {
+        let mut places = [0.0; MAX_SENSORS];
+        for (k, p) in places.iter_mut().enumerate().take(10) {
+            *p = 0.02 * (k + 1) as f64;
+        }
+        let sensors = Sensors {
+            kind: SensorKind::Marker,
+            count: 10,
+            places,
+            second: false,
+            noise: [1.5e-4, 0.0],
+        };
+        SensingMsg::of(&sensors, &EstimatorSettings::new(1e-3))
+    }
+
+    /// Frame `frame` of [`markers`] on recorded state `k`, taken this period.
+    fn marker_reading(k: usize, frame: u32) -> Reading<f32> {
+        let mut reading = Reading::NONE;
+        reading.frame = frame;
+        reading.present = (1 << 10) - 1;
+        for (m, values) in reading.values.iter_mut().enumerate().take(10) {
+            let [x, y] = STATES[k].positions[10 * m + 9];
+            *values = [x, y, 0.0];
+        }
+        reading
     }
 
     fn request(command: impl Into<u32>, seq: u64, phase: u32) -> Box<BoardRequest> {
@@ -204,11 +377,12 @@ mod tests {
     }
 
     /// The board's answers are the host's f32 controller's, bit for bit, with a re-design
-    /// exactly when the phase changes; set-up errors and unknown commands are refused.
+    /// exactly when the phase changes; set-up errors, sensors (this board has no estimator)
+    /// and unknown commands are refused.
     #[test]
     fn the_board_answers_as_the_host_controller() {
-        let (mut law, mut workspace) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
-        let mut board = Board::new(&mut law, &mut workspace, super::Controller::step);
+        let mut storage = Boxed::new();
+        let mut board = storage.board(false);
         let mut ticks = Ticks(0);
         let (early, next) = board.handle(&request(Command::Step, 0, 0), &mut ticks, usage);
         assert_eq!(
@@ -220,6 +394,13 @@ mod tests {
         assert_eq!(
             board.handle(&bad, &mut ticks, usage).0.code,
             u32::from(Code::InvalidSettings)
+        );
+        // This firmware has no estimator: sensors are refused.
+        let mut sensing = request(Command::Configure, 0, 0);
+        sensing.settings.sensing = markers();
+        assert_eq!(
+            board.handle(&sensing, &mut ticks, usage).0.code,
+            u32::from(Code::NoEstimator)
         );
         let configure = request(Command::Configure, 0, 0);
         let ok = u32::from(Code::Ok);
@@ -261,5 +442,69 @@ mod tests {
                 .code,
             u32::from(Code::UnknownCommand)
         );
+    }
+
+    /// With markers the board answers as the host's f32 controller on the host's f32
+    /// estimator, bit for bit, in the host controller's order (the design a shape at the
+    /// re-design; update, step, activations told), and counts the estimator apart; once no
+    /// frame has come for the estimator's timeout, it answers zero activations and
+    /// `SENSING_LOST`. A set-up with an unknown sensing kind is refused.
+    #[test]
+    fn with_markers_the_board_answers_as_the_host_estimator_and_law() {
+        let mut storage = Boxed::new();
+        let mut board = storage.board(true);
+        let mut ticks = Ticks(0);
+        let mut configure = request(Command::Configure, 0, 0);
+        configure.settings.sensing = SensingMsg {
+            kind: 9,
+            ..markers()
+        };
+        let refused = u32::from(Code::InvalidSettings);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, refused);
+        configure.settings.sensing = markers();
+        let ok = u32::from(Code::Ok);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
+
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let mut estimator = Box::new(Estimator::<f32, ELEMENTS>::EMPTY);
+        let (sensors, settings) = markers().sensors().unwrap().unwrap();
+        estimator
+            .init(host.model(), Some(&sensors), settings)
+            .unwrap();
+        host.redesign(
+            Task::reach([0.10, 0.12]),
+            &DesignSettings::default(),
+            &mut host_ws,
+        );
+        estimator.set_design(host.model(), host_ws.strains());
+        for k in 0..6 {
+            let mut step = request(Command::Step, k as u64, 0);
+            step.state = ArmState::ZERO;
+            step.reading = marker_reading(k, k as u32);
+            let (answer, _) = board.handle(&step, &mut ticks, usage);
+            estimator.update(host.model(), &step.reading);
+            let act = host.step(estimator.estimate());
+            estimator.actuated(host.model(), &act.activations);
+            assert_eq!(answer.activations, act.activations, "state {k}");
+            assert_eq!(answer.error_norm.to_bits(), act.error_norm.to_bits());
+            assert_eq!(answer.sensing, estimator.counts().into());
+            assert_eq!(answer.sensing.frames, k as u32 + 1);
+            // Ticks: four reads after the step's start, two of them ending the estimator's parts.
+            assert_eq!(
+                (answer.instructions, answer.estimator_instructions),
+                (40, 20)
+            );
+        }
+        // No frame for longer than the timeout (0.1 s at 1 ms): lost, relaxed.
+        let mut last = None;
+        for k in 6..120u64 {
+            let mut step = request(Command::Step, k, 0);
+            step.reading = Reading::NONE;
+            last = Some(board.handle(&step, &mut ticks, usage).0);
+        }
+        let lost = last.unwrap();
+        assert_eq!((lost.status, lost.activations), (SENSING_LOST, [0.0; 12]));
+        assert_eq!(lost.sensing.frames, 6);
     }
 }

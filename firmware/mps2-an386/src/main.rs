@@ -39,9 +39,11 @@ mod board {
     use cortex_m_rt::{ExceptionFrame, entry, exception};
 
     use controller::design::DesignWorkspace;
+    #[cfg(feature = "estimator")]
+    use controller::estimate::Estimator;
     use controller::law::Controller;
     use firmware_common::cortex::{self, SysTickCounter, exit};
-    use firmware_common::pil::{Board, Next};
+    use firmware_common::pil::{Board, Eyes, Next};
     use wire::mailbox::{Answer, Code, Fault, Mailbox, Request, UsageMsg};
 
     /// The controller's elements (`CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time).
@@ -72,6 +74,31 @@ mod board {
     /// The controller and the re-design's work arrays, in `.bss`, never stack temporaries.
     static mut LAW: Controller<f32, ELEMENTS> = Controller::EMPTY;
     static mut WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
+    /// The estimator, in `.bss` (a build with the `estimator` feature).
+    #[cfg(feature = "estimator")]
+    static mut ESTIMATOR: Estimator<f32, ELEMENTS> = Estimator::EMPTY;
+
+    /// The estimator and its functions: the period's in `firmware-step`, compiled for speed.
+    #[cfg(feature = "estimator")]
+    fn eyes() -> Option<Eyes<'static, ELEMENTS>> {
+        // SAFETY: called once, from `main`, which never returns; no interrupt handler touches
+        // the static, and this is the only reference ever taken to it.
+        #[allow(unsafe_code, clippy::deref_addrof)]
+        let estimator = unsafe { &mut *(&raw mut ESTIMATOR) };
+        Some(Eyes {
+            estimator,
+            init: Estimator::init,
+            set_design: Estimator::set_design,
+            sense: firmware_step::sense,
+            actuated: firmware_step::actuated,
+        })
+    }
+
+    /// No estimator: the board refuses sensors.
+    #[cfg(not(feature = "estimator"))]
+    fn eyes() -> Option<Eyes<'static, ELEMENTS>> {
+        None
+    }
 
     #[entry]
     fn main() -> ! {
@@ -83,7 +110,7 @@ mod board {
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
         let mut counter = SysTickCounter::<SYSCLK_HZ, ICOUNT_SHIFT>::start(core.SYST);
-        let mut board = Board::new(law, workspace, firmware_step::step);
+        let mut board = Board::new(law, workspace, firmware_step::step, eyes());
         let mailbox = mailbox();
         mailbox.announce();
         let mut seen = mailbox.request.seq();

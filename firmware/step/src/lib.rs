@@ -1,4 +1,5 @@
-//! The PIL firmware's control step, in a crate of its own so that it is compiled for speed
+//! The PIL firmware's control step (the law's, and the estimator's that feeds it), in a crate
+//! of its own so that it is compiled for speed
 //! (the workspace's `opt-level = 3`) while the rest of the firmware (the re-design, the set-up,
 //! the mailbox) is compiled for size (`opt-level = "s"` for `firmware-common` and the board
 //! crates, in the workspace's `Cargo.toml`). Generic code is compiled in the crate that
@@ -9,7 +10,9 @@
 //! `controller::GRIDS`; default [`DEFAULT_ELEMENTS`]).
 #![no_std]
 
+use controller::estimate::{Estimator, Health, Reading};
 use controller::law::{Actuation, ArmState, Controller};
+use controller::model::{Activations, Model};
 
 /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
 /// [`DEFAULT_ELEMENTS`].
@@ -61,4 +64,26 @@ pub fn step(
     state: &ArmState<f32, ELEMENTS>,
 ) -> Actuation<f32> {
     law.step(state)
+}
+
+/// One period of the grid's estimator ([`Estimator::update`]): the reading in, the estimate
+/// predicted to now; compiled here.
+#[inline(never)]
+pub fn sense(
+    estimator: &mut Estimator<f32, ELEMENTS>,
+    model: &Model<f32, ELEMENTS>,
+    reading: &Reading<f32>,
+) -> Health {
+    estimator.update(model, reading)
+}
+
+/// The estimator told the law's answer ([`Estimator::actuated`]: the stretch it holds);
+/// compiled here.
+#[inline(never)]
+pub fn actuated(
+    estimator: &mut Estimator<f32, ELEMENTS>,
+    model: &Model<f32, ELEMENTS>,
+    activations: &Activations<f32>,
+) {
+    estimator.actuated(model, activations);
 }

@@ -21,17 +21,22 @@
 
 use core::sync::atomic::{AtomicU32, Ordering};
 
+use controller::estimate::Reading;
 use controller::math::{DIM, Vector};
 use controller::model::{Activations, ArmState, MUSCLES};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
+pub mod sensing;
 pub mod slot;
 
+pub use sensing::SensingMsg;
 pub use slot::Slot;
 
+use crate::CountsMsg;
+
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 3;
+pub const MAILBOX_VERSION: u32 = 4;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -72,10 +77,12 @@ macro_rules! u32_enum {
 u32_enum! {
     /// What the host asks of the board ([`Request::command`]).
     pub enum Command {
-        /// Set the controller up: Hill's law and the couple weight of [`Request::settings`].
+        /// Set the controller up: Hill's law, the couple weight and the sensing of
+        /// [`Request::settings`].
         Configure = 1,
-        /// One control step on [`Request::state`], after a re-design for [`Request::task`] if
-        /// [`Request::phase`] is new.
+        /// One control step on [`Request::state`] or, with sensors, on the estimate after
+        /// [`Request::reading`], after a re-design for [`Request::task`] if [`Request::phase`]
+        /// is new.
         Step = 2,
         /// The run is over: report the memory used, then stop.
         Stop = 3,
@@ -97,6 +104,8 @@ u32_enum! {
         UnknownCommand = 2,
         /// The request changed while the board read it (a broken lock-step).
         Torn = 3,
+        /// The set-up asks for sensors, and the firmware has no estimator.
+        NoEstimator = 4,
     }
 }
 
@@ -108,6 +117,7 @@ impl Code {
             Self::InvalidSettings => "invalid settings",
             Self::UnknownCommand => "unknown command, or a step before the set-up",
             Self::Torn => "the request changed while the board read it",
+            Self::NoEstimator => "sensors asked of a firmware without the estimator",
         }
     }
 }
@@ -158,6 +168,8 @@ pub struct SettingsMsg {
     pub couple_weight: f64,
     /// The scale of both muscle groups' `n_max` (see `MuscleParams::scaled`).
     pub strength: f64,
+    /// What the controller sees of the arm.
+    pub sensing: SensingMsg,
 }
 
 /// Host → board.
@@ -175,15 +187,22 @@ pub struct Request<const N: usize> {
     pub task: TaskMsg,
     /// [`Command::Configure`]'s settings.
     pub settings: SettingsMsg,
-    /// The measured state, in the controller's layout and units, single precision.
+    /// The measured state, in the controller's layout and units, single precision (full
+    /// sensing; zero with sensors).
     pub state: ArmState<f32, N>,
+    /// The sensors' reading of this period, single precision (none with full sensing, or when
+    /// no frame arrived).
+    pub reading: Reading<f32>,
+    /// Padding, 0.
+    pub _pad: u32,
 }
 
 impl<const N: usize> Request<N> {
-    /// Bytes of the request: 56 of header, then the state's 6 numbers per element, no padding
+    /// Bytes of the request: 184 of header (with the settings' 128 of sensing), the state's 6
+    /// numbers per element, then the reading's 204 and 4 of padding, no padding elsewhere
     /// (checked at compile time for each `N` used, on the board as on the host).
     pub const SIZE: usize = {
-        let size = 56 + 6 * 4 * N;
+        let size = 184 + 6 * 4 * N + 208;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -199,8 +218,11 @@ impl<const N: usize> Request<N> {
             _pad: 0,
             couple_weight: 0.0,
             strength: 0.0,
+            sensing: SensingMsg::STATE,
         },
         state: ArmState::ZERO,
+        reading: Reading::NONE,
+        _pad: 0,
     };
 }
 
@@ -271,18 +293,24 @@ pub struct Answer {
     pub error_norm: f32,
     /// The QP's iterations.
     pub iterations: u32,
-    /// The control step's instructions.
+    /// The control step's instructions, the estimator's included.
     pub instructions: u32,
+    /// The estimator's part of them (0 with full sensing).
+    pub estimator_instructions: u32,
+    /// What the estimator refused and missed so far (all zero with full sensing).
+    pub sensing: CountsMsg,
     /// The re-design run before this step, if any.
     pub design: DesignMsg,
     /// [`Command::Stop`]: the memory used.
     pub usage: UsageMsg,
+    /// Padding, 0.
+    pub _pad: u32,
 }
 
 impl Answer {
     /// Bytes of the answer, the same on the board and on the host (checked at compile time).
     pub const SIZE: usize = {
-        let size = 152;
+        let size = 176;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -296,8 +324,16 @@ impl Answer {
         error_norm: 0.0,
         iterations: 0,
         instructions: 0,
+        estimator_instructions: 0,
+        sensing: CountsMsg {
+            frames: 0,
+            rejected_frames: 0,
+            rejected_values: 0,
+            missed_frames: 0,
+        },
         design: DesignMsg::NONE,
         usage: UsageMsg::NONE,
+        _pad: 0,
     };
 }
 
@@ -416,6 +452,7 @@ mod tests {
             Code::InvalidSettings,
             Code::UnknownCommand,
             Code::Torn,
+            Code::NoEstimator,
         ] {
             assert_eq!(Code::try_from(u32::from(c)), Ok(c));
         }
@@ -432,19 +469,27 @@ mod tests {
 
     #[test]
     fn the_layout_is_fixed() {
-        // seq, command, phase, task (16), settings (24), then the state's 6 numbers per
-        // element.
-        assert_eq!(core::mem::size_of::<Request<100>>(), 56 + 6 * 4 * 100);
-        // seq, code, status, 12 activations, error norm, iterations, instructions, the
-        // design (68), the usage (8).
-        assert_eq!(core::mem::size_of::<Answer>(), 152);
+        // seq, command, phase, task (16), settings (24 + the sensing's 128), the state's 6
+        // numbers per element, the reading (204) and 4 of padding.
+        assert_eq!(core::mem::size_of::<SensingMsg>(), 128);
+        assert_eq!(
+            core::mem::size_of::<Request<100>>(),
+            184 + 6 * 4 * 100 + 208
+        );
+        // seq, code, status, 12 activations, error norm, iterations, the two instruction
+        // counts, the sensing counts (16), the design (68), the usage (8), 4 of padding.
+        assert_eq!(core::mem::size_of::<Answer>(), 176);
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
         assert_eq!(at(core::ptr::addr_of!(m.elements).cast()), 8);
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
-        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), 16 + 8 + 2456);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), 2480 + 8 + 152);
-        assert_eq!(core::mem::size_of::<Mailbox<100>>(), 2640 + 8 + 20 + 4);
+        let request = 16 + 8 + 2792;
+        assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 176);
+        assert_eq!(
+            core::mem::size_of::<Mailbox<100>>(),
+            request + 8 + 176 + 8 + 20 + 4
+        );
     }
 }

@@ -82,7 +82,11 @@ fn controller_node(args: ControllerNodeArgs) -> Result<(), Error> {
 fn pil_bridge(args: BridgeArgs) -> Result<(), Error> {
     let scenario = options::scenario(args.scenario.as_ref())?;
     let opts = pil::BridgeOptions {
-        firmware: pil::firmware(args.firmware.as_deref(), scenario.controller_elements)?,
+        firmware: pil::firmware(
+            args.firmware.as_deref(),
+            scenario.controller_elements,
+            scenario.sensing.reads(),
+        )?,
         fault_at: args.fault_at,
     };
     pil::bridge(&args.prefix, &scenario, &opts)?;
