@@ -66,7 +66,7 @@ pub struct Summary {
 pub struct SensingSummary {
     /// `markers`, `strain`, or `full` (the state fitted onto the estimator's shapes).
     pub model: &'static str,
-    /// Frames the controller accepted.
+    /// Frames the controller fitted.
     pub frames: u64,
     /// Frames it refused whole: repeated or out of order, too old, too few valid sensors.
     pub rejected_frames: u64,
@@ -74,6 +74,9 @@ pub struct SensingSummary {
     pub rejected_values: u64,
     /// Frames the sensors took that never reached it.
     pub missed_frames: u64,
+    /// Frames it accepted but skipped: each waited for the fit of an earlier one, and a newer
+    /// frame took its place.
+    pub skipped_frames: u64,
 }
 
 impl SensingSummary {
@@ -92,6 +95,7 @@ impl SensingSummary {
             rejected_frames: counts.rejected_frames.into(),
             rejected_values: counts.rejected_values.into(),
             missed_frames: counts.missed_frames.into(),
+            skipped_frames: counts.skipped_frames.into(),
         })
     }
 }

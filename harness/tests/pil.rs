@@ -18,8 +18,8 @@ use harness::figures::PERIOD_CYCLES_168MHZ as PERIOD_CYCLES;
 use serde_json::Value;
 
 use support::{
-    Load, alive, assert_ok, harness, out_dir, rows, run_in, scenario_file, signal, spawn_run,
-    summary, wait_for,
+    Load, alive, assert_ok, flash_bytes, harness, out_dir, rows, run_in, scenario_file, signal,
+    spawn_run, summary, wait_for,
 };
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -219,7 +219,8 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
 /// The paper's reach and the grasp with ten markers at 120 Hz (σ = 0.15 mm, seed 1) on the
 /// firmware's default grid (25 elements): the board's estimator (f32, the board's muscle
 /// profiles) reads the same frames as the host's (f64) and the tips end each phase with HIL's;
-/// the summary gives the estimator's part of the steps.
+/// the summary gives the estimator's part of the steps. The step and RAM keep their budgets
+/// (at most 84,000 instructions, 32 KiB); the flash does not yet (see the end).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn with_markers_pil_tracks_hil() {
@@ -241,8 +242,8 @@ fn with_markers_pil_tracks_hil() {
                 to_hil * 1e6,
                 to_design * 1e6
             );
-            // Measured 12 µm and 37 µm (the reach), 10 µm (the grasp): 1 mm is the
-            // requirement, 0.3 mm 8× the worst.
+            // Measured 4.8 µm and 28 µm (the reach), 4.6 µm (the grasp): 1 mm is the
+            // requirement, 0.3 mm 11× the worst.
             assert!(
                 to_hil < 3e-4,
                 "{name} phase {}: {to_hil:e} m from HIL",
@@ -255,7 +256,20 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
+        // Measured 69,653 (reach) and 69,468 (grasp), the estimator's part at most 34,642.
+        assert_step_floor(&pil, name);
+        // Measured 28,652 B.
+        let ram = pil["ram_used_bytes"].as_u64().unwrap();
+        assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
+    // The runs built it; this returns its path. Measured 99,640 B, against 64,888 B without
+    // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
+    // that figure's, a golden value plus 3 %, so that the estimator's flash does not grow
+    // unseen.
+    let elf = harness::pil::firmware(None, 25, true).unwrap();
+    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+    println!("{}: {flash} B of flash", elf.display());
+    assert!(flash <= 102_600, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

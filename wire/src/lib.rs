@@ -84,7 +84,7 @@ const READING_SIZE: usize = {
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
 #[repr(C)]
 pub struct CountsMsg {
-    /// Frames accepted.
+    /// Frames fitted.
     pub frames: u32,
     /// Frames refused whole.
     pub rejected_frames: u32,
@@ -92,6 +92,10 @@ pub struct CountsMsg {
     pub rejected_values: u32,
     /// Frames that never arrived.
     pub missed_frames: u32,
+    /// Frames accepted, then skipped for a newer one while an earlier one was fitted.
+    pub skipped_frames: u32,
+    /// Padding, 0.
+    pub _pad: u32,
 }
 
 impl From<Counts> for CountsMsg {
@@ -101,6 +105,8 @@ impl From<Counts> for CountsMsg {
             rejected_frames: c.rejected_frames,
             rejected_values: c.rejected_values,
             missed_frames: c.missed_frames,
+            skipped_frames: c.skipped_frames,
+            _pad: 0,
         }
     }
 }
@@ -137,7 +143,7 @@ pub struct ActuationMsg {
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 16;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 24;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -352,7 +358,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 152);
+        assert_eq!(ActuationMsg::SIZE, 160);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

@@ -178,14 +178,21 @@ impl<T: Real, const N: usize> Basis<T, N> {
     }
 
     /// `Σ c_i` times the shapes alone, into `kappa` and `stretch`: the strains' rates of
-    /// coefficient rates `c`.
+    /// coefficient rates `c`. (The shapes before [`Basis::first_stretch`] are curvature alone,
+    /// the rest stretch alone, so that each sum takes only its own.)
     fn combine(&self, c: &[T; BASIS], kappa: &mut [T; N], stretch: &mut [T; N]) {
         *kappa = [T::zero(); N];
         *stretch = [T::zero(); N];
-        for i in 0..self.count {
-            for k in 0..N {
-                kappa[k] += c[i] * self.kappa[i][k];
-                stretch[k] += c[i] * self.stretch[i][k];
+        let split = self.first_stretch.min(self.count);
+        for (shape, &ci) in self.kappa[..split].iter().zip(&c[..split]) {
+            for (k, &s) in kappa.iter_mut().zip(shape) {
+                *k += ci * s;
+            }
+        }
+        let (shapes, weights) = (&self.stretch[split..self.count], &c[split..self.count]);
+        for (shape, &ci) in shapes.iter().zip(weights) {
+            for (k, &s) in stretch.iter_mut().zip(shape) {
+                *k += ci * s;
             }
         }
     }

@@ -1,9 +1,10 @@
 //! A frame's fit: the coefficients whose shape best explains the frame's valid sensors,
 //! `min Σ (y − h(c))²/σ² + λ|c − c⁻|²` by Gauss–Newton from the prediction `c⁻`, with
 //! `h` the sensors' view of the shape ([`super::shape`]) and `λ` ([`EstimatorSettings::prior`]
-//! times the data's mean weight) holding the shapes the frame does not see. Returns the
+//! times the data's mean weight) holding the shapes the frame does not see. Its answer is the
 //! coefficients and their variances (the diagonal of the inverse normal matrix), which the
-//! tracks weigh the fit by.
+//! tracks weigh the fit by; it is computed one observation of the frame at a time ([`Fit`]),
+//! so that a board spreads it over control periods.
 //!
 //! A marker's position is the sum over the elements before it of `Δs ν1_j a_j`, so its
 //! Jacobian row is a running sum over the same elements of
@@ -79,6 +80,7 @@ pub struct Frame<'a, T: Real, const N: usize> {
 
 /// The normal equations of a fit, `A` (its lower triangle and mirror) and `g`, and the data
 /// term of the cost, `Σ w e²`.
+#[derive(Clone, Copy, Debug)]
 pub(super) struct Normal<T> {
     pub(super) a: [[T; BASIS]; BASIS],
     pub(super) g: [T; BASIS],
@@ -87,6 +89,13 @@ pub(super) struct Normal<T> {
 }
 
 impl<T: Real> Normal<T> {
+    const ZERO: Self = Self {
+        a: [[T::ZERO; BASIS]; BASIS],
+        g: [T::ZERO; BASIS],
+        cost: T::ZERO,
+        count: 0,
+    };
+
     pub(super) fn new(count: usize) -> Self {
         Self {
             a: [[T::zero(); BASIS]; BASIS],
@@ -100,11 +109,12 @@ impl<T: Real> Normal<T> {
     /// weight `w`.
     fn add(&mut self, row: &[T; BASIS], e: T, w: T) {
         self.cost += w * e * e;
-        for i in 0..self.count {
-            let wr = w * row[i];
-            self.g[i] += wr * e;
-            for k in 0..=i {
-                self.a[i][k] += wr * row[k];
+        let rows = self.a.iter_mut().zip(&mut self.g).zip(row);
+        for (i, ((a, g), &r)) in rows.enumerate().take(self.count) {
+            let wr = w * r;
+            *g += wr * e;
+            for (a, &rk) in a[..=i].iter_mut().zip(&row[..=i]) {
+                *a += wr * rk;
             }
         }
     }
@@ -113,58 +123,150 @@ impl<T: Real> Normal<T> {
 /// Halvings of a Gauss–Newton step before the fit stops where it is.
 const HALVINGS: u32 = 4;
 
-/// The fit of `frame`'s valid sensors (see the module), from `prediction`: Gauss–Newton
-/// steps, each halved until the cost falls; `None` if a normal matrix is not positive definite
-/// or the answer not finite.
-pub fn solve<T: Real, const N: usize>(
-    frame: &Frame<'_, T, N>,
-    prediction: &[T; BASIS],
-) -> Option<([T; BASIS], [T; BASIS])> {
-    let (basis, settings) = (frame.basis, frame.settings);
-    let n = basis.count;
-    let at = |c: &[T; BASIS]| {
+/// The fit ends where a step would lower the cost by less than this fraction of it (single
+/// precision's round-off, 6e-8, times about 17).
+const CONVERGED: f64 = 1e-6;
+
+/// What a fit's coefficients and their variances are, when it ends.
+pub type Fitted<T> = Option<([T; BASIS], [T; BASIS])>;
+
+/// Where a fit stands after [`Fit::advance`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Progress<T> {
+    /// More observations are needed.
+    Working,
+    /// The fit ended: its coefficients and variances, or `None` if a normal matrix was not
+    /// positive definite or the answer not finite.
+    Done(Fitted<T>),
+}
+
+/// The fit of a frame's valid sensors (see the module) from a prediction, as an anytime
+/// computation of one observation of the frame ([`observe`]) a call: Gauss–Newton steps, each
+/// halved until the cost falls, up to [`EstimatorSettings::iterations`]; the variances are
+/// the diagonal of the inverse normal matrix at the answer. It does what one loop over the
+/// same steps would, in the same order, so that spreading it over control periods changes
+/// when its answer is used, never the answer.
+#[derive(Clone, Copy, Debug)]
+pub struct Fit<T> {
+    /// The prediction `c⁻`, where the fit starts and what its prior holds.
+    prediction: [T; BASIS],
+    /// The coefficients so far, and their normal equations (once observed).
+    c: [T; BASIS],
+    normal: Normal<T>,
+    /// The Gauss–Newton step from `c`, and the fraction of it to try next.
+    step: [T; BASIS],
+    fraction: T,
+    /// Steps taken, and halvings of the one being tried.
+    iterations: u32,
+    halvings: u32,
+    /// Whether `normal` holds the observation of `c`.
+    observed: bool,
+}
+
+impl<T: Real> Fit<T> {
+    /// A placeholder, all zero (for static storage).
+    pub const NONE: Self = Self {
+        prediction: [T::ZERO; BASIS],
+        c: [T::ZERO; BASIS],
+        normal: Normal::ZERO,
+        step: [T::ZERO; BASIS],
+        fraction: T::ZERO,
+        iterations: 0,
+        halvings: 0,
+        observed: false,
+    };
+
+    /// A fit from `prediction`, not yet observed.
+    pub fn new(prediction: [T; BASIS]) -> Self {
+        Self {
+            prediction,
+            c: prediction,
+            normal: Normal::new(0),
+            step: [T::zero(); BASIS],
+            fraction: T::one(),
+            iterations: 0,
+            halvings: 0,
+            observed: false,
+        }
+    }
+
+    /// One observation of `frame`: at the prediction first, then at each trial step; a
+    /// Cholesky solve for the next step, or the variances at the end, in the same call.
+    pub fn advance<const N: usize>(&mut self, frame: &Frame<'_, T, N>) -> Progress<T> {
+        if !self.observed {
+            self.normal = self.observation(frame, &self.c);
+            self.observed = true;
+            return self.next_step(frame);
+        }
+        let trial: [T; BASIS] = core::array::from_fn(|i| self.c[i] + self.fraction * self.step[i]);
+        let tried = self.observation(frame, &trial);
+        if tried.cost <= self.normal.cost {
+            (self.c, self.normal) = (trial, tried);
+            self.iterations += 1;
+            return self.next_step(frame);
+        }
+        self.fraction *= T::lit(0.5);
+        self.halvings += 1;
+        if self.halvings == HALVINGS {
+            self.finish(frame.basis.count)
+        } else {
+            Progress::Working
+        }
+    }
+
+    /// The normal equations of `frame` at `c`, with the prior `λ|c − c⁻|²` (`λ` the settings'
+    /// prior times the data's mean weight).
+    fn observation<const N: usize>(&self, frame: &Frame<'_, T, N>, c: &[T; BASIS]) -> Normal<T> {
+        let n = frame.basis.count;
         let mut normal = Normal::new(n);
         observe(frame, c, &mut normal);
         let trace = (0..n).fold(T::zero(), |s, i| s + normal.a[i][i]);
-        let lambda = settings.prior * trace / T::lit(n.max(1) as f64);
+        let lambda = frame.settings.prior * trace / T::lit(n.max(1) as f64);
         for i in 0..n {
-            let d = prediction[i] - c[i];
+            let d = self.prediction[i] - c[i];
             normal.a[i][i] += lambda;
             normal.g[i] += lambda * d;
             normal.cost += lambda * d * d;
         }
         normal
-    };
-    let mut c = *prediction;
-    let mut normal = at(&c);
-    for _ in 0..settings.iterations {
-        let mut factor = normal.a;
-        let step = cholesky(&mut factor, &normal.g, n)?;
-        let mut t = T::one();
-        let mut better = None;
-        for _ in 0..HALVINGS {
-            let trial: [T; BASIS] = core::array::from_fn(|i| c[i] + t * step[i]);
-            let tried = at(&trial);
-            if tried.cost <= normal.cost {
-                better = Some((trial, tried));
-                break;
-            }
-            t *= T::lit(0.5);
+    }
+
+    /// The next Gauss–Newton step from `c`, or the end once the iterations are done.
+    fn next_step<const N: usize>(&mut self, frame: &Frame<'_, T, N>) -> Progress<T> {
+        let n = frame.basis.count;
+        if self.iterations == frame.settings.iterations {
+            return self.finish(n);
         }
-        let Some((trial, tried)) = better else {
-            break;
+        let mut factor = self.normal.a;
+        let Some(step) = cholesky(&mut factor, &self.normal.g, n) else {
+            return Progress::Done(None);
         };
-        (c, normal) = (trial, tried);
+        // The step's decrease of the cost by the linearised model, `gᵀ Δ`: where it is below
+        // [`CONVERGED`] of the cost, the fit is at its minimum to the precision's round-off,
+        // and trying the step would spend observations on halvings that cannot lower it.
+        let decrease = (0..n).fold(T::zero(), |s, i| s + self.normal.g[i] * step[i]);
+        if decrease <= T::lit(CONVERGED) * self.normal.cost {
+            return self.finish(n);
+        }
+        (self.step, self.fraction, self.halvings) = (step, T::one(), 0);
+        Progress::Working
     }
-    let mut factor = normal.a;
-    cholesky(&mut factor, &normal.g, n)?;
-    let mut variances = [T::zero(); BASIS];
-    for i in 0..n {
-        let mut unit = [T::zero(); BASIS];
-        unit[i] = T::one();
-        variances[i] = substitute(&factor, &unit, n)[i];
+
+    /// The answer `c` with its variances.
+    fn finish(&self, n: usize) -> Progress<T> {
+        let mut factor = self.normal.a;
+        if cholesky(&mut factor, &self.normal.g, n).is_none() {
+            return Progress::Done(None);
+        }
+        let mut variances = [T::zero(); BASIS];
+        for i in 0..n {
+            let mut unit = [T::zero(); BASIS];
+            unit[i] = T::one();
+            variances[i] = substitute(&factor, &unit, n)[i];
+        }
+        let finite = self.c.iter().all(|v| v.is_finite());
+        Progress::Done(finite.then_some((self.c, variances)))
     }
-    c.iter().all(|v| v.is_finite()).then_some((c, variances))
 }
 
 /// The normal equations of the valid sensors at coefficients `c`, into `normal`.
@@ -264,6 +366,7 @@ fn markers<T: Real, const N: usize>(
     order[..count].sort_unstable_by_key(|&k| places[k].element);
     let ds = model.rest_length;
     let n = basis.count;
+    let split = basis.first_stretch.min(n);
     let mut sums = [[T::zero(); DIM]; BASIS];
     let mut node = [T::zero(); DIM];
     let mut next = 0;
@@ -275,10 +378,15 @@ fn markers<T: Real, const N: usize>(
         let direction: Rotation<T> = [c, s];
         let nu1 = T::one() + stretch[j];
         let step = [ds * nu1 * direction[0], ds * nu1 * direction[1]];
+        // A shape of curvature turns the element (`∂θ_j`), one of stretch lengthens it.
         let mut terms = [[T::zero(); DIM]; BASIS];
-        for i in 0..n {
-            let (v, t) = (basis.stretch[i][j], nu1 * basis.angle[i][j]);
-            terms[i] = [ds * (v * c - t * s), ds * (v * s + t * c)];
+        for i in 0..split {
+            let t = ds * nu1 * basis.angle[i][j];
+            terms[i] = [-t * s, t * c];
+        }
+        for i in split..n {
+            let v = ds * basis.stretch[i][j];
+            terms[i] = [v * c, v * s];
         }
         let carried = |k: &[T; N]| strain::kappa_at_element(k, j);
         let right = [s, -c];
@@ -287,10 +395,13 @@ fn markers<T: Real, const N: usize>(
             let f = places[k].fraction;
             let sag = ds * ds * f * (T::one() - f) * T::lit(0.5);
             let kbar = carried(kappa);
+            let mut bent = [T::zero(); BASIS];
+            for i in 0..split {
+                bent[i] = sag * carried(&basis.kappa[i]);
+            }
             for d in 0..DIM {
-                let row = core::array::from_fn(|i| {
-                    sums[i][d] + f * terms[i][d] + sag * right[d] * carried(&basis.kappa[i])
-                });
+                let row =
+                    core::array::from_fn(|i| sums[i][d] + f * terms[i][d] + right[d] * bent[i]);
                 let predicted = node[d] + f * step[d] + sag * right[d] * kbar;
                 normal.add(&row, reading.values[k][d] - predicted, w);
             }

@@ -6,7 +6,9 @@
 //!   fewer than the elements: the current design's, the four curls one muscle pair makes, and
 //!   the curvatures of a load at the tip; orthonormal in the rod's elastic energy. Each frame is
 //!   fitted by Gauss–Newton on the forward kinematics ([`shape`]), from the prediction, each
-//!   value weighed by its noise and the shapes' own error.
+//!   value weighed by its noise and the shapes' own error, one observation of the frame a
+//!   control period (an anytime fit: a period's work stays bounded, and the frame's answer is
+//!   used, at the time the frame was taken, in the period the fit ends).
 //! - **The stretch** ([`held`]): where no sensor reads it, the one the law's last activations
 //!   hold on the estimated curvature ([`Estimator::actuated`]).
 //! - **In time** ([`track`]): each coefficient is tracked by a Kalman filter of a
@@ -19,7 +21,8 @@
 //! **Bad readings** are refused and counted ([`Counts`]): a value that is not finite or a
 //! marker outside the arm's reach drops that sensor from its frame; a frame that repeats or
 //! precedes the last one, is older than [`EstimatorSettings::max_age`] or keeps fewer than
-//! [`EstimatorSettings::min_sensors`] sensors is refused whole. The estimate predicts across
+//! [`EstimatorSettings::min_sensors`] sensors is refused whole. A frame that comes while the
+//! last is still being fitted waits for it, and is skipped if a newer one comes first. The estimate predicts across
 //! refused and missing frames; after [`EstimatorSettings::timeout`] without an accepted frame
 //! it is [`Health::Lost`], and the caller relaxes the muscles.
 
@@ -185,15 +188,18 @@ pub enum Health {
 /// What the estimator refused and missed, since it was set up.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
-    /// Frames accepted.
+    /// Frames fitted: their answers corrected the tracks.
     pub frames: u32,
     /// Frames refused whole: repeated or out of order, too old, or with too few valid
-    /// sensors.
+    /// sensors; or whose fit failed.
     pub rejected_frames: u32,
     /// Sensors dropped from their frames: a value not finite, a marker out of the arm's reach.
     pub rejected_values: u32,
     /// Frames the sensors took that never reached the controller (gaps in the numbers).
     pub missed_frames: u32,
+    /// Frames accepted but never fitted: each waited for the fit of an earlier one, and a
+    /// newer frame took its place.
+    pub skipped_frames: u32,
 }
 
 /// The estimator of an arm of `N` elements, in precision `T`.
@@ -207,12 +213,82 @@ pub struct Estimator<T: Real, const N: usize> {
     tracks: [Track<T>; BASIS],
     /// Time since the set-up, s.
     now: T,
-    /// The time the tracks are at (the last accepted frame's), s.
+    /// The time the tracks are at (the last fitted frame's), s.
     tracked: T,
-    /// The last accepted frame's number.
-    last_frame: Option<u32>,
+    /// Whether a frame has been fitted (the tracks then have a start).
+    fitted: bool,
+    /// The last accepted frame's number, and when it was taken, s.
+    last_frame: Option<(u32, T)>,
+    /// The frame being fitted.
+    pending: Slot<Pending<T>>,
+    /// The accepted frame next to be fitted.
+    waiting: Slot<Accepted<T>>,
     counts: Counts,
     estimate: ArmState<T, N>,
+}
+
+/// A frame that passed the checks: its reading, its valid sensors (bit `k` for sensor `k`)
+/// and when it was taken (s since the set-up).
+#[derive(Clone, Copy, Debug)]
+struct Accepted<T> {
+    reading: Reading<T>,
+    valid: u32,
+    taken: T,
+}
+
+impl<T: Real> Accepted<T> {
+    const NONE: Self = Self {
+        reading: Reading::NONE,
+        valid: 0,
+        taken: T::ZERO,
+    };
+}
+
+/// A frame being fitted: the frame, the tracks predicted to its time, the fit.
+#[derive(Clone, Copy, Debug)]
+struct Pending<T> {
+    frame: Accepted<T>,
+    predicted: [Track<T>; BASIS],
+    fit: fit::Fit<T>,
+}
+
+/// An optional value whose emptiness is a flag, so that an empty one is all zero bits (an
+/// estimator in static storage then stays in `.bss`, where an `Option`'s niche would move it
+/// to `.data`, in flash).
+#[derive(Clone, Copy, Debug)]
+struct Slot<V> {
+    full: bool,
+    value: V,
+}
+
+impl<V: Copy> Slot<V> {
+    const fn empty(value: V) -> Self {
+        Self { full: false, value }
+    }
+
+    fn is_full(&self) -> bool {
+        self.full
+    }
+
+    /// The value, leaving the slot empty.
+    fn take(&mut self) -> Option<V> {
+        let full = core::mem::replace(&mut self.full, false);
+        full.then_some(self.value)
+    }
+
+    /// Puts `value` in; whether one was there.
+    fn put(&mut self, value: V) -> bool {
+        self.value = value;
+        core::mem::replace(&mut self.full, true)
+    }
+
+    fn get_mut(&mut self) -> Option<&mut V> {
+        if self.full {
+            Some(&mut self.value)
+        } else {
+            None
+        }
+    }
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
@@ -241,12 +317,20 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         tracks: [Track::ZERO; BASIS],
         now: T::ZERO,
         tracked: T::ZERO,
+        fitted: false,
         last_frame: None,
+        pending: Slot::empty(Pending {
+            frame: Accepted::NONE,
+            predicted: [Track::ZERO; BASIS],
+            fit: fit::Fit::NONE,
+        }),
+        waiting: Slot::empty(Accepted::NONE),
         counts: Counts {
             frames: 0,
             rejected_frames: 0,
             rejected_values: 0,
             missed_frames: 0,
+            skipped_frames: 0,
         },
         estimate: ArmState::ZERO,
     };
@@ -276,15 +360,26 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.tracks = [Track::ZERO; BASIS];
         self.now = T::zero();
         self.tracked = T::zero();
+        self.fitted = false;
         self.last_frame = None;
+        self.pending.take();
+        self.waiting.take();
         self.counts = Counts::default();
         self.shape_ahead(model, T::zero());
         Ok(())
     }
 
     /// Makes `design` one of the shapes (a phase's new target), keeping the estimated strains
-    /// and their rates.
+    /// and their rates. A fit under way starts again on the new shapes (unless a newer frame
+    /// waits, which takes its place).
     pub fn set_design(&mut self, model: &Model<T, N>, design: &Strains<T, N>) {
+        if let Some(pending) = self.pending.take() {
+            if self.waiting.is_full() {
+                self.counts.skipped_frames += 1;
+            } else {
+                self.waiting.put(pending.frame);
+            }
+        }
         let old = self.basis.clone();
         let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
@@ -310,6 +405,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// from an exact state (no sensors).
     fn fits_stretch(&self) -> bool {
         self.sensors.count == 0 || self.sensors.sees_stretch()
+    }
+
+    /// Whether a frame is being fitted or waits to be.
+    pub fn fitting(&self) -> bool {
+        self.pending.is_full() || self.waiting.is_full()
     }
 
     /// What was refused and missed so far.
@@ -345,10 +445,14 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 
     /// One control period: the clock advances, a new frame in `reading` (if any) is checked
-    /// and fitted, and the estimate is predicted to now.
+    /// and queued, the fit under way takes one observation of its frame (its answer, when it
+    /// ends, corrects the tracks at the frame's time), and the estimate is predicted to now.
     pub fn update(&mut self, model: &Model<T, N>, reading: &Reading<T>) -> Health {
         self.now += self.settings.period;
-        let updated = reading.present != 0 && self.accept(model, reading);
+        if reading.present != 0 {
+            self.accept(reading);
+        }
+        let updated = self.fit(model);
         let lead = self.now - self.tracked;
         self.shape_ahead(model, lead);
         if updated {
@@ -360,59 +464,96 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
     }
 
-    /// Checks, fits and tracks a frame; whether it was accepted.
-    fn accept(&mut self, model: &Model<T, N>, reading: &Reading<T>) -> bool {
-        if let Some(last) = self.last_frame {
-            if reading.frame <= last {
-                self.counts.rejected_frames += 1;
-                return false;
-            }
-        }
+    /// Checks a frame and queues it to be fitted (in place of a waiting one, then skipped).
+    fn accept(&mut self, reading: &Reading<T>) {
         let age = reading.age;
         let taken = self.now - age;
-        if !(age >= T::zero() && age <= self.settings.max_age) || taken < self.tracked {
+        let (last, last_taken) = match self.last_frame {
+            Some((frame, at)) => (Some(frame), at),
+            None => (None, self.tracked),
+        };
+        let repeated = last.is_some_and(|last| reading.frame <= last);
+        let fresh = age >= T::zero() && age <= self.settings.max_age && taken >= last_taken;
+        if repeated || !fresh {
             self.counts.rejected_frames += 1;
-            return false;
+            return;
         }
         let (valid, dropped) = shape::valid_sensors(&self.sensors, reading);
         self.counts.rejected_values += dropped;
         if (valid.count_ones() as usize) < self.settings.min_sensors {
             self.counts.rejected_frames += 1;
+            return;
+        }
+        self.counts.missed_frames += match last {
+            Some(last) => reading.frame - last - 1,
+            None => reading.frame,
+        };
+        self.last_frame = Some((reading.frame, taken));
+        let accepted = Accepted {
+            reading: *reading,
+            valid,
+            taken,
+        };
+        if self.waiting.put(accepted) {
+            self.counts.skipped_frames += 1;
+        }
+    }
+
+    /// One observation of the fit under way, started from the waiting frame if there is none;
+    /// whether a fit ended and corrected the tracks.
+    fn fit(&mut self, model: &Model<T, N>) -> bool {
+        if !self.pending.is_full() {
+            let Some(frame) = self.waiting.take() else {
+                return false;
+            };
+            let mut predicted = self.tracks;
+            for t in &mut predicted {
+                t.predict(frame.taken - self.tracked, &self.settings);
+            }
+            let prediction = core::array::from_fn(|i| predicted[i].value);
+            self.pending.put(Pending {
+                frame,
+                predicted,
+                fit: fit::Fit::new(prediction),
+            });
+        }
+        let Some(pending) = self.pending.get_mut() else {
             return false;
-        }
-        let dt = taken - self.tracked;
-        for t in &mut self.tracks {
-            t.predict(dt, &self.settings);
-        }
-        let prediction: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
+        };
         let frame = fit::Frame {
             model,
             basis: &self.basis,
             sensors: &self.sensors,
             places: &self.places,
-            reading,
-            valid,
+            reading: &pending.frame.reading,
+            valid: pending.frame.valid,
             settings: &self.settings,
         };
-        let Some((values, variances)) = fit::solve(&frame, &prediction) else {
+        let fit::Progress::Done(answer) = pending.fit.advance(&frame) else {
+            return false;
+        };
+        let (predicted, taken) = (pending.predicted, pending.frame.taken);
+        self.pending.take();
+        self.correct(answer, predicted, taken)
+    }
+
+    /// A fit's answer into the tracks `predicted` to the time its frame was `taken`; whether
+    /// it had one.
+    fn correct(&mut self, answer: fit::Fitted<T>, predicted: [Track<T>; BASIS], taken: T) -> bool {
+        let Some((values, variances)) = answer else {
             self.counts.rejected_frames += 1;
             return false;
         };
-        let first = self.last_frame.is_none();
+        self.tracks = predicted;
         for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
-            if first {
-                t.start(z, r);
-            } else {
+            if self.fitted {
                 t.correct(z, r);
+            } else {
+                t.start(z, r);
             }
         }
+        self.fitted = true;
         self.tracked = taken;
-        if let Some(last) = self.last_frame {
-            self.counts.missed_frames += reading.frame - last - 1;
-        } else {
-            self.counts.missed_frames += reading.frame;
-        }
-        self.last_frame = Some(reading.frame);
         self.counts.frames += 1;
         true
     }

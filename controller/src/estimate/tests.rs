@@ -124,6 +124,34 @@ fn update(
     health
 }
 
+/// The most control periods a frame's fit takes: one observation a period, the first at the
+/// prediction, then up to four trials for each of the three Gauss–Newton steps.
+const MOST_PERIODS: u32 = 1 + 3 * 4;
+
+/// Periods without frames until no fit is under way; how many (at most [`MOST_PERIODS`] a
+/// frame fitted).
+fn settle(model: &Model<f64, N>, e: &mut Estimator<f64, N>, alpha: &Activations<f64>) -> u32 {
+    let mut periods = 0;
+    while e.fitting() {
+        update(model, e, &Reading::NONE, alpha);
+        periods += 1;
+        assert!(periods <= 2 * MOST_PERIODS, "no fit ended");
+    }
+    periods
+}
+
+/// `reading` in one period, then periods without frames until its fit ends: how many periods
+/// in all.
+fn fit_frame(
+    model: &Model<f64, N>,
+    e: &mut Estimator<f64, N>,
+    reading: &Reading<f64>,
+    alpha: &Activations<f64>,
+) -> u32 {
+    update(model, e, reading, alpha);
+    1 + settle(model, e, alpha)
+}
+
 /// Runs `periods` control periods on the still `state`, held by `alpha`, a frame every
 /// [`EVERY`]; the last health.
 fn hold(
@@ -157,9 +185,50 @@ fn exact_markers_of_a_design_give_its_shape() {
     // The design is one of the shapes, and its activations hold its stretch: the first frame
     // is fitted on the straight arm's muscle stretches, which the later ones correct. Measured
     // 2.6e-11 m after 40 frames; 3e-10 is about 10× that.
+    settle(&model, &mut e, &ALPHA);
     let error = worst(e.estimate(), &state);
     assert!(error < 3e-10, "{error:e} m");
-    assert_eq!(e.counts().frames, 40);
+    assert_eq!((e.counts().frames, e.counts().skipped_frames), (40, 0));
+}
+
+/// A frame's fit is spread over periods, one observation a period, and its answer is used at
+/// the frame's time: the same frame reaching the estimator five periods late (with its age)
+/// leaves the estimate the same, to round-off, once both fits have ended. (On sensors that
+/// read the stretch, which the estimator then fits: a held stretch follows the estimate
+/// each period, so that it would differ in the periods between.)
+#[test]
+fn a_frames_answer_does_not_depend_on_when_its_fit_ends() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = Sensors {
+        second: true,
+        ..strain_sensors(10)
+    };
+    let mut e = estimator(&model, &sensors, &w);
+    // Three frames (periods 0, 8 and 16), and the periods their fits take.
+    hold(&model, &mut e, (&sensors, &ALPHA), &state, 17);
+    for _ in 0..MOST_PERIODS {
+        update(&model, &mut e, &Reading::NONE, &ALPHA);
+    }
+    let mut late = e.clone();
+    let frame = read(&model, &sensors, &state, 3);
+    let periods = fit_frame(&model, &mut e, &frame, &ALPHA);
+    // The fourth frame since the straight arm: more than one observation, fewer than the most.
+    assert!((2..=MOST_PERIODS).contains(&periods), "{periods} periods");
+    for _ in 0..5 {
+        update(&model, &mut late, &Reading::NONE, &ALPHA);
+    }
+    let delayed = Reading {
+        age: 5.0 * PERIOD,
+        ..frame
+    };
+    assert_eq!(fit_frame(&model, &mut late, &delayed, &ALPHA), periods);
+    for _ in 0..5 {
+        update(&model, &mut e, &Reading::NONE, &ALPHA);
+    }
+    // The same to round-off: the late frame's time is `now − age`, the other's `now`, which
+    // differ in their last bits. Measured 2.1e-17 m; 2e-16 is 10× that.
+    let apart = worst(e.estimate(), late.estimate());
+    assert!(apart < 2e-16, "{apart:e} m");
 }
 
 #[test]
@@ -256,11 +325,8 @@ fn a_non_finite_or_unreachable_marker_is_dropped_and_the_frame_kept() {
         present: r.present & !(1 << 3) & !(1 << 9),
         ..r
     };
-    assert_eq!(update(&model, &mut e, &r, &ALPHA), Health::Updated);
-    assert_eq!(
-        update(&model, &mut without, &absent, &ALPHA),
-        Health::Updated
-    );
+    let periods = fit_frame(&model, &mut e, &r, &ALPHA);
+    assert_eq!(fit_frame(&model, &mut without, &absent, &ALPHA), periods);
     let counts = e.counts();
     assert_eq!(
         (
@@ -279,13 +345,13 @@ fn repeated_stale_and_thin_frames_are_refused() {
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
     let good = read(&model, &sensors, &state, 3);
-    assert_eq!(update(&model, &mut e, &good, &ALPHA), Health::Updated);
+    fit_frame(&model, &mut e, &good, &ALPHA);
     // A twin that gets no frame where these are refused.
     let mut twin = e.clone();
     for _ in 0..4 {
         update(&model, &mut twin, &Reading::NONE, &ALPHA);
     }
-    update(&model, &mut twin, &Reading { frame: 6, ..good }, &ALPHA);
+    let periods = fit_frame(&model, &mut twin, &Reading { frame: 6, ..good }, &ALPHA);
     // The same frame again, and an earlier one.
     assert_eq!(update(&model, &mut e, &good, &ALPHA), Health::Predicted);
     assert_eq!(
@@ -322,8 +388,8 @@ fn repeated_stale_and_thin_frames_are_refused() {
     );
     // A later frame is taken again.
     assert_eq!(
-        update(&model, &mut e, &Reading { frame: 6, ..good }, &ALPHA),
-        Health::Updated
+        fit_frame(&model, &mut e, &Reading { frame: 6, ..good }, &ALPHA),
+        periods
     );
     let counts = e.counts();
     assert_eq!((counts.rejected_frames, counts.frames), (4, 2));
@@ -337,9 +403,11 @@ fn the_estimate_holds_then_is_lost_after_the_timeout() {
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
     hold(&model, &mut e, (&sensors, &ALPHA), &state, 321);
+    // The last frame was taken at period 320 (0-based), and its fit ends some periods later:
+    // `timeout` after it was taken, less a period, the estimate is still held.
+    let fitting = settle(&model, &mut e, &ALPHA);
     let timeout = EstimatorSettings::<f64>::new(PERIOD).timeout;
-    // The last frame was at period 320 (0-based): `timeout` later, less a period, still held.
-    let held = (timeout / PERIOD).round() as u32 - 1;
+    let held = (timeout / PERIOD).round() as u32 - 1 - fitting;
     for _ in 0..held {
         assert_eq!(
             update(&model, &mut e, &Reading::NONE, &ALPHA),
@@ -360,14 +428,11 @@ fn missing_frames_are_counted() {
     let sensors = markers(10);
     let mut e = estimator(&model, &sensors, &w);
     for frame in [0, 1, 4, 9] {
-        assert_eq!(
-            update(
-                &model,
-                &mut e,
-                &read(&model, &sensors, &state, frame),
-                &ALPHA
-            ),
-            Health::Updated
+        fit_frame(
+            &model,
+            &mut e,
+            &read(&model, &sensors, &state, frame),
+            &ALPHA,
         );
     }
     assert_eq!(e.counts().missed_frames, 2 + 4);

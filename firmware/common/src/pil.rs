@@ -489,7 +489,6 @@ mod tests {
             assert_eq!(answer.activations, act.activations, "state {k}");
             assert_eq!(answer.error_norm.to_bits(), act.error_norm.to_bits());
             assert_eq!(answer.sensing, estimator.counts().into());
-            assert_eq!(answer.sensing.frames, k as u32 + 1);
             // Ticks: four reads after the step's start, two of them ending the estimator's parts.
             assert_eq!(
                 (answer.instructions, answer.estimator_instructions),
@@ -502,9 +501,14 @@ mod tests {
             let mut step = request(Command::Step, k, 0);
             step.reading = Reading::NONE;
             last = Some(board.handle(&step, &mut ticks, usage).0);
+            estimator.update(host.model(), &step.reading);
         }
         let lost = last.unwrap();
         assert_eq!((lost.status, lost.activations), (SENSING_LOST, [0.0; 12]));
-        assert_eq!(lost.sensing.frames, 6);
+        // Frames every period, each fitted over several: some fitted, the rest skipped.
+        let counts = estimator.counts();
+        assert_eq!(lost.sensing, counts.into());
+        assert_eq!(counts.frames + counts.skipped_frames, 6);
+        assert!(counts.frames > 0);
     }
 }

@@ -138,3 +138,20 @@ pub fn spawn_run(args: &[&str], dir: &Path) -> Child {
         .spawn()
         .unwrap()
 }
+
+/// The bytes a 32-bit little-endian ELF puts in flash: its allocated sections with contents
+/// (vectors, code, read-only data and `.data`'s image; not `.bss`), as `llvm-size` counts
+/// `text + data`.
+pub fn flash_bytes(elf: &[u8]) -> u64 {
+    let u16_at = |o: usize| u16::from_le_bytes([elf[o], elf[o + 1]]) as usize;
+    let u32_at = |o: usize| u32::from_le_bytes(elf[o..o + 4].try_into().unwrap());
+    assert_eq!(&elf[..6], b"\x7fELF\x01\x01", "a 32-bit little-endian ELF");
+    let (offset, size, count) = (u32_at(0x20) as usize, u16_at(0x2e), u16_at(0x30));
+    const ALLOC: u32 = 0x2;
+    const NOBITS: u32 = 8;
+    (0..count)
+        .map(|k| offset + k * size)
+        .filter(|&h| u32_at(h + 8) & ALLOC != 0 && u32_at(h + 4) != NOBITS)
+        .map(|h| u64::from(u32_at(h + 20)))
+        .sum()
+}

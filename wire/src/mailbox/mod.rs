@@ -310,7 +310,7 @@ pub struct Answer {
 impl Answer {
     /// Bytes of the answer, the same on the board and on the host (checked at compile time).
     pub const SIZE: usize = {
-        let size = 176;
+        let size = 184;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -330,6 +330,8 @@ impl Answer {
             rejected_frames: 0,
             rejected_values: 0,
             missed_frames: 0,
+            skipped_frames: 0,
+            _pad: 0,
         },
         design: DesignMsg::NONE,
         usage: UsageMsg::NONE,
@@ -477,8 +479,8 @@ mod tests {
             184 + 6 * 4 * 100 + 208
         );
         // seq, code, status, 12 activations, error norm, iterations, the two instruction
-        // counts, the sensing counts (16), the design (68), the usage (8), 4 of padding.
-        assert_eq!(core::mem::size_of::<Answer>(), 176);
+        // counts, the sensing counts (24), the design (68), the usage (8), 4 of padding.
+        assert_eq!(core::mem::size_of::<Answer>(), 184);
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
@@ -486,10 +488,10 @@ mod tests {
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
         let request = 16 + 8 + 2792;
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 176);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 184);
         assert_eq!(
             core::mem::size_of::<Mailbox<100>>(),
-            request + 8 + 176 + 8 + 20 + 4
+            request + 8 + 184 + 8 + 20 + 4
         );
     }
 }
