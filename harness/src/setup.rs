@@ -123,15 +123,16 @@ impl Setup {
 impl ControllerSetup {
     /// The controller of a scenario.
     pub fn of(scenario: &Scenario) -> Self {
+        let arm = ArmParams::nominal(scenario.muscle_strength, scenario.hill);
         Self {
-            arm: ArmParams::nominal(scenario.muscle_strength, scenario.hill),
+            sensing: Sensing::of(scenario, arm.rest_length),
+            arm,
             strength: scenario.muscle_strength,
             law: LawSettings {
                 couple_weight: scenario.couple_weight,
                 ..LawSettings::default()
             },
             grid: scenario.controller_elements,
-            sensing: Sensing::of(scenario),
         }
     }
 }
@@ -141,8 +142,9 @@ impl ControllerSetup {
 const NOISE_FLOORS: [f64; 4] = [1e-6, 1e-5, 1e-3, 1e-5];
 
 impl Sensing {
-    /// The controller's view of a scenario's sensors.
-    fn of(scenario: &Scenario) -> Self {
+    /// The controller's view of a scenario's sensors, on its model's arm of rest length
+    /// `length` (m), where it places them.
+    fn of(scenario: &Scenario, length: f64) -> Self {
         let spec = &scenario.sensing;
         let period = scenario.control_period;
         let mut settings = EstimatorSettings::new(period);
@@ -168,7 +170,10 @@ impl Sensing {
                 ],
             ),
         };
-        let length = ArmParams::default().rest_length;
+        let which = usize::from(kind == SensorKind::Strain);
+        if let Some(e) = spec.shape_error {
+            settings.shape_error[which] = e;
+        }
         let mut places = [0.0; MAX_SENSORS];
         for (p, f) in places.iter_mut().zip(spec.fractions()) {
             *p = f * length;
@@ -259,5 +264,34 @@ mod tests {
             (p.arm.muscles.longitudinal_max_stress, p.strength),
             (1.5 * table.longitudinal_max_stress, 1.5)
         );
+    }
+
+    /// A `[sensing]` table reaches the estimator: the sensors at their places on the model's
+    /// arm, the noise, the process noise and the shapes' error of the sensors' kind (the
+    /// other kind's kept); a negative shapes' error is refused.
+    #[test]
+    fn the_sensing_table_sets_the_estimator() {
+        let text = |extra: &str| {
+            format!(
+                "duration = 1.0\n[sensing]\nmodel = \"strain\"\ncount = 4\n\
+                 curvature_noise = 0.5\nacceleration = 1e-3\n{extra}\n\
+                 [[phases]]\nstart = 0.0\nreach = [0.1, 0.1]\n"
+            )
+        };
+        let scenario = Scenario::parse(&text("shape_error = 0.25")).unwrap();
+        let Sensing::Sensors(sensors, settings) = Setup::of(&scenario).controller.sensing else {
+            panic!("strain sensors");
+        };
+        let length = ArmParams::default().rest_length;
+        assert_eq!(sensors.kind, SensorKind::Strain);
+        assert_eq!(
+            &sensors.places[..4],
+            &[0.25, 0.5, 0.75, 1.0].map(|f| f * length)
+        );
+        assert_eq!((sensors.noise[0], settings.acceleration), (0.5, 1e-3));
+        let defaults = EstimatorSettings::<f64>::new(1e-3).shape_error;
+        assert_eq!(settings.shape_error, [defaults[0], 0.25]);
+        let err = Scenario::parse(&text("shape_error = -1.0")).unwrap_err();
+        assert!(err.to_string().contains("sensing.shape_error"), "{err}");
     }
 }

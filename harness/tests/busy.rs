@@ -12,7 +12,8 @@ use support::Load;
 
 /// Runs `harness run --quiet --out DIR` plus `args`; returns DIR.
 fn run(name: &str, args: &[&str]) -> (std::path::PathBuf, std::process::Output) {
-    let dir = std::env::temp_dir().join(format!("cyberoctopus-busy-{}-{name}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("cyberoctopus-busy-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_harness"))
         .args(["run", "--quiet", "--out", dir.to_str().unwrap()])

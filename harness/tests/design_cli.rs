@@ -22,7 +22,8 @@ fn last_json(out: &Output) -> serde_json::Value {
 
 #[test]
 fn reach_prints_the_documented_keys_and_writes_the_fields() {
-    let path = std::env::temp_dir().join(format!("design-{}.json", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("design-{}.json", std::process::id()));
     let out = design(&[
         "reach",
         "--target",

@@ -29,7 +29,8 @@ fn echo(tag: &str, args: &[&str]) -> PlantLink {
 
 #[test]
 fn states_round_trip_between_two_processes() {
-    let count_file = std::env::temp_dir().join(format!("loopback-{}.count", std::process::id()));
+    let count_file = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("loopback-{}.count", std::process::id()));
     let mut link = echo("loopback", &["--count-file", count_file.to_str().unwrap()]);
     let arm = controller::ArmParams::default();
     let state = RodState::straight(&arm, harness::ELEMENTS);

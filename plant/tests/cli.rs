@@ -12,7 +12,8 @@ fn simulate(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn summary_is_the_last_line_and_csv_has_every_node() {
-    let dir = std::env::temp_dir().join(format!("plant-cli-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("plant-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("run.csv");
     let out = simulate(&[

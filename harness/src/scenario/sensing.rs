@@ -79,6 +79,11 @@ pub struct SensingSpec {
     /// (coefficient² s⁻³). Smaller trusts the frames less and smooths more. Default the
     /// estimator's (`EstimatorSettings::acceleration`).
     pub acceleration: f64,
+    /// What the estimator's shapes miss of a moving arm as the sensors see it, weighed with
+    /// their noise in quadrature: m for a marker's coordinates, m⁻¹ for a strain sensor's
+    /// mean curvature. Default the estimator's (`EstimatorSettings::shape_error`: 1e-4 m,
+    /// 0.5 m⁻¹).
+    pub shape_error: Option<f64>,
     /// Seed of the noise and the dropouts.
     pub seed: u64,
 }
@@ -105,6 +110,7 @@ impl Default for SensingSpec {
             occluded: None,
             timeout: estimator.timeout,
             acceleration: estimator.acceleration,
+            shape_error: None,
             seed: 0,
         }
     }
@@ -180,6 +186,13 @@ impl SensingSpec {
                 "`sensing.acceleration` = {} must be positive",
                 self.acceleration
             ));
+        }
+        if let Some(e) = self.shape_error {
+            if !(e.is_finite() && e >= 0.0) {
+                return invalid(format!(
+                    "`sensing.shape_error` = {e} must be finite and not negative"
+                ));
+            }
         }
         if !(self.timeout.is_finite() && self.timeout > 0.0 && self.timeout <= 10.0) {
             return invalid(format!(

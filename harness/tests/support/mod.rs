@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 
 pub fn out_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cyberoctopus-{name}-{}", std::process::id()));
+    // In cargo's folder for integration tests' files (target/tmp), not the system's.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("cyberoctopus-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
 }
