@@ -22,9 +22,9 @@
 //! marker outside the arm's reach drops that sensor from its frame; a frame that repeats or
 //! precedes the last one, is older than [`EstimatorSettings::max_age`] or keeps fewer than
 //! [`EstimatorSettings::min_sensors`] sensors is refused whole. A frame that comes while the
-//! last is still being fitted waits for it, and is skipped if a newer one comes first. The estimate predicts across
-//! refused and missing frames; after [`EstimatorSettings::timeout`] without an accepted frame
-//! it is [`Health::Lost`], and the caller relaxes the muscles.
+//! last is still being fitted waits for it, and is skipped if a newer one comes first. The
+//! estimate predicts across refused and missing frames; after [`EstimatorSettings::timeout`]
+//! without a fitted frame it is [`Health::Lost`], and the caller relaxes the muscles.
 
 pub mod basis;
 pub mod fit;
@@ -177,11 +177,11 @@ pub enum EstimatorError {
 /// How the estimate stands after an update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Health {
-    /// A frame was accepted this period.
+    /// A frame's fit ended this period and corrected the tracks.
     Updated,
-    /// No frame was accepted this period: the estimate is predicted from the last one.
+    /// No fit ended this period: the estimate is predicted from the last fitted frame.
     Predicted,
-    /// No frame has been accepted for longer than [`EstimatorSettings::timeout`].
+    /// No frame fitted was taken within [`EstimatorSettings::timeout`] of now.
     Lost,
 }
 
