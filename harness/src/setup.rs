@@ -170,10 +170,7 @@ impl Sensing {
                 ],
             ),
         };
-        let which = usize::from(kind == SensorKind::Strain);
-        if let Some(e) = spec.shape_error {
-            settings.shape_error[which] = e;
-        }
+        settings.shape_error = [spec.position_shape_error, spec.curvature_shape_error];
         let mut places = [0.0; MAX_SENSORS];
         for (p, f) in places.iter_mut().zip(spec.fractions()) {
             *p = f * length;
@@ -267,8 +264,8 @@ mod tests {
     }
 
     /// A `[sensing]` table reaches the estimator: the sensors at their places on the model's
-    /// arm, the noise, the process noise and the shapes' error of the sensors' kind (the
-    /// other kind's kept); a negative shapes' error is refused.
+    /// arm, the noise, the process noise and the shapes' errors (a default kept); a negative
+    /// shapes' error is refused.
     #[test]
     fn the_sensing_table_sets_the_estimator() {
         let text = |extra: &str| {
@@ -278,7 +275,7 @@ mod tests {
                  [[phases]]\nstart = 0.0\nreach = [0.1, 0.1]\n"
             )
         };
-        let scenario = Scenario::parse(&text("shape_error = 0.25")).unwrap();
+        let scenario = Scenario::parse(&text("curvature_shape_error = 0.25")).unwrap();
         let Sensing::Sensors(sensors, settings) = Setup::of(&scenario).controller.sensing else {
             panic!("strain sensors");
         };
@@ -291,7 +288,10 @@ mod tests {
         assert_eq!((sensors.noise[0], settings.acceleration), (0.5, 1e-3));
         let defaults = EstimatorSettings::<f64>::new(1e-3).shape_error;
         assert_eq!(settings.shape_error, [defaults[0], 0.25]);
-        let err = Scenario::parse(&text("shape_error = -1.0")).unwrap_err();
-        assert!(err.to_string().contains("sensing.shape_error"), "{err}");
+        let err = Scenario::parse(&text("position_shape_error = -1.0")).unwrap_err();
+        assert!(
+            err.to_string().contains("sensing.position_shape_error"),
+            "{err}"
+        );
     }
 }

@@ -242,8 +242,8 @@ fn with_markers_pil_tracks_hil() {
                 to_hil * 1e6,
                 to_design * 1e6
             );
-            // Measured 4.8 µm and 28 µm (the reach), 4.6 µm (the grasp): 1 mm is the
-            // requirement, 0.3 mm 11× the worst.
+            // Measured 4.1 µm and 37 µm (the reach), 12 µm (the grasp): 1 mm is the
+            // requirement, 0.3 mm 8× the worst.
             assert!(
                 to_hil < 3e-4,
                 "{name} phase {}: {to_hil:e} m from HIL",
@@ -256,7 +256,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 69,653 (reach) and 69,468 (grasp), the estimator's part at most 34,642.
+        // Measured 71,492 (reach) and 70,255 (grasp), the estimator's part at most 34,642.
         assert_step_floor(&pil, name);
         // Measured 28,652 B.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();

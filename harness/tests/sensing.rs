@@ -91,12 +91,13 @@ fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
 
 /// Exact readings of a shape the estimator's design holds, for 2 s: the first frame is fitted
 /// on the stretch the activations hold on the straight arm, and the tracks average that frame
-/// out. Measured 2.6e-11 m and 1.5e-8 m⁻¹; the bounds are 10× that.
+/// out, each frame weighed with the shapes' error (0.3 mm for a marker). Measured 1.8e-8 m and
+/// 1.1e-5 m⁻¹; the bounds are 10× that.
 #[test]
 fn exact_markers_give_the_plants_shape() {
     let (curvature, position) = fitted("model = \"markers\"", 2000);
-    assert!(position < 2.5e-10, "{position:e} m");
-    assert!(curvature < 1.5e-7, "{curvature:e} m⁻¹");
+    assert!(position < 2e-7, "{position:e} m");
+    assert!(curvature < 1e-4, "{curvature:e} m⁻¹");
 }
 
 /// Measured 2.3e-11 m and 1.3e-8 m⁻¹; the bounds are 10× that.
@@ -107,9 +108,9 @@ fn exact_strain_sensors_give_the_plants_shape() {
     assert!(curvature < 1.5e-7, "{curvature:e} m⁻¹");
 }
 
-/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.62 mm at the worst node and
-/// 0.62 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
-/// 3.2× and 4.8×: seeds 1, 2, 4 and 5 end 0.16–2.7 mm and 0.31–1.7 m⁻¹ off.
+/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.39 mm at the worst node and
+/// 0.52 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
+/// 5.1× and 5.7×: seeds 1, 2, 4 and 5 end 0.18–2.4 mm and 0.32–1.4 m⁻¹ off.
 #[test]
 fn noisy_markers_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted(

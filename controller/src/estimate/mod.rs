@@ -140,7 +140,7 @@ pub struct EstimatorSettings<T> {
     /// The fewest valid sensors of an accepted frame. Default 3.
     pub min_sensors: usize,
     /// What the shapes miss of a moving arm, as the sensors' first value sees it: a marker's
-    /// coordinate (m, default 1e-4) and a strain sensor's mean curvature (m⁻¹, default 0.5).
+    /// coordinate (m, default 3e-4) and a strain sensor's mean curvature (m⁻¹, default 0.5).
     /// The fit weighs a value by its noise and this in quadrature, so that exact readings do
     /// not pass the shapes' own error on to the law at the frames' rate.
     pub shape_error: [T; 2],
@@ -158,7 +158,7 @@ impl<T: Real> EstimatorSettings<T> {
             timeout: T::lit(0.1),
             max_age: T::lit(0.05),
             min_sensors: 3,
-            shape_error: [T::lit(1e-4), T::lit(0.5)],
+            shape_error: [T::lit(3e-4), T::lit(0.5)],
         }
     }
 }

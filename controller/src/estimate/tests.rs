@@ -183,11 +183,12 @@ fn exact_markers_of_a_design_give_its_shape() {
         Health::Lost
     );
     // The design is one of the shapes, and its activations hold its stretch: the first frame
-    // is fitted on the straight arm's muscle stretches, which the later ones correct. Measured
-    // 2.6e-11 m after 40 frames; 3e-10 is about 10× that.
+    // is fitted on the straight arm's muscle stretches, which the later ones correct, each
+    // weighed with the shapes' error of 0.3 mm. Measured 4.1e-9 m after 40 frames; 4e-8 is
+    // about 10× that.
     settle(&model, &mut e, &ALPHA);
     let error = worst(e.estimate(), &state);
-    assert!(error < 3e-10, "{error:e} m");
+    assert!(error < 4e-8, "{error:e} m");
     assert_eq!((e.counts().frames, e.counts().skipped_frames), (40, 0));
 }
 
@@ -304,10 +305,11 @@ fn a_moving_arm_is_followed() {
 
         end = worst(e.estimate(), &state);
     }
-    // Measured 0.53 mm, as the motion stops (the tracks' rates decay over 1/8 s); 1 mm is
-    // 2× that. At rest again the shape is the design's to round-off (measured 1e-16 m).
-    assert!(largest < 1e-3, "{largest:e} m");
-    assert!(end < 1e-12, "{end:e} m");
+    // Measured 1.04 mm, as the motion stops (the tracks' rates decay over 1/8 s, and the
+    // shapes' error of 0.3 mm weighs each exact frame less); 2 mm is 1.9× that. At rest again
+    // the shape is the design's to round-off (measured 5.9e-14 m; 6e-13 is 10× that).
+    assert!(largest < 2e-3, "{largest:e} m");
+    assert!(end < 6e-13, "{end:e} m");
 }
 
 #[test]

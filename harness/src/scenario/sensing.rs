@@ -79,11 +79,12 @@ pub struct SensingSpec {
     /// (coefficient² s⁻³). Smaller trusts the frames less and smooths more. Default the
     /// estimator's (`EstimatorSettings::acceleration`).
     pub acceleration: f64,
-    /// What the estimator's shapes miss of a moving arm as the sensors see it, weighed with
-    /// their noise in quadrature: m for a marker's coordinates, m⁻¹ for a strain sensor's
-    /// mean curvature. Default the estimator's (`EstimatorSettings::shape_error`: 1e-4 m,
-    /// 0.5 m⁻¹).
-    pub shape_error: Option<f64>,
+    /// What the estimator's shapes miss of a moving arm as a marker's coordinates see it, m,
+    /// weighed with the noise in quadrature. Default the estimator's
+    /// (`EstimatorSettings::shape_error`).
+    pub position_shape_error: f64,
+    /// The same as a strain sensor's mean curvature sees it, m⁻¹. Default the estimator's.
+    pub curvature_shape_error: f64,
     /// Seed of the noise and the dropouts.
     pub seed: u64,
 }
@@ -110,7 +111,8 @@ impl Default for SensingSpec {
             occluded: None,
             timeout: estimator.timeout,
             acceleration: estimator.acceleration,
-            shape_error: None,
+            position_shape_error: estimator.shape_error[0],
+            curvature_shape_error: estimator.shape_error[1],
             seed: 0,
         }
     }
@@ -187,10 +189,14 @@ impl SensingSpec {
                 self.acceleration
             ));
         }
-        if let Some(e) = self.shape_error {
+        let shape_errors = [
+            ("position_shape_error", self.position_shape_error),
+            ("curvature_shape_error", self.curvature_shape_error),
+        ];
+        for (key, e) in shape_errors {
             if !(e.is_finite() && e >= 0.0) {
                 return invalid(format!(
-                    "`sensing.shape_error` = {e} must be finite and not negative"
+                    "`sensing.{key}` = {e} must be finite and not negative"
                 ));
             }
         }
