@@ -484,10 +484,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             self.counts.rejected_frames += 1;
             return;
         }
-        self.counts.missed_frames += match last {
+        // Saturating: the numbers are the sensors', and may jump by any amount.
+        let missed = match last {
             Some(last) => reading.frame - last - 1,
             None => reading.frame,
         };
+        self.counts.missed_frames = self.counts.missed_frames.saturating_add(missed);
         self.last_frame = Some((reading.frame, taken));
         let accepted = Accepted {
             reading: *reading,
