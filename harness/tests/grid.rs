@@ -147,7 +147,7 @@ fn a_coarse_controller_runs_on_the_board() {
 
 /// The firmware's default grid keeps the budgets over full PIL runs: at most 84,000
 /// instructions a step (half a 1 ms period at 168 MHz), 32 KiB of RAM and 64 KiB of flash.
-/// Measured 43,610 / 40,430 instructions, 18,668 B of RAM and 64,904 B of flash. (The plant's
+/// Measured 43,610 / 40,430 instructions, 18,668 B of RAM and 65,048 B of flash. (The plant's
 /// grid's step does not keep its budget yet: 95,562; `harness/tests/pil.rs` guards that
 /// figure.)
 #[test]
