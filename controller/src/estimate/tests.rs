@@ -239,8 +239,8 @@ fn exact_strain_sensors_of_a_design_give_its_shape() {
     let mut e = estimator(&model, &sensors, &w);
     hold(&model, &mut e, (&sensors, &ALPHA), &state, 320);
     let error = worst(e.estimate(), &state);
-    // Measured 8e-9 m; 1e-7 is 10× that.
-    assert!(error < 1e-7, "{error:e} m");
+    // Measured 1.1e-11 m; 1e-10 is 9× that.
+    assert!(error < 1e-10, "{error:e} m");
 }
 
 /// The stretch the design's activations hold on its curvature is the design's: the matching
@@ -272,7 +272,7 @@ fn a_shape_other_than_the_design_is_fitted() {
     let mut e = estimator(&model, &sensors, &w);
     hold(&model, &mut e, (&sensors, &beta), &other, 40);
     let error = worst(e.estimate(), &other);
-    // Measured 0.33 mm: the shape's Hill part is not in the shapes; 1 mm is 3× that.
+    // Measured 0.11 mm: the shape's Hill part is not in the shapes; 1 mm is 9× that.
     assert!(error < 1e-3, "{error:e} m");
 }
 
