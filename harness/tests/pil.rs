@@ -256,15 +256,15 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 71,492 (reach) and 70,255 (grasp), the estimator's part at most 34,642.
+        // Measured 69,255 (reach) and 68,498 (grasp), the estimator's part at most 32,407.
         assert_step_floor(&pil, name);
         // Measured 28,652 B.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 99,640 B, against 64,888 B without
+    // The runs built it; this returns its path. Measured 100,112 B, against 64,888 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
-    // that figure's, a golden value plus 3 %, so that the estimator's flash does not grow
+    // a golden value, 2.5 % above that figure, so that the estimator's flash does not grow
     // unseen.
     let elf = harness::pil::firmware(None, 25, true).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());

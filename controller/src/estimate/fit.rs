@@ -246,23 +246,29 @@ impl<T: Real> Fit<T> {
         // and trying the step would spend observations on halvings that cannot lower it.
         let decrease = (0..n).fold(T::zero(), |s, i| s + self.normal.g[i] * step[i]);
         if decrease <= T::lit(CONVERGED) * self.normal.cost {
-            return self.finish(n);
+            return self.answer(&factor, n);
         }
         (self.step, self.fraction, self.halvings) = (step, T::one(), 0);
         Progress::Working
     }
 
-    /// The answer `c` with its variances.
+    /// The answer `c` with its variances, from the normal matrix at `c`.
     fn finish(&self, n: usize) -> Progress<T> {
         let mut factor = self.normal.a;
-        if cholesky(&mut factor, &self.normal.g, n).is_none() {
+        if !factorise(&mut factor, n) {
             return Progress::Done(None);
         }
+        self.answer(&factor, n)
+    }
+
+    /// The answer `c` with its variances, from `factor`, the Cholesky factor of the normal
+    /// matrix at `c`.
+    fn answer(&self, factor: &[[T; BASIS]; BASIS], n: usize) -> Progress<T> {
         let mut variances = [T::zero(); BASIS];
         for i in 0..n {
             let mut unit = [T::zero(); BASIS];
             unit[i] = T::one();
-            variances[i] = substitute(&factor, &unit, n)[i];
+            variances[i] = substitute(factor, &unit, n)[i];
         }
         let finite = self.c.iter().all(|v| v.is_finite());
         Progress::Done(finite.then_some((self.c, variances)))
@@ -419,6 +425,12 @@ fn markers<T: Real, const N: usize>(
 /// Solves `A x = r` for the symmetric `n × n` matrix `A` in `a` by Cholesky, `L` written over
 /// its lower triangle; `None` unless positive definite.
 fn cholesky<T: Real>(a: &mut [[T; BASIS]; BASIS], r: &[T; BASIS], n: usize) -> Option<[T; BASIS]> {
+    factorise(a, n).then(|| substitute(a, r, n))
+}
+
+/// Cholesky's `L` of the symmetric `n × n` matrix in `a`, over its lower triangle; whether it
+/// is positive definite.
+fn factorise<T: Real>(a: &mut [[T; BASIS]; BASIS], n: usize) -> bool {
     for i in 0..n {
         for j in 0..=i {
             let mut sum = a[i][j];
@@ -427,7 +439,7 @@ fn cholesky<T: Real>(a: &mut [[T; BASIS]; BASIS], r: &[T; BASIS], n: usize) -> O
             }
             if i == j {
                 if !sum.is_finite() || sum <= T::zero() {
-                    return None;
+                    return false;
                 }
                 a[i][i] = sum.fast_sqrt();
             } else {
@@ -435,7 +447,7 @@ fn cholesky<T: Real>(a: &mut [[T; BASIS]; BASIS], r: &[T; BASIS], n: usize) -> O
             }
         }
     }
-    Some(substitute(a, r, n))
+    true
 }
 
 /// `x` with `L Lᵀ x = r`, `L` the lower triangle of `l`.

@@ -276,6 +276,11 @@ impl<V: Copy> Slot<V> {
         full.then_some(self.value)
     }
 
+    /// Empties the slot.
+    fn clear(&mut self) {
+        self.full = false;
+    }
+
     /// Puts `value` in; whether one was there.
     fn put(&mut self, value: V) -> bool {
         self.value = value;
@@ -362,8 +367,8 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.tracked = T::zero();
         self.fitted = false;
         self.last_frame = None;
-        self.pending.take();
-        self.waiting.take();
+        self.pending.clear();
+        self.waiting.clear();
         self.counts = Counts::default();
         self.shape_ahead(model, T::zero());
         Ok(())
@@ -535,7 +540,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             return false;
         };
         let (predicted, taken) = (pending.predicted, pending.frame.taken);
-        self.pending.take();
+        self.pending.clear();
         self.correct(answer, predicted, taken)
     }
 
