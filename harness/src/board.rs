@@ -7,7 +7,7 @@ use controller::design::{self, Design, DesignSettings};
 use controller::model::Model;
 
 use crate::link::LinkReport;
-use crate::setup::{ControllerSetup, Schedule, Sensing};
+use crate::setup::{ControllerSetup, Schedule};
 use crate::summary::{BoardSummary, Instructions};
 use crate::wire::BoardMsg;
 
@@ -63,7 +63,9 @@ pub fn collect<const N: usize>(
         designs,
         summary: BoardSummary {
             instructions: Instructions::of(&mut steps.to_vec()),
-            estimator_instructions: matches!(controller.sensing, Sensing::Sensors(..))
+            estimator_instructions: controller
+                .sensing
+                .reads()
                 .then(|| Instructions::of(&mut estimator.to_vec())),
             redesign_instructions,
             stack_high_water_bytes: usage.stack_high_water_bytes,

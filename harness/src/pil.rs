@@ -157,7 +157,7 @@ fn bridge_at<const N: usize>(
     board.configure(controller)?;
     let mut server = Server::<N>::open(prefix)?;
     let mut request = Box::new(Request::EMPTY);
-    let reads = matches!(controller.sensing, Sensing::Sensors(..));
+    let reads = controller.sensing.reads();
     let answered = server.serve(STATE_SPIN, |server, msg| {
         let phase = schedule.phase_at(msg.time);
         request.command = if opts.fault_at == Some(msg.seq) {

@@ -31,7 +31,7 @@ use crate::pil;
 use crate::record::Recorder;
 use crate::scenario::Scenario;
 use crate::sensing::SensorModel;
-use crate::setup::{Sensing, Setup};
+use crate::setup::Setup;
 use crate::summary::{self, Summary};
 use crate::wire::{Measured, SENSING_LOST};
 
@@ -221,7 +221,7 @@ fn connect<const N: usize>(
         };
         let mut command = Command::new(exe);
         if opts.mode == Mode::Pil {
-            let estimator = matches!(setup.controller.sensing, Sensing::Sensors(..));
+            let estimator = setup.controller.sensing.reads();
             let firmware =
                 pil::firmware(opts.firmware.as_deref(), N, estimator).map_err(RunError::Setup)?;
             command.arg("pil-bridge").arg("--firmware").arg(firmware);

@@ -142,6 +142,11 @@ impl ControllerSetup {
 const NOISE_FLOORS: [f64; 4] = [1e-6, 1e-5, 1e-3, 1e-5];
 
 impl Sensing {
+    /// Whether the controller gets a sensors' reading rather than the plant's state.
+    pub fn reads(&self) -> bool {
+        matches!(self, Self::Sensors(..))
+    }
+
     /// The controller's view of a scenario's sensors, on its model's arm of rest length
     /// `length` (m), where it places them.
     fn of(scenario: &Scenario, length: f64) -> Self {

@@ -98,6 +98,18 @@ pub struct CountsMsg {
     pub _pad: u32,
 }
 
+impl CountsMsg {
+    /// Nothing counted.
+    pub const ZERO: Self = Self {
+        frames: 0,
+        rejected_frames: 0,
+        rejected_values: 0,
+        missed_frames: 0,
+        skipped_frames: 0,
+        _pad: 0,
+    };
+}
+
 impl From<Counts> for CountsMsg {
     fn from(c: Counts) -> Self {
         Self {
