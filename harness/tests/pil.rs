@@ -256,20 +256,20 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 69,255 (reach) and 68,498 (grasp), the estimator's part at most 32,407.
+        // Measured 76,712 (reach) and 74,373 (grasp), the estimator's part at most 39,865.
         assert_step_floor(&pil, name);
-        // Measured 28,652 B.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
+        println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 100,112 B, against 64,888 B without
+    // The runs built it; this returns its path. Measured 98,512 B, against 64,888 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
     // a golden value, 2.5 % above that figure, so that the estimator's flash does not grow
     // unseen.
     let elf = harness::pil::firmware(None, 25, true).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    assert!(flash <= 102_600, "{flash} B of flash");
+    assert!(flash <= 101_000, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

@@ -250,3 +250,49 @@ fn pil_refuses_the_shapes_fit_of_an_exact_state() {
     assert!(stderr.contains("--mode pil"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// The exact state fitted onto the estimator's shapes (`full` with `estimate`) leaves the
+/// paper's reach where the state itself does, at each phase's end: what the shapes alone cost
+/// (docs/SENSING.md's table). On the plant's grid within 0.05 mm (measured 0.001 and 0.006 mm;
+/// 8× the larger); on the board's 25 elements the first phase within the 0.2 mm
+/// (measured 0.14 mm), the mouth phase's 0.25 mm reported there, not held here.
+#[test]
+fn the_shapes_fit_of_an_exact_state_keeps_the_reach() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
+    let reach = std::fs::read_to_string(file).unwrap();
+    let (head, tables) = reach.split_at(reach.find("\n[").unwrap() + 1);
+    let cases: [(usize, &[f64]); 2] = [(100, &[5e-5, 5e-5]), (25, &[2e-4])];
+    for (elements, bounds) in cases {
+        let tips = |estimate: bool| {
+            let text = format!(
+                "{head}controller_elements = {elements}\n[sensing]\nestimate = {estimate}\n{tables}"
+            );
+            let (out, output) = run(
+                &format!("shapes-{elements}-{estimate}"),
+                &text,
+                "in-process",
+            );
+            assert_ok(&output);
+            let s = summary(&out);
+            let phases = s["phases"].as_array().unwrap().clone();
+            phases
+                .iter()
+                .map(|p| {
+                    let tip = &p["final_tip"];
+                    [tip[0].as_f64().unwrap(), tip[1].as_f64().unwrap()]
+                })
+                .collect::<Vec<_>>()
+        };
+        let (state, shapes) = (tips(false), tips(true));
+        for (p, ((a, b), &bound)) in state.iter().zip(&shapes).zip(bounds).enumerate() {
+            let gap = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            println!("{elements} elements, phase {}: {:.3} mm", p + 1, gap * 1e3);
+            assert!(
+                gap < bound,
+                "{elements} elements, phase {}: {gap:e} m",
+                p + 1
+            );
+        }
+    }
+}

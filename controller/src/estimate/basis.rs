@@ -13,34 +13,47 @@
 //!    the arm's taper): what is not a muscle, an inertia in a transient or a contact. A couple
 //!    or a force at the tip (powers 0, 1) would bend the thin tip far more than any marker
 //!    sees, and more such shapes take more of the sensors' noise into the law;
-//! 5. the design's stretch `ν1d − 1`, and the estimated one when the design was set;
-//! 6. the stretch of an axial load along the arm, `(1 − s/L0)/EA`.
+//! 5. the design's stretch `ν1d − 1`;
+//! 6. per muscle, the stretch of its axial force alone with Hill off, `P(s)/EA` (a
+//!    longitudinal muscle's profile and a transverse one's are of different widths): with a
+//!    free tip and no load every static stretch with Hill off is a combination of these, as
+//!    item 3 is of the curvature.
 //!
 //! Where the sensors do not see the stretch, 5 and 6 are left out and every combination
-//! carries the stretch the muscles hold instead ([`Basis::held`]).
+//! carries the stretch the muscles hold instead ([`Basis::held`]). A shape is of curvature
+//! alone or of stretch alone, so the two kinds are kept apart: shape `i` of the coefficients
+//! is curvature shape `i` below [`Basis::first_stretch`] and stretch shape
+//! `i − first_stretch` from it.
 
 use super::EstimatorSettings;
 use super::shape;
 use super::{BASIS, Track};
 use crate::Real;
+use crate::groups::{GROUPS, LONGITUDINAL, PER_GROUP};
 use crate::model::{ArmState, Model, Strains};
 
-/// The first candidate of stretch alone (see the module).
-const STRETCH: usize = 7;
+/// The most shapes of curvature: items 1–4 of the module's candidates.
+pub const CURVATURES: usize = 3 + PER_GROUP;
+
+/// The most shapes of stretch: items 5 and 6, the design's and one per muscle profile (the
+/// longitudinal groups share theirs).
+pub const STRETCHES: usize = 1 + (GROUPS - LONGITUDINAL + 1) * PER_GROUP;
 
 /// The shapes, per point of the controller's grid.
 #[derive(Clone, Debug)]
 pub struct Basis<T, const N: usize> {
-    /// How many shapes are in use: the first `count`.
+    /// How many shapes are in use: the first `count` coefficients.
     pub count: usize,
-    /// The first shape of stretch alone: those before it are curvature alone.
+    /// How many shapes of curvature are in use: the coefficients before it are theirs, the
+    /// rest (up to `count`) the stretch shapes'.
     pub first_stretch: usize,
-    /// Each shape's curvature per Voronoi point, m⁻¹ per unit coefficient.
-    pub kappa: [[T; N]; BASIS],
-    /// Each shape's stretch `ν1 − 1` per element, per unit coefficient.
-    pub stretch: [[T; N]; BASIS],
-    /// Each shape's angle per element, `Σ_{k ≤ j} D_k κ_k`, rad per unit coefficient.
-    pub angle: [[T; N]; BASIS],
+    /// Each curvature shape's curvature per Voronoi point, m⁻¹ per unit coefficient.
+    pub kappa: [[T; N]; CURVATURES],
+    /// Each curvature shape's angle per element, `Σ_{k ≤ j} D_k κ_k`, rad per unit
+    /// coefficient.
+    pub angle: [[T; N]; CURVATURES],
+    /// Each stretch shape's stretch `ν1 − 1` per element, per unit coefficient.
+    pub stretch: [[T; N]; STRETCHES],
     /// The stretch `ν1 − 1` per element that every combination carries: the one the muscles
     /// hold ([`super::held`]) where no shape is of stretch, else zero.
     pub held: [T; N],
@@ -51,9 +64,9 @@ impl<T: Real, const N: usize> Basis<T, N> {
     pub const EMPTY: Self = Self {
         count: 0,
         first_stretch: 0,
-        kappa: [[T::ZERO; N]; BASIS],
-        stretch: [[T::ZERO; N]; BASIS],
-        angle: [[T::ZERO; N]; BASIS],
+        kappa: [[T::ZERO; N]; CURVATURES],
+        angle: [[T::ZERO; N]; CURVATURES],
+        stretch: [[T::ZERO; N]; STRETCHES],
         held: [T::ZERO; N],
     };
 
@@ -64,74 +77,80 @@ impl<T: Real, const N: usize> Basis<T, N> {
         &mut self,
         model: &Model<T, N>,
         design: &Strains<T, N>,
-        current: (&[T; N], &[T; N]),
+        current: &[T; N],
         with_stretch: bool,
     ) {
-        self.count = 0;
         let length = model.rest_length * T::lit(N as f64);
-        let mut kappa = [T::zero(); N];
-        let mut stretch = [T::zero(); N];
-        for candidate in 0..BASIS {
-            if candidate == STRETCH {
-                self.first_stretch = self.count;
-                if !with_stretch {
-                    break;
-                }
-            }
-            for k in 0..N {
-                let v = &model.voronoi[k];
-                let e = &model.elements[k];
+        let mut curvatures = 0;
+        let mut shape = [T::zero(); N];
+        for candidate in 0..CURVATURES {
+            for (k, (v, value)) in model.voronoi.iter().zip(&mut shape).enumerate() {
                 let along = T::one() - v.s / length;
-                (kappa[k], stretch[k]) = match candidate {
-                    0 => (design.kappa[k], T::zero()),
-                    1 => (current.0[k], T::zero()),
-                    c @ 2..=5 => (
-                        v.muscle_lever * model.voronoi_profiles[k][c - 2] / v.bend_stiffness,
-                        T::zero(),
-                    ),
-                    6 => (along * along * along / v.bend_stiffness, T::zero()),
-                    STRETCH => (T::zero(), design.nu[k][0] - T::one()),
-                    8 => (T::zero(), current.1[k]),
-                    _ => (T::zero(), (T::one() - e.s / length) / e.axial_stiffness),
+                *value = match candidate {
+                    0 => design.kappa[k],
+                    1 => current[k],
+                    6 => along * along * along / v.bend_stiffness,
+                    c => v.muscle_lever * model.voronoi_profiles[k][c - 2] / v.bend_stiffness,
                 };
             }
-            self.add(model, &mut kappa, &mut stretch);
+            curvatures += add(
+                model,
+                curvature_weight,
+                &mut shape,
+                &mut self.kappa,
+                curvatures,
+            );
         }
-        for i in 0..self.count {
+        let mut stretches = 0;
+        for candidate in (0..STRETCHES).take_while(|_| with_stretch) {
+            for (k, (e, value)) in model.elements.iter().zip(&mut shape).enumerate() {
+                *value = match candidate {
+                    0 => design.nu[k][0] - T::one(),
+                    c => model.element_profiles[k][stretch_profile(c - 1)] / e.axial_stiffness,
+                };
+            }
+            stretches += add(
+                model,
+                stretch_weight,
+                &mut shape,
+                &mut self.stretch,
+                stretches,
+            );
+        }
+        self.first_stretch = curvatures;
+        self.count = curvatures + stretches;
+        for (shape, angle) in self.kappa.iter().zip(&mut self.angle).take(curvatures) {
             let mut theta = T::zero();
-            for k in 0..N {
-                theta += model.voronoi[k].length * self.kappa[i][k];
-                self.angle[i][k] = theta;
+            for ((v, &kappa), a) in model.voronoi.iter().zip(shape).zip(angle) {
+                theta += v.length * kappa;
+                *a = theta;
             }
         }
     }
 
-    /// Adds the candidate shape `(kappa, stretch)` if it is independent of the shapes in use
-    /// (modified Gram–Schmidt in the energy; the candidate is overwritten).
-    fn add(&mut self, model: &Model<T, N>, kappa: &mut [T; N], stretch: &mut [T; N]) {
-        let own = energy(model, kappa, stretch, kappa, stretch);
-        if !(own.is_finite() && own > T::zero()) {
-            return;
+    /// The curvature shapes in use.
+    fn curvatures(&self) -> &[[T; N]] {
+        &self.kappa[..self.first_stretch]
+    }
+
+    /// The stretch shapes in use.
+    fn stretches(&self) -> &[[T; N]] {
+        &self.stretch[..self.count - self.first_stretch]
+    }
+
+    /// The coefficients' row `f(angle)` of each curvature shape's angles, and `g(stretch)` of
+    /// each stretch shape's stretch: a reading's derivative by the coefficients, where `f` and
+    /// `g` are what the reading takes of an angle field and of a stretch field.
+    pub fn row(&self, f: impl Fn(&[T; N]) -> T, g: impl Fn(&[T; N]) -> T) -> [T; BASIS] {
+        let mut row = [T::zero(); BASIS];
+        let (bent, stretched) = row.split_at_mut(self.first_stretch);
+        for (r, angle) in bent.iter_mut().zip(&self.angle) {
+            *r = f(angle);
         }
-        for i in 0..self.count {
-            let p = energy(model, kappa, stretch, &self.kappa[i], &self.stretch[i]);
-            for k in 0..N {
-                kappa[k] -= p * self.kappa[i][k];
-                stretch[k] -= p * self.stretch[i][k];
-            }
+        for (r, stretch) in stretched.iter_mut().zip(self.stretches()) {
+            *r = g(stretch);
         }
-        let left = energy(model, kappa, stretch, kappa, stretch);
-        // Independent beyond round-off: more than a thousandth of its norm is new.
-        if !left.is_finite() || left <= own * T::lit(1e-6) {
-            return;
-        }
-        let scale = T::one() / left.fast_sqrt();
-        let i = self.count;
-        for k in 0..N {
-            self.kappa[i][k] = kappa[k] * scale;
-            self.stretch[i][k] = stretch[k] * scale;
-        }
-        self.count += 1;
+        row
     }
 
     /// Moves `tracks`, kept in `old`'s shapes, into these: each strain field (the values, the
@@ -139,19 +158,31 @@ impl<T: Real, const N: usize> Basis<T, N> {
     /// projection.
     pub fn carry_over(&self, model: &Model<T, N>, old: &Self, tracks: &mut [Track<T>; BASIS]) {
         let mut moved = [Track::ZERO; BASIS];
-        for (i, m) in moved.iter_mut().enumerate().take(self.count) {
-            for (j, t) in tracks.iter().enumerate().take(old.count) {
-                let p = energy(
-                    model,
-                    &self.kappa[i],
-                    &self.stretch[i],
-                    &old.kappa[j],
-                    &old.stretch[j],
-                );
-                m.value += p * t.value;
-                m.rate += p * t.rate;
-                for (a, b) in m.covariance.iter_mut().zip(&t.covariance) {
-                    *a += p * p * *b;
+        let kinds = [
+            (
+                self.curvatures(),
+                old.curvatures(),
+                0,
+                0,
+                curvature_weight as Weight<T, N>,
+            ),
+            (
+                self.stretches(),
+                old.stretches(),
+                self.first_stretch,
+                old.first_stretch,
+                stretch_weight,
+            ),
+        ];
+        for (new, was, at, from, weight) in kinds {
+            for (m, shape) in moved[at..].iter_mut().zip(new) {
+                for (t, other) in tracks[from..].iter().zip(was) {
+                    let p = product(model, weight, shape, other);
+                    m.value += p * t.value;
+                    m.rate += p * t.rate;
+                    for (a, b) in m.covariance.iter_mut().zip(&t.covariance) {
+                        *a += p * p * *b;
+                    }
                 }
             }
         }
@@ -162,8 +193,12 @@ impl<T: Real, const N: usize> Basis<T, N> {
     /// shapes in the energy: the nearest combination of them.
     pub fn project(&self, model: &Model<T, N>, kappa: &[T; N], stretch: &[T; N]) -> [T; BASIS] {
         let mut c = [T::zero(); BASIS];
-        for (i, ci) in c.iter_mut().enumerate().take(self.count) {
-            *ci = energy(model, kappa, stretch, &self.kappa[i], &self.stretch[i]);
+        let (bent, stretched) = c.split_at_mut(self.first_stretch);
+        for (ci, shape) in bent.iter_mut().zip(self.curvatures()) {
+            *ci = product(model, curvature_weight, kappa, shape);
+        }
+        for (ci, shape) in stretched.iter_mut().zip(self.stretches()) {
+            *ci = product(model, stretch_weight, stretch, shape);
         }
         c
     }
@@ -183,14 +218,12 @@ impl<T: Real, const N: usize> Basis<T, N> {
     fn combine(&self, c: &[T; BASIS], kappa: &mut [T; N], stretch: &mut [T; N]) {
         *kappa = [T::zero(); N];
         *stretch = [T::zero(); N];
-        let split = self.first_stretch.min(self.count);
-        for (shape, &ci) in self.kappa[..split].iter().zip(&c[..split]) {
+        for (shape, &ci) in self.curvatures().iter().zip(c) {
             for (k, &s) in kappa.iter_mut().zip(shape) {
                 *k += ci * s;
             }
         }
-        let (shapes, weights) = (&self.stretch[split..self.count], &c[split..self.count]);
-        for (shape, &ci) in shapes.iter().zip(weights) {
+        for (shape, &ci) in self.stretches().iter().zip(&c[self.first_stretch..]) {
             for (k, &s) in stretch.iter_mut().zip(shape) {
                 *k += ci * s;
             }
@@ -220,20 +253,69 @@ impl<T: Real, const N: usize> Basis<T, N> {
     }
 }
 
-/// The energy product of two shapes (see the module), J.
-fn energy<T: Real, const N: usize>(
+/// A point's or an element's weight in the energy product (see the module): `D_k EI_k` for a
+/// curvature at Voronoi point `k`, `Δs EA_k` for a stretch of element `k`, J per unit strain².
+type Weight<T, const N: usize> = fn(&Model<T, N>, usize) -> T;
+
+fn curvature_weight<T: Real, const N: usize>(model: &Model<T, N>, k: usize) -> T {
+    model.voronoi[k].length * model.voronoi[k].bend_stiffness
+}
+
+fn stretch_weight<T: Real, const N: usize>(model: &Model<T, N>, k: usize) -> T {
+    model.rest_length * model.elements[k].axial_stiffness
+}
+
+/// The energy product of two strain fields of one kind, weighed by `weight`, J.
+fn product<T: Real, const N: usize>(
     model: &Model<T, N>,
-    kappa_a: &[T; N],
-    stretch_a: &[T; N],
-    kappa_b: &[T; N],
-    stretch_b: &[T; N],
+    weight: Weight<T, N>,
+    a: &[T; N],
+    b: &[T; N],
 ) -> T {
-    let ds = model.rest_length;
     let mut sum = T::zero();
     for k in 0..N {
-        let v = &model.voronoi[k];
-        sum += v.length * v.bend_stiffness * kappa_a[k] * kappa_b[k];
-        sum += ds * model.elements[k].axial_stiffness * stretch_a[k] * stretch_b[k];
+        sum += weight(model, k) * a[k] * b[k];
     }
     sum
+}
+
+/// Adds `candidate` to `shapes` as shape `count` if it is independent of the first `count`
+/// (modified Gram–Schmidt in the energy; the candidate is overwritten); 1 if added, else 0.
+fn add<T: Real, const N: usize, const M: usize>(
+    model: &Model<T, N>,
+    weight: Weight<T, N>,
+    candidate: &mut [T; N],
+    shapes: &mut [[T; N]; M],
+    count: usize,
+) -> usize {
+    let own = product(model, weight, candidate, candidate);
+    if count == M || !(own.is_finite() && own > T::zero()) {
+        return 0;
+    }
+    for shape in &shapes[..count] {
+        let p = product(model, weight, candidate, shape);
+        for (c, &s) in candidate.iter_mut().zip(shape) {
+            *c -= p * s;
+        }
+    }
+    let left = product(model, weight, candidate, candidate);
+    // Independent beyond round-off: more than a thousandth of its norm is new.
+    if !left.is_finite() || left <= own * T::lit(1e-6) {
+        return 0;
+    }
+    let scale = T::one() / left.fast_sqrt();
+    for (s, &c) in shapes[count].iter_mut().zip(candidate.iter()) {
+        *s = c * scale;
+    }
+    1
+}
+
+/// The muscle whose profile stretch candidate `c` (from 0) takes: a longitudinal centre's
+/// (the top group's, which the bottom shares), then a transverse one's.
+fn stretch_profile(c: usize) -> usize {
+    if c < PER_GROUP {
+        c
+    } else {
+        (GROUPS - 1) * PER_GROUP + c - PER_GROUP
+    }
 }

@@ -315,7 +315,7 @@ pub(super) fn observe<T: Real, const N: usize>(
             if sensors.second {
                 for k in valid_sensors {
                     let w = &places[k].angle;
-                    let row = core::array::from_fn(|i| at(w, &basis.angle[i]));
+                    let row = basis.row(|angle| at(w, angle), |_| T::zero());
                     normal.add(&row, reading.values[k][2] - at(w, &theta), w2);
                 }
             }
@@ -325,13 +325,13 @@ pub(super) fn observe<T: Real, const N: usize>(
                 let p = &places[k];
                 let (a, b) = shape::span(sensors, k);
                 let inv = T::one() / (b - a);
-                let row = core::array::from_fn(|i| {
-                    (at(&p.angle, &basis.angle[i]) - at(&p.start, &basis.angle[i])) * inv
-                });
+                let mean_curvature =
+                    |angle: &[T; N]| (at(&p.angle, angle) - at(&p.start, angle)) * inv;
+                let row = basis.row(mean_curvature, |_| T::zero());
                 let predicted = (at(&p.angle, &theta) - at(&p.start, &theta)) * inv;
                 normal.add(&row, reading.values[k][0] - predicted, w1);
                 if sensors.second {
-                    let row = core::array::from_fn(|i| mean_over(model, (a, b), &basis.stretch[i]));
+                    let row = basis.row(|_| T::zero(), |s| mean_over(model, (a, b), s));
                     let predicted = T::one() + mean_over(model, (a, b), &stretch);
                     normal.add(&row, reading.values[k][1] - predicted, w2);
                 }
@@ -373,7 +373,12 @@ fn markers<T: Real, const N: usize>(
     let ds = model.rest_length;
     let n = basis.count;
     let split = basis.first_stretch.min(n);
+    // Per coefficient (the first `n` used): the nodes' derivatives so far, the element's, a
+    // marker's sag's and its row.
     let mut sums = [[T::zero(); DIM]; BASIS];
+    let mut terms = [[T::zero(); DIM]; BASIS];
+    let mut bent = [T::zero(); BASIS];
+    let mut row = [T::zero(); BASIS];
     let mut node = [T::zero(); DIM];
     let mut next = 0;
     for j in 0..N {
@@ -385,13 +390,12 @@ fn markers<T: Real, const N: usize>(
         let nu1 = T::one() + stretch[j];
         let step = [ds * nu1 * direction[0], ds * nu1 * direction[1]];
         // A shape of curvature turns the element (`∂θ_j`), one of stretch lengthens it.
-        let mut terms = [[T::zero(); DIM]; BASIS];
         for i in 0..split {
             let t = ds * nu1 * basis.angle[i][j];
             terms[i] = [-t * s, t * c];
         }
         for i in split..n {
-            let v = ds * basis.stretch[i][j];
+            let v = ds * basis.stretch[i - split][j];
             terms[i] = [v * c, v * s];
         }
         let carried = |k: &[T; N]| strain::kappa_at_element(k, j);
@@ -401,13 +405,13 @@ fn markers<T: Real, const N: usize>(
             let f = places[k].fraction;
             let sag = ds * ds * f * (T::one() - f) * T::lit(0.5);
             let kbar = carried(kappa);
-            let mut bent = [T::zero(); BASIS];
             for i in 0..split {
                 bent[i] = sag * carried(&basis.kappa[i]);
             }
             for d in 0..DIM {
-                let row =
-                    core::array::from_fn(|i| sums[i][d] + f * terms[i][d] + right[d] * bent[i]);
+                for i in 0..n {
+                    row[i] = sums[i][d] + f * terms[i][d] + right[d] * bent[i];
+                }
                 let predicted = node[d] + f * step[d] + sag * right[d] * kbar;
                 normal.add(&row, reading.values[k][d] - predicted, w);
             }

@@ -47,7 +47,7 @@ pub const MAX_SENSORS: usize = 16;
 pub const SENSOR_VALUES: usize = 3;
 
 /// The most shapes the strains are a combination of ([`basis`]).
-pub const BASIS: usize = 10;
+pub const BASIS: usize = basis::CURVATURES + basis::STRETCHES;
 
 /// What a sensor measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -361,7 +361,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let zero = [T::zero(); N];
         self.basis.held = zero;
         self.basis
-            .build(model, &Strains::rest(), (&zero, &zero), self.fits_stretch());
+            .build(model, &Strains::rest(), &zero, self.fits_stretch());
         self.tracks = [Track::ZERO; BASIS];
         self.now = T::zero();
         self.tracked = T::zero();
@@ -389,8 +389,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
         old.strains(&values, &mut kappa, &mut stretch);
-        self.basis
-            .build(model, design, (&kappa, &stretch), self.fits_stretch());
+        self.basis.build(model, design, &kappa, self.fits_stretch());
         self.basis.carry_over(model, &old, &mut self.tracks);
     }
 

@@ -261,6 +261,62 @@ fn the_design_activations_hold_the_design_stretch() {
     assert!(error < 5e-9, "{error:e}");
 }
 
+/// With Hill off, every static shape of the muscles is a combination of the shapes (eq. 18 and
+/// the axial balance, module `basis`): the matching condition's Newton solve of other
+/// activations (an independent computation) projects onto them to round-off; and the shapes
+/// are orthonormal in the energy.
+#[test]
+fn with_hill_off_every_static_shape_is_in_the_shapes() {
+    let mut params = ArmParams::default();
+    params.muscles.hill.enabled = false;
+    let model = Model::<f64, N>::new(&params).unwrap();
+    let solved = |alpha: &Activations<f64>| {
+        let mut w = Strains::rest();
+        assert!(matching::solve(&model, alpha, &mut w).all_converged());
+        w
+    };
+    let design = solved(&ALPHA);
+    let mut basis = basis::Basis::EMPTY;
+    basis.build(&model, &design, &[0.0; N], true);
+    // With Hill off the design is a combination of the curls and of the stretch profiles, so
+    // one of each is dropped, and the straight arm's curvature is none: 4 + 1 of curvature, 8 of
+    // stretch.
+    assert_eq!((basis.first_stretch, basis.count), (5, 5 + 8));
+    let product = |weight: &[f64; N], a: &[f64; N], b: &[f64; N]| {
+        (0..N).map(|k| weight[k] * a[k] * b[k]).sum::<f64>()
+    };
+    let bending =
+        core::array::from_fn(|k| model.voronoi[k].length * model.voronoi[k].bend_stiffness);
+    let axial = core::array::from_fn(|k| model.rest_length * model.elements[k].axial_stiffness);
+    let kinds = [(&basis.kappa[..5], bending), (&basis.stretch[..8], axial)];
+    for (shapes, weight) in kinds {
+        for (i, a) in shapes.iter().enumerate() {
+            for (j, b) in shapes.iter().enumerate() {
+                let expected = if i == j { 1.0 } else { 0.0 };
+                let p = product(&weight, a, b);
+                // Modified Gram–Schmidt in f64: measured at most 1.9e-15; 2e-14 is 10× that.
+                assert!((p - expected).abs() < 2e-14, "{i} {j}: {p:e}");
+            }
+        }
+    }
+    let beta = [0.5, 0.0, 0.3, 0.6, 0.0, 0.0, 0.2, 0.0, 0.9, 0.0, 0.4, 0.1];
+    let other = solved(&beta);
+    let stretch: [f64; N] = core::array::from_fn(|j| other.nu[j][0] - 1.0);
+    let c = basis.project(&model, &other.kappa, &stretch);
+    let (mut kappa, mut fitted) = ([0.0; N], [0.0; N]);
+    basis.strains(&c, &mut kappa, &mut fitted);
+    let worst = |a: &[f64; N], b: &[f64; N]| {
+        let scale = b.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        (0..N).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max) / scale
+    };
+    let (kappa_error, stretch_error) = (worst(&kappa, &other.kappa), worst(&fitted, &stretch));
+    // Measured 8.4e-16 and 1.5e-15 of the largest value; 1.5e-14 is 10× the larger. (The
+    // design's stretch and an axial load's, the stretch shapes before the muscles' profiles,
+    // missed this stretch by 77 % of its largest value.)
+    assert!(kappa_error < 1.5e-14, "curvature {kappa_error:e}");
+    assert!(stretch_error < 1.5e-14, "stretch {stretch_error:e}");
+}
+
 /// A shape outside the design (another design's) is fitted from the straight arm by the
 /// muscles' curls it is a combination of (eq. 18 with Hill off; with Hill on, nearly).
 #[test]
