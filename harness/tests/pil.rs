@@ -256,15 +256,16 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 76,712 (reach) and 74,373 (grasp), the estimator's part at most 39,865.
+        // Measured 74,267 (reach) and 71,753 (grasp), the estimator's part at most 37,420;
+        // RAM 29,364 B.
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 98,512 B, against 64,888 B without
+    // The runs built it; this returns its path. Measured 98,792 B, against 64,888 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
-    // a golden value, 2.5 % above that figure, so that the estimator's flash does not grow
+    // a golden value, 2.2 % above that figure, so that the estimator's flash does not grow
     // unseen.
     let elf = harness::pil::firmware(None, 25, true).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());

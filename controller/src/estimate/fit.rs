@@ -96,13 +96,15 @@ impl<T: Real> Normal<T> {
         count: 0,
     };
 
-    pub(super) fn new(count: usize) -> Self {
-        Self {
-            a: [[T::zero(); BASIS]; BASIS],
-            g: [T::zero(); BASIS],
-            cost: T::zero(),
-            count,
+    /// Empties the equations of `count` coefficients in place: the first `count` rows and
+    /// the terms of `g` (the rest is never read).
+    pub(super) fn reset(&mut self, count: usize) {
+        for row in self.a.iter_mut().take(count) {
+            row[..count].fill(T::zero());
         }
+        self.g[..count].fill(T::zero());
+        self.cost = T::zero();
+        self.count = count;
     }
 
     /// Adds a measurement of Jacobian row `row`, residual `e` (measured − predicted) and
@@ -145,21 +147,25 @@ pub enum Progress<T> {
 /// halved until the cost falls, up to [`EstimatorSettings::iterations`]; the variances are
 /// the diagonal of the inverse normal matrix at the answer. It does what one loop over the
 /// same steps would, in the same order, so that spreading it over control periods changes
-/// when its answer is used, never the answer.
+/// when its answer is used, never the answer. It works in place (a board's period has no
+/// time for copies of its normal equations): two sets of them, the one at `c` and a spare
+/// for a trial's or a Cholesky factor.
 #[derive(Clone, Copy, Debug)]
 pub struct Fit<T> {
     /// The prediction `c⁻`, where the fit starts and what its prior holds.
     prediction: [T; BASIS],
-    /// The coefficients so far, and their normal equations (once observed).
+    /// The coefficients so far.
     c: [T; BASIS],
-    normal: Normal<T>,
+    /// The normal equations at `c` (once observed), `normals[at]`, and the spare.
+    normals: [Normal<T>; 2],
+    at: usize,
     /// The Gauss–Newton step from `c`, and the fraction of it to try next.
     step: [T; BASIS],
     fraction: T,
     /// Steps taken, and halvings of the one being tried.
     iterations: u32,
     halvings: u32,
-    /// Whether `normal` holds the observation of `c`.
+    /// Whether `normals[at]` holds the observation of `c`.
     observed: bool,
 }
 
@@ -168,7 +174,8 @@ impl<T: Real> Fit<T> {
     pub const NONE: Self = Self {
         prediction: [T::ZERO; BASIS],
         c: [T::ZERO; BASIS],
-        normal: Normal::ZERO,
+        normals: [Normal::ZERO; 2],
+        at: 0,
         step: [T::ZERO; BASIS],
         fraction: T::ZERO,
         iterations: 0,
@@ -176,32 +183,31 @@ impl<T: Real> Fit<T> {
         observed: false,
     };
 
-    /// A fit from `prediction`, not yet observed.
-    pub fn new(prediction: [T; BASIS]) -> Self {
-        Self {
-            prediction,
-            c: prediction,
-            normal: Normal::new(0),
-            step: [T::zero(); BASIS],
-            fraction: T::one(),
-            iterations: 0,
-            halvings: 0,
-            observed: false,
-        }
+    /// Starts a fit from `prediction`, not yet observed, in place of any before.
+    pub fn restart(&mut self, prediction: [T; BASIS]) {
+        self.prediction = prediction;
+        self.c = prediction;
+        self.step = [T::zero(); BASIS];
+        self.fraction = T::one();
+        self.iterations = 0;
+        self.halvings = 0;
+        self.observed = false;
     }
 
     /// One observation of `frame`: at the prediction first, then at each trial step; a
     /// Cholesky solve for the next step, or the variances at the end, in the same call.
     pub fn advance<const N: usize>(&mut self, frame: &Frame<'_, T, N>) -> Progress<T> {
         if !self.observed {
-            self.normal = self.observation(frame, &self.c);
+            let c = self.c;
+            self.observe_spare(frame, &c);
+            self.at = 1 - self.at;
             self.observed = true;
             return self.next_step(frame);
         }
         let trial: [T; BASIS] = core::array::from_fn(|i| self.c[i] + self.fraction * self.step[i]);
-        let tried = self.observation(frame, &trial);
-        if tried.cost <= self.normal.cost {
-            (self.c, self.normal) = (trial, tried);
+        self.observe_spare(frame, &trial);
+        if self.normals[1 - self.at].cost <= self.normals[self.at].cost {
+            (self.c, self.at) = (trial, 1 - self.at);
             self.iterations += 1;
             return self.next_step(frame);
         }
@@ -214,12 +220,13 @@ impl<T: Real> Fit<T> {
         }
     }
 
-    /// The normal equations of `frame` at `c`, with the prior `λ|c − c⁻|²` (`λ` the settings'
-    /// prior times the data's mean weight).
-    fn observation<const N: usize>(&self, frame: &Frame<'_, T, N>, c: &[T; BASIS]) -> Normal<T> {
+    /// The normal equations of `frame` at `c` into the spare, with the prior `λ|c − c⁻|²`
+    /// (`λ` the settings' prior times the data's mean weight).
+    fn observe_spare<const N: usize>(&mut self, frame: &Frame<'_, T, N>, c: &[T; BASIS]) {
         let n = frame.basis.count;
-        let mut normal = Normal::new(n);
-        observe(frame, c, &mut normal);
+        let normal = &mut self.normals[1 - self.at];
+        normal.reset(n);
+        observe(frame, c, normal);
         let trace = (0..n).fold(T::zero(), |s, i| s + normal.a[i][i]);
         let lambda = frame.settings.prior * trace / T::lit(n.max(1) as f64);
         for i in 0..n {
@@ -228,7 +235,6 @@ impl<T: Real> Fit<T> {
             normal.g[i] += lambda * d;
             normal.cost += lambda * d * d;
         }
-        normal
     }
 
     /// The next Gauss–Newton step from `c`, or the end once the iterations are done.
@@ -237,28 +243,43 @@ impl<T: Real> Fit<T> {
         if self.iterations == frame.settings.iterations {
             return self.finish(n);
         }
-        let mut factor = self.normal.a;
-        let Some(step) = cholesky(&mut factor, &self.normal.g, n) else {
+        if !self.factorise_spare(n) {
             return Progress::Done(None);
-        };
+        }
+        let (normal, factor) = (&self.normals[self.at], &self.normals[1 - self.at].a);
+        let step = substitute(factor, &normal.g, n);
         // The step's decrease of the cost by the linearised model, `gᵀ Δ`: where it is below
         // [`CONVERGED`] of the cost, the fit is at its minimum to the precision's round-off,
         // and trying the step would spend observations on halvings that cannot lower it.
-        let decrease = (0..n).fold(T::zero(), |s, i| s + self.normal.g[i] * step[i]);
-        if decrease <= T::lit(CONVERGED) * self.normal.cost {
-            return self.answer(&factor, n);
+        let decrease = (0..n).fold(T::zero(), |s, i| s + normal.g[i] * step[i]);
+        if decrease <= T::lit(CONVERGED) * normal.cost {
+            return self.answer(factor, n);
         }
         (self.step, self.fraction, self.halvings) = (step, T::one(), 0);
         Progress::Working
     }
 
     /// The answer `c` with its variances, from the normal matrix at `c`.
-    fn finish(&self, n: usize) -> Progress<T> {
-        let mut factor = self.normal.a;
-        if !factorise(&mut factor, n) {
+    fn finish(&mut self, n: usize) -> Progress<T> {
+        if !self.factorise_spare(n) {
             return Progress::Done(None);
         }
-        self.answer(&factor, n)
+        self.answer(&self.normals[1 - self.at].a, n)
+    }
+
+    /// The Cholesky factor of the normal matrix at `c` into the spare's (its lower triangle);
+    /// whether it is positive definite.
+    fn factorise_spare(&mut self, n: usize) -> bool {
+        let [first, second] = &mut self.normals;
+        let (normal, spare) = if self.at == 0 {
+            (&*first, second)
+        } else {
+            (&*second, first)
+        };
+        for (to, from) in spare.a.iter_mut().zip(&normal.a).take(n) {
+            to[..n].copy_from_slice(&from[..n]);
+        }
+        factorise(&mut spare.a, n)
     }
 
     /// The answer `c` with its variances, from `factor`, the Cholesky factor of the normal
@@ -424,12 +445,6 @@ fn markers<T: Real, const N: usize>(
         }
         node = [node[0] + step[0], node[1] + step[1]];
     }
-}
-
-/// Solves `A x = r` for the symmetric `n × n` matrix `A` in `a` by Cholesky, `L` written over
-/// its lower triangle; `None` unless positive definite.
-fn cholesky<T: Real>(a: &mut [[T; BASIS]; BASIS], r: &[T; BASIS], n: usize) -> Option<[T; BASIS]> {
-    factorise(a, n).then(|| substitute(a, r, n))
 }
 
 /// Cholesky's `L` of the symmetric `n × n` matrix in `a`, over its lower triangle; whether it

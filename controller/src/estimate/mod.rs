@@ -281,6 +281,12 @@ impl<V: Copy> Slot<V> {
         self.full = false;
     }
 
+    /// The value to be written in place, the slot full: the caller writes what it needs.
+    fn fill(&mut self) -> &mut V {
+        self.full = true;
+        &mut self.value
+    }
+
     /// Puts `value` in; whether one was there.
     fn put(&mut self, value: V) -> bool {
         self.value = value;
@@ -512,16 +518,15 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let Some(frame) = self.waiting.take() else {
                 return false;
             };
-            let mut predicted = self.tracks;
-            for t in &mut predicted {
-                t.predict(frame.taken - self.tracked, &self.settings);
+            let since = frame.taken - self.tracked;
+            let pending = self.pending.fill();
+            pending.frame = frame;
+            pending.predicted = self.tracks;
+            for t in &mut pending.predicted {
+                t.predict(since, &self.settings);
             }
-            let prediction = core::array::from_fn(|i| predicted[i].value);
-            self.pending.put(Pending {
-                frame,
-                predicted,
-                fit: fit::Fit::new(prediction),
-            });
+            let prediction = core::array::from_fn(|i| pending.predicted[i].value);
+            pending.fit.restart(prediction);
         }
         let Some(pending) = self.pending.get_mut() else {
             return false;
