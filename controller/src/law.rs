@@ -165,6 +165,11 @@ pub struct Controller<T: Real, const N: usize> {
     /// Hill's factor (top, bottom; the transverse muscles make none).
     unit_couples: [[T; LONGITUDINAL]; N],
     offset: [Wrench<T>; N],
+    /// A generalised force the muscles are also to cancel, weighted as `offset` (an
+    /// observer's estimate of what the model misses, [`Controller::set_disturbance`]); used
+    /// only while `disturbed`.
+    disturbance: [Wrench<T>; N],
+    disturbed: bool,
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
     fields: MuscleFields<T, N>,
@@ -208,6 +213,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         unit_tensions: [[T::ZERO; GROUPS]; N],
         unit_couples: [[T::ZERO; LONGITUDINAL]; N],
         offset: [[T::ZERO; WRENCH]; N],
+        disturbance: [[T::ZERO; WRENCH]; N],
+        disturbed: false,
         fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
         forces_current: false,
         qp: BoxQp {
@@ -428,6 +435,48 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.last.activations
     }
 
+    /// Makes the muscles also cancel the generalised force `d` (N on node `j + 1`, N·m on
+    /// element `j`, per segment `j`): the law's `δV/δq − δV^d/δq` becomes
+    /// `δV/δq − δV^d/δq + d`, so that the arm's forces are the shaped ones where the model
+    /// misses `d` ([`crate::integral`]). `None` (the default) leaves the paper's law, bit for
+    /// bit.
+    pub fn set_disturbance(&mut self, d: Option<&[Wrench<T>; N]>) {
+        self.disturbed = d.is_some();
+        if let Some(d) = d {
+            for ((out, d), &w) in self.disturbance.iter_mut().zip(d).zip(&self.force_weights) {
+                *out = [d[0] * w, d[1] * w, d[2] * self.couple_weight];
+            }
+        }
+    }
+
+    /// The generalised force the model predicts at the last step's state under activations
+    /// `u` (per segment, N and N·m): its elastic force and its muscles' `Σ u_i G_i`, without
+    /// damping.
+    pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
+        let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
+        strain::elastic_stress(
+            &self.model.elements,
+            &self.model.voronoi,
+            &self.nu,
+            &self.kappa,
+            &mut stress,
+            &mut couple,
+        );
+        let ds = self.model.rest_length;
+        operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
+        if !self.forces_current {
+            return;
+        }
+        for ((g, &(a, b)), &ui) in self.fields.iter().zip(&self.windows).zip(u) {
+            for j in a..b.min(N) {
+                let w = self.force_weights[j];
+                out[j][0] += ui * g[j][0] / w;
+                out[j][1] += ui * g[j][1] / w;
+                out[j][2] += ui * g[j][2] / self.couple_weight;
+            }
+        }
+    }
+
     /// The Gram matrix `Ĝ` and linear term `z` of the last step's QP.
     pub fn qp(&self) -> &BoxQp<T, MUSCLES> {
         &self.qp
@@ -450,6 +499,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &mut self.kappa,
         );
         let (weights, couple) = (&self.force_weights, self.couple_weight);
+        let extra = self.disturbed.then_some(&self.disturbance);
         operator::generalised_force_then(
             ds,
             &self.directors,
@@ -460,6 +510,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
             |j, f| {
                 let w = weights[j];
                 *f = [f[0] * w, f[1] * w, f[2] * couple];
+                if let Some(d) = extra {
+                    for (f, d) in f.iter_mut().zip(&d[j]) {
+                        *f += *d;
+                    }
+                }
             },
         );
     }

@@ -4,12 +4,13 @@
 
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
+use controller::integral::Observer;
 use controller::law::Controller;
 use controller::model::{MUSCLES, Model};
 
 use crate::ELEMENTS;
 use crate::setup::{ControllerSetup, Schedule, Sensing};
-use crate::wire::{ActuationMsg, CountsMsg, SENSING_LOST, StateMsg, status_code};
+use crate::wire::{ActuationMsg, CountsMsg, IntegralMsg, SENSING_LOST, StateMsg, status_code};
 
 /// The static design of every phase of `schedule` for `controller`'s arm, on a grid of `N`
 /// elements.
@@ -31,6 +32,8 @@ pub struct Brain<const N: usize = ELEMENTS> {
     law: Controller<f64, N>,
     phase: Option<usize>,
     eyes: Eyes<N>,
+    /// The integral action's observer, if it is on.
+    observer: Option<Box<Observer<f64, N>>>,
 }
 
 /// How the brain sees the arm ([`Sensing`]).
@@ -75,6 +78,7 @@ impl<const N: usize> Brain<N> {
             law,
             phase: None,
             eyes,
+            observer: controller.integral.map(|s| Box::new(Observer::new(s))),
         }
     }
 
@@ -120,12 +124,27 @@ impl<const N: usize> Brain<N> {
                         instructions: 0,
                         estimator_instructions: 0,
                         sensing: counts,
+                        integral: IntegralMsg::ZERO,
                     };
                 }
                 (e.estimate(), counts)
             }
         };
         let act = self.law.step(state);
+        let integral = match &mut self.observer {
+            Some(observer) => {
+                let mut force = [[0.0; 3]; N];
+                self.law.model_force(&act.activations, &mut force);
+                let r = observer.update(self.law.model(), state, &force);
+                self.law.set_disturbance(Some(r));
+                IntegralMsg {
+                    largest: observer.largest(),
+                    resets: observer.resets(),
+                    _pad: 0,
+                }
+            }
+            None => IntegralMsg::ZERO,
+        };
         if let Eyes::Sensors(e) = &mut self.eyes {
             e.actuated(self.law.model(), &act.activations);
         }
@@ -138,6 +157,7 @@ impl<const N: usize> Brain<N> {
             instructions: 0,
             estimator_instructions: 0,
             sensing: counts,
+            integral,
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::hil;
 use crate::link::LinkError;
 use crate::scenario::Scenario;
 use crate::setup::{ControllerSetup, Schedule, Setup};
-use crate::wire::{ActuationMsg, CountsMsg, StateMsg};
+use crate::wire::{ActuationMsg, CountsMsg, IntegralMsg, StateMsg};
 
 /// The controller node: designs the scenario's phases, then answers states under `prefix`
 /// until the plant sends its last one or goes away (it exits cleanly, with `Ok`, in both
@@ -52,6 +52,7 @@ fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
         instructions: 0,
         estimator_instructions: 0,
         sensing: CountsMsg::default(),
+        integral: IntegralMsg::ZERO,
     };
     if faulty == 0 || msg.seq % faulty != faulty - 1 {
         return vec![good];

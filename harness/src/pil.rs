@@ -38,7 +38,7 @@ use crate::scenario::Scenario;
 use crate::setup::{ControllerSetup, Schedule, Sensing, Setup};
 use crate::shared_ram::{self, SharedRam};
 use crate::state;
-use crate::wire::{ActuationMsg, BoardMsg};
+use crate::wire::{ActuationMsg, BoardMsg, IntegralMsg};
 
 /// The board's QEMU options besides the firmware and the shared RAM
 /// (`firmware/mps2-an386/pil.args`).
@@ -215,6 +215,7 @@ fn actuation(answer: &Answer) -> ActuationMsg {
         instructions: u64::from(answer.instructions),
         estimator_instructions: u64::from(answer.estimator_instructions),
         sensing: answer.sensing,
+        integral: IntegralMsg::ZERO,
     }
 }
 

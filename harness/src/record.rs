@@ -18,8 +18,8 @@ use crate::figures::{self, Snapshot, Trace};
 use crate::options::RunOptions;
 use crate::report::{TaskReport, distance};
 use crate::setup::{Clock, Schedule, Setup};
-use crate::summary::{Latency, PhaseSummary, SensingSummary, Summary};
-use crate::wire::{ActuationMsg, CountsMsg, status_code, status_name};
+use crate::summary::{IntegralSummary, Latency, PhaseSummary, SensingSummary, Summary};
+use crate::wire::{ActuationMsg, CountsMsg, IntegralMsg, status_code, status_name};
 
 /// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
 /// deadline misses and the arm at each phase's end.
@@ -40,6 +40,8 @@ pub(crate) struct Recorder {
     qp_failures: u64,
     /// What the controller's estimator refused and missed, as its last answer said.
     sensing: CountsMsg,
+    /// The integral action's largest estimate so far and its last count of restarts.
+    integral: IntegralMsg,
     phase_ends: Vec<PhaseEnd>,
     phase: usize,
     /// `‖e‖` of the phase's first step, N/√m (NaN before it).
@@ -79,6 +81,7 @@ impl Recorder {
             overruns: 0,
             qp_failures: 0,
             sensing: CountsMsg::default(),
+            integral: IntegralMsg::ZERO,
             phase_ends: Vec::new(),
             phase: 0,
             e0: f64::NAN,
@@ -130,6 +133,10 @@ impl Recorder {
         }
         self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
         self.sensing = act.sensing;
+        self.integral = IntegralMsg {
+            largest: self.integral.largest.max(act.integral.largest),
+            ..act.integral
+        };
         if let Some(csv) = &mut self.csv {
             write_row(&mut csv.writer, t, rod.tip(), act, self.ratio, instructions)
                 .map_err(io(&csv.path))?;
@@ -198,6 +205,10 @@ impl Recorder {
             qp_failures: self.qp_failures,
             max_penetration: disc.then(|| rod.max_penetration()),
             sensing: SensingSummary::of(&setup.controller.sensing, &setup.sensing, self.sensing),
+            integral: setup.controller.integral.map(|_| IntegralSummary {
+                largest: self.integral.largest,
+                resets: self.integral.resets.into(),
+            }),
             distal_to_design_max: distal,
             board: None,
             total_wall_s: 0.0,

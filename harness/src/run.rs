@@ -46,6 +46,13 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
                 .into(),
         ));
     }
+    if opts.mode == Mode::Pil && scenario.integral.enabled {
+        return Err(RunError::Setup(
+            "`--mode pil` does not run the integral action yet (`[integral] enabled = true`); \
+             it runs in process or over HIL"
+                .into(),
+        ));
+    }
     let scenario_path = write_scenario(scenario, &opts.out)?;
     let setup = Setup::of(scenario);
     controller::at_grid!(

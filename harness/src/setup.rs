@@ -7,6 +7,7 @@
 use controller::ArmParams;
 use controller::design::Task;
 use controller::estimate::{EstimatorSettings, MAX_SENSORS, SensorKind, Sensors};
+use controller::integral::IntegralSettings;
 use controller::law::LawSettings;
 use plant::{Damping, Disc, PlantConfig};
 
@@ -54,6 +55,8 @@ pub struct ControllerSetup {
     pub grid: usize,
     /// How the controller sees the arm.
     pub sensing: Sensing,
+    /// The integral action's settings, if it is on (`[integral]`).
+    pub integral: Option<IntegralSettings<f64>>,
 }
 
 /// How the controller sees the arm.
@@ -133,6 +136,11 @@ impl ControllerSetup {
                 ..LawSettings::default()
             },
             grid: scenario.controller_elements,
+            integral: scenario.integral.enabled.then_some(IntegralSettings {
+                gain: scenario.integral.gain,
+                period: scenario.control_period,
+                damping: scenario.damping,
+            }),
         }
     }
 }

@@ -54,11 +54,24 @@ pub struct Summary {
     /// An estimating controller's frames (absent when it reads the state).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensing: Option<SensingSummary>,
+    /// The integral action's observer (absent when `[integral]` is off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integral: Option<IntegralSummary>,
     /// PIL: what the board measured of itself (absent in other modes).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub board: Option<BoardSummary>,
     /// Wall time of the whole command (designs, loop, figures), s.
     pub total_wall_s: f64,
+}
+
+/// What the integral action's observer held (docs/MODEL.md §8).
+#[derive(Clone, Debug, Serialize)]
+pub struct IntegralSummary {
+    /// The largest entry of its estimate over the run, N or N·m (the observer's state,
+    /// bounded by the arm's forces).
+    pub largest: f64,
+    /// Its restarts on a non-finite estimate.
+    pub resets: u64,
 }
 
 /// What an estimating controller was given and what it made of it.

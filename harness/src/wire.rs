@@ -6,8 +6,8 @@ use controller::model::ArmState;
 use plant::RodState;
 
 pub use wire::{
-    ActuationMsg, BoardMsg, CountsMsg, LAYOUT_VERSION, Rejection, SENSING_LOST, status_code,
-    status_name,
+    ActuationMsg, BoardMsg, CountsMsg, IntegralMsg, LAYOUT_VERSION, Rejection, SENSING_LOST,
+    status_code, status_name,
 };
 
 use crate::ELEMENTS;

@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 4;
+pub const LAYOUT_VERSION: u32 = 5;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -110,6 +110,29 @@ impl CountsMsg {
     };
 }
 
+/// The integral action's state as the answers carry it (docs/MODEL.md §8; all zero without
+/// one).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
+#[repr(C)]
+pub struct IntegralMsg {
+    /// The observer's estimate's largest entry now, N or N·m.
+    pub largest: f64,
+    /// Restarts of the observer on a non-finite or runaway estimate, over the run.
+    pub resets: u32,
+    /// Padding, 0.
+    pub _pad: u32,
+}
+
+impl IntegralMsg {
+    /// No integral action.
+    pub const ZERO: Self = Self {
+        largest: 0.0,
+        resets: 0,
+        _pad: 0,
+    };
+}
+
 impl From<Counts> for CountsMsg {
     fn from(c: Counts) -> Self {
         Self {
@@ -150,12 +173,14 @@ pub struct ActuationMsg {
     pub estimator_instructions: u64,
     /// What the controller's estimator refused and missed so far.
     pub sensing: CountsMsg,
+    /// The integral action's state (all zero without one).
+    pub integral: IntegralMsg,
 }
 
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 24;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 24 + 16;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -340,6 +365,7 @@ mod tests {
             instructions: 0,
             estimator_instructions: 0,
             sensing: CountsMsg::default(),
+            integral: IntegralMsg::ZERO,
         };
         assert_eq!(ok.check(7), Ok(()));
         assert_eq!(
@@ -370,7 +396,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 160);
+        assert_eq!(ActuationMsg::SIZE, 176);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

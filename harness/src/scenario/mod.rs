@@ -20,7 +20,8 @@
 //! `[plant]` ([`PlantSpec`]) makes the plant differ from the controller's model by factors of
 //! its parameters; `[sensor]` ([`SensorSpec`]: noise, quantisation, delay) and `[actuator]`
 //! ([`ActuatorSpec`]: noise) perturb the loop. `[sensing]` ([`sensing`]) gives the controller a
-//! sensors' reading instead of the state. [`validate`] holds the checks.
+//! sensors' reading instead of the state; `[integral]` ([`integral`]) adds integral action to
+//! the law. [`validate`] holds the checks.
 //!
 //! Limits, checked before anything runs: `name` is 1–64 letters, digits, `-`, `_` or `.`, not
 //! starting with `.` (it names the output folder, which stays inside the output root);
@@ -36,10 +37,12 @@ use controller::math::Vector;
 use plant::{Damping, Disc, PlantConfig};
 use serde::{Deserialize, Serialize};
 
+pub mod integral;
 pub mod perturbation;
 pub mod sensing;
 pub mod validate;
 
+pub use integral::IntegralSpec;
 pub use perturbation::{ActuatorSpec, MAX_DELAY, PLANT_FACTORS, PlantSpec, SensorSpec};
 pub use sensing::{SensingModel, SensingSpec};
 pub use validate::check_name;
@@ -143,6 +146,9 @@ pub struct Scenario {
     /// What the controller is given of the plant: its state by default.
     #[serde(default, skip_serializing_if = "SensingSpec::is_full")]
     pub sensing: SensingSpec,
+    /// Integral action (a disturbance observer): off by default.
+    #[serde(default, skip_serializing_if = "IntegralSpec::is_default")]
+    pub integral: IntegralSpec,
     /// The phases, in order of `start`; the first starts at 0.
     pub phases: Vec<Phase>,
 }

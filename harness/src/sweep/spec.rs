@@ -430,7 +430,7 @@ fn planned(
 }
 
 /// The scenario as a table with every key present, the sections and keys a nominal scenario
-/// leaves out (`plant`, `sensor`, `actuator`, `sensing`, `muscle_strength`,
+/// leaves out (`plant`, `sensor`, `actuator`, `sensing`, `integral`, `muscle_strength`,
 /// `controller_elements`) included, so that any key can be set and read.
 fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
     let as_table = |v: Result<Value, toml::ser::Error>| match v {
@@ -454,6 +454,10 @@ fn full_table(scenario: &Scenario) -> Result<Table, SpecError> {
     table.insert(
         "sensing".into(),
         Value::Table(as_table(Value::try_from(scenario.sensing.clone()))?),
+    );
+    table.insert(
+        "integral".into(),
+        Value::Table(as_table(Value::try_from(scenario.integral))?),
     );
     // Keys a scenario leaves out at their defaults.
     table.insert(

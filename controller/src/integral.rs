@@ -1,0 +1,200 @@
+//! Integral action as a disturbance observer (docs/MODEL.md §8): what the arm's forces differ
+//! from the model's, estimated from its momentum, for the law's muscles to cancel as well.
+//!
+//! The law cancels its model's elastic and muscle forces; on an arm stiffer, softer, stronger
+//! or weaker than the model, or damped otherwise, the rest is a generalised force `d` the
+//! shaped system does not have, and it moves the closed loop's equilibrium. Per segment `j`
+//! (node `j + 1`'s force, element `j`'s couple) the arm's momentum `p = (m v, J ω)` obeys
+//! `ṗ = F(q, u) − γ p + d`, `F` the model's elastic and muscle forces
+//! ([`crate::law::Controller::model_force`]) and `γ` the damping rate it assumes. The
+//! momentum observer
+//!
+//! `r(t) = K (p(t) − p(0) − ∫₀ᵗ (F(q, u) − γ p + r) dτ)`
+//!
+//! needs no acceleration: `ṙ = K (d − r)`, so `r` follows `d` through a first-order filter of
+//! time constant `1/K` (De Luca and Mattone 2003; Chen, Ballance, Gawthrop and O'Reilly 2000).
+//! The law then makes the muscles supply `−r` besides the shaped force
+//! ([`crate::law::Controller::set_disturbance`]); where `r = d` the arm's forces are the shaped
+//! system's, whose equilibrium is the design. On the model's own arm `d = 0` and `r` stays at
+//! what the time discretisation misses. The integral is over control periods, the forces at
+//! each period's start (the activations are held over it).
+
+use crate::Real;
+use crate::math::{WRENCH, Wrench};
+use crate::model::{ArmState, Model};
+
+/// The observer's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntegralSettings<T> {
+    /// The observer's gain `K`, s⁻¹: the rate at which `r` follows the disturbance.
+    pub gain: T,
+    /// The control period, s.
+    pub period: T,
+    /// The damping rate `γ` the model assumes, s⁻¹ (the scenario's nominal one).
+    pub damping: T,
+}
+
+/// The momentum observer (see the module).
+#[derive(Clone, Debug)]
+pub struct Observer<T, const N: usize> {
+    settings: IntegralSettings<T>,
+    /// Whether `initial` holds the momentum the integral starts from.
+    started: bool,
+    initial: [Wrench<T>; N],
+    /// `∫ (F − γ p + r)` so far, and the integrand of the period under way.
+    sum: [Wrench<T>; N],
+    rate: [Wrench<T>; N],
+    /// The estimate `r` (N, N·m per segment).
+    residual: [Wrench<T>; N],
+    /// Restarts on a non-finite estimate.
+    resets: u32,
+}
+
+impl<T: Real, const N: usize> Observer<T, N> {
+    /// An observer not yet started (it starts at the first state it is given).
+    pub fn new(settings: IntegralSettings<T>) -> Self {
+        Self {
+            settings,
+            started: false,
+            initial: [[T::zero(); WRENCH]; N],
+            sum: [[T::zero(); WRENCH]; N],
+            rate: [[T::zero(); WRENCH]; N],
+            residual: [[T::zero(); WRENCH]; N],
+            resets: 0,
+        }
+    }
+
+    /// One control period: `state` measured at its start and `force`, the model's force there
+    /// under the activations the law answered; the estimate `r` the law is to cancel next.
+    pub fn update(
+        &mut self,
+        model: &Model<T, N>,
+        state: &ArmState<T, N>,
+        force: &[Wrench<T>; N],
+    ) -> &[Wrench<T>; N] {
+        let p = momentum(model, state);
+        if self.started {
+            let (k, dt) = (self.settings.gain, self.settings.period);
+            for j in 0..N {
+                for c in 0..WRENCH {
+                    self.sum[j][c] += dt * self.rate[j][c];
+                    self.residual[j][c] = k * (p[j][c] - self.initial[j][c] - self.sum[j][c]);
+                }
+            }
+        } else {
+            self.initial = p;
+            self.sum = [[T::zero(); WRENCH]; N];
+            self.residual = [[T::zero(); WRENCH]; N];
+            self.started = true;
+        }
+        if !self.residual.iter().flatten().all(|v| v.is_finite()) {
+            self.restart();
+            return &self.residual;
+        }
+        let gamma = self.settings.damping;
+        for j in 0..N {
+            for c in 0..WRENCH {
+                self.rate[j][c] = force[j][c] - gamma * p[j][c] + self.residual[j][c];
+            }
+        }
+        &self.residual
+    }
+
+    /// The estimate's largest entry, N or N·m.
+    pub fn largest(&self) -> T {
+        self.residual
+            .iter()
+            .flatten()
+            .fold(T::zero(), |m, v| m.max(v.abs()))
+    }
+
+    /// How many times the observer restarted.
+    pub fn resets(&self) -> u32 {
+        self.resets
+    }
+
+    /// Back to no estimate, the integral to start again at the next state.
+    fn restart(&mut self) {
+        self.started = false;
+        self.residual = [[T::zero(); WRENCH]; N];
+        self.resets = self.resets.saturating_add(1);
+    }
+}
+
+/// The generalised momentum per segment: node `j + 1`'s `m v` (kg·m/s) and element `j`'s
+/// `J ω` (kg·m²/s).
+fn momentum<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    state: &ArmState<T, N>,
+) -> [Wrench<T>; N] {
+    core::array::from_fn(|j| {
+        let (m, v) = (model.nodes[j].mass, state.velocities[j]);
+        [
+            m * v[0],
+            m * v[1],
+            model.elements[j].inertia * state.omegas[j],
+        ]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ArmParams;
+
+    const N: usize = 10;
+
+    fn observer(gain: f64) -> (Model<f64, N>, Observer<f64, N>) {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let settings = IntegralSettings {
+            gain,
+            period: 1e-3,
+            damping: 8.0,
+        };
+        (model, Observer::new(settings))
+    }
+
+    /// An arm held at rest against the model's force `F` by a constant disturbance `d = −F`:
+    /// the discrete observer is the first-order filter `r_k = d (1 − (1 − K T)^k)`, its closed
+    /// form.
+    #[test]
+    fn a_constant_disturbance_is_followed_as_a_first_order_filter() {
+        let (model, mut o) = observer(50.0);
+        let rest = ArmState::<f64, N>::ZERO;
+        let force: [Wrench<f64>; N] = core::array::from_fn(|j| [0.01 * j as f64, -0.02, 1e-4]);
+        let mut worst: f64 = 0.0;
+        for k in 0..200 {
+            let r = *o.update(&model, &rest, &force);
+            let filtered = 1.0 - (1.0 - 50.0 * 1e-3_f64).powi(k);
+            for (rj, fj) in r.iter().zip(&force) {
+                for (rc, fc) in rj.iter().zip(fj) {
+                    worst = worst.max((rc + fc * filtered).abs());
+                }
+            }
+        }
+        // Measured 3.5e-17 N against forces up to 0.09 N (round-off of the running sum);
+        // 3e-16 is 9× that.
+        assert!(worst < 3e-16, "{worst:e}");
+        assert_eq!(o.resets(), 0);
+    }
+
+    /// A non-finite force restarts the observer (counted) with no estimate, and it starts again
+    /// from the next state.
+    #[test]
+    fn a_non_finite_estimate_restarts_the_observer() {
+        let (model, mut o) = observer(50.0);
+        let rest = ArmState::<f64, N>::ZERO;
+        let force = [[0.01, 0.0, 0.0]; N];
+        o.update(&model, &rest, &force);
+        let mut bad = force;
+        bad[3][1] = f64::NAN;
+        o.update(&model, &rest, &bad);
+        let r = *o.update(&model, &rest, &force);
+        assert!(r.iter().flatten().all(|v| v.is_finite()));
+        assert_eq!(o.resets(), 1);
+        assert_eq!(o.largest(), 0.0);
+        // It starts again at the next state, and estimates from the one after.
+        assert_eq!(o.update(&model, &rest, &force)[0][0], 0.0);
+        assert!(o.update(&model, &rest, &force)[0][0] != 0.0);
+    }
+}

@@ -1,0 +1,93 @@
+//! Integral action (docs/MODEL.md §8) through `harness run`: off it is the paper's law, on it
+//! leaves the matched reach where it was and brings a mismatched arm's tip to its target.
+
+use std::path::PathBuf;
+
+mod support;
+
+use support::{assert_ok, harness, out_dir, scenario_file, summary};
+
+/// The paper's reach with `extra` (top-level keys and tables) before its phases; the tips at
+/// the phases' ends (m) and the summary's `integral`.
+fn reach(name: &str, extra: &str, mode: &str) -> (Vec<[f64; 2]>, serde_json::Value) {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+    let dir = out_dir(name);
+    let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}\n{tables}"));
+    let out: PathBuf = dir.join("out");
+    let output = harness(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--mode",
+        mode,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ok(&output);
+    let s = summary(&out);
+    let tips = s["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [0, 1].map(|i| p["final_tip"][i].as_f64().unwrap()))
+        .collect();
+    (tips, s["integral"].clone())
+}
+
+fn gap(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// On the model's own arm the observer sees only what the time discretisation misses: the
+/// reach ends each phase where the paper's law does (the issue asks 0.2 mm; measured 0.28 and
+/// 0.20 µm, so 3 µm), the summary reporting the observer.
+#[test]
+fn on_the_models_arm_the_reach_ends_where_it_did() {
+    let (off, none) = reach("integral-off", "", "in-process");
+    let (on, integral) = reach("integral-on", "[integral]\nenabled = true", "in-process");
+    assert!(none.is_null(), "{none}");
+    for (p, (a, b)) in off.iter().zip(&on).enumerate() {
+        let g = gap(*a, *b);
+        println!("phase {}: {:.2} µm", p + 1, g * 1e6);
+        assert!(g < 3e-6, "phase {}: {g:e} m", p + 1);
+    }
+    assert_eq!(integral["resets"], 0);
+    // Measured 1.9e-3 (N or N·m): the discretisation's, far below the muscles' forces.
+    assert!(integral["largest"].as_f64().unwrap() < 2e-2, "{integral}");
+}
+
+/// A plant 20 % softer than the model: the first target ends 40.5 mm off without integral
+/// action (docs/SWEEPS.md) and within the issue's 2 mm with it (measured 0.70 mm).
+#[test]
+fn a_softer_arm_reaches_the_first_target() {
+    let softer = "[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n[integral]\nenabled = true";
+    let (tips, _) = reach("integral-softer", softer, "in-process");
+    let target = [0.10, 0.12];
+    let g = gap(tips[0], target);
+    println!("first target: {:.3} mm", g * 1e3);
+    assert!(g < 2e-3, "{g:e} m");
+}
+
+/// PIL's board does not run the integral action yet: refused up front.
+#[test]
+fn pil_refuses_the_integral_action() {
+    let dir = out_dir("integral-pil");
+    let text = "name = \"i\"\nduration = 0.1\n[integral]\nenabled = true\n\
+                [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let scenario = scenario_file(&dir, "scenario.toml", text);
+    let out = dir.join("out");
+    let output = harness(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--mode",
+        "pil",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("integral"), "{stderr}");
+    assert!(!out.exists());
+}
