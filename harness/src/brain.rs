@@ -6,6 +6,7 @@ use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
 use controller::integral::Observer;
 use controller::law::Controller;
+use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
 
 use crate::ELEMENTS;
@@ -133,7 +134,7 @@ impl<const N: usize> Brain<N> {
         let act = self.law.step(state);
         let integral = match &mut self.observer {
             Some(observer) => {
-                let mut force = [[0.0; 3]; N];
+                let mut force = [[0.0; WRENCH]; N];
                 self.law.model_force(&act.activations, &mut force);
                 let r = observer.update(self.law.model(), state, &force);
                 self.law.set_disturbance(Some(r));

@@ -70,9 +70,9 @@ impl<T: Real, const N: usize> Basis<T, N> {
         held: [T::ZERO; N],
     };
 
-    /// The shapes of `model` with `design` the design and `current` the estimated strains
-    /// `(κ, ν1 − 1)` (see the module), orthonormalised; of curvature alone if `with_stretch` is
-    /// false. [`Basis::held`] is kept.
+    /// The shapes of `model` with `design` the design and `current` the estimated curvature
+    /// (m⁻¹ per Voronoi point; see the module), orthonormalised; of curvature alone if
+    /// `with_stretch` is false. [`Basis::held`] is kept.
     pub fn build(
         &mut self,
         model: &Model<T, N>,
@@ -102,7 +102,8 @@ impl<T: Real, const N: usize> Basis<T, N> {
             );
         }
         let mut stretches = 0;
-        for candidate in (0..STRETCHES).take_while(|_| with_stretch) {
+        let stretch_candidates = if with_stretch { STRETCHES } else { 0 };
+        for candidate in 0..stretch_candidates {
             for (k, (e, value)) in model.elements.iter().zip(&mut shape).enumerate() {
                 *value = match candidate {
                     0 => design.nu[k][0] - T::one(),
