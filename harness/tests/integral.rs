@@ -91,3 +91,30 @@ fn pil_refuses_the_integral_action() {
     assert!(stderr.contains("integral"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// With sensors the observer's momentum would be the estimator's (measured: a 20 % softer arm
+/// on markers at σ = 0.15 mm ends 243 mm off with it, 42 mm without): refused up front, naming
+/// the table.
+#[test]
+fn the_integral_action_with_sensors_is_refused() {
+    let dir = out_dir("integral-sensors");
+    let text = "name = \"i\"\nduration = 0.1\n[sensing]\nmodel = \"markers\"\n\
+                [integral]\nenabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let scenario = scenario_file(&dir, "scenario.toml", text);
+    let out = dir.join("out");
+    let output = harness(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--mode",
+        "in-process",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("`[integral]` needs the plant's state"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}

@@ -9,8 +9,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ScenarioError;
 use super::validate::invalid;
+use super::{ScenarioError, SensingSpec};
 
 /// The `[integral]` table.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,8 +31,18 @@ impl IntegralSpec {
         *self == Self::default()
     }
 
-    /// Checks the gain.
-    pub(super) fn validate(&self) -> Result<(), ScenarioError> {
+    /// Checks the gain, and that the controller reads the state: the observer needs the
+    /// arm's momentum, which the estimator's tracks do not give well enough yet (measured, on
+    /// markers at σ = 0.15 mm a 20 % softer arm ends the first target 243 mm off with it and
+    /// 42 mm without; docs/MODEL.md §8).
+    pub(super) fn validate(&self, sensing: &SensingSpec) -> Result<(), ScenarioError> {
+        if self.enabled && (sensing.reads() || sensing.estimate) {
+            return invalid(
+                "`[integral]` needs the plant's state: it does not run with `[sensing]` sensors \
+                 or `estimate` yet (docs/MODEL.md §8)"
+                    .into(),
+            );
+        }
         if !(self.gain.is_finite() && self.gain > 0.0 && self.gain <= Self::MAX_GAIN) {
             return invalid(format!(
                 "`integral.gain` = {} s⁻¹ must be positive and at most {}",

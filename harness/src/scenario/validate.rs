@@ -30,7 +30,7 @@ impl Scenario {
         self.sensor.validate()?;
         self.actuator.validate()?;
         self.sensing.validate(self.control_period)?;
-        self.integral.validate()?;
+        self.integral.validate(&self.sensing)?;
         if self.muscle_strength > MAX_STRENGTH {
             return invalid(format!(
                 "`muscle_strength` = {} is more than {MAX_STRENGTH} times the table's muscles",
