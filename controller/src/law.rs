@@ -499,7 +499,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
             &mut self.kappa,
         );
         let (weights, couple) = (&self.force_weights, self.couple_weight);
-        let extra = self.disturbed.then_some(&self.disturbance);
         operator::generalised_force_then(
             ds,
             &self.directors,
@@ -510,13 +509,22 @@ impl<T: Real, const N: usize> Controller<T, N> {
             |j, f| {
                 let w = weights[j];
                 *f = [f[0] * w, f[1] * w, f[2] * couple];
-                if let Some(d) = extra {
-                    for (f, d) in f.iter_mut().zip(&d[j]) {
-                        *f += *d;
-                    }
-                }
             },
         );
+        if self.disturbed {
+            self.add_disturbance();
+        }
+    }
+
+    /// The disturbance the muscles are also to cancel into the offset (both weighted). Out of
+    /// line: a board that never sets one keeps the offset's pass as it was.
+    #[inline(never)]
+    fn add_disturbance(&mut self) {
+        for (o, d) in self.offset.iter_mut().zip(&self.disturbance) {
+            for (o, &d) in o.iter_mut().zip(d) {
+                *o += d;
+            }
+        }
     }
 
     /// Hill's factors of every group at every element and Voronoi point: the strain rates,
