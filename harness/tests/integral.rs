@@ -70,26 +70,32 @@ fn a_softer_arm_reaches_the_first_target() {
     assert!(g < 2e-3, "{g:e} m");
 }
 
-/// PIL's board does not run the integral action yet: refused up front.
-#[test]
-fn pil_refuses_the_integral_action() {
-    let dir = out_dir("integral-pil");
-    let text = "name = \"i\"\nduration = 0.1\n[integral]\nenabled = true\n\
-                [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+/// Runs the scenario `text` in `mode`, which must refuse it up front, writing nothing; the
+/// standard error.
+fn refused(name: &str, text: &str, mode: &str) -> String {
+    let dir = out_dir(name);
     let scenario = scenario_file(&dir, "scenario.toml", text);
     let out = dir.join("out");
     let output = harness(&[
         "run",
         scenario.to_str().unwrap(),
         "--mode",
-        "pil",
+        mode,
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(!output.status.success());
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("integral"), "{stderr}");
     assert!(!out.exists());
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// PIL's board does not run the integral action yet: refused up front.
+#[test]
+fn pil_refuses_the_integral_action() {
+    let text = "name = \"i\"\nduration = 0.1\n[integral]\nenabled = true\n\
+                [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let stderr = refused("integral-pil", text, "pil");
+    assert!(stderr.contains("integral"), "{stderr}");
 }
 
 /// With sensors the observer's momentum would be the estimator's (measured: a 20 % softer arm
@@ -97,24 +103,11 @@ fn pil_refuses_the_integral_action() {
 /// the table.
 #[test]
 fn the_integral_action_with_sensors_is_refused() {
-    let dir = out_dir("integral-sensors");
     let text = "name = \"i\"\nduration = 0.1\n[sensing]\nmodel = \"markers\"\n\
                 [integral]\nenabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-    let scenario = scenario_file(&dir, "scenario.toml", text);
-    let out = dir.join("out");
-    let output = harness(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--mode",
-        "in-process",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(!output.status.success());
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = refused("integral-sensors", text, "in-process");
     assert!(
         stderr.contains("`[integral]` needs the plant's state"),
         "{stderr}"
     );
-    assert!(!out.exists());
 }
