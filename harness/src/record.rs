@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use controller::ArmParams;
 use controller::design::{Design, Task, TaskWeights};
 use controller::math::Vector;
+use controller::model::Activations;
 use controller::qp::QpStatus;
 use plant::Rod;
 
@@ -26,6 +27,8 @@ use crate::wire::{ActuationMsg, CountsMsg, IntegralMsg, status_code, status_name
 pub(crate) struct Recorder {
     /// The time series, if the run writes files.
     csv: Option<Csv>,
+    /// The time series in memory, if the caller asked for it.
+    pub(crate) series: Option<Series>,
     /// What the figures draw.
     pub(crate) trace: Trace,
     latencies_us: Vec<f64>,
@@ -52,6 +55,37 @@ pub(crate) struct Recorder {
     pub(crate) loop_start: Instant,
 }
 
+/// The time series held in memory: `timeseries.csv`'s columns, a row per control step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Series {
+    /// Control times, s.
+    pub t: Vec<f64>,
+    /// The plant's tip when the state was sent, m (lab frame).
+    pub tip: Vec<Vector<f64>>,
+    /// The answered activations, in [0, 1] (LMt×4, LMb×4, TM×4).
+    pub activations: Vec<Activations<f64>>,
+    /// `‖e‖/‖e(0)‖` per phase.
+    pub error_ratio: Vec<f64>,
+    /// `‖e‖`, N/√m.
+    pub error_norm: Vec<f64>,
+    /// The QP's exit, by name (`converged`, …).
+    pub qp_status: Vec<&'static str>,
+    /// The QP's iterations.
+    pub qp_iterations: Vec<u32>,
+}
+
+impl Series {
+    fn push(&mut self, t: f64, tip: Vector<f64>, act: &ActuationMsg, ratio: f64) {
+        self.t.push(t);
+        self.tip.push(tip);
+        self.activations.push(act.activations);
+        self.error_ratio.push(ratio);
+        self.error_norm.push(act.error_norm);
+        self.qp_status.push(status_name(act.status));
+        self.qp_iterations.push(act.iterations);
+    }
+}
+
 /// The open time series and its path, for the error messages.
 struct Csv {
     path: PathBuf,
@@ -73,6 +107,7 @@ impl Recorder {
         };
         Ok(Self {
             csv,
+            series: None,
             trace: Trace::default(),
             latencies_us: Vec::new(),
             board,
@@ -140,6 +175,9 @@ impl Recorder {
         if let Some(csv) = &mut self.csv {
             write_row(&mut csv.writer, t, rod.tip(), act, self.ratio, instructions)
                 .map_err(io(&csv.path))?;
+        }
+        if let Some(series) = &mut self.series {
+            series.push(t, rod.tip(), act, self.ratio);
         }
         self.trace
             .push(t, act.activations, self.ratio, instructions);

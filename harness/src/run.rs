@@ -28,7 +28,7 @@ use crate::link::{self, Ending, Link, LinkReport};
 use crate::options::{MissPolicy, Mode, RunOptions};
 use crate::perturb::{Actuator, Sensor};
 use crate::pil;
-use crate::record::Recorder;
+use crate::record::{Recorder, Series};
 use crate::scenario::Scenario;
 use crate::sensing::SensorModel;
 use crate::setup::Setup;
@@ -96,13 +96,34 @@ fn run_at<const N: usize>(
 
 /// Runs `scenario` in process, writing nothing: what a sweep does with each of its runs.
 pub fn in_memory(scenario: &Scenario) -> Result<Summary, RunError> {
-    let started = Instant::now();
-    let setup = Setup::of(scenario);
-    controller::at_grid!(setup.controller.grid, in_memory_at(&setup, started))
+    in_memory_at_grid(scenario, false).map(|(summary, _)| summary)
 }
 
-/// [`in_memory`] with the controller on a grid of `N` elements.
-fn in_memory_at<const N: usize>(setup: &Setup, started: Instant) -> Result<Summary, RunError> {
+/// [`in_memory`], keeping the time series: `timeseries.csv`'s columns, with the numbers of
+/// `harness run --mode in-process` (what the Python package's `run` returns).
+pub fn in_memory_series(scenario: &Scenario) -> Result<(Summary, Series), RunError> {
+    in_memory_at_grid(scenario, true).map(|(summary, series)| (summary, series.unwrap_or_default()))
+}
+
+fn in_memory_at_grid(
+    scenario: &Scenario,
+    keep_series: bool,
+) -> Result<(Summary, Option<Series>), RunError> {
+    let started = Instant::now();
+    let setup = Setup::of(scenario);
+    controller::at_grid!(
+        setup.controller.grid,
+        in_memory_at(&setup, keep_series, started)
+    )
+}
+
+/// [`in_memory`] with the controller on a grid of `N` elements, and the time series if
+/// `keep_series`.
+fn in_memory_at<const N: usize>(
+    setup: &Setup,
+    keep_series: bool,
+    started: Instant,
+) -> Result<(Summary, Option<Series>), RunError> {
     let opts = RunOptions {
         mode: Mode::InProcess,
         ..RunOptions::new(setup.clock.control_period, PathBuf::new())
@@ -112,10 +133,11 @@ fn in_memory_at<const N: usize>(setup: &Setup, started: Instant) -> Result<Summa
     // In process, the link needs no scenario file.
     let link = connect(setup, &opts, &designs, Path::new(""))?;
     let mut recorder = Recorder::create(&setup.clock, None, false)?;
+    recorder.series = keep_series.then(Series::default);
     let (mut summary, _) = execute(setup, &opts, &mut rod, designs, link, &mut recorder)?;
     summary.total_wall_s = started.elapsed().as_secs_f64();
     finite(&summary)?;
-    Ok(summary)
+    Ok((summary, recorder.series.take()))
 }
 
 /// The closed loop over `link`, its ending, and the summary of what `recorder` saw. Returns

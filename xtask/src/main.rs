@@ -2,13 +2,14 @@
 //!
 //! - `cargo xtask setup`: installs what the full test suite needs and is missing — the
 //!   `thumbv7em-none-eabihf` target and the rustfmt, clippy and llvm-tools components (rustup),
-//!   and QEMU's `qemu-system-arm` and valgrind (apt-get on Debian or Ubuntu, through `sudo`
-//!   when not root).
+//!   and QEMU's `qemu-system-arm`, valgrind and, where `python3` cannot make a virtual
+//!   environment, `python3-venv` (apt-get on Debian or Ubuntu, through `sudo` when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
 //!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
 //!   --workspace -- --include-ignored` (the slow tests, marked `#[ignore = "slow: …"]`, among
 //!   them: the firmware's QEMU check, the processor-in-the-loop runs and the full-length
-//!   experiments), the firmware as docs/PIL.md runs it, and its flash and RAM sizes.
+//!   experiments), the firmware as docs/PIL.md runs it, its flash and RAM sizes, and the
+//!   Python package's tests (installed with pip into `target/python-venv`, then pytest).
 //! - `cargo xtask test --quick`: formatting, clippy on the host, and `cargo test --workspace`
 //!   without the slow tests: no set-up, no QEMU, no full-length run; for a change to be
 //!   checked in minutes. CI runs the full suite.
@@ -16,6 +17,7 @@
 //!   reach and the grasp at each; needs what `setup` installs).
 
 mod grid_table;
+mod python;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -105,11 +107,14 @@ fn setup() -> Result {
     } else {
         eprintln!("xtask: no rustup; the {THUMB} target and llvm-tools must already be installed");
     }
-    let missing: Vec<&str> = SYSTEM
+    let mut missing: Vec<&str> = SYSTEM
         .iter()
         .filter(|(program, _)| !found(program))
         .map(|&(_, package)| package)
         .collect();
+    if !python::ready() {
+        missing.extend(["python3", "python3-venv"]);
+    }
     if missing.is_empty() {
         return Ok(());
     }
@@ -213,7 +218,8 @@ fn test() -> Result {
             FIRMWARE_TARGET,
         ],
     )?;
-    firmware_size()
+    firmware_size()?;
+    python::test(cargo)
 }
 
 /// Prints the replay firmware's flash and RAM sections (llvm-size from rustup's llvm-tools);

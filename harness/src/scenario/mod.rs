@@ -228,6 +228,15 @@ impl Scenario {
         Ok(s)
     }
 
+    /// Parses and validates a scenario given as JSON, with the TOML file's keys and tables (what
+    /// the Python package's `run` makes of a dict).
+    pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
+        let s: Self =
+            serde_json::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
     /// The default scenario: the reach experiment.
     pub fn reach() -> Self {
         Self::parse(REACH).expect("the shipped reach scenario is valid")

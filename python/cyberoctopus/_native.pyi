@@ -1,0 +1,225 @@
+"""Type stubs of the extension module ``cyberoctopus._native`` (SI units throughout)."""
+
+from enum import Enum
+from os import PathLike
+from typing import Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+F64 = npt.NDArray[np.float64]
+
+ELEMENTS: int
+"""Elements of the plant's default grid, the design's and the controller's (100)."""
+MUSCLES: int
+"""Muscles: LMt×4, LMb×4, TM×4, centred at 0.2…0.8 L0 (12)."""
+
+class PlantError(RuntimeError):
+    """The plant refused a setting or state, or its simulation blew up."""
+
+class DesignError(RuntimeError):
+    """A static design ended without converging; the message names its status."""
+
+class ScenarioError(ValueError):
+    """A scenario was malformed, had unknown keys or an out-of-range value."""
+
+class RunError(RuntimeError):
+    """A closed-loop run failed (a plant blow-up, a lost estimate, …)."""
+
+class DesignStatus(Enum):
+    """How a static design's optimisation ended."""
+
+    CONVERGED = 0
+    ITERATION_CAP = 1
+    NO_DECREASE = 2
+    NON_FINITE = 3
+    INFEASIBLE = 4
+    @property
+    def label(self) -> str:
+        """The name ``harness design`` prints (``converged``, ``iteration-cap``, …)."""
+    @property
+    def converged(self) -> bool: ...
+
+class QpStatus(Enum):
+    """How the law's box QP ended a control step."""
+
+    CONVERGED = 0
+    ITERATION_CAP = 1
+    NON_FINITE_INPUT = 2
+    @property
+    def label(self) -> str:
+        """The name ``timeseries.csv`` prints (``converged``, …)."""
+
+class State:
+    """An arm's state on the plant's index spaces: the n free nodes (node 1…n) and the n
+    elements."""
+
+    def __init__(
+        self,
+        positions: ArrayLike,
+        velocities: ArrayLike,
+        thetas: ArrayLike,
+        omegas: ArrayLike,
+    ) -> None:
+        """``positions`` (m) and ``velocities`` (m/s) of shape (n, 2); ``thetas`` (rad,
+        counter-clockwise from lab x) and ``omegas`` (rad/s) of shape (n,); all finite.
+        A wrong shape, dtype or a NaN raises ValueError naming the argument."""
+    @property
+    def elements(self) -> int: ...
+    @property
+    def positions(self) -> F64:
+        """Free-node positions, m, (n, 2), a copy."""
+    @property
+    def velocities(self) -> F64:
+        """Free-node velocities, m/s, (n, 2), a copy."""
+    @property
+    def thetas(self) -> F64:
+        """Element angles, rad, (n,), a copy."""
+    @property
+    def omegas(self) -> F64:
+        """Element angular velocities, rad/s, (n,), a copy."""
+    @property
+    def tip(self) -> F64:
+        """The last free node, m, (2,)."""
+
+class Rod:
+    """The plant: a planar Cosserat rod with twelve muscles, straight at rest along +x at
+    construction. Defaults are ``plant simulate``'s."""
+
+    def __init__(
+        self,
+        *,
+        elements: int = 100,
+        dt: float = 1e-5,
+        hill: bool = True,
+        strength: float = 1.0,
+        damping: float = 8.0,
+        damping_form: str = "uniform",
+        tip_force: Optional[ArrayLike] = None,
+        disc: Optional[ArrayLike] = None,
+    ) -> None:
+        """``dt`` in s; ``strength`` scales both groups' n_max; ``damping`` is the decay rate
+        γ in 1/s (``damping_form="uniform"``) or the per-length coefficient
+        (``"per_length"``); ``tip_force`` (fx, fy) in N; ``disc`` (x, y, r) in m."""
+    def step(self, n: int = 1) -> None:
+        """Advances n time steps of ``dt``; a blow-up raises PlantError."""
+    def set_activations(self, u: ArrayLike) -> None:
+        """The twelve activations in [0, 1], held until the next call."""
+    @property
+    def activations(self) -> F64: ...
+    @property
+    def state(self) -> State:
+        """The state, a copy."""
+    def set_state(self, state: State) -> None:
+        """Replaces the state (same number of elements)."""
+    @property
+    def positions(self) -> F64:
+        """Free-node positions, m, (n, 2), a copy."""
+    @property
+    def tip(self) -> F64:
+        """The tip, m, (2,)."""
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+    @property
+    def elements(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def stable_dt(self) -> float:
+        """The plant's estimate of its largest stable time step, s."""
+    def energy(self) -> Tuple[float, float]:
+        """(kinetic, elastic) energy, J."""
+    @property
+    def max_penetration(self) -> float:
+        """The deepest penetration of the disc so far, m."""
+
+class Design:
+    """A static design on the plant's grid of ELEMENTS elements."""
+
+    @property
+    def alpha(self) -> F64:
+        """The activations α, (12,), in [0, 1]."""
+    @property
+    def tip(self) -> F64:
+        """The designed tip, m, (2,)."""
+    @property
+    def tip_distance(self) -> float:
+        """Reach: to the target; grasp: to the disc's boundary; m."""
+    @property
+    def min_clearance(self) -> Optional[float]:
+        """Grasp: the smallest clearance from the disc, m; reach: None."""
+    @property
+    def cost(self) -> float:
+        """J at α, J."""
+    @property
+    def status(self) -> DesignStatus: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def matching_converged(self) -> bool: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def nu(self) -> F64:
+        """Desired (ν1, ν2) per element, (N, 2)."""
+    @property
+    def kappa(self) -> F64:
+        """Desired curvature per Voronoi point, 1/m, (N,)."""
+    @property
+    def shape(self) -> State:
+        """The designed shape at rest."""
+
+def reach(
+    target: ArrayLike,
+    *,
+    hill: bool = True,
+    strength: float = 1.0,
+    starts: int = 4,
+    check: bool = True,
+) -> Design:
+    """The design that brings the tip to ``target`` (x, y) in m. Raises DesignError unless it
+    converged or ``check`` is false."""
+
+def grasp(
+    centre: ArrayLike,
+    radius: float,
+    *,
+    hill: bool = True,
+    strength: float = 1.0,
+    starts: int = 4,
+    check: bool = True,
+) -> Design:
+    """The design that wraps the distal arm around the disc of ``centre`` (m) and ``radius``
+    (m). Raises DesignError unless it converged or ``check`` is false."""
+
+class Step:
+    """One control step's answer."""
+
+    @property
+    def activations(self) -> F64:
+        """(12,), finite, in [0, 1]."""
+    @property
+    def error_norm(self) -> float:
+        """‖e(u)‖, N/√m."""
+    @property
+    def status(self) -> QpStatus: ...
+    @property
+    def iterations(self) -> int: ...
+
+class Controller:
+    """The energy-shaping law holding a design's strains, on ELEMENTS elements."""
+
+    def __init__(self, design: Design, *, couple_weight: float = 1e4) -> None:
+        """``couple_weight`` is w_θ, 1/m²."""
+    def set_design(self, design: Design) -> None:
+        """Holds another design's strains from now on."""
+    def step(self, state: State) -> Step:
+        """The activations for ``state`` (ELEMENTS elements)."""
+
+def run_file(path: Union[str, PathLike[str]]) -> Tuple[dict, str]: ...
+def run_json(text: str) -> Tuple[dict, str]: ...
+
