@@ -398,6 +398,36 @@ impl Rod {
         (nu, kappa)
     }
 
+    /// The muscles' stress at the current state and activations, alone (without the elastic
+    /// stress): the tension `n1` they add per element (N, along the element's director `a`;
+    /// positive pulls) and the couple `m` per Voronoi point (N·m, counter-clockwise positive),
+    /// with Hill's factors at the state's strains and rates. What another simulator's rod needs
+    /// to be driven by this arm's muscles (the Python package's PyElastica forcing). Leaves
+    /// the rod's own stepping untouched.
+    pub fn muscle_stress(&mut self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.config.elements;
+        let mut directors = vec![[0.0; DIM]; n];
+        strain::directors(&self.state.thetas, &mut directors);
+        strain::strains(
+            self.ds,
+            &self.fields.voronoi,
+            &self.state.positions,
+            &directors,
+            &self.state.thetas,
+            &mut self.nu,
+            &mut self.kappa,
+        );
+        self.stress.fill([0.0; DIM]);
+        self.couple.fill(0.0);
+        if self.active {
+            self.add_muscle_stress_with(&directors);
+        }
+        (
+            self.stress.iter().map(|s| s[0]).collect(),
+            self.couple.clone(),
+        )
+    }
+
     /// Advances `steps` time steps; stops at the first blow-up.
     pub fn advance(&mut self, steps: u64) -> Result<(), PlantError> {
         for _ in 0..steps {
@@ -485,7 +515,9 @@ impl Rod {
             &mut self.couple,
         );
         if self.active {
-            self.add_muscle_stress();
+            let directors = std::mem::take(&mut self.directors);
+            self.add_muscle_stress_with(&directors);
+            self.directors = directors;
         }
         operator::generalised_force(
             self.ds,
@@ -516,8 +548,9 @@ impl Rod {
         }
     }
 
-    /// Adds the muscles' stress at the current activations to `stress` and `couple`.
-    fn add_muscle_stress(&mut self) {
+    /// Adds the muscles' stress at the current activations to `stress` and `couple`, with
+    /// the strains `nu`, `kappa` of the state and its `directors`.
+    fn add_muscle_stress_with(&mut self, directors: &[Rotation<f64>]) {
         let hill = self.hill;
         let n = self.config.elements;
         if hill.enabled {
@@ -525,7 +558,7 @@ impl Rod {
                 self.ds,
                 &self.fields.voronoi,
                 &self.state.velocities,
-                &self.directors,
+                directors,
                 &self.state.omegas,
                 &self.nu,
                 &mut self.nu_rate,

@@ -1,8 +1,7 @@
 """Type stubs of the extension module ``cyberoctopus._native`` (SI units throughout)."""
 
-from enum import Enum
 from os import PathLike
-from typing import Optional, Tuple, Union
+from typing import ClassVar, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -27,26 +26,26 @@ class ScenarioError(ValueError):
 class RunError(RuntimeError):
     """A closed-loop run failed (a plant blow-up, a lost estimate, …)."""
 
-class DesignStatus(Enum):
-    """How a static design's optimisation ended."""
+class DesignStatus:
+    """How a static design's optimisation ended (compare with ``is`` or ``==``)."""
 
-    CONVERGED = 0
-    ITERATION_CAP = 1
-    NO_DECREASE = 2
-    NON_FINITE = 3
-    INFEASIBLE = 4
+    CONVERGED: ClassVar["DesignStatus"]
+    ITERATION_CAP: ClassVar["DesignStatus"]
+    NO_DECREASE: ClassVar["DesignStatus"]
+    NON_FINITE: ClassVar["DesignStatus"]
+    INFEASIBLE: ClassVar["DesignStatus"]
     @property
     def label(self) -> str:
         """The name ``harness design`` prints (``converged``, ``iteration-cap``, …)."""
     @property
     def converged(self) -> bool: ...
 
-class QpStatus(Enum):
+class QpStatus:
     """How the law's box QP ended a control step."""
 
-    CONVERGED = 0
-    ITERATION_CAP = 1
-    NON_FINITE_INPUT = 2
+    CONVERGED: ClassVar["QpStatus"]
+    ITERATION_CAP: ClassVar["QpStatus"]
+    NON_FINITE_INPUT: ClassVar["QpStatus"]
     @property
     def label(self) -> str:
         """The name ``timeseries.csv`` prints (``converged``, …)."""
@@ -131,6 +130,10 @@ class Rod:
         """The plant's estimate of its largest stable time step, s."""
     def energy(self) -> Tuple[float, float]:
         """(kinetic, elastic) energy, J."""
+    def muscle_stress(self) -> Tuple[F64, F64]:
+        """The muscles' stress at the current state and activations, without the elastic
+        one: (tension along each element's director in N, couple at each Voronoi point in
+        N·m; point 0 is the clamp), each of shape (n,)."""
     @property
     def max_penetration(self) -> float:
         """The deepest penetration of the disc so far, m."""
@@ -150,6 +153,9 @@ class Design:
     @property
     def min_clearance(self) -> Optional[float]:
         """Grasp: the smallest clearance from the disc, m; reach: None."""
+    @property
+    def reached(self) -> Optional[bool]:
+        """Reach: whether the designed tip is within 1 mm of the target; grasp: None."""
     @property
     def cost(self) -> float:
         """J at α, J."""
@@ -213,12 +219,30 @@ class Step:
 class Controller:
     """The energy-shaping law holding a design's strains, on ELEMENTS elements."""
 
-    def __init__(self, design: Design, *, couple_weight: float = 1e4) -> None:
-        """``couple_weight`` is w_θ, 1/m²."""
+    def __init__(
+        self,
+        design: Design,
+        *,
+        couple_weight: float = 1e4,
+        integral: Optional[float] = None,
+        period: float = 1e-3,
+        damping: float = 8.0,
+    ) -> None:
+        """``couple_weight`` is w_θ, 1/m². ``integral``, a gain K in 1/s, turns on the
+        integral action (a momentum observer whose estimate the law cancels), for steps
+        ``period`` s apart on a model damped at ``damping`` 1/s."""
+    @property
+    def integral(self) -> Optional[Tuple[float, int]]:
+        """The observer's estimate now, its largest entry (N or N·m), and its restarts;
+        None with it off."""
     def set_design(self, design: Design) -> None:
         """Holds another design's strains from now on."""
     def step(self, state: State) -> Step:
         """The activations for ``state`` (ELEMENTS elements)."""
+
+def arm_parameters() -> List[Tuple[str, float]]:
+    """Table I's geometry and material: rest_length, base_radius, tip_radius (m),
+    youngs_modulus, shear_modulus (Pa), density (kg/m³)."""
 
 def run_file(path: Union[str, PathLike[str]]) -> Tuple[dict, str]: ...
 def run_json(text: str) -> Tuple[dict, str]: ...

@@ -233,3 +233,19 @@ pub(crate) fn arm(strength: f64, hill: bool) -> PyResult<ArmParams> {
         )))
     }
 }
+
+/// The arm's geometry and material (docs/MODEL.md §1, Table I): `rest_length`, `base_radius`,
+/// `tip_radius` (m), `youngs_modulus`, `shear_modulus` (Pa), `density` (kg/m³). What another
+/// simulator's rod is built from.
+#[pyfunction]
+pub(crate) fn arm_parameters() -> Vec<(&'static str, f64)> {
+    let a = ArmParams::default();
+    vec![
+        ("rest_length", a.rest_length),
+        ("base_radius", a.base_radius),
+        ("tip_radius", a.tip_radius),
+        ("youngs_modulus", a.youngs_modulus),
+        ("shear_modulus", a.shear_modulus),
+        ("density", a.density),
+    ]
+}

@@ -1,10 +1,13 @@
 //! `Controller` and `Step`: the energy-shaping law (docs/MODEL.md §5) on the plant's grid,
 //! holding a design's strains.
 
+use controller::integral::{IntegralSettings, Observer};
 use controller::law::{self, LawSettings};
+use controller::math::WRENCH;
 use controller::model::ArmState;
 use harness::ELEMENTS;
 use numpy::PyArray1;
+use plant::Damping;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -19,20 +22,43 @@ use crate::status::QpStatus;
 pub struct Controller {
     law: Box<law::Controller<f64, ELEMENTS>>,
     state: Box<ArmState<f64, ELEMENTS>>,
+    /// The integral action's observer, if it is on.
+    observer: Option<Box<Observer<f64, ELEMENTS>>>,
 }
 
 #[pymethods]
 impl Controller {
     /// The law for `design` (its arm: Hill on or off, its strength), with the couple
     /// densities' weight `couple_weight` (w_θ, 1/m²) in the L2 product.
+    ///
+    /// `integral`, a gain K in 1/s, turns on the integral action (docs/MODEL.md §8, a
+    /// scenario's `[integral]`): a disturbance observer on the arm's momentum whose estimate
+    /// the law cancels, for steps `period` s apart on an arm whose model damps at `damping`
+    /// 1/s.
     #[new]
-    #[pyo3(signature = (design, *, couple_weight = LawSettings::<f64>::default().couple_weight))]
-    fn new(design: &Design, couple_weight: f64) -> PyResult<Self> {
+    #[pyo3(signature = (
+        design,
+        *,
+        couple_weight = LawSettings::<f64>::default().couple_weight,
+        integral = None,
+        period = 1e-3,
+        damping = Damping::DEFAULT_RATE,
+    ))]
+    fn new(
+        design: &Design,
+        couple_weight: f64,
+        integral: Option<f64>,
+        period: f64,
+        damping: f64,
+    ) -> PyResult<Self> {
         if !(couple_weight.is_finite() && couple_weight > 0.0) {
             return Err(PyValueError::new_err(format!(
                 "`couple_weight` must be positive, got {couple_weight}"
             )));
         }
+        let observer = integral
+            .map(|gain| observer(gain, period, damping))
+            .transpose()?;
         let settings = LawSettings {
             couple_weight,
             ..LawSettings::default()
@@ -46,6 +72,7 @@ impl Controller {
         Ok(Self {
             law,
             state: Box::new(ArmState::ZERO),
+            observer,
         })
     }
 
@@ -54,6 +81,13 @@ impl Controller {
         self.law
             .set_target(&design.inner.strains)
             .map_err(|_| PyValueError::new_err("the design's strains are not finite"))
+    }
+
+    /// The integral action's estimate now, its largest entry (N or N·m), and how many times
+    /// a NaN or a runaway restarted it: `(largest, resets)`, or `None` with it off.
+    #[getter]
+    fn integral(&self) -> Option<(f64, u32)> {
+        self.observer.as_ref().map(|o| (o.largest(), o.resets()))
     }
 
     /// One control step: the activations for `state` (a `State` of `ELEMENTS` elements).
@@ -70,6 +104,12 @@ impl Controller {
         self.state.thetas.copy_from_slice(&s.thetas);
         self.state.omegas.copy_from_slice(&s.omegas);
         let act = self.law.step(&self.state);
+        if let Some(observer) = &mut self.observer {
+            let mut force = [[0.0; WRENCH]; ELEMENTS];
+            self.law.model_force(&act.activations, &mut force);
+            let r = observer.update(self.law.model(), &self.state, &force);
+            self.law.set_disturbance(Some(r));
+        }
         Ok(Step {
             activations: act.activations,
             error_norm: act.error_norm,
@@ -77,6 +117,37 @@ impl Controller {
             iterations: act.iterations,
         })
     }
+}
+
+/// The observer of gain `gain` (1/s), checked as a scenario's `[integral]` is.
+fn observer(gain: f64, period: f64, damping: f64) -> PyResult<Box<Observer<f64, ELEMENTS>>> {
+    let positive = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(PyValueError::new_err(format!(
+                "`{name}` must be positive, got {v}"
+            )))
+        }
+    };
+    let max = harness::scenario::IntegralSpec::MAX_GAIN;
+    if gain > max {
+        return Err(PyValueError::new_err(format!(
+            "`integral` = {gain} 1/s must be at most {max}"
+        )));
+    }
+    let settings = IntegralSettings {
+        gain: positive("integral", gain)?,
+        period: positive("period", period)?,
+        damping: if damping.is_finite() && damping >= 0.0 {
+            damping
+        } else {
+            return Err(PyValueError::new_err(format!(
+                "`damping` must be at least 0, got {damping}"
+            )));
+        },
+    };
+    Ok(Box::new(Observer::new(settings)))
 }
 
 /// What one control step answered.

@@ -30,6 +30,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::grasp, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_file, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_json, m)?)?;
+    m.add_function(wrap_pyfunction!(design::arm_parameters, m)?)?;
     errors::add(m)?;
     m.add("ELEMENTS", controller::ELEMENTS)?;
     m.add("MUSCLES", controller::model::MUSCLES)?;

@@ -160,6 +160,19 @@ impl Rod {
         self.inner.stable_dt()
     }
 
+    /// The muscles' stress at the current state and activations, without the elastic one:
+    /// `(tension, couple)`, the tension each element's muscles add along its director (N,
+    /// shape `(n,)`, positive pulls) and the couple at each Voronoi point (N·m, shape `(n,)`,
+    /// counter-clockwise positive; point 0 is the clamp, point k ≥ 1 node k). What drives
+    /// another simulator's rod with this arm's muscles (`cyberoctopus.elastica`).
+    fn muscle_stress<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let (tension, couple) = self.inner.muscle_stress();
+        (arrays::row(py, &tension), arrays::row(py, &couple))
+    }
+
     /// Kinetic and elastic energy, J, as `(kinetic, elastic)`.
     fn energy(&self) -> (f64, f64) {
         let e = self.inner.energy();

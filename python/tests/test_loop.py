@@ -88,3 +88,35 @@ def test_a_dict_may_hold_numpy_numbers():
         {"start": np.int64(0), "reach": np.array([0.1, 0.12])}]}
     series, _ = co.run(scenario)
     assert series["activations"].shape == (50, 12)
+
+
+def test_the_integral_action_from_python_is_runs():
+    scenario = {**SHORT_REACH, "duration": 0.2, "phases": SHORT_REACH["phases"][:1],
+                "integral": {"enabled": True, "gain": 50.0}}
+    series, summary = co.run(scenario)
+    law = co.Controller(co.design.reach([0.10, 0.12]), integral=50.0)
+    rod = co.Rod()
+    us = []
+    for _ in range(200):
+        u = law.step(rod.state).activations
+        rod.set_activations(u)
+        us.append(u)
+        rod.step(100)
+    assert np.array_equal(np.array(us), series["activations"])
+    largest, resets = law.integral
+    assert largest > 0.0 and resets == 0 == summary["integral"]["resets"]
+    assert co.Controller(co.design.reach([0.10, 0.12])).integral is None
+
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda d: co.Controller(d).step(co.Rod(elements=50).state), "`state`"),
+        (lambda d: co.Controller(d, integral=-1.0), "`integral`"),
+        (lambda d: co.Controller(d, integral=1e9), "`integral`"),
+        (lambda d: co.Controller(d, couple_weight=float("nan")), "`couple_weight`"),
+    ],
+)
+def test_bad_controller_arguments_are_value_errors(make, name):
+    with pytest.raises(ValueError, match=name):
+        make(co.design.reach([0.10, 0.12]))

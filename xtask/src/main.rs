@@ -2,8 +2,9 @@
 //!
 //! - `cargo xtask setup`: installs what the full test suite needs and is missing — the
 //!   `thumbv7em-none-eabihf` target and the rustfmt, clippy and llvm-tools components (rustup),
-//!   and QEMU's `qemu-system-arm`, valgrind and, where `python3` cannot make a virtual
-//!   environment, `python3-venv` (apt-get on Debian or Ubuntu, through `sudo` when not root).
+//!   and QEMU's `qemu-system-arm`, valgrind, Slurm (`slurm-wlm`, `munge`) and, where
+//!   `python3` cannot make a virtual environment, `python3-venv` (apt-get on Debian or
+//!   Ubuntu, through `sudo` when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
 //!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
 //!   --workspace -- --include-ignored` (the slow tests, marked `#[ignore = "slow: …"]`, among
@@ -28,10 +29,13 @@ const THUMB: &str = "thumbv7em-none-eabihf";
 /// The replay firmware's target folder: the one `firmware/stm32f405/tests/qemu.rs` builds it in.
 const FIRMWARE_TARGET: &str = "target/firmware-test";
 
-/// System commands the tests run, and the Debian package of each.
-const SYSTEM: [(&str, &str); 2] = [
+/// System commands the tests run, and the Debian package of each (Slurm's daemons for the
+/// sweep's array under a real Slurm, `python/tests/test_slurm.py`).
+const SYSTEM: [(&str, &str); 4] = [
     ("qemu-system-arm", "qemu-system-arm"),
     ("valgrind", "valgrind"),
+    ("slurmctld", "slurm-wlm"),
+    ("munged", "munge"),
 ];
 
 type Result<T = ()> = std::result::Result<T, String>;
