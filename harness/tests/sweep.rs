@@ -84,7 +84,8 @@ fn the_smoke_sweep_reruns_and_merges_identically() {
     assert_eq!(table.len(), 9, "8 runs and a header");
     let expected = "run,case,plant.youngs_modulus,sensor.angle_noise,sensor.delay,\
                     sensor.position_noise,seed,status,success,phase1_tip_to_target,\
-                    phase1_tip_to_design,phase1_error_ratio,max_penetration,qp_failures";
+                    phase1_tip_to_design,phase1_error_ratio,phase1_settle_s,max_penetration,\
+                    qp_failures";
     assert_eq!(table[0].join(","), expected);
     let status = column(&table, "status");
     let success = column(&table, "success");
@@ -147,6 +148,27 @@ seed = 0
         summary["qp_failures"].as_u64().unwrap().to_string(),
         row[column(&table, "qp_failures")]
     );
+    // The settling time, from the run's own time series: the first step after the last one
+    // farther than the sweep's tolerance (0.06 m) from the target.
+    let series = read(&root.join("run5"), "timeseries.csv");
+    let steps: Vec<(f64, f64)> = series
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').take(3).map(|v| v.parse().unwrap()).collect();
+            (c[0], (c[1] - 0.10).hypot(c[2] - 0.12))
+        })
+        .collect();
+    let first_in = steps
+        .iter()
+        .rposition(|&(_, d)| d > 0.06)
+        .map_or(0, |i| i + 1);
+    let expected = steps
+        .get(first_in)
+        .map(|&(t, _)| t.to_string())
+        .unwrap_or_default();
+    assert_eq!(row[column(&table, "phase1_settle_s")], expected);
+    assert!(!expected.is_empty(), "the tip comes within 0.06 m in 0.5 s");
 }
 
 /// A spec with `body` after a name and a one-phase scenario; the command's error text.

@@ -267,7 +267,9 @@ impl Rod {
         self.steps
     }
 
-    /// The current state.
+    /// The current state. Its buffers keep their addresses for the rod's life (nothing
+    /// reallocates them; [`Rod::set_state`] copies into them), so a view of them stays valid
+    /// while the rod lives (the Python package's arrays read them without a copy).
     pub fn state(&self) -> &RodState {
         &self.state
     }
@@ -319,7 +321,12 @@ impl Rod {
         if !finite {
             return Err(PlantError::State("a non-finite entry".into()));
         }
-        self.state = state;
+        // In place: the state's buffers keep their addresses for the rod's life.
+        let s = &mut self.state;
+        s.positions.copy_from_slice(&state.positions);
+        s.velocities.copy_from_slice(&state.velocities);
+        s.thetas.copy_from_slice(&state.thetas);
+        s.omegas.copy_from_slice(&state.omegas);
         self.directors_valid = false;
         Ok(())
     }

@@ -114,7 +114,17 @@ class Rod:
         """Replaces the state (same number of elements)."""
     @property
     def positions(self) -> F64:
-        """Free-node positions, m, (n, 2), a copy."""
+        """Free-node positions, m, (n, 2): a read-only view of the rod's memory, no copy,
+        that follows the rod as it steps (``state`` is a copy; ``set_state`` writes)."""
+    @property
+    def velocities(self) -> F64:
+        """Free-node velocities, m/s, (n, 2): a read-only live view."""
+    @property
+    def thetas(self) -> F64:
+        """Element angles, rad, (n,): a read-only live view."""
+    @property
+    def omegas(self) -> F64:
+        """Element angular velocities, rad/s, (n,): a read-only live view."""
     @property
     def tip(self) -> F64:
         """The tip, m, (2,)."""

@@ -15,6 +15,7 @@ mod rod;
 mod run;
 mod state;
 mod status;
+mod view;
 
 /// The module's classes, functions, exceptions and sizes.
 #[pymodule]

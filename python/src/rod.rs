@@ -7,7 +7,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::state::State;
-use crate::{arrays, design, errors};
+use crate::{arrays, design, errors, view};
 
 /// The simulated arm: `plant simulate`'s parameters, with its defaults (the Rust constants).
 ///
@@ -15,6 +15,13 @@ use crate::{arrays, design, errors};
 #[pyclass(module = "cyberoctopus._native")]
 pub struct Rod {
     inner: plant::Rod,
+}
+
+impl Rod {
+    /// The plant.
+    pub(crate) fn inner(&self) -> &plant::Rod {
+        &self.inner
+    }
 }
 
 #[pymethods]
@@ -124,10 +131,29 @@ impl Rod {
             .map_err(errors::plant)
     }
 
-    /// Free-node positions, m, shape `(n, 2)` (a copy).
+    /// Free-node positions, m, shape `(n, 2)`: a read-only view of the rod's own memory, no
+    /// copy, that follows the rod as it steps (`state` is a copy; `set_state` writes).
     #[getter]
-    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        arrays::table(py, &self.inner.state().positions)
+    fn positions<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        view::vectors(slf, |s| &s.positions)
+    }
+
+    /// Free-node velocities, m/s, shape `(n, 2)`: a read-only live view, as `positions`.
+    #[getter]
+    fn velocities<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        view::vectors(slf, |s| &s.velocities)
+    }
+
+    /// Element angles θ, rad, shape `(n,)`: a read-only live view, as `positions`.
+    #[getter]
+    fn thetas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        view::scalars(slf, |s| &s.thetas)
+    }
+
+    /// Element angular velocities ω, rad/s, shape `(n,)`: a read-only live view.
+    #[getter]
+    fn omegas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        view::scalars(slf, |s| &s.omegas)
     }
 
     /// The tip, m, shape `(2,)`.

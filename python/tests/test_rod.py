@@ -66,10 +66,30 @@ def test_state_round_trips():
     rod.step(100)
     other.step(100)
     assert np.array_equal(other.positions, rod.positions)
-    # The arrays are copies: writing one leaves the rod alone.
-    p = rod.positions
-    p[:] = 0.0
+    # A state is a copy: writing it leaves the rod alone.
+    s.positions[:] = 0.0
     assert rod.tip[0] != 0.0
+
+
+def test_the_rods_arrays_are_read_only_live_views():
+    rod = co.Rod()
+    p, w = rod.positions, rod.omegas
+    assert np.shares_memory(p, rod.positions) and not p.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        p[0, 0] = 1.0
+    before = p.copy()
+    rod.set_activations([0.0, 1.0] + [0.0] * 10)  # LMt at 0.4 L0: the arm curls
+    rod.step(500)
+    # The same array, no copy made, shows the stepped rod.
+    assert np.array_equal(p, rod.state.positions) and not np.array_equal(p, before)
+    assert np.array_equal(w, rod.state.omegas) and w.any()
+    # set_state writes into the same memory.
+    rod.set_state(co.Rod().state)
+    assert np.array_equal(p, before)
+    # A view keeps its rod alive.
+    del rod
+    assert np.array_equal(p, before)
+    assert co.Rod().velocities.shape == (100, 2) and co.Rod().thetas.shape == (100,)
 
 
 @pytest.mark.parametrize(

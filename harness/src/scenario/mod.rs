@@ -255,6 +255,8 @@ mod tests {
         assert!(g.disc.is_some() && g.phases[0].grasp == Some(true));
         let p = Scenario::parse(include_str!("../../../scenarios/reach-paper.toml")).unwrap();
         assert_eq!((r.muscle_strength, p.muscle_strength), (1.0, 1.5));
+        let robust = Scenario::parse(include_str!("../../../scenarios/reach-robust.toml")).unwrap();
+        assert!(robust.integral.enabled && !robust.plant.is_nominal());
         // The default strength and plant are not written out, so that a written scenario reads
         // as before.
         let written = toml::to_string(&r).unwrap();

@@ -14,6 +14,7 @@
 //! one spec once and writes what the unsharded sweep writes, `runs.csv` byte for byte.
 
 pub mod plots;
+pub mod settle;
 pub mod spec;
 pub mod stats;
 pub mod table;
@@ -26,6 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::run;
+use crate::setup::Setup;
 use spec::{Plan, PlannedRun, SweepSpec};
 use stats::SweepSummary;
 use table::{Outcome, PhaseEnd, Row, Runs, Timing};
@@ -288,18 +290,22 @@ fn write_tables(out: &Path, runs: &Runs, timings: &[Timing]) -> Result<(), Error
 /// Runs one planned run; its row and its timing.
 fn one(r: &PlannedRun, tolerance: f64) -> (Row, Timing) {
     let started = Instant::now();
-    let result = run::in_memory(&r.scenario);
+    let result = run::in_memory_series(&r.scenario);
     let wall_s = started.elapsed().as_secs_f64();
-    let deadline_misses = result.as_ref().map_or(0, |s| s.deadline_misses);
+    let deadline_misses = result.as_ref().map_or(0, |(s, _)| s.deadline_misses);
+    let schedule = Setup::of(&r.scenario).schedule;
     let outcome = result
-        .map(|s| {
+        .map(|(s, series)| {
+            let settle = settle::settle_times(&schedule, &series, tolerance);
             let phases: Vec<PhaseEnd> = s
                 .phases
                 .iter()
-                .map(|p| PhaseEnd {
+                .zip(settle)
+                .map(|(p, settle_s)| PhaseEnd {
                     tip_to_target: p.final_tip_distance,
                     tip_to_design: p.final_to_design_distance,
                     error_ratio: p.error_ratio_end,
+                    settle_s,
                 })
                 .collect();
             Outcome {

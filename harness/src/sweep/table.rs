@@ -6,10 +6,12 @@
 //! key (its value in the run), `seed` (the noise seed), `status` (`ok`, or why the run
 //! failed), `success` (the run completed with every phase's tip within the sweep's tolerance
 //! of its design), then per phase `p` (from 1) `phase{p}_tip_to_target`,
-//! `phase{p}_tip_to_design` (m, at the phase's end) and `phase{p}_error_ratio`
-//! (‖e‖/‖e(0)‖ there), `max_penetration` (m; 0 without a disc) and `qp_failures` (control
-//! steps whose QP did not converge). A failed run's numbers are empty. Numbers are written in
-//! Rust's shortest round-trip form, so that a table read back is the table written.
+//! `phase{p}_tip_to_design` (m, at the phase's end), `phase{p}_error_ratio` (‖e‖/‖e(0)‖
+//! there) and `phase{p}_settle_s` (s from the phase's start until the tip stays within the
+//! sweep's tolerance of the phase's target; empty if it does not by the phase's end),
+//! `max_penetration` (m; 0 without a disc) and `qp_failures` (control steps whose QP did not
+//! converge). A failed run's numbers are empty. Numbers are written in Rust's shortest
+//! round-trip form, so that a table read back is the table written.
 
 use std::fmt::Write as _;
 use std::str::FromStr;
@@ -23,6 +25,9 @@ pub struct PhaseEnd {
     pub tip_to_design: f64,
     /// ‖e‖/‖e(0)‖ at the phase's end.
     pub error_ratio: f64,
+    /// From the phase's start until the tip stays within the sweep's tolerance of the
+    /// target, s; `None` if it is not within it at the phase's last control step.
+    pub settle_s: Option<f64>,
 }
 
 /// What a completed run measured.
@@ -87,7 +92,7 @@ impl std::fmt::Display for TableError {
 
 impl std::error::Error for TableError {}
 
-const PHASE_FIELDS: [&str; 3] = ["tip_to_target", "tip_to_design", "error_ratio"];
+const PHASE_FIELDS: [&str; 4] = ["tip_to_target", "tip_to_design", "error_ratio", "settle_s"];
 
 /// A failure's text as a single `status` cell: one line, no commas or quotes.
 pub fn status_cell(error: &str) -> String {
@@ -136,11 +141,14 @@ impl Runs {
                         Some(e) => {
                             let _ = write!(
                                 l,
-                                ",{},{},{}",
+                                ",{},{},{},",
                                 e.tip_to_target, e.tip_to_design, e.error_ratio
                             );
+                            if let Some(t) = e.settle_s {
+                                let _ = write!(l, "{t}");
+                            }
                         }
-                        None => l.push_str(",,,"),
+                        None => l.push_str(&",".repeat(PHASE_FIELDS.len())),
                     }
                 }
                 let _ = write!(l, ",{},{}", o.max_penetration, o.qp_failures);
@@ -209,6 +217,7 @@ impl Runs {
                         tip_to_target: number(c[0])?,
                         tip_to_design: number(c[1])?,
                         error_ratio: number(c[2])?,
+                        settle_s: (!c[3].is_empty()).then(|| number(c[3])).transpose()?,
                     })
                 })
                 .collect::<Result<_, String>>()?;
@@ -283,11 +292,13 @@ mod tests {
                     tip_to_target: 1.25e-4,
                     tip_to_design: 0.1 + 0.2,
                     error_ratio: 3.3e-7,
+                    settle_s: Some(1.137),
                 },
                 PhaseEnd {
                     tip_to_target: 0.0307,
                     tip_to_design: f64::MIN_POSITIVE,
                     error_ratio: 1.0 / 3.0,
+                    settle_s: None,
                 },
             ],
             max_penetration: 0.0,
