@@ -391,7 +391,13 @@ impl Rod {
     pub fn strains(&self) -> (Vec<Vector<f64>>, Vec<f64>) {
         let n = self.config.elements;
         let (mut nu, mut kappa) = (vec![[0.0; DIM]; n], vec![0.0; n]);
-        let mut directors = vec![[0.0; DIM]; n];
+        self.strains_into(&mut nu, &mut kappa);
+        (nu, kappa)
+    }
+
+    /// The current state's strains into `nu` and `kappa`; returns the state's directors.
+    fn strains_into(&self, nu: &mut [Vector<f64>], kappa: &mut [f64]) -> Vec<Rotation<f64>> {
+        let mut directors = vec![[0.0; DIM]; self.config.elements];
         strain::directors(&self.state.thetas, &mut directors);
         strain::strains(
             self.ds,
@@ -399,10 +405,10 @@ impl Rod {
             &self.state.positions,
             &directors,
             &self.state.thetas,
-            &mut nu,
-            &mut kappa,
+            nu,
+            kappa,
         );
-        (nu, kappa)
+        directors
     }
 
     /// The muscles' stress at the current state and activations, alone (without the elastic
@@ -412,18 +418,12 @@ impl Rod {
     /// to be driven by this arm's muscles (the Python package's PyElastica forcing). Leaves
     /// the rod's own stepping untouched.
     pub fn muscle_stress(&mut self) -> (Vec<f64>, Vec<f64>) {
-        let n = self.config.elements;
-        let mut directors = vec![[0.0; DIM]; n];
-        strain::directors(&self.state.thetas, &mut directors);
-        strain::strains(
-            self.ds,
-            &self.fields.voronoi,
-            &self.state.positions,
-            &directors,
-            &self.state.thetas,
-            &mut self.nu,
-            &mut self.kappa,
+        let (mut nu, mut kappa) = (
+            std::mem::take(&mut self.nu),
+            std::mem::take(&mut self.kappa),
         );
+        let directors = self.strains_into(&mut nu, &mut kappa);
+        (self.nu, self.kappa) = (nu, kappa);
         self.stress.fill([0.0; DIM]);
         self.couple.fill(0.0);
         if self.active {

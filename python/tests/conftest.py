@@ -1,6 +1,7 @@
 """Shared fixtures: the Rust commands the package is checked against (``harness``, ``plant``),
 from ``CYBEROCTOPUS_BIN`` (a folder; ``cargo xtask test`` sets it) or built here with cargo."""
 
+import json
 import os
 import subprocess
 from pathlib import Path
@@ -27,3 +28,17 @@ def bin_dir() -> Path:
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+@pytest.fixture(scope="session")
+def command_json(bin_dir):
+    """Runs one of the Rust commands (`harness design …`, `plant simulate …`) and returns the
+    JSON object it prints last."""
+
+    def run(program: str, *args: str):
+        out = subprocess.run(
+            [str(bin_dir / program), *args], check=True, capture_output=True, text=True
+        ).stdout
+        return json.loads(out.strip().splitlines()[-1])
+
+    return run

@@ -1,27 +1,14 @@
 """The static design from Python is `harness design`'s, bit for bit; its status is an
 enum; a failed design raises unless asked not to."""
 
-import json
-import subprocess
-
 import numpy as np
 import pytest
 
 import cyberoctopus as co
 
 
-def harness_design(bin_dir, *args):
-    out = subprocess.run(
-        [str(bin_dir / "harness"), "design", *args],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout
-    return json.loads(out.strip().splitlines()[-1])
-
-
-def test_reach_is_harness_design_bit_for_bit(bin_dir):
-    cli = harness_design(bin_dir, "reach", "--target", "0.1,0.12")
+def test_reach_is_harness_design_bit_for_bit(command_json):
+    cli = command_json("harness", "design", "reach", "--target", "0.1,0.12")
     d = co.design.reach([0.1, 0.12])
     assert d.alpha.tolist() == cli["alpha"]
     assert d.tip.tolist() == cli["tip"]
@@ -30,8 +17,8 @@ def test_reach_is_harness_design_bit_for_bit(bin_dir):
     assert d.reached and d.min_clearance is None
 
 
-def test_the_mouth_at_the_tables_strength_is_designed_but_not_reached(bin_dir):
-    cli = harness_design(bin_dir, "reach", "--target", "0,0.04", "--strength", "1")
+def test_the_mouth_at_the_tables_strength_is_designed_but_not_reached(command_json):
+    cli = command_json("harness", "design", "reach", "--target", "0,0.04", "--strength", "1")
     d = co.design.reach((0.0, 0.04))
     assert d.alpha.tolist() == cli["alpha"]
     # Out of the muscles' reach: 30.7 mm away, a converged design that does not reach.
@@ -39,8 +26,8 @@ def test_the_mouth_at_the_tables_strength_is_designed_but_not_reached(bin_dir):
     assert abs(d.tip_distance - 0.0307) < 5e-4
 
 
-def test_grasp_is_harness_design_bit_for_bit(bin_dir):
-    cli = harness_design(bin_dir, "grasp", "--hill", "off")
+def test_grasp_is_harness_design_bit_for_bit(command_json):
+    cli = command_json("harness", "design", "grasp", "--hill", "off")
     d = co.design.grasp([0.06, 0.05], 0.02, hill=False)
     assert d.alpha.tolist() == cli["alpha"]
     assert d.min_clearance == cli["min_clearance"]

@@ -1,30 +1,18 @@
 """The plant from Python: its defaults and numbers are `plant simulate`'s, its state round
 trips, and bad arrays are ValueErrors naming the argument."""
 
-import json
-import subprocess
-
 import numpy as np
 import pytest
 
 import cyberoctopus as co
 
 
-def simulate(bin_dir, *args):
-    out = subprocess.run(
-        [str(bin_dir / "plant"), "simulate", *args],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout
-    return json.loads(out.strip().splitlines()[-1])
-
-
-def test_defaults_and_numbers_are_plant_simulates(bin_dir):
+def test_defaults_and_numbers_are_plant_simulates(command_json):
     # The same defaults (N, Δt, Hill, damping) and the same kernels: bit for bit.
     u = [0.0] * 12
     u[1] = 1.0
-    cli = simulate(bin_dir, "--duration", "0.05", "--activations", ",".join(map(str, u)))
+    activations = ",".join(map(str, u))
+    cli = command_json("plant", "simulate", "--duration", "0.05", "--activations", activations)
     rod = co.Rod()
     assert (rod.elements, rod.dt) == (co.ELEMENTS, 1e-5)
     rod.set_activations(u)
@@ -34,9 +22,9 @@ def test_defaults_and_numbers_are_plant_simulates(bin_dir):
     assert rod.time == cli["time"]
 
 
-def test_options_are_plant_simulates(bin_dir):
-    cli = simulate(
-        bin_dir,
+def test_options_are_plant_simulates(command_json):
+    cli = command_json(
+        "plant", "simulate",
         "--duration", "0.02",
         "--hill", "off",
         "--damping", "3",
