@@ -25,29 +25,35 @@ pub enum DesignStatus {
     Infeasible,
 }
 
+/// Each status beside the controller's.
+const DESIGN_STATUSES: [(DesignStatus, controller::design::DesignStatus); 5] = {
+    use controller::design::DesignStatus as S;
+    [
+        (DesignStatus::Converged, S::Converged),
+        (DesignStatus::IterationCap, S::IterationCap),
+        (DesignStatus::NoDecrease, S::NoDecrease),
+        (DesignStatus::NonFinite, S::NonFinite),
+        (DesignStatus::Infeasible, S::Infeasible),
+    ]
+};
+
 impl From<controller::design::DesignStatus> for DesignStatus {
     fn from(s: controller::design::DesignStatus) -> Self {
-        use controller::design::DesignStatus as S;
-        match s {
-            S::Converged => Self::Converged,
-            S::IterationCap => Self::IterationCap,
-            S::NoDecrease => Self::NoDecrease,
-            S::NonFinite => Self::NonFinite,
-            S::Infeasible => Self::Infeasible,
-        }
+        DESIGN_STATUSES
+            .iter()
+            .find(|(_, rust)| *rust == s)
+            .map_or(Self::NonFinite, |(status, _)| *status)
     }
 }
 
 impl DesignStatus {
     fn rust(self) -> controller::design::DesignStatus {
-        use controller::design::DesignStatus as S;
-        match self {
-            Self::Converged => S::Converged,
-            Self::IterationCap => S::IterationCap,
-            Self::NoDecrease => S::NoDecrease,
-            Self::NonFinite => S::NonFinite,
-            Self::Infeasible => S::Infeasible,
-        }
+        DESIGN_STATUSES
+            .iter()
+            .find(|(status, _)| *status == self)
+            .map_or(controller::design::DesignStatus::NonFinite, |(_, rust)| {
+                *rust
+            })
     }
 }
 
@@ -84,27 +90,33 @@ pub enum QpStatus {
     NonFiniteInput,
 }
 
+/// Each status beside the controller's.
+const QP_STATUSES: [(QpStatus, controller::qp::QpStatus); 3] = {
+    use controller::qp::QpStatus as S;
+    [
+        (QpStatus::Converged, S::Converged),
+        (QpStatus::IterationCap, S::IterationCap),
+        (QpStatus::NonFiniteInput, S::NonFiniteInput),
+    ]
+};
+
 impl From<controller::qp::QpStatus> for QpStatus {
     fn from(s: controller::qp::QpStatus) -> Self {
-        use controller::qp::QpStatus as S;
-        match s {
-            S::Converged => Self::Converged,
-            S::IterationCap => Self::IterationCap,
-            // `QpStatus` is non-exhaustive; the wire codes any other exit as this one too.
-            _ => Self::NonFiniteInput,
-        }
+        // `QpStatus` is non-exhaustive; the wire codes any other exit as non-finite input too.
+        QP_STATUSES
+            .iter()
+            .find(|(_, rust)| *rust == s)
+            .map_or(Self::NonFiniteInput, |(status, _)| *status)
     }
 }
 
 impl QpStatus {
-    /// The Rust status.
+    /// The controller's status.
     pub(crate) fn rust(self) -> controller::qp::QpStatus {
-        use controller::qp::QpStatus as S;
-        match self {
-            Self::Converged => S::Converged,
-            Self::IterationCap => S::IterationCap,
-            Self::NonFiniteInput => S::NonFiniteInput,
-        }
+        QP_STATUSES
+            .iter()
+            .find(|(status, _)| *status == self)
+            .map_or(controller::qp::QpStatus::NonFiniteInput, |(_, rust)| *rust)
     }
 }
 

@@ -74,9 +74,15 @@ fn root() -> PathBuf {
 
 /// Runs `program args` in the workspace root; fails unless it succeeds.
 fn run(program: &str, args: &[&str]) -> Result {
+    run_with(program, args, &[])
+}
+
+/// [`run`] with the variables `env` set.
+fn run_with(program: &str, args: &[&str], env: &[(&str, &Path)]) -> Result {
     eprintln!("xtask: {program} {}", args.join(" "));
     let status = Command::new(program)
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(root())
         .status()
         .map_err(|e| format!("cannot run {program}: {e}"))?;

@@ -2,10 +2,10 @@
 //! installed into it as a user installs it (`pip install ./python`, which builds it with
 //! maturin), then pytest against the Rust commands it must agree with.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use crate::{Result, found, root, run};
+use crate::{Result, found, root, run, run_with};
 
 /// The virtual environment the tests make and reuse.
 const VENV: &str = "target/python-venv";
@@ -41,17 +41,9 @@ pub(crate) fn test(cargo: &str) -> Result {
 
 /// pytest on `python/tests`, with the Rust commands from `bin`.
 fn pytest(python: &str, bin: &Path) -> Result {
-    let args = ["-m", "pytest", "-q", "python/tests"];
-    eprintln!("xtask: {python} {}", args.join(" "));
-    let status = Command::new(python)
-        .args(args)
-        .env("CYBEROCTOPUS_BIN", PathBuf::from(bin))
-        .current_dir(root())
-        .status()
-        .map_err(|e| format!("cannot run {python}: {e}"))?;
-    if status.success() {
-        Ok(())
-    } else {
-        Err(format!("pytest failed ({status})"))
-    }
+    run_with(
+        python,
+        &["-m", "pytest", "-q", "-rs", "python/tests"],
+        &[("CYBEROCTOPUS_BIN", bin)],
+    )
 }
