@@ -422,12 +422,15 @@ impl Rod {
             std::mem::take(&mut self.nu),
             std::mem::take(&mut self.kappa),
         );
-        let directors = self.strains_into(&mut nu, &mut kappa);
+        let mut directors = self.strains_into(&mut nu, &mut kappa);
         (self.nu, self.kappa) = (nu, kappa);
         self.stress.fill([0.0; DIM]);
         self.couple.fill(0.0);
         if self.active {
-            self.add_muscle_stress_with(&directors);
+            // The state's directors for the muscles, then the stepping's own back.
+            std::mem::swap(&mut self.directors, &mut directors);
+            self.add_muscle_stress();
+            std::mem::swap(&mut self.directors, &mut directors);
         }
         (
             self.stress.iter().map(|s| s[0]).collect(),
@@ -522,9 +525,7 @@ impl Rod {
             &mut self.couple,
         );
         if self.active {
-            let directors = std::mem::take(&mut self.directors);
-            self.add_muscle_stress_with(&directors);
-            self.directors = directors;
+            self.add_muscle_stress();
         }
         operator::generalised_force(
             self.ds,
@@ -556,8 +557,8 @@ impl Rod {
     }
 
     /// Adds the muscles' stress at the current activations to `stress` and `couple`, with
-    /// the strains `nu`, `kappa` of the state and its `directors`.
-    fn add_muscle_stress_with(&mut self, directors: &[Rotation<f64>]) {
+    /// the strains `nu`, `kappa` and the `directors` of the state.
+    fn add_muscle_stress(&mut self) {
         let hill = self.hill;
         let n = self.config.elements;
         if hill.enabled {
@@ -565,7 +566,7 @@ impl Rod {
                 self.ds,
                 &self.fields.voronoi,
                 &self.state.velocities,
-                directors,
+                &self.directors,
                 &self.state.omegas,
                 &self.nu,
                 &mut self.nu_rate,
