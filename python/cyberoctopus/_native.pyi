@@ -1,13 +1,13 @@
 """Type stubs of the extension module ``cyberoctopus._native`` (SI units throughout)."""
 
 from os import PathLike
-from typing import ClassVar, List, Optional, Tuple, Union
+from typing import ClassVar, List, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-ArrayLike = npt.ArrayLike
-F64 = npt.NDArray[np.float64]
+_ArrayLike = npt.ArrayLike
+_F64 = npt.NDArray[np.float64]
 
 ELEMENTS: int
 """Elements of the plant's default grid, the design's and the controller's (100)."""
@@ -26,6 +26,7 @@ class ScenarioError(ValueError):
 class RunError(RuntimeError):
     """A closed-loop run failed (a plant blow-up, a lost estimate, …)."""
 
+@final
 class DesignStatus:
     """How a static design's optimisation ended (compare with ``is`` or ``==``)."""
 
@@ -40,6 +41,7 @@ class DesignStatus:
     @property
     def converged(self) -> bool: ...
 
+@final
 class QpStatus:
     """How the law's box QP ended a control step."""
 
@@ -50,44 +52,46 @@ class QpStatus:
     def label(self) -> str:
         """The name ``timeseries.csv`` prints (``converged``, …)."""
 
+@final
 class State:
     """An arm's state on the plant's index spaces: the n free nodes (node 1…n) and the n
     elements."""
 
-    def __init__(
-        self,
-        positions: ArrayLike,
-        velocities: ArrayLike,
-        thetas: ArrayLike,
-        omegas: ArrayLike,
-    ) -> None:
+    def __new__(
+        cls,
+        positions: _ArrayLike,
+        velocities: _ArrayLike,
+        thetas: _ArrayLike,
+        omegas: _ArrayLike,
+    ) -> "State":
         """``positions`` (m) and ``velocities`` (m/s) of shape (n, 2); ``thetas`` (rad,
         counter-clockwise from lab x) and ``omegas`` (rad/s) of shape (n,); all finite.
         A wrong shape, dtype or a NaN raises ValueError naming the argument."""
     @property
     def elements(self) -> int: ...
     @property
-    def positions(self) -> F64:
+    def positions(self) -> _F64:
         """Free-node positions, m, (n, 2), a copy."""
     @property
-    def velocities(self) -> F64:
+    def velocities(self) -> _F64:
         """Free-node velocities, m/s, (n, 2), a copy."""
     @property
-    def thetas(self) -> F64:
+    def thetas(self) -> _F64:
         """Element angles, rad, (n,), a copy."""
     @property
-    def omegas(self) -> F64:
+    def omegas(self) -> _F64:
         """Element angular velocities, rad/s, (n,), a copy."""
     @property
-    def tip(self) -> F64:
+    def tip(self) -> _F64:
         """The last free node, m, (2,)."""
 
+@final
 class Rod:
     """The plant: a planar Cosserat rod with twelve muscles, straight at rest along +x at
     construction. Defaults are ``plant simulate``'s."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         elements: int = 100,
         dt: float = 1e-5,
@@ -95,38 +99,38 @@ class Rod:
         strength: float = 1.0,
         damping: float = 8.0,
         damping_form: str = "uniform",
-        tip_force: Optional[ArrayLike] = None,
-        disc: Optional[ArrayLike] = None,
-    ) -> None:
+        tip_force: Optional[_ArrayLike] = None,
+        disc: Optional[_ArrayLike] = None,
+    ) -> "Rod":
         """``dt`` in s; ``strength`` scales both groups' n_max; ``damping`` is the decay rate
         γ in 1/s (``damping_form="uniform"``) or the per-length coefficient
         (``"per_length"``); ``tip_force`` (fx, fy) in N; ``disc`` (x, y, r) in m."""
     def step(self, n: int = 1) -> None:
         """Advances n time steps of ``dt``; a blow-up raises PlantError."""
-    def set_activations(self, u: ArrayLike) -> None:
+    def set_activations(self, u: _ArrayLike) -> None:
         """The twelve activations in [0, 1], held until the next call."""
     @property
-    def activations(self) -> F64: ...
+    def activations(self) -> _F64: ...
     @property
     def state(self) -> State:
         """The state, a copy."""
     def set_state(self, state: State) -> None:
         """Replaces the state (same number of elements)."""
     @property
-    def positions(self) -> F64:
+    def positions(self) -> _F64:
         """Free-node positions, m, (n, 2): a read-only view of the rod's memory, no copy,
         that follows the rod as it steps (``state`` is a copy; ``set_state`` writes)."""
     @property
-    def velocities(self) -> F64:
+    def velocities(self) -> _F64:
         """Free-node velocities, m/s, (n, 2): a read-only live view."""
     @property
-    def thetas(self) -> F64:
+    def thetas(self) -> _F64:
         """Element angles, rad, (n,): a read-only live view."""
     @property
-    def omegas(self) -> F64:
+    def omegas(self) -> _F64:
         """Element angular velocities, rad/s, (n,): a read-only live view."""
     @property
-    def tip(self) -> F64:
+    def tip(self) -> _F64:
         """The tip, m, (2,)."""
     @property
     def time(self) -> float:
@@ -140,7 +144,7 @@ class Rod:
         """The plant's estimate of its largest stable time step, s."""
     def energy(self) -> Tuple[float, float]:
         """(kinetic, elastic) energy, J."""
-    def muscle_stress(self) -> Tuple[F64, F64]:
+    def muscle_stress(self) -> Tuple[_F64, _F64]:
         """The muscles' stress at the current state and activations, without the elastic
         one: (tension along each element's director in N, couple at each Voronoi point in
         N·m; point 0 is the clamp), each of shape (n,)."""
@@ -148,14 +152,15 @@ class Rod:
     def max_penetration(self) -> float:
         """The deepest penetration of the disc so far, m."""
 
+@final
 class Design:
     """A static design on the plant's grid of ELEMENTS elements."""
 
     @property
-    def alpha(self) -> F64:
+    def alpha(self) -> _F64:
         """The activations α, (12,), in [0, 1]."""
     @property
-    def tip(self) -> F64:
+    def tip(self) -> _F64:
         """The designed tip, m, (2,)."""
     @property
     def tip_distance(self) -> float:
@@ -180,17 +185,17 @@ class Design:
     @property
     def evaluations(self) -> int: ...
     @property
-    def nu(self) -> F64:
+    def nu(self) -> _F64:
         """Desired (ν1, ν2) per element, (N, 2)."""
     @property
-    def kappa(self) -> F64:
+    def kappa(self) -> _F64:
         """Desired curvature per Voronoi point, 1/m, (N,)."""
     @property
     def shape(self) -> State:
         """The designed shape at rest."""
 
 def reach(
-    target: ArrayLike,
+    target: _ArrayLike,
     *,
     hill: bool = True,
     strength: float = 1.0,
@@ -201,7 +206,7 @@ def reach(
     converged or ``check`` is false."""
 
 def grasp(
-    centre: ArrayLike,
+    centre: _ArrayLike,
     radius: float,
     *,
     hill: bool = True,
@@ -212,11 +217,12 @@ def grasp(
     """The design that wraps the distal arm around the disc of ``centre`` (m) and ``radius``
     (m). Raises DesignError unless it converged or ``check`` is false."""
 
+@final
 class Step:
     """One control step's answer."""
 
     @property
-    def activations(self) -> F64:
+    def activations(self) -> _F64:
         """(12,), finite, in [0, 1]."""
     @property
     def error_norm(self) -> float:
@@ -226,18 +232,19 @@ class Step:
     @property
     def iterations(self) -> int: ...
 
+@final
 class Controller:
     """The energy-shaping law holding a design's strains, on ELEMENTS elements."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         design: Design,
         *,
         couple_weight: float = 1e4,
         integral: Optional[float] = None,
         period: float = 1e-3,
         damping: float = 8.0,
-    ) -> None:
+    ) -> "Controller":
         """``couple_weight`` is w_θ, 1/m². ``integral``, a gain K in 1/s, turns on the
         integral action (a momentum observer whose estimate the law cancels), for steps
         ``period`` s apart on a model damped at ``damping`` 1/s."""
