@@ -21,9 +21,10 @@ def test_the_mouth_at_the_tables_strength_is_designed_but_not_reached(command_js
     cli = command_json("harness", "design", "reach", "--target", "0,0.04", "--strength", "1")
     d = co.design.reach((0.0, 0.04))
     assert d.alpha.tolist() == cli["alpha"]
-    # Out of the muscles' reach: 30.7 mm away, a converged design that does not reach.
+    # Out of the muscles' reach: 30.7 mm away, a converged design that does not reach
+    # (measured 30.692 mm: 8e-6 m from 30.7).
     assert d.converged and not d.reached
-    assert abs(d.tip_distance - 0.0307) < 5e-4
+    assert abs(d.tip_distance - 0.0307) < 5e-5
 
 
 def test_grasp_is_harness_design_bit_for_bit(command_json):
