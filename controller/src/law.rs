@@ -17,6 +17,9 @@
 //! ([`MuscleParams::profile_cutoff`](crate::MuscleParams::profile_cutoff)),
 //! so `G_i` and the products are only formed on that window of segments.
 
+#[cfg(feature = "integral")]
+mod compensation;
+
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
@@ -72,7 +75,7 @@ pub enum StepPart {
     Forces,
     /// The Gram matrix `Ĝ` and the linear term `z`.
     Assemble,
-    /// The box QP.
+    /// The box QP (and, with a disturbance set, its compensation).
     Qp,
     /// `‖e(u)‖` at the QP's answer.
     ErrorNorm,
@@ -165,11 +168,19 @@ pub struct Controller<T: Real, const N: usize> {
     /// Hill's factor (top, bottom; the transverse muscles make none).
     unit_couples: [[T; LONGITUDINAL]; N],
     offset: [Wrench<T>; N],
-    /// A generalised force the muscles are also to cancel, weighted as `offset` (an
-    /// observer's estimate of what the model misses, [`Controller::set_disturbance`]); used
-    /// only while `disturbed`.
+    /// A generalised force the muscles are also to cancel (N, N·m per segment: an observer's
+    /// estimate of what the model misses, [`Controller::set_disturbance`]); used only while
+    /// `disturbed`.
+    #[cfg(feature = "integral")]
     disturbance: [Wrench<T>; N],
+    #[cfg(feature = "integral")]
     disturbed: bool,
+    /// The last offset on the law's answer that cancels `disturbance` (its next solve's warm
+    /// start; `compensation.rs`).
+    #[cfg(feature = "integral")]
+    compensation: Activations<T>,
+    /// The activations the last good step answered (the law's, or compensated).
+    applied: Activations<T>,
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
     fields: MuscleFields<T, N>,
@@ -213,8 +224,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
         unit_tensions: [[T::ZERO; GROUPS]; N],
         unit_couples: [[T::ZERO; LONGITUDINAL]; N],
         offset: [[T::ZERO; WRENCH]; N],
+        #[cfg(feature = "integral")]
         disturbance: [[T::ZERO; WRENCH]; N],
+        #[cfg(feature = "integral")]
         disturbed: false,
+        #[cfg(feature = "integral")]
+        compensation: [T::ZERO; MUSCLES],
+        applied: [T::ZERO; MUSCLES],
         fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
         forces_current: false,
         qp: BoxQp {
@@ -273,6 +289,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.desired_stress = [[T::zero(); DIM]; N];
         self.desired_couple = [T::zero(); N];
         self.last = Actuation::NONE;
+        self.applied = self.last.activations;
+        #[cfg(feature = "integral")]
+        {
+            self.compensation = [T::zero(); MUSCLES];
+        }
         // The force buffer holds nothing of this model yet.
         self.forces_current = false;
         self.configured = true;
@@ -356,6 +377,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     ) -> Actuation<T> {
         if !self.configured || !state.is_finite() {
             return Actuation {
+                activations: self.applied,
                 status: QpStatus::NonFiniteInput,
                 iterations: 0,
                 factorizations: 0,
@@ -372,6 +394,14 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.assemble();
         probe(StepPart::Assemble);
         let solution = self.qp.solve(&self.last.activations, &self.settings.qp);
+        #[cfg(feature = "integral")]
+        let applied = if self.disturbed {
+            self.compensated(&solution.x)
+        } else {
+            solution.x
+        };
+        #[cfg(not(feature = "integral"))]
+        let applied = solution.x;
         probe(StepPart::Qp);
         let error_norm = self.error_norm(&solution.x);
         probe(StepPart::ErrorNorm);
@@ -388,8 +418,12 @@ impl<T: Real, const N: usize> Controller<T, N> {
         };
         if solution.status != QpStatus::NonFiniteInput {
             self.last = actuation;
+            self.applied = applied;
         }
-        actuation
+        Actuation {
+            activations: applied,
+            ..actuation
+        }
     }
 
     /// `‖e(u)‖` at the state of the last step for activations `u`, N/√m: the weighted
@@ -429,29 +463,30 @@ impl<T: Real, const N: usize> Controller<T, N> {
         d
     }
 
-    /// The activations of the last good step (zero before the first): the next QP's warm
-    /// start.
+    /// The law's QP answer of the last good step (zero before the first), before any
+    /// disturbance's compensation: the next QP's warm start.
     pub fn last_activations(&self) -> Activations<T> {
         self.last.activations
     }
 
     /// Makes the muscles also cancel the generalised force `d` (N on node `j + 1`, N·m on
-    /// element `j`, per segment `j`): the law's `δV/δq − δV^d/δq` becomes
-    /// `δV/δq − δV^d/δq + d`, so that the arm's forces are the shaped ones where the model
-    /// misses `d` ([`crate::integral`]). `None` (the default) leaves the paper's law, bit for
-    /// bit.
+    /// element `j`, per segment `j`) from the next step on: the law's answer gets the offset
+    /// within [0, 1] whose stress leaves the least strain of `d`'s (`compensation.rs`), so
+    /// that the arm's forces are the shaped ones where the model misses `d`
+    /// ([`crate::integral`]). The answer's `error_norm` stays the law's, before the offset.
+    /// `None` (the default) leaves the paper's law, bit for bit.
+    #[cfg(feature = "integral")]
     pub fn set_disturbance(&mut self, d: Option<&[Wrench<T>; N]>) {
         self.disturbed = d.is_some();
         if let Some(d) = d {
-            for ((out, d), &w) in self.disturbance.iter_mut().zip(d).zip(&self.force_weights) {
-                *out = [d[0] * w, d[1] * w, d[2] * self.couple_weight];
-            }
+            self.disturbance = *d;
         }
     }
 
     /// The generalised force the model predicts at the last step's state under activations
     /// `u` (per segment, N and N·m): its elastic force and its muscles' `Σ u_i G_i`, without
     /// damping.
+    #[cfg(feature = "integral")]
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
         let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
         strain::elastic_stress(
@@ -511,20 +546,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 *f = [f[0] * w, f[1] * w, f[2] * couple];
             },
         );
-        if self.disturbed {
-            self.add_disturbance();
-        }
-    }
-
-    /// The disturbance the muscles are also to cancel into the offset (both weighted). Out of
-    /// line: a board that never sets one keeps the offset's pass as it was.
-    #[inline(never)]
-    fn add_disturbance(&mut self) {
-        for (o, d) in self.offset.iter_mut().zip(&self.disturbance) {
-            for (o, &d) in o.iter_mut().zip(d) {
-                *o += d;
-            }
-        }
     }
 
     /// Hill's factors of every group at every element and Voronoi point: the strain rates,
@@ -838,5 +859,133 @@ mod tests {
             built.step(&state),
             "a failed init changes nothing"
         );
+    }
+
+    /// The compensation of a disturbance (`compensation.rs`).
+    #[cfg(feature = "integral")]
+    mod compensation {
+        use super::*;
+
+        /// The stress of activations `v` at Hill off, from the model's muscle functions (not the
+        /// law's unit stresses): tension per element (N), couple per Voronoi point (N·m).
+        fn muscle_stress(
+            model: &Model<f64, N>,
+            v: &Activations<f64>,
+        ) -> ([Vector<f64>; N], [f64; N]) {
+            let ones = [1.0; GROUPS];
+            let stress = core::array::from_fn(|j| {
+                let w = muscle::group_weights(&model.element_profiles[j], v);
+                [muscle::tension(w, ones), 0.0]
+            });
+            let couple = core::array::from_fn(|j| {
+                let w = muscle::group_weights(&model.voronoi_profiles[j], v);
+                muscle::couple(model.voronoi[j].muscle_lever, w, [1.0; LONGITUDINAL])
+            });
+            (stress, couple)
+        }
+
+        /// `(σ_a − σ_b)ᵀ C (σ_a − σ_b)`: the strain energy of a stress difference (J).
+        fn strain_energy(
+            model: &Model<f64, N>,
+            a: &([Vector<f64>; N], [f64; N]),
+            b: &([Vector<f64>; N], [f64; N]),
+        ) -> f64 {
+            let ds = model.rest_length;
+            (0..N)
+                .map(|j| {
+                    let (dn, dm) = (a.0[j][0] - b.0[j][0], a.1[j] - b.1[j]);
+                    ds * dn * dn / model.elements[j].axial_stiffness
+                        + model.voronoi[j].length * dm * dm / model.voronoi[j].bend_stiffness
+                })
+                .sum()
+        }
+
+        /// The generalised force of a stress field at `state`.
+        fn force_of(
+            c: &Controller<f64, N>,
+            state: &ArmState<f64, N>,
+            (stress, couple): &([Vector<f64>; N], [f64; N]),
+        ) -> [Wrench<f64>; N] {
+            let ds = c.model().rest_length;
+            let (mut d, mut nu, mut kappa) = ([[0.0; 2]; N], [[0.0; 2]; N], [0.0; N]);
+            strain::directors(&state.thetas, &mut d);
+            let voronoi = &c.model().voronoi;
+            strain::strains(
+                ds,
+                voronoi,
+                &state.positions,
+                &d,
+                &state.thetas,
+                &mut nu,
+                &mut kappa,
+            );
+            let mut f = [[0.0; WRENCH]; N];
+            operator::generalised_force(ds, &d, &nu, stress, couple, &mut f);
+            f
+        }
+
+        /// A disturbance that is the stress of activations `c` is cancelled by the offset `−c`:
+        /// the stress of the answer's change from α meets the disturbance's, where the muscles
+        /// can make it (Hill off, at the design, where the law answers α).
+        #[test]
+        fn a_disturbance_the_muscles_can_make_is_cancelled() {
+            let (mut c, state, alpha) = at_design::<f64>(false);
+            // Within the box around α: raise the idle muscles, lower the others.
+            let v: Activations<f64> = core::array::from_fn(|i| {
+                if alpha[i] == 0.0 {
+                    -0.1
+                } else {
+                    0.05 + 0.01 * i as f64
+                }
+            });
+            let disturbance = muscle_stress(c.model(), &v);
+            c.set_disturbance(Some(&force_of(&c, &state, &disturbance)));
+            let u = c.step(&state).activations;
+            let change: Activations<f64> = core::array::from_fn(|i| alpha[i] - u[i]);
+            let left = strain_energy(c.model(), &muscle_stress(c.model(), &change), &disturbance);
+            let zero = muscle_stress(c.model(), &[0.0; MUSCLES]);
+            let whole = strain_energy(c.model(), &zero, &disturbance);
+            // Measured 7.7e-11 of the disturbance's strain energy, a stress left of about 1e-5 of
+            // it: the regularisation, 1e-6 of M's largest entry, on its weakest directions (the
+            // transverse muscles against the longitudinal ones at their centres); 8e-10 is 10×.
+            assert!(left < 8e-10 * whole, "{:e} of {whole:e} J", left / whole);
+            assert!(deviation(&u, &alpha) > 0.09, "{u:?}");
+            // The paper's law's answer is still what the next QP starts from.
+            assert!(deviation(&c.last_activations(), &alpha) < 1e-9);
+        }
+
+        /// A disturbance past the muscles' range leaves the activations in [0, 1], the offset
+        /// taking what the box allows: less strain is left than without it, and no more than with
+        /// every muscle at full activation (measured 5.4e-3 J against 1.39e-2 and 7.6e-3).
+        #[test]
+        fn a_disturbance_past_the_muscles_range_saturates_them() {
+            let (mut c, state, alpha) = at_design::<f64>(false);
+            let disturbance = muscle_stress(c.model(), &[-3.0; MUSCLES]);
+            c.set_disturbance(Some(&force_of(&c, &state, &disturbance)));
+            let u = c.step(&state).activations;
+            assert!(u.iter().all(|&v| (0.0..=1.0).contains(&v)), "{u:?}");
+            let change = |u: &Activations<f64>| -> Activations<f64> {
+                core::array::from_fn(|i| alpha[i] - u[i])
+            };
+            let left = strain_energy(
+                c.model(),
+                &muscle_stress(c.model(), &change(&u)),
+                &disturbance,
+            );
+            let none = strain_energy(
+                c.model(),
+                &muscle_stress(c.model(), &change(&alpha)),
+                &disturbance,
+            );
+            let full = strain_energy(
+                c.model(),
+                &muscle_stress(c.model(), &change(&[1.0; MUSCLES])),
+                &disturbance,
+            );
+            assert!(
+                left <= full * (1.0 + 1e-9) && left < none,
+                "{left:e} {full:e} {none:e}"
+            );
+        }
     }
 }

@@ -41,6 +41,7 @@ extern crate std;
 pub mod design;
 pub mod estimate;
 pub mod groups;
+#[cfg(feature = "integral")]
 pub mod integral;
 pub mod law;
 pub mod math;

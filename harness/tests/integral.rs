@@ -10,21 +10,21 @@ use support::{assert_ok, harness, out_dir, scenario_file, summary};
 /// The paper's reach with `extra` (top-level keys and tables) before its phases; the tips at
 /// the phases' ends (m) and the summary's `integral`.
 fn reach(name: &str, extra: &str, mode: &str) -> (Vec<[f64; 2]>, serde_json::Value) {
+    reach_with(name, extra, &["--mode", mode])
+}
+
+/// [`reach`] with `harness run`'s options `options`.
+fn reach_with(name: &str, extra: &str, options: &[&str]) -> (Vec<[f64; 2]>, serde_json::Value) {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
     let text = std::fs::read_to_string(file).unwrap();
     let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
     let dir = out_dir(name);
     let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}\n{tables}"));
     let out: PathBuf = dir.join("out");
-    let output = harness(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--mode",
-        mode,
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let mut args = vec!["run", scenario.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(options);
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let output = harness(&args);
     assert_ok(&output);
     let s = summary(&out);
     let tips = s["phases"]
@@ -41,8 +41,8 @@ fn gap(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// On the model's own arm the observer sees only what the time discretisation misses: the
-/// reach ends each phase where the paper's law does (the issue asks 0.2 mm; measured 0.28 and
-/// 0.20 µm, so 3 µm), the summary reporting the observer.
+/// reach ends each phase where the paper's law does (the issue asks 0.2 mm; measured 1.13 and
+/// 1.20 µm, so 3 µm), the summary reporting the observer.
 #[test]
 fn on_the_models_arm_the_reach_ends_where_it_did() {
     let (off, none) = reach("integral-off", "", "in-process");
@@ -58,15 +58,28 @@ fn on_the_models_arm_the_reach_ends_where_it_did() {
     assert!(integral["largest"].as_f64().unwrap() < 2e-2, "{integral}");
 }
 
+const SOFTER: &str =
+    "[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n[integral]\nenabled = true";
+
 /// A plant 20 % softer than the model: the first target ends 40.5 mm off without integral
-/// action (docs/SWEEPS.md) and within the issue's 2 mm with it (measured 0.70 mm).
+/// action (docs/SWEEPS.md) and 0.028 mm off with it, so 0.3 mm (the issue's floor is 2 mm).
 #[test]
 fn a_softer_arm_reaches_the_first_target() {
-    let softer = "[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n[integral]\nenabled = true";
-    let (tips, _) = reach("integral-softer", softer, "in-process");
-    let target = [0.10, 0.12];
-    let g = gap(tips[0], target);
+    let (tips, _) = reach("integral-softer", SOFTER, "in-process");
+    let g = gap(tips[0], [0.10, 0.12]);
     println!("first target: {:.3} mm", g * 1e3);
+    assert!(g < 3e-4, "{g:e} m");
+}
+
+/// The same on the board's default grid of 25 elements, where the model's force at the
+/// measured state is far from the plant's (its chords): 40.7 mm off without integral action,
+/// 1.26 mm with it; the bound is the issue's floor, 2 mm.
+#[test]
+fn a_softer_arm_reaches_the_first_target_on_the_boards_grid() {
+    let options = ["--mode", "in-process", "--controller-elements", "25"];
+    let (tips, _) = reach_with("integral-softer-25", SOFTER, &options);
+    let g = gap(tips[0], [0.10, 0.12]);
+    println!("first target at 25 elements: {:.3} mm", g * 1e3);
     assert!(g < 2e-3, "{g:e} m");
 }
 

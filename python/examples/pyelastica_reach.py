@@ -4,7 +4,7 @@ feedback, beside the same run on this project's plant.
     pip install ./python[elastica]
     python python/examples/pyelastica_reach.py            # the reach, 2 s per target
     python python/examples/pyelastica_reach.py --first    # the first target only
-    python python/examples/pyelastica_reach.py --stress applied --integral 50
+    python python/examples/pyelastica_reach.py --stress applied --integral 20
 
 Prints, per phase, the tip's distance to the target and to the design at the phase's end on
 both plants (mm).

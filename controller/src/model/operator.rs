@@ -75,6 +75,38 @@ pub fn generalised_force_then<T: Real>(
     }
 }
 
+/// The stress field whose generalised force is `force`: [`generalised_force`] inverted, by
+/// summing from the free tip (the operator is a discrete `∂s`, with `n_n = m_n = 0` past the
+/// tip). Element `j`'s lab-frame force is `−Σ_{k ≥ j} F_k`, resolved on its directors into
+/// `(n1_j, n2_j)`, and Voronoi point `j`'s couple
+/// `m_j = m_{j+1} + Δs(ν1_j n2_j − ν2_j n1_j) − τ_j`. Slices as in [`generalised_force`].
+pub fn stress_of_force<T: Real>(
+    rest_length: T,
+    directors: &[Rotation<T>],
+    nu: &[Vector<T>],
+    force: &[Wrench<T>],
+    stress: &mut [Vector<T>],
+    couple: &mut [T],
+) {
+    let n = force
+        .len()
+        .min(directors.len())
+        .min(nu.len())
+        .min(stress.len())
+        .min(couple.len());
+    let (mut fx, mut fy, mut next) = (T::zero(), T::zero(), T::zero());
+    for j in (0..n).rev() {
+        let [c, s] = directors[j];
+        let [nu1, nu2] = nu[j];
+        fx -= force[j][0];
+        fy -= force[j][1];
+        let (n1, n2) = (fx * c + fy * s, fy * c - fx * s);
+        next += rest_length * (nu1 * n2 - nu2 * n1) - force[j][2];
+        stress[j] = [n1, n2];
+        couple[j] = next;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::geometry::{element_props, voronoi_props};
@@ -151,5 +183,35 @@ mod tests {
                 -grad
             );
         }
+    }
+
+    /// [`stress_of_force`] inverts [`generalised_force`]: a stress field through the operator
+    /// and back is itself, to round-off.
+    #[test]
+    fn the_stress_of_a_force_inverts_the_operator() {
+        let p = ArmParams::default();
+        let ds = p.rest_length / N as f64;
+        let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
+        let (pos, th) = state(0.0, None);
+        let mut d = [[0.0; 2]; N];
+        directors(&th, &mut d);
+        let (mut nu, mut kappa) = ([[0.0; 2]; N], [0.0; N]);
+        strains(ds, &vo, &pos, &d, &th, &mut nu, &mut kappa);
+        // Stresses of the muscles' order (N) and couples (N·m) of a few per cent of them.
+        let n: [[f64; 2]; N] =
+            core::array::from_fn(|j| [1e-2 * (j as f64 - 3.0), 2e-3 * (0.7 * j as f64).sin()]);
+        let m: [f64; N] = core::array::from_fn(|j| 1e-4 * (1.0 + (0.4 * j as f64).cos()));
+        let mut f = [[0.0; 3]; N];
+        generalised_force(ds, &d, &nu, &n, &m, &mut f);
+        let (mut n2, mut m2) = ([[0.0; 2]; N], [0.0; N]);
+        stress_of_force(ds, &d, &nu, &f, &mut n2, &mut m2);
+        let worst = (0..N).fold(0.0_f64, |w, j| {
+            w.max((n2[j][0] - n[j][0]).abs())
+                .max((n2[j][1] - n[j][1]).abs())
+                .max((m2[j] - m[j]).abs() * 1e2)
+        });
+        // Measured 9.5e-18 (N, couples weighed by 1e2 m⁻¹) against stresses up to 5e-2;
+        // 1e-16 is 10× that.
+        assert!(worst < 1e-16, "{worst:e}");
     }
 }

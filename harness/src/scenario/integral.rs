@@ -4,7 +4,7 @@
 //! ```toml
 //! [integral]
 //! enabled = true
-//! gain = 50.0    # s⁻¹
+//! gain = 20.0    # s⁻¹
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -58,7 +58,7 @@ impl Default for IntegralSpec {
     fn default() -> Self {
         Self {
             enabled: false,
-            gain: 50.0,
+            gain: 20.0,
         }
     }
 }

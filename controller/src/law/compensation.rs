@@ -1,0 +1,113 @@
+//! The integral action's cancellation (docs/MODEL.md §8): the activations that make the
+//! muscles also supply an estimated disturbance, weighed by the strain it would leave.
+//!
+//! The observer ([`crate::integral`]) estimates a generalised force `d` the model misses. Summed
+//! from the free tip ([`stress_of_force`]) it is a stress field `δσ = (δn1, δn2, δm)`: the stress
+//! the arm carries that the model does not. The muscles cancel it where they can: the offset
+//! `ξ` on the law's answer `u` minimises the strain the rest would leave,
+//!
+//! `½ (δσ + Σ_i ξ_i s_i)ᵀ C (δσ + Σ_i ξ_i s_i)`,  `0 ≤ u + ξ ≤ 1`,
+//!
+//! with `s_i` muscle `i`'s stress at unit activation (this step's Hill factors), `C` the
+//! compliance (`Δs/EA` per element, `D/EI` per Voronoi point; the muscles make no shear, which
+//! drops out) — a box QP of twelve variables, `M_ik = s_iᵀ C s_k`, `y_i = s_iᵀ C δσ`. Weighed
+//! by the compliance rather than by the law's force metric, the stiff axial and shear
+//! directions a coarse grid's chords corrupt count as the strain they are, not as the force.
+//! The box is the anti-windup: no muscle is asked past its range, and what the saturated ones
+//! cannot supply the free ones supply as the strain it leaves is least.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::Controller;
+use crate::Real;
+use crate::groups::{GROUPS, Group, LONGITUDINAL};
+use crate::math::Vector;
+use crate::model::{Activations, MUSCLES, operator};
+use crate::qp::BoxQp;
+
+/// `M`'s diagonal is raised by this share of its largest entry: a muscle pair with the same
+/// stress up to a multiple (a transverse muscle against the two longitudinal ones at its centre,
+/// in their axial stress) makes `M` singular, while `y` has no part along it.
+const REGULARISATION: f64 = 1e-6;
+
+impl<T: Real, const N: usize> Controller<T, N> {
+    /// The law's answer `paper` with the disturbance's offset `ξ` added (see the module), in
+    /// [0, 1].
+    #[inline(never)]
+    pub(super) fn compensated(&mut self, paper: &Activations<T>) -> Activations<T> {
+        let (stress, couple) = self.disturbance_stress();
+        let (h, y) = self.compliance_products(&stress, &couple);
+        let largest = (0..MUSCLES).fold(T::zero(), |m, i| m.max(h[(i, i)]));
+        if !(largest > T::zero() && largest.is_finite()) {
+            return *paper;
+        }
+        let scale = T::one() / largest;
+        let qp = BoxQp {
+            h: (h + SMatrix::identity() * (T::lit(REGULARISATION) * largest)) * scale,
+            z: y * -scale,
+            lo: SVector::from_fn(|i, _| -paper[i]),
+            hi: SVector::from_fn(|i, _| T::one() - paper[i]),
+        };
+        let offset = qp.solve(&self.compensation, &self.settings.qp).x;
+        self.compensation = offset;
+        core::array::from_fn(|i| (paper[i] + offset[i]).max(T::zero()).min(T::one()))
+    }
+
+    /// The disturbance as a stress field on this step's state: `(δn1, δn2)` per element (N),
+    /// `δm` per Voronoi point (N·m).
+    fn disturbance_stress(&self) -> ([Vector<T>; N], [T; N]) {
+        let (mut stress, mut couple) = ([[T::zero(); 2]; N], [T::zero(); N]);
+        operator::stress_of_force(
+            self.model.rest_length,
+            &self.directors,
+            &self.nu,
+            &self.disturbance,
+            &mut stress,
+            &mut couple,
+        );
+        (stress, couple)
+    }
+
+    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps (`M` is zero off them).
+    fn compliance_products(
+        &self,
+        stress: &[Vector<T>; N],
+        couple: &[T; N],
+    ) -> (SMatrix<T, MUSCLES, MUSCLES>, SVector<T, MUSCLES>) {
+        let ds = self.model.rest_length;
+        let axial: [T; N] = core::array::from_fn(|j| ds / self.model.elements[j].axial_stiffness);
+        let bending: [T; N] = core::array::from_fn(|j| {
+            let v = &self.model.voronoi[j];
+            v.length / v.bend_stiffness
+        });
+        let (mut h, mut y) = (SMatrix::zeros(), SVector::zeros());
+        for o in &self.overlaps[..self.overlap_count] {
+            let [i, k, start, end] = [o.i, o.k, o.start, o.end].map(usize::from);
+            let mut sum = T::zero();
+            for j in start..end.min(N) {
+                let ((ti, ci), (tk, ck)) = (self.unit_stress(i, j), self.unit_stress(k, j));
+                sum += axial[j] * ti * tk + bending[j] * ci * ck;
+                if i == k {
+                    y[i] += axial[j] * ti * stress[j][0] + bending[j] * ci * couple[j];
+                }
+            }
+            h[(i, k)] = sum;
+            h[(k, i)] = sum;
+        }
+        (h, y)
+    }
+
+    /// Muscle `i`'s tension on element `j` (N) and couple at Voronoi point `j` (N·m) at unit
+    /// activation, with this step's Hill factors: what [`super::MuscleKernel`] puts through
+    /// the operator.
+    fn unit_stress(&self, i: usize, j: usize) -> (T, T) {
+        let g = Group::index_of(i);
+        let tension = self.model.element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
+        let couple = if g < LONGITUDINAL {
+            self.model.voronoi_profiles[j][i] * self.unit_couples[j][g]
+        } else {
+            T::zero()
+        };
+        (tension, couple)
+    }
+}
