@@ -51,15 +51,16 @@ pub struct Observer<T, const N: usize> {
 }
 
 impl<T: Real, const N: usize> Observer<T, N> {
-    /// An observer not yet started (it starts at the first state it is given).
-    pub fn new(settings: IntegralSettings<T>) -> Self {
+    /// An observer not yet started (it starts at the first state it is given); `const`, so
+    /// that a board keeps one in static storage.
+    pub const fn new(settings: IntegralSettings<T>) -> Self {
         Self {
             settings,
             started: false,
-            initial: [[T::zero(); WRENCH]; N],
-            sum: [[T::zero(); WRENCH]; N],
-            rate: [[T::zero(); WRENCH]; N],
-            residual: [[T::zero(); WRENCH]; N],
+            initial: [[T::ZERO; WRENCH]; N],
+            sum: [[T::ZERO; WRENCH]; N],
+            rate: [[T::ZERO; WRENCH]; N],
+            residual: [[T::ZERO; WRENCH]; N],
             resets: 0,
         }
     }

@@ -292,6 +292,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.applied = self.last.activations;
         #[cfg(feature = "integral")]
         {
+            self.disturbed = false;
             self.compensation = [T::zero(); MUSCLES];
         }
         // The force buffer holds nothing of this model yet.

@@ -17,8 +17,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     // The transport alone: the mailbox's round trip to the emulated board, no step.
-    let firmware =
-        harness::pil::firmware(None, harness::ELEMENTS, false).expect("the firmware builds");
+    let firmware = harness::pil::firmware(None, harness::ELEMENTS, harness::pil::Features::NONE)
+        .expect("the firmware builds");
     let mut trips = harness::pil::echo_round_trips(&firmware, 10_000).expect("the board echoes");
     trips.sort_by(f64::total_cmp);
     let at = |q: f64| trips[((trips.len() - 1) as f64 * q).round() as usize] * 1e6;

@@ -27,8 +27,8 @@ use std::time::{Duration, Instant};
 
 use controller::design::{Grasp, Reach, Task};
 use wire::mailbox::{
-    Answer, Code, Command as BoardCommand, MAILBOX_VERSION, Mailbox, Request, SensingMsg,
-    SettingsMsg, TaskKind, TaskMsg,
+    Answer, Code, Command as BoardCommand, IntegralSettingsMsg, MAILBOX_VERSION, Mailbox, Request,
+    SensingMsg, SettingsMsg, TaskKind, TaskMsg,
 };
 
 use crate::ELEMENTS;
@@ -38,7 +38,7 @@ use crate::scenario::Scenario;
 use crate::setup::{ControllerSetup, Schedule, Sensing, Setup};
 use crate::shared_ram::{self, SharedRam};
 use crate::state;
-use crate::wire::{ActuationMsg, BoardMsg, IntegralMsg};
+use crate::wire::{ActuationMsg, BoardMsg};
 
 /// The board's QEMU options besides the firmware and the shared RAM
 /// (`firmware/mps2-an386/pil.args`).
@@ -69,16 +69,48 @@ pub struct BridgeOptions {
     pub fault_at: Option<u64>,
 }
 
+/// What a firmware is built with besides the law (its cargo features).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Features {
+    /// The estimator (`estimator`): the board reads sensors.
+    pub estimator: bool,
+    /// The integral action (`integral`).
+    pub integral: bool,
+}
+
+impl Features {
+    /// The law alone.
+    pub const NONE: Self = Self {
+        estimator: false,
+        integral: false,
+    };
+
+    /// What `scenario` needs of the board.
+    pub fn of(scenario: &Scenario) -> Self {
+        Self {
+            estimator: scenario.sensing.reads(),
+            integral: scenario.integral.enabled,
+        }
+    }
+
+    /// The features' names, in cargo's order.
+    fn names(self) -> impl Iterator<Item = &'static str> {
+        [("estimator", self.estimator), ("integral", self.integral)]
+            .into_iter()
+            .filter_map(|(name, on)| on.then_some(name))
+    }
+}
+
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
-/// controller of `elements` elements, with the estimator if `estimator` (`firmware-mps2-an386`
-/// for `thumbv7em-none-eabihf` with the workspace's `firmware` profile, and its `estimator`
-/// feature, in `target/pil` for the plant's grid and `target/pil-nc<elements>` for another,
-/// `-estimator` appended with the estimator: folders of their own, so that the build never
-/// waits for an outer cargo's lock). A no-op build when up to date.
+/// controller of `elements` elements, with `features` (`firmware-mps2-an386` for
+/// `thumbv7em-none-eabihf` with the workspace's `firmware` profile, in `target/pil` for the
+/// plant's grid and `target/pil-nc<elements>` for another, `-estimator` and `-integral`
+/// appended with those features: folders of their own, so that the build never waits for an
+/// outer cargo's lock). A no-op build when up to date.
 pub fn firmware(
     firmware: Option<&Path>,
     elements: usize,
-    estimator: bool,
+    features: Features,
 ) -> Result<PathBuf, String> {
     if let Some(path) = firmware {
         return if path.is_file() {
@@ -97,9 +129,11 @@ pub fn firmware(
     } else {
         format!("target/pil-nc{elements}")
     };
-    if estimator {
-        folder.push_str("-estimator");
+    for name in features.names() {
+        folder.push('-');
+        folder.push_str(name);
     }
+    let names: Vec<_> = features.names().collect();
     let target_dir = root.join(folder);
     let status = Command::new(cargo)
         .current_dir(root)
@@ -114,7 +148,7 @@ pub fn firmware(
         ])
         .args(["--target", "thumbv7em-none-eabihf", "--target-dir"])
         .arg(&target_dir)
-        .args(estimator.then_some("--features=estimator"))
+        .args((!names.is_empty()).then(|| format!("--features={}", names.join(","))))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .status()
@@ -185,7 +219,7 @@ fn bridge_at<const N: usize>(
 }
 
 /// The mailbox's own round trip: boots the board on `firmware` (built for the plant's grid,
-/// [`ELEMENTS`]: `firmware(None, ELEMENTS, false)`) and times `trips` requests
+/// [`ELEMENTS`]: `firmware(None, ELEMENTS, Features::NONE)`) and times `trips` requests
 /// that it answers without work ([`BoardCommand::Echo`]); returns each trip's wall time, s.
 pub fn echo_round_trips(firmware: &Path, trips: u64) -> Result<Vec<f64>, LinkError> {
     tight_sleeps();
@@ -215,7 +249,7 @@ fn actuation(answer: &Answer) -> ActuationMsg {
         instructions: u64::from(answer.instructions),
         estimator_instructions: u64::from(answer.estimator_instructions),
         sensing: answer.sensing,
-        integral: IntegralMsg::ZERO,
+        integral: answer.integral,
     }
 }
 
@@ -435,6 +469,13 @@ impl<const N: usize> BoardLink<N> {
             _pad: 0,
             couple_weight: controller.law.couple_weight,
             strength: controller.strength,
+            integral: controller.integral.map_or(IntegralSettingsMsg::OFF, |s| {
+                IntegralSettingsMsg {
+                    gain: s.gain,
+                    period: s.period,
+                    damping: s.damping,
+                }
+            }),
             sensing: match &controller.sensing {
                 Sensing::Sensors(sensors, settings) => SensingMsg::of(sensors, settings),
                 // `run` refuses the shapes' fit of an exact state in PIL.

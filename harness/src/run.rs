@@ -46,13 +46,6 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
                 .into(),
         ));
     }
-    if opts.mode == Mode::Pil && scenario.integral.enabled {
-        return Err(RunError::Setup(
-            "`--mode pil` does not run the integral action yet (`[integral] enabled = true`); \
-             it runs in process or over HIL"
-                .into(),
-        ));
-    }
     let scenario_path = write_scenario(scenario, &opts.out)?;
     let setup = Setup::of(scenario);
     controller::at_grid!(
@@ -250,9 +243,12 @@ fn connect<const N: usize>(
         };
         let mut command = Command::new(exe);
         if opts.mode == Mode::Pil {
-            let estimator = setup.controller.sensing.reads();
+            let features = pil::Features {
+                estimator: setup.controller.sensing.reads(),
+                integral: setup.controller.integral.is_some(),
+            };
             let firmware =
-                pil::firmware(opts.firmware.as_deref(), N, estimator).map_err(RunError::Setup)?;
+                pil::firmware(opts.firmware.as_deref(), N, features).map_err(RunError::Setup)?;
             command.arg("pil-bridge").arg("--firmware").arg(firmware);
             if let Some(k) = opts.fault_at {
                 command.args(["--fault-at", &k.to_string()]);

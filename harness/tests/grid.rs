@@ -125,7 +125,8 @@ fn a_coarse_controller_runs_on_the_board() {
     let p50 = pil["instructions"]["p50"].as_u64().unwrap();
     assert!(p50 > 0 && p50 < 60_000, "{p50}");
 
-    let plant_grid = harness::pil::firmware(None, harness::ELEMENTS, false).unwrap();
+    let plant_grid =
+        harness::pil::firmware(None, harness::ELEMENTS, harness::pil::Features::NONE).unwrap();
     let out = harness(&[
         "run",
         "--quiet",
@@ -176,7 +177,7 @@ fn the_default_grid_keeps_the_budgets() {
         assert!(ram <= 32 * 1024, "{scenario}: {ram} B of RAM");
     }
     // The runs built it; this returns its path.
-    let elf = harness::pil::firmware(None, 25, false).unwrap();
+    let elf = harness::pil::firmware(None, 25, harness::pil::Features::NONE).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
     assert!(flash <= 64 * 1024, "{flash} B of flash");

@@ -102,13 +102,34 @@ fn refused(name: &str, text: &str, mode: &str) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
-/// PIL's board does not run the integral action yet: refused up front.
+/// A firmware built without the integral action refuses a set-up that asks for it, and the
+/// run ends with the board's reason.
 #[test]
-fn pil_refuses_the_integral_action() {
-    let text = "name = \"i\"\nduration = 0.1\n[integral]\nenabled = true\n\
-                [[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-    let stderr = refused("integral-pil", text, "pil");
-    assert!(stderr.contains("integral"), "{stderr}");
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn a_firmware_without_the_integral_action_refuses_it() {
+    let plain = harness::pil::firmware(None, 25, harness::pil::Features::NONE).unwrap();
+    let text = "name = \"i\"\nduration = 0.1\ncontroller_elements = 25\n[integral]\n\
+                enabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let dir = out_dir("integral-pil-plain");
+    let scenario = scenario_file(&dir, "scenario.toml", text);
+    let out = dir.join("out");
+    let output = harness(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--mode",
+        "pil",
+        "--firmware",
+        plain.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("integral action asked of a firmware without it"),
+        "{stderr}"
+    );
 }
 
 /// With sensors the observer's momentum would be the estimator's (measured: a 20 % softer arm

@@ -267,10 +267,76 @@ fn with_markers_pil_tracks_hil() {
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
     // a golden value, 2.2 % above that figure, so that the estimator's flash does not grow
     // unseen.
-    let elf = harness::pil::firmware(None, 25, true).unwrap();
+    let elf = harness::pil::firmware(
+        None,
+        25,
+        harness::pil::Features {
+            estimator: true,
+            integral: false,
+        },
+    )
+    .unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
     assert!(flash <= 101_000, "{flash} B of flash");
+}
+
+/// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action,
+/// on the firmware's default grid (25 elements): the board's observer and cancellation (f32)
+/// end each phase with HIL's (f64), and the step, its observer included, and the RAM keep
+/// their budgets.
+#[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-integral");
+    let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
+                 [integral]\nenabled = true\n";
+    for name in ["reach.toml", "grasp.toml"] {
+        let text = std::fs::read_to_string(bundled(name)).unwrap();
+        let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+        let scenario = scenario_file(&dir, name, &format!("{head}{extra}{tables}"));
+        let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
+        let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
+        for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {
+            println!(
+                "{name} phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design",
+                p + 1,
+                to_hil * 1e6,
+                to_design * 1e6
+            );
+            // Measured 0.7 and 8.2 µm (the reach), 3.4 µm (the grasp); the issue asks 1 mm,
+            // 80 µm is 10× the worst.
+            assert!(
+                to_hil < 8e-5,
+                "{name} phase {}: {to_hil:e} m from HIL",
+                p + 1
+            );
+        }
+        assert_eq!(pil["integral"]["resets"], 0, "{name}");
+        let largest = pil["integral"]["largest"].as_f64().unwrap();
+        println!(
+            "{name}: steps {}, the observer's largest {largest:e}",
+            pil["instructions"]
+        );
+        assert!(largest > 0.0, "{name}: the board's observer ran");
+        // Measured 75,652 (reach) and 76,727 (grasp) instructions, RAM 24,408 B.
+        assert_step_floor(&pil, name);
+        let ram = pil["ram_used_bytes"].as_u64().unwrap();
+        println!("{name}: {ram} B of RAM");
+        assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
+    }
+    // The runs built it; this returns its path. Measured 73,248 B, against 65,144 B without
+    // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
+    // 2.4 % above that figure, so that it does not grow unseen.
+    let features = harness::pil::Features {
+        estimator: false,
+        integral: true,
+    };
+    let elf = harness::pil::firmware(None, 25, features).unwrap();
+    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+    println!("{}: {flash} B of flash", elf.display());
+    assert!(flash <= 75_000, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

@@ -6,10 +6,12 @@
 //!   `python3` cannot make a virtual environment, `python3-venv` (apt-get on Debian or
 //!   Ubuntu, through `sudo` when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
-//!   host, on the firmware and on the `no_std` `wire` crate for the board, `cargo test
-//!   --workspace -- --include-ignored` (the slow tests, marked `#[ignore = "slow: …"]`, among
-//!   them: the firmware's QEMU check, the processor-in-the-loop runs and the full-length
-//!   experiments), the firmware as docs/PIL.md runs it, its flash and RAM sizes, and the
+//!   host, on the firmware (also with its `integral` feature) and on the `no_std` `wire`
+//!   crate for the board, `cargo test --workspace -- --include-ignored` (the slow tests, marked
+//!   `#[ignore = "slow: …"]`, among them: the firmware's QEMU check, the processor-in-the-loop
+//!   runs and the full-length experiments), the board's integral action's unit test
+//!   (`firmware-common --features integral`), the firmware as docs/PIL.md runs it, its flash
+//!   and RAM sizes, and the
 //!   Python package's tests (installed with pip into `target/python-venv`, then pytest).
 //! - `cargo xtask test --quick`: formatting, clippy on the host, and `cargo test --workspace`
 //!   without the slow tests: no set-up, no QEMU, no full-length run; for a change to be
@@ -206,6 +208,22 @@ fn test() -> Result {
             "warnings",
         ],
     )?;
+    // The firmware with the integral action, which the workspace's build leaves off.
+    run(
+        cargo,
+        &[
+            "clippy",
+            "-p",
+            "firmware-mps2-an386",
+            "--features",
+            "integral",
+            "--target",
+            THUMB,
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
     // The messages are no_std too: they build for the board.
     run(
         cargo,
@@ -214,6 +232,11 @@ fn test() -> Result {
         ],
     )?;
     run(cargo, &["test", "--workspace", "--", "--include-ignored"])?;
+    // The board's integral action, a feature no workspace member turns on.
+    run(
+        cargo,
+        &["test", "-p", "firmware-common", "--features", "integral"],
+    )?;
     // In the folder the firmware's QEMU test built it in, so that it is not built twice.
     run(
         cargo,

@@ -68,31 +68,43 @@ impl<T: Real, const N: usize> Controller<T, N> {
         (stress, couple)
     }
 
-    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps (`M` is zero off them).
+    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps (`M` is zero off them),
+    /// as dot products of each muscle's stress scaled by the compliance's square root
+    /// (`√(Δs/EA) n1`, `√(D/EI) m` per segment), as the law forms its Gram matrix.
     fn compliance_products(
         &self,
         stress: &[Vector<T>; N],
         couple: &[T; N],
     ) -> (SMatrix<T, MUSCLES, MUSCLES>, SVector<T, MUSCLES>) {
         let ds = self.model.rest_length;
-        let axial: [T; N] = core::array::from_fn(|j| ds / self.model.elements[j].axial_stiffness);
-        let bending: [T; N] = core::array::from_fn(|j| {
+        let root: [[T; 2]; N] = core::array::from_fn(|j| {
             let v = &self.model.voronoi[j];
-            v.length / v.bend_stiffness
+            [
+                (ds / self.model.elements[j].axial_stiffness).fast_sqrt(),
+                (v.length / v.bend_stiffness).fast_sqrt(),
+            ]
         });
+        let disturbance: [[T; 2]; N] =
+            core::array::from_fn(|j| [root[j][0] * stress[j][0], root[j][1] * couple[j]]);
+        let mut scaled = [[[T::zero(); 2]; N]; MUSCLES];
+        for (i, field) in scaled.iter_mut().enumerate() {
+            let (a, b) = self.windows[i];
+            for j in a..b.min(N) {
+                let (tension, couple) = self.unit_stress(i, j);
+                field[j] = [root[j][0] * tension, root[j][1] * couple];
+            }
+        }
         let (mut h, mut y) = (SMatrix::zeros(), SVector::zeros());
         for o in &self.overlaps[..self.overlap_count] {
             let [i, k, start, end] = [o.i, o.k, o.start, o.end].map(usize::from);
-            let mut sum = T::zero();
-            for j in start..end.min(N) {
-                let ((ti, ci), (tk, ck)) = (self.unit_stress(i, j), self.unit_stress(k, j));
-                sum += axial[j] * ti * tk + bending[j] * ci * ck;
-                if i == k {
-                    y[i] += axial[j] * ti * stress[j][0] + bending[j] * ci * couple[j];
-                }
+            let end = end.min(N);
+            let si = scaled[i][start..end].as_flattened();
+            let hik = T::dot(si, scaled[k][start..end].as_flattened());
+            h[(i, k)] = hik;
+            h[(k, i)] = hik;
+            if i == k {
+                y[i] = T::dot(si, disturbance[start..end].as_flattened());
             }
-            h[(i, k)] = sum;
-            h[(k, i)] = sum;
         }
         (h, y)
     }

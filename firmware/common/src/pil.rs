@@ -10,7 +10,11 @@
 //! controller: the design becomes one of the estimator's shapes with the re-design, then each
 //! step updates the estimate, runs the law on it and tells the estimator its activations; an
 //! estimate that is lost answers zero activations and `wire::SENSING_LOST`. The step's count
-//! includes the estimator's, which the answer also gives apart. Counts come from a
+//! includes the estimator's, which the answer also gives apart. With integral action (a
+//! firmware with the `integral` feature, and a set-up that asks for it) the observer follows
+//! each step, as in the host's controller: the model's force under the step's activations, the
+//! observer's update, its estimate the law's disturbance from the next step on; its cost is
+//! in the step's count. Counts come from a
 //! [`Counter`] restarted before each counted region, so that they depend only on the
 //! instructions run, never on how long the board waited for the host.
 //!
@@ -22,9 +26,17 @@ use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::estimate::{
     Estimator, EstimatorError, EstimatorSettings, Health, Reading, Sensors,
 };
+#[cfg(feature = "integral")]
+use controller::integral::{IntegralSettings, Observer};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
+#[cfg(feature = "integral")]
+use controller::math::WRENCH;
 use controller::model::{Activations, Model};
-use wire::mailbox::{Answer, Code, Command, DesignMsg, Request, TaskKind, TaskMsg, UsageMsg};
+#[cfg(feature = "integral")]
+use wire::IntegralMsg;
+use wire::mailbox::{
+    Answer, Code, Command, DesignMsg, IntegralSettingsMsg, Request, TaskKind, TaskMsg, UsageMsg,
+};
 use wire::{SENSING_LOST, design_status_code, status_code};
 
 use crate::sequence::Counter;
@@ -42,6 +54,12 @@ pub struct Board<'a, const N: usize> {
     estimating: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
     phase: Option<u32>,
+    /// The integral action's observer, in static storage, if the firmware has one.
+    #[cfg(feature = "integral")]
+    observer: Option<&'a mut Observer<f32, N>>,
+    /// Whether the set-up asked for integral action.
+    #[cfg(feature = "integral")]
+    integrating: bool,
 }
 
 /// The law's control step a board runs.
@@ -109,7 +127,19 @@ impl<'a, const N: usize> Board<'a, N> {
             configured: false,
             estimating: false,
             phase: None,
+            #[cfg(feature = "integral")]
+            observer: None,
+            #[cfg(feature = "integral")]
+            integrating: false,
         }
+    }
+
+    /// The board with integral action: `observer`, in static storage, is set up afresh by
+    /// each [`Command::Configure`] that asks for it.
+    #[cfg(feature = "integral")]
+    pub fn with_integral(mut self, observer: &'a mut Observer<f32, N>) -> Self {
+        self.observer = Some(observer);
+        self
     }
 
     /// Handles `request` in place; `usage` measures the memory for [`Command::Stop`].
@@ -169,10 +199,71 @@ impl<'a, const N: usize> Board<'a, N> {
                 return Code::InvalidSettings;
             }
         }
+        // The observer reads the state: the host refuses sensors with it, and so does the board.
+        if s.integral.gain != 0.0 && sensing.is_some() {
+            return Code::InvalidSettings;
+        }
+        let code = self.set_integral(&s.integral);
+        if code != Code::Ok {
+            return code;
+        }
         self.configured = true;
         self.estimating = sensing.is_some();
         self.phase = None;
         Code::Ok
+    }
+
+    /// Sets the observer up for `msg` (none when its gain is 0).
+    #[cfg(feature = "integral")]
+    fn set_integral(&mut self, msg: &IntegralSettingsMsg) -> Code {
+        self.integrating = false;
+        if msg.gain == 0.0 {
+            return Code::Ok;
+        }
+        let Some(observer) = &mut self.observer else {
+            return Code::NoIntegral;
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !(positive(msg.gain) && positive(msg.period) && positive(msg.damping)) {
+            return Code::InvalidSettings;
+        }
+        **observer = Observer::new(IntegralSettings {
+            gain: msg.gain as f32,
+            period: msg.period as f32,
+            damping: msg.damping as f32,
+        });
+        self.integrating = true;
+        Code::Ok
+    }
+
+    /// No integral action in this firmware: a set-up that asks for it is refused.
+    #[cfg(not(feature = "integral"))]
+    fn set_integral(&mut self, msg: &IntegralSettingsMsg) -> Code {
+        if msg.gain == 0.0 {
+            Code::Ok
+        } else {
+            Code::NoIntegral
+        }
+    }
+
+    /// The law's step on `state`, then the integral action's observer if it is on.
+    fn law_step(&mut self, state: &ArmState<f32, N>, answer: &mut Answer) -> Actuation<f32> {
+        let act = (self.step)(self.law, state);
+        #[cfg(feature = "integral")]
+        if let Some(observer) = self.observer.as_mut().filter(|_| self.integrating) {
+            let mut force = [[0.0; WRENCH]; N];
+            self.law.model_force(&act.activations, &mut force);
+            let r = observer.update(self.law.model(), state, &force);
+            self.law.set_disturbance(Some(r));
+            answer.integral = IntegralMsg {
+                largest: f64::from(observer.largest()),
+                resets: observer.resets(),
+                _pad: 0,
+            };
+        }
+        #[cfg(not(feature = "integral"))]
+        let _ = answer;
+        act
     }
 
     fn step(&mut self, request: &Request<N>, counter: &mut impl Counter, answer: &mut Answer) {
@@ -182,16 +273,18 @@ impl<'a, const N: usize> Board<'a, N> {
         }
         counter.restart();
         let start = counter.instructions();
-        let act = match &mut self.eyes {
-            Some(eyes) if self.estimating => step_on_estimate(
+        let estimating = self.estimating;
+        let act = if let Some(eyes) = self.eyes.as_mut().filter(|_| estimating) {
+            step_on_estimate(
                 self.law,
                 self.step,
                 eyes,
                 &request.reading,
                 (counter, start),
                 answer,
-            ),
-            _ => Some((self.step)(self.law, &request.state)),
+            )
+        } else {
+            Some(self.law_step(&request.state, answer))
         };
         answer.instructions = (counter.instructions() - start) as u32;
         let Some(act) = act else {
@@ -267,7 +360,9 @@ mod tests {
         Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors,
     };
     use controller::law::{ArmState, Controller, LawSettings};
-    use wire::mailbox::{Code, Command, SensingMsg, SettingsMsg, TaskKind, TaskMsg, UsageMsg};
+    use wire::mailbox::{
+        Code, Command, IntegralSettingsMsg, SensingMsg, SettingsMsg, TaskKind, TaskMsg, UsageMsg,
+    };
 
     use super::{Board, Eyes, Next};
     use crate::reach_states::STATES;
@@ -293,6 +388,7 @@ mod tests {
             _pad: 0,
             couple_weight,
             strength: 1.0,
+            integral: IntegralSettingsMsg::OFF,
             sensing: SensingMsg::STATE,
         }
     }
@@ -510,5 +606,66 @@ mod tests {
         assert_eq!(lost.sensing, counts.into());
         assert_eq!(counts.frames + counts.skipped_frames, 6);
         assert!(counts.frames > 0);
+    }
+
+    /// With integral action the board answers as the host's f32 law followed by its f32
+    /// observer, bit for bit, the observer set up from the request's settings; a firmware
+    /// board without an observer refuses the set-up.
+    #[cfg(feature = "integral")]
+    #[test]
+    fn with_integral_action_the_board_answers_as_the_host_law_and_observer() {
+        use controller::integral::{IntegralSettings, Observer};
+        use controller::math::WRENCH;
+
+        let integral = IntegralSettingsMsg {
+            gain: 20.0,
+            period: 1e-3,
+            damping: 8.0,
+        };
+        let mut storage = Boxed::new();
+        let mut configure = request(Command::Configure, 0, 0);
+        configure.settings.integral = integral;
+        let mut ticks = Ticks(0);
+        let refused = storage.board(false).handle(&configure, &mut ticks, usage).0;
+        assert_eq!(refused.code, u32::from(Code::NoIntegral));
+        let mut observer = Box::new(Observer::new(IntegralSettings {
+            gain: 0.0,
+            period: 0.0,
+            damping: 0.0,
+        }));
+        let mut board = storage.board(false).with_integral(&mut observer);
+        let ok = u32::from(Code::Ok);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
+
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        host.redesign(
+            Task::reach([0.10, 0.12]),
+            &DesignSettings::default(),
+            &mut host_ws,
+        );
+        let mut host_observer = Observer::<f32, ELEMENTS>::new(IntegralSettings {
+            gain: 20.0,
+            period: 1e-3,
+            damping: 8.0,
+        });
+        for k in 0..STATES.len().min(6) {
+            let mut step = request(Command::Step, k as u64, 0);
+            step.state = STATES[k].clone();
+            let (answer, _) = board.handle(&step, &mut ticks, usage);
+            let act = host.step(&STATES[k]);
+            let mut force = [[0.0; WRENCH]; ELEMENTS];
+            host.model_force(&act.activations, &mut force);
+            let r = host_observer.update(host.model(), &STATES[k], &force);
+            host.set_disturbance(Some(r));
+            assert_eq!(answer.activations, act.activations, "state {k}");
+            assert_eq!(
+                answer.integral.largest,
+                f64::from(host_observer.largest()),
+                "state {k}"
+            );
+        }
+        // From the second state on the observer estimates, and the law cancels it.
+        assert!(host_observer.largest() > 0.0);
     }
 }

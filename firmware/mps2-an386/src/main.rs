@@ -41,6 +41,8 @@ mod board {
     use controller::design::DesignWorkspace;
     #[cfg(feature = "estimator")]
     use controller::estimate::Estimator;
+    #[cfg(feature = "integral")]
+    use controller::integral::{IntegralSettings, Observer};
     use controller::law::Controller;
     use firmware_common::cortex::{self, SysTickCounter, exit};
     use firmware_common::pil::{Board, Eyes, Next};
@@ -78,6 +80,15 @@ mod board {
     #[cfg(feature = "estimator")]
     static mut ESTIMATOR: Estimator<f32, ELEMENTS> = Estimator::EMPTY;
 
+    /// The integral action's observer, in `.bss` (a build with the `integral` feature); set up
+    /// by the host's configuration.
+    #[cfg(feature = "integral")]
+    static mut OBSERVER: Observer<f32, ELEMENTS> = Observer::new(IntegralSettings {
+        gain: 0.0,
+        period: 0.0,
+        damping: 0.0,
+    });
+
     /// The estimator and its functions: the period's in `firmware-step`, compiled for speed.
     #[cfg(feature = "estimator")]
     fn eyes() -> Option<Eyes<'static, ELEMENTS>> {
@@ -110,7 +121,12 @@ mod board {
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
         let mut counter = SysTickCounter::<SYSCLK_HZ, ICOUNT_SHIFT>::start(core.SYST);
-        let mut board = Board::new(law, workspace, firmware_step::step, eyes());
+        let board = Board::new(law, workspace, firmware_step::step, eyes());
+        // SAFETY: as for `LAW` above: the only reference ever taken to the static.
+        #[cfg(feature = "integral")]
+        #[allow(unsafe_code, clippy::deref_addrof)]
+        let board = board.with_integral(unsafe { &mut *(&raw mut OBSERVER) });
+        let mut board = board;
         let mailbox = mailbox();
         mailbox.announce();
         let mut seen = mailbox.request.seq();

@@ -33,10 +33,10 @@ pub mod slot;
 pub use sensing::SensingMsg;
 pub use slot::Slot;
 
-use crate::CountsMsg;
+use crate::{CountsMsg, IntegralMsg};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 4;
+pub const MAILBOX_VERSION: u32 = 5;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -106,6 +106,8 @@ u32_enum! {
         Torn = 3,
         /// The set-up asks for sensors, and the firmware has no estimator.
         NoEstimator = 4,
+        /// The set-up asks for integral action, and the firmware has none.
+        NoIntegral = 5,
     }
 }
 
@@ -118,6 +120,7 @@ impl Code {
             Self::UnknownCommand => "unknown command, or a step before the set-up",
             Self::Torn => "the request changed while the board read it",
             Self::NoEstimator => "sensors asked of a firmware without the estimator",
+            Self::NoIntegral => "integral action asked of a firmware without it",
         }
     }
 }
@@ -168,8 +171,32 @@ pub struct SettingsMsg {
     pub couple_weight: f64,
     /// The scale of both muscle groups' `n_max` (see `MuscleParams::scaled`).
     pub strength: f64,
+    /// The integral action, if any.
+    pub integral: IntegralSettingsMsg,
     /// What the controller sees of the arm.
     pub sensing: SensingMsg,
+}
+
+/// The integral action's settings (`controller::integral::IntegralSettings`), for
+/// [`Command::Configure`]: off when `gain` is 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct IntegralSettingsMsg {
+    /// The observer's gain, s⁻¹ (0: no integral action).
+    pub gain: f64,
+    /// The control period, s.
+    pub period: f64,
+    /// The damping rate the model assumes, s⁻¹.
+    pub damping: f64,
+}
+
+impl IntegralSettingsMsg {
+    /// No integral action.
+    pub const OFF: Self = Self {
+        gain: 0.0,
+        period: 0.0,
+        damping: 0.0,
+    };
 }
 
 /// Host → board.
@@ -198,11 +225,12 @@ pub struct Request<const N: usize> {
 }
 
 impl<const N: usize> Request<N> {
-    /// Bytes of the request: 184 of header (with the settings' 128 of sensing), the state's 6
-    /// numbers per element, then the reading's 204 and 4 of padding, no padding elsewhere
-    /// (checked at compile time for each `N` used, on the board as on the host).
+    /// Bytes of the request: 208 of header (with the settings' 24 of integral action and 128
+    /// of sensing), the state's 6 numbers per element, then the reading's 204 and 4 of padding,
+    /// no padding elsewhere (checked at compile time for each `N` used, on the board as on the
+    /// host).
     pub const SIZE: usize = {
-        let size = 184 + 6 * 4 * N + 208;
+        let size = 208 + 6 * 4 * N + 208;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -218,6 +246,7 @@ impl<const N: usize> Request<N> {
             _pad: 0,
             couple_weight: 0.0,
             strength: 0.0,
+            integral: IntegralSettingsMsg::OFF,
             sensing: SensingMsg::STATE,
         },
         state: ArmState::ZERO,
@@ -305,12 +334,14 @@ pub struct Answer {
     pub usage: UsageMsg,
     /// Padding, 0.
     pub _pad: u32,
+    /// The integral action's state after this step (all zero without one).
+    pub integral: IntegralMsg,
 }
 
 impl Answer {
     /// Bytes of the answer, the same on the board and on the host (checked at compile time).
     pub const SIZE: usize = {
-        let size = 184;
+        let size = 200;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -329,6 +360,7 @@ impl Answer {
         design: DesignMsg::NONE,
         usage: UsageMsg::NONE,
         _pad: 0,
+        integral: IntegralMsg::ZERO,
     };
 }
 
@@ -448,6 +480,7 @@ mod tests {
             Code::UnknownCommand,
             Code::Torn,
             Code::NoEstimator,
+            Code::NoIntegral,
         ] {
             assert_eq!(Code::try_from(u32::from(c)), Ok(c));
         }
@@ -464,27 +497,30 @@ mod tests {
 
     #[test]
     fn the_layout_is_fixed() {
-        // seq, command, phase, task (16), settings (24 + the sensing's 128), the state's 6
-        // numbers per element, the reading (204) and 4 of padding.
+        // seq, command, phase, task (16), settings (24, the integral action's 24 and the
+        // sensing's 128), the state's 6 numbers per element, the reading (204) and 4 of
+        // padding.
         assert_eq!(core::mem::size_of::<SensingMsg>(), 128);
+        assert_eq!(core::mem::size_of::<IntegralSettingsMsg>(), 24);
         assert_eq!(
             core::mem::size_of::<Request<100>>(),
-            184 + 6 * 4 * 100 + 208
+            208 + 6 * 4 * 100 + 208
         );
         // seq, code, status, 12 activations, error norm, iterations, the two instruction
-        // counts, the sensing counts (24), the design (68), the usage (8), 4 of padding.
-        assert_eq!(core::mem::size_of::<Answer>(), 184);
+        // counts, the sensing counts (24), the design (68), the usage (8), 4 of padding, the
+        // integral action's (16).
+        assert_eq!(core::mem::size_of::<Answer>(), 200);
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
         assert_eq!(at(core::ptr::addr_of!(m.elements).cast()), 8);
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
-        let request = 16 + 8 + 2792;
+        let request = 16 + 8 + 2816;
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 184);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 200);
         assert_eq!(
             core::mem::size_of::<Mailbox<100>>(),
-            request + 8 + 184 + 8 + 20 + 4
+            request + 8 + 200 + 8 + 20 + 4
         );
     }
 }

@@ -85,7 +85,7 @@ fn pil_bridge(args: BridgeArgs) -> Result<(), Error> {
         firmware: pil::firmware(
             args.firmware.as_deref(),
             scenario.controller_elements,
-            scenario.sensing.reads(),
+            pil::Features::of(&scenario),
         )?,
         fault_at: args.fault_at,
     };
