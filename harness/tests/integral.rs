@@ -83,23 +83,25 @@ fn a_softer_arm_reaches_the_first_target_on_the_boards_grid() {
     assert!(g < 2e-3, "{g:e} m");
 }
 
-/// Runs the scenario `text` in `mode`, which must refuse it up front, writing nothing; the
-/// standard error.
-fn refused(name: &str, text: &str, mode: &str) -> String {
+/// Runs the scenario `text` with `options`, which must fail; the standard error and the
+/// output folder asked for.
+fn failing(name: &str, text: &str, options: &[&str]) -> (String, PathBuf) {
     let dir = out_dir(name);
     let scenario = scenario_file(&dir, "scenario.toml", text);
     let out = dir.join("out");
-    let output = harness(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--mode",
-        mode,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let mut args = vec!["run", scenario.to_str().unwrap()];
+    args.extend_from_slice(options);
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let output = harness(&args);
     assert!(!output.status.success());
+    (String::from_utf8_lossy(&output.stderr).into_owned(), out)
+}
+
+/// [`failing`], refused up front: nothing written.
+fn refused(name: &str, text: &str, options: &[&str]) -> String {
+    let (stderr, out) = failing(name, text, options);
     assert!(!out.exists());
-    String::from_utf8_lossy(&output.stderr).into_owned()
+    stderr
 }
 
 /// A firmware built without the integral action refuses a set-up that asks for it, and the
@@ -110,22 +112,15 @@ fn a_firmware_without_the_integral_action_refuses_it() {
     let plain = harness::pil::firmware(None, 25, harness::pil::Features::NONE).unwrap();
     let text = "name = \"i\"\nduration = 0.1\ncontroller_elements = 25\n[integral]\n\
                 enabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-    let dir = out_dir("integral-pil-plain");
-    let scenario = scenario_file(&dir, "scenario.toml", text);
-    let out = dir.join("out");
-    let output = harness(&[
-        "run",
-        scenario.to_str().unwrap(),
+    let options = [
         "--mode",
         "pil",
         "--firmware",
         plain.to_str().unwrap(),
         "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!output.status.success());
+    ];
+    // The board refuses it at its set-up, once the run has started.
+    let (stderr, _) = failing("integral-pil-plain", text, &options);
     assert!(
         stderr.contains("integral action asked of a firmware without it"),
         "{stderr}"
@@ -139,7 +134,7 @@ fn a_firmware_without_the_integral_action_refuses_it() {
 fn the_integral_action_with_sensors_is_refused() {
     let text = "name = \"i\"\nduration = 0.1\n[sensing]\nmodel = \"markers\"\n\
                 [integral]\nenabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-    let stderr = refused("integral-sensors", text, "in-process");
+    let stderr = refused("integral-sensors", text, &["--mode", "in-process"]);
     assert!(
         stderr.contains("`[integral]` needs the plant's state"),
         "{stderr}"

@@ -216,6 +216,32 @@ fn the_pil_grasp_wraps_the_disc_with_hil() {
     assert_step_floor(&pil, "grasp");
 }
 
+/// `name` (a bundled scenario) with `extra` among its top-level keys, in PIL and in HIL under
+/// `dir`: both summaries, after checking each phase's end tip of PIL within `bound` (m) of
+/// HIL's.
+fn pil_beside_hil(dir: &Path, name: &str, extra: &str, bound: f64) -> (Value, Value) {
+    let text = std::fs::read_to_string(bundled(name)).unwrap();
+    // The top-level keys, then `extra`, then the scenario's tables.
+    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+    let scenario = scenario_file(dir, name, &format!("{head}{extra}{tables}"));
+    let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
+    let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
+    for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {
+        println!(
+            "{name} phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design",
+            p + 1,
+            to_hil * 1e6,
+            to_design * 1e6
+        );
+        assert!(
+            to_hil < bound,
+            "{name} phase {}: {to_hil:e} m from HIL",
+            p + 1
+        );
+    }
+    (pil, hil)
+}
+
 /// The paper's reach and the grasp with ten markers at 120 Hz (σ = 0.15 mm, seed 1) on the
 /// firmware's default grid (25 elements): the board's estimator (f32, the board's muscle
 /// profiles) reads the same frames as the host's (f64) and the tips end each phase with HIL's;
@@ -229,27 +255,9 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        let text = std::fs::read_to_string(bundled(name)).unwrap();
-        // The top-level keys, then the sensing, then the scenario's tables.
-        let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
-        let scenario = scenario_file(&dir, name, &format!("{head}{sensing}{tables}"));
-        let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
-        let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
-        for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {
-            println!(
-                "{name} phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design",
-                p + 1,
-                to_hil * 1e6,
-                to_design * 1e6
-            );
-            // Measured 4.1 µm and 37 µm (the reach), 12 µm (the grasp): 1 mm is the
-            // requirement, 0.3 mm 8× the worst.
-            assert!(
-                to_hil < 3e-4,
-                "{name} phase {}: {to_hil:e} m from HIL",
-                p + 1
-            );
-        }
+        // Measured 4.1 µm and 37 µm (the reach), 12 µm (the grasp): 1 mm is the
+        // requirement, 0.3 mm 8× the worst.
+        let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
         // Both estimators took every frame (4 s and 3 s at 120 Hz).
         assert_eq!(pil["sensing"], hil["sensing"], "{name}");
         let (steps, estimator) = (&pil["instructions"], &pil["estimator_instructions"]);
@@ -293,26 +301,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        let text = std::fs::read_to_string(bundled(name)).unwrap();
-        let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
-        let scenario = scenario_file(&dir, name, &format!("{head}{extra}{tables}"));
-        let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
-        let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
-        for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {
-            println!(
-                "{name} phase {}: PIL tip {:.1} µm from HIL, {:.1} µm from its design",
-                p + 1,
-                to_hil * 1e6,
-                to_design * 1e6
-            );
-            // Measured 0.7 and 8.2 µm (the reach), 3.4 µm (the grasp); the issue asks 1 mm,
-            // 80 µm is 10× the worst.
-            assert!(
-                to_hil < 8e-5,
-                "{name} phase {}: {to_hil:e} m from HIL",
-                p + 1
-            );
-        }
+        // Measured 0.7 and 8.2 µm (the reach), 3.4 µm (the grasp); the issue asks 1 mm,
+        // 80 µm is 10× the worst.
+        let (pil, _) = pil_beside_hil(&dir, name, extra, 8e-5);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
         println!(

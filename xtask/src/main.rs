@@ -193,37 +193,15 @@ fn test() -> Result {
     let cargo = cargo();
     let cargo = cargo.as_str();
     lint(cargo)?;
-    run(
-        cargo,
-        &[
-            "clippy",
-            "-p",
-            "firmware-stm32f405",
-            "-p",
-            "firmware-mps2-an386",
-            "--target",
-            THUMB,
-            "--",
-            "-D",
-            "warnings",
-        ],
-    )?;
-    // The firmware with the integral action, which the workspace's build leaves off.
-    run(
-        cargo,
-        &[
-            "clippy",
-            "-p",
-            "firmware-mps2-an386",
-            "--features",
-            "integral",
-            "--target",
-            THUMB,
-            "--",
-            "-D",
-            "warnings",
-        ],
-    )?;
+    // The firmware as the workspace builds it, then with the integral action it leaves off.
+    let firmware = ["-p", "firmware-stm32f405", "-p", "firmware-mps2-an386"];
+    for features in [&[][..], &["--features", "firmware-mps2-an386/integral"]] {
+        let lints = ["--target", THUMB, "--", "-D", "warnings"];
+        run(
+            cargo,
+            &[&["clippy"][..], &firmware, features, &lints].concat(),
+        )?;
+    }
     // The messages are no_std too: they build for the board.
     run(
         cargo,

@@ -45,12 +45,13 @@ pub fn generalised_force_then<T: Real>(
     out: &mut [Wrench<T>],
     mut finish: impl FnMut(usize, &mut Wrench<T>),
 ) {
-    let n = out
-        .len()
-        .min(directors.len())
-        .min(nu.len())
-        .min(stress.len())
-        .min(couple.len());
+    let n = shortest([
+        out.len(),
+        directors.len(),
+        nu.len(),
+        stress.len(),
+        couple.len(),
+    ]);
     // Element j's lab-frame force and torque, whose force also lands on segment j − 1.
     let (mut fx0, mut fy0, mut torque0) = (T::zero(), T::zero(), T::zero());
     for j in 0..n {
@@ -88,12 +89,13 @@ pub fn stress_of_force<T: Real>(
     stress: &mut [Vector<T>],
     couple: &mut [T],
 ) {
-    let n = force
-        .len()
-        .min(directors.len())
-        .min(nu.len())
-        .min(stress.len())
-        .min(couple.len());
+    let n = shortest([
+        force.len(),
+        directors.len(),
+        nu.len(),
+        stress.len(),
+        couple.len(),
+    ]);
     let (mut fx, mut fy, mut next) = (T::zero(), T::zero(), T::zero());
     for j in (0..n).rev() {
         let [c, s] = directors[j];
@@ -105,6 +107,11 @@ pub fn stress_of_force<T: Real>(
         stress[j] = [n1, n2];
         couple[j] = next;
     }
+}
+
+/// The shortest of the slices' lengths: the elements both operators run over.
+fn shortest(lengths: [usize; 5]) -> usize {
+    lengths.into_iter().min().unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -153,18 +160,29 @@ mod tests {
         elastic_energy(p.rest_length / N as f64, &el, &vo, &nu, &kappa)
     }
 
-    /// The operator applied to the elastic stress is −∂V/∂q (central differences, 1e-6 rel).
-    #[test]
-    fn elastic_force_is_minus_the_energy_gradient() {
+    /// Per element: directors, or strains `(ν1, ν2)`.
+    type PerElement = [[f64; 2]; N];
+
+    /// `Δs` and the directors and strains of [`state`]'s unperturbed state.
+    fn measured() -> (f64, PerElement, PerElement, [f64; N]) {
         let p = ArmParams::default();
         let ds = p.rest_length / N as f64;
-        let el: [_; N] = core::array::from_fn(|j| element_props::<f64>(&p, N, j));
         let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
         let (pos, th) = state(0.0, None);
         let mut d = [[0.0; 2]; N];
         directors(&th, &mut d);
         let (mut nu, mut kappa) = ([[0.0; 2]; N], [0.0; N]);
         strains(ds, &vo, &pos, &d, &th, &mut nu, &mut kappa);
+        (ds, d, nu, kappa)
+    }
+
+    /// The operator applied to the elastic stress is −∂V/∂q (central differences, 1e-6 rel).
+    #[test]
+    fn elastic_force_is_minus_the_energy_gradient() {
+        let p = ArmParams::default();
+        let el: [_; N] = core::array::from_fn(|j| element_props::<f64>(&p, N, j));
+        let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
+        let (ds, d, nu, kappa) = measured();
         let (mut n, mut m) = ([[0.0; 2]; N], [0.0; N]);
         elastic_stress(&el, &vo, &nu, &kappa, &mut n, &mut m);
         let mut f = [[0.0; 3]; N];
@@ -189,14 +207,7 @@ mod tests {
     /// and back is itself, to round-off.
     #[test]
     fn the_stress_of_a_force_inverts_the_operator() {
-        let p = ArmParams::default();
-        let ds = p.rest_length / N as f64;
-        let vo: [_; N] = core::array::from_fn(|k| voronoi_props::<f64>(&p, N, k));
-        let (pos, th) = state(0.0, None);
-        let mut d = [[0.0; 2]; N];
-        directors(&th, &mut d);
-        let (mut nu, mut kappa) = ([[0.0; 2]; N], [0.0; N]);
-        strains(ds, &vo, &pos, &d, &th, &mut nu, &mut kappa);
+        let (ds, d, nu, _) = measured();
         // Stresses of the muscles' order (N) and couples (N·m) of a few per cent of them.
         let n: [[f64; 2]; N] =
             core::array::from_fn(|j| [1e-2 * (j as f64 - 3.0), 2e-3 * (0.7 * j as f64).sin()]);
