@@ -21,7 +21,7 @@
 
 use crate::Real;
 use crate::math::{WRENCH, Wrench};
-use crate::model::{ArmState, Model};
+use crate::model::{ArmState, MUSCLES, Model};
 
 /// The observer's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,7 +46,10 @@ pub struct Observer<T, const N: usize> {
     rate: [Wrench<T>; N],
     /// The estimate `r` (N, N·m per segment).
     residual: [Wrench<T>; N],
-    /// Restarts on a non-finite estimate.
+    /// The runaway bounds of a force entry (N) and a couple entry (N·m), from the model at the
+    /// start ([`limits`]).
+    limits: [T; 2],
+    /// Restarts on a non-finite or runaway estimate.
     resets: u32,
 }
 
@@ -61,6 +64,7 @@ impl<T: Real, const N: usize> Observer<T, N> {
             sum: [[T::ZERO; WRENCH]; N],
             rate: [[T::ZERO; WRENCH]; N],
             residual: [[T::ZERO; WRENCH]; N],
+            limits: [T::ZERO; 2],
             resets: 0,
         }
     }
@@ -86,9 +90,17 @@ impl<T: Real, const N: usize> Observer<T, N> {
             self.initial = p;
             self.sum = [[T::zero(); WRENCH]; N];
             self.residual = [[T::zero(); WRENCH]; N];
+            self.limits = limits(model);
             self.started = true;
         }
-        if !self.residual.iter().flatten().all(|v| v.is_finite()) {
+        let [largest_force, largest_couple] = self.limits;
+        let bounded = |r: &Wrench<T>| {
+            r[0].abs() <= largest_force
+                && r[1].abs() <= largest_force
+                && r[2].abs() <= largest_couple
+        };
+        // Written so that a NaN fails it too.
+        if !self.residual.iter().all(bounded) {
             self.restart();
             return &self.residual;
         }
@@ -120,6 +132,25 @@ impl<T: Real, const N: usize> Observer<T, N> {
         self.residual = [[T::zero(); WRENCH]; N];
         self.resets = self.resets.saturating_add(1);
     }
+}
+
+/// The runaway bounds (N, N·m): twice what all the muscles at full activation could put on a
+/// segment, their summed largest tensions and those tensions on the largest lever arm. An
+/// estimate past them is not a force the arm has (the muscles could not cancel it anyway).
+fn limits<T: Real, const N: usize>(model: &Model<T, N>) -> [T; 2] {
+    let largest = |i: usize| {
+        model
+            .element_profiles
+            .iter()
+            .fold(T::zero(), |m, p| m.max(p[i].abs()))
+    };
+    let tension = (0..MUSCLES).fold(T::zero(), |s, i| s + largest(i));
+    let lever = model
+        .voronoi
+        .iter()
+        .fold(T::zero(), |m, v| m.max(v.muscle_lever));
+    let two = T::one() + T::one();
+    [two * tension, two * tension * lever]
 }
 
 /// The generalised momentum per segment: node `j + 1`'s `m v` (kg·m/s) and element `j`'s
@@ -177,6 +208,22 @@ mod tests {
         // 3e-16 is 9× that.
         assert!(worst < 3e-16, "{worst:e}");
         assert_eq!(o.resets(), 0);
+    }
+
+    /// A force past the runaway bound restarts the observer too, and a force within it does
+    /// not.
+    #[test]
+    fn a_runaway_estimate_restarts_the_observer() {
+        let (model, mut o) = observer(50.0);
+        let rest = ArmState::<f64, N>::ZERO;
+        let [bound, _] = limits(&model);
+        // The estimate after two periods is K T of the force (−F): within, then past the bound.
+        for (scale, resets) in [(0.5, 0), (2.0, 1)] {
+            let force = [[scale * bound / (50.0 * 1e-3), 0.0, 0.0]; N];
+            o.update(&model, &rest, &force);
+            o.update(&model, &rest, &force);
+            assert_eq!(o.resets(), resets, "{scale}");
+        }
     }
 
     /// A non-finite force restarts the observer (counted) with no estimate, and it starts again
