@@ -179,6 +179,9 @@ pub struct Controller<T: Real, const N: usize> {
     /// start; `compensation.rs`).
     #[cfg(feature = "integral")]
     compensation: Activations<T>,
+    /// The compliance's square roots per segment (`compensation.rs`), from the model.
+    #[cfg(feature = "integral")]
+    compliance_roots: [[T; 2]; N],
     /// The activations the last good step answered (the law's, or compensated).
     applied: Activations<T>,
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
@@ -230,6 +233,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         disturbed: false,
         #[cfg(feature = "integral")]
         compensation: [T::ZERO; MUSCLES],
+        #[cfg(feature = "integral")]
+        compliance_roots: [[T::ZERO; 2]; N],
         applied: [T::ZERO; MUSCLES],
         fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
         forces_current: false,
@@ -294,6 +299,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         {
             self.disturbed = false;
             self.compensation = [T::zero(); MUSCLES];
+            self.compliance_roots = compensation::compliance_roots(&self.model);
         }
         // The force buffer holds nothing of this model yet.
         self.forces_current = false;

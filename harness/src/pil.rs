@@ -85,11 +85,11 @@ impl Features {
         integral: false,
     };
 
-    /// What `scenario` needs of the board.
-    pub fn of(scenario: &Scenario) -> Self {
+    /// What `controller` needs of the board.
+    pub fn of(controller: &ControllerSetup) -> Self {
         Self {
-            estimator: scenario.sensing.reads(),
-            integral: scenario.integral.enabled,
+            estimator: controller.sensing.reads(),
+            integral: controller.integral.is_some(),
         }
     }
 

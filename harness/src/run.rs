@@ -243,10 +243,7 @@ fn connect<const N: usize>(
         };
         let mut command = Command::new(exe);
         if opts.mode == Mode::Pil {
-            let features = pil::Features {
-                estimator: setup.controller.sensing.reads(),
-                integral: setup.controller.integral.is_some(),
-            };
+            let features = pil::Features::of(&setup.controller);
             let firmware =
                 pil::firmware(opts.firmware.as_deref(), N, features).map_err(RunError::Setup)?;
             command.arg("pil-bridge").arg("--firmware").arg(firmware);

@@ -311,15 +311,15 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 76,105 (reach) and 77,180 (grasp) instructions, RAM 24,448 B.
+        // Measured 74,465 (reach) and 75,542 (grasp) instructions, RAM 24,568 B.
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 74,208 B, against 65,144 B without
+    // The runs built it; this returns its path. Measured 73,864 B, against 65,144 B without
     // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
-    // 2.4 % above that figure, so that it does not grow unseen.
+    // 2.3 % above that figure, so that it does not grow unseen.
     let features = harness::pil::Features {
         estimator: false,
         integral: true,
@@ -327,7 +327,7 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    assert!(flash <= 76_000, "{flash} B of flash");
+    assert!(flash <= 75_600, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

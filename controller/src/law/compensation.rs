@@ -22,13 +22,26 @@ use super::Controller;
 use crate::Real;
 use crate::groups::{GROUPS, Group, LONGITUDINAL};
 use crate::math::Vector;
-use crate::model::{Activations, MUSCLES, operator};
+use crate::model::{Activations, MUSCLES, Model, operator};
 use crate::qp::BoxQp;
 
 /// `M`'s diagonal is raised by this share of its largest entry: a muscle pair with the same
 /// stress up to a multiple (a transverse muscle against the two longitudinal ones at its centre,
 /// in their axial stress) makes `M` singular, while `y` has no part along it.
 const REGULARISATION: f64 = 1e-6;
+
+/// Per segment, the square roots of the compliance: `√(Δs/EA)` of element `j` (m/√N) and
+/// `√(D/EI)` of Voronoi point `j` (1/√(N·m)); the model's, set up once with the law.
+pub(super) fn compliance_roots<T: Real, const N: usize>(model: &Model<T, N>) -> [[T; 2]; N] {
+    let ds = model.rest_length;
+    core::array::from_fn(|j| {
+        let v = &model.voronoi[j];
+        [
+            (ds / model.elements[j].axial_stiffness).fast_sqrt(),
+            (v.length / v.bend_stiffness).fast_sqrt(),
+        ]
+    })
+}
 
 impl<T: Real, const N: usize> Controller<T, N> {
     /// The law's answer `paper` with the disturbance's offset `ξ` added (see the module), in
@@ -70,20 +83,14 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps (`M` is zero off them),
     /// as dot products of each muscle's stress scaled by the compliance's square root
-    /// (`√(Δs/EA) n1`, `√(D/EI) m` per segment), as the law forms its Gram matrix.
+    /// (`√(Δs/EA) n1`, `√(D/EI) m` per segment, [`compliance_roots`]), as the law forms its
+    /// Gram matrix.
     fn compliance_products(
         &self,
         stress: &[Vector<T>; N],
         couple: &[T; N],
     ) -> (SMatrix<T, MUSCLES, MUSCLES>, SVector<T, MUSCLES>) {
-        let ds = self.model.rest_length;
-        let root: [[T; 2]; N] = core::array::from_fn(|j| {
-            let v = &self.model.voronoi[j];
-            [
-                (ds / self.model.elements[j].axial_stiffness).fast_sqrt(),
-                (v.length / v.bend_stiffness).fast_sqrt(),
-            ]
-        });
+        let root = &self.compliance_roots;
         let disturbance: [[T; 2]; N] =
             core::array::from_fn(|j| [root[j][0] * stress[j][0], root[j][1] * couple[j]]);
         let mut scaled = [[[T::zero(); 2]; N]; MUSCLES];

@@ -12,6 +12,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use controller::design::Task;
 use harness::options::Mode;
+use harness::setup::Setup;
 use harness::sweep::{self, SweepOptions, spec::Plan};
 use harness::{design, nodes, pil, run};
 
@@ -85,7 +86,7 @@ fn pil_bridge(args: BridgeArgs) -> Result<(), Error> {
         firmware: pil::firmware(
             args.firmware.as_deref(),
             scenario.controller_elements,
-            pil::Features::of(&scenario),
+            pil::Features::of(&Setup::of(&scenario).controller),
         )?,
         fault_at: args.fault_at,
     };
