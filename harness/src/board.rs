@@ -19,15 +19,26 @@ pub struct BoardRun<const N: usize> {
     pub summary: BoardSummary,
 }
 
+/// What the board counted in each answer, and the control period they are spaced by.
+pub struct Counts<'a> {
+    /// The control steps' instructions.
+    pub steps: &'a [u64],
+    /// The estimator's part of each.
+    pub estimator: &'a [u64],
+    /// The control periods' instructions.
+    pub periods: &'a [u64],
+    /// The control period, s.
+    pub control_period: f64,
+}
+
 /// Collects the board's reports in `report` for the phases of `schedule` of a board running
-/// `controller`; `steps` are the control steps' instruction counts and the estimator's part of
-/// each. Fails if a phase has no
-/// design or the board sent no memory use (a run that did not end normally).
+/// `controller`, with its `counts`. Fails if a phase has no design or the board sent no
+/// memory use (a run that did not end normally).
 pub fn collect<const N: usize>(
     controller: &ControllerSetup,
     schedule: &Schedule,
     report: &LinkReport,
-    (steps, estimator): (&[u64], &[u64]),
+    counts: Counts<'_>,
 ) -> Result<BoardRun<N>, String> {
     // The board's model (its profiles cut at `BOARD_PROFILE_CUTOFF`), on which its α is a
     // design.
@@ -36,13 +47,29 @@ pub fn collect<const N: usize>(
     let weights = DesignSettings::default().weights;
     let mut designs = Vec::new();
     let mut redesign_instructions = Vec::new();
+    let (mut first_latency, mut final_latency) = (Vec::new(), Vec::new());
+    let latency = |m: &BoardMsg| f64::from(m.design.latency) * counts.control_period;
     for p in 0..schedule.len() {
-        let d = report
+        let mut reports = report
             .board
             .iter()
-            .rfind(|m| m.kind == BoardMsg::DESIGN && m.phase as usize == p)
-            .ok_or(format!("the board reported no design for phase {}", p + 1))?
-            .design;
+            .filter(|m| m.kind == BoardMsg::DESIGN && m.phase as usize == p);
+        let missing = || {
+            let mut e = format!("the board reported no design for phase {}", p + 1);
+            if controller.anytime && p > 0 {
+                e.push_str(
+                    ": its anytime re-design was not in effect by the run's end (the steps \
+                     leave it too little of each period; set `redesign = \"blocking\"` or a \
+                     coarser `controller_elements`)",
+                );
+            }
+            e
+        };
+        let first = reports.next().ok_or_else(missing)?;
+        let last = reports.next_back().unwrap_or(first);
+        first_latency.push(latency(first));
+        final_latency.push(latency(last));
+        let d = last.design;
         designs.push(design::design_at(
             &model,
             schedule.task(p),
@@ -62,12 +89,15 @@ pub fn collect<const N: usize>(
     Ok(BoardRun {
         designs,
         summary: BoardSummary {
-            instructions: Instructions::of(&mut steps.to_vec()),
+            instructions: Instructions::of(&mut counts.steps.to_vec()),
             estimator_instructions: controller
                 .sensing
                 .reads()
-                .then(|| Instructions::of(&mut estimator.to_vec())),
+                .then(|| Instructions::of(&mut counts.estimator.to_vec())),
+            period_instructions: Instructions::of(&mut counts.periods.to_vec()),
             redesign_instructions,
+            design_latency_s: first_latency,
+            final_design_latency_s: final_latency,
             stack_high_water_bytes: usage.stack_high_water_bytes,
             ram_used_bytes: usage.ram_used_bytes,
         },

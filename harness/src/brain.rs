@@ -124,6 +124,7 @@ impl<const N: usize> Brain<N> {
                         iterations: 0,
                         instructions: 0,
                         estimator_instructions: 0,
+                        period_instructions: 0,
                         sensing: counts,
                         integral: IntegralMsg::ZERO,
                     };
@@ -157,6 +158,7 @@ impl<const N: usize> Brain<N> {
             iterations: act.iterations,
             instructions: 0,
             estimator_instructions: 0,
+            period_instructions: 0,
             sensing: counts,
             integral,
         }

@@ -51,6 +51,7 @@ fn echo(msg: &StateMsg, faulty: u64) -> Vec<ActuationMsg> {
         iterations: 0,
         instructions: 0,
         estimator_instructions: 0,
+        period_instructions: 0,
         sensing: CountsMsg::default(),
         integral: IntegralMsg::ZERO,
     };

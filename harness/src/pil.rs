@@ -76,13 +76,16 @@ pub struct Features {
     pub estimator: bool,
     /// The integral action (`integral`).
     pub integral: bool,
+    /// The anytime re-design (`anytime`).
+    pub anytime: bool,
 }
 
 impl Features {
-    /// The law alone.
+    /// The law alone, each design made at once.
     pub const NONE: Self = Self {
         estimator: false,
         integral: false,
+        anytime: false,
     };
 
     /// What `controller` needs of the board.
@@ -90,22 +93,27 @@ impl Features {
         Self {
             estimator: controller.sensing.reads(),
             integral: controller.integral.is_some(),
+            anytime: controller.anytime,
         }
     }
 
     /// The features' names, in cargo's order.
     fn names(self) -> impl Iterator<Item = &'static str> {
-        [("estimator", self.estimator), ("integral", self.integral)]
-            .into_iter()
-            .filter_map(|(name, on)| on.then_some(name))
+        [
+            ("anytime", self.anytime),
+            ("estimator", self.estimator),
+            ("integral", self.integral),
+        ]
+        .into_iter()
+        .filter_map(|(name, on)| on.then_some(name))
     }
 }
 
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
 /// controller of `elements` elements, with `features` (`firmware-mps2-an386` for
 /// `thumbv7em-none-eabihf` with the workspace's `firmware` profile, in `target/pil` for the
-/// plant's grid and `target/pil-nc<elements>` for another, `-estimator` and `-integral`
-/// appended with those features: folders of their own, so that the build never waits for an
+/// plant's grid and `target/pil-nc<elements>` for another, `-anytime`, `-estimator` and
+/// `-integral` appended with those features: folders of their own, so that the build never waits for an
 /// outer cargo's lock). A no-op build when up to date.
 pub fn firmware(
     firmware: Option<&Path>,
@@ -248,6 +256,7 @@ fn actuation(answer: &Answer) -> ActuationMsg {
         iterations: answer.iterations,
         instructions: u64::from(answer.instructions),
         estimator_instructions: u64::from(answer.estimator_instructions),
+        period_instructions: u64::from(answer.period_instructions),
         sensing: answer.sensing,
         integral: answer.integral,
     }
@@ -466,7 +475,7 @@ impl<const N: usize> BoardLink<N> {
         request.command = BoardCommand::Configure.into();
         request.settings = SettingsMsg {
             hill: u32::from(controller.arm.muscles.hill.enabled),
-            _pad: 0,
+            anytime: u32::from(controller.anytime),
             couple_weight: controller.law.couple_weight,
             strength: controller.strength,
             integral: controller.integral.map_or(IntegralSettingsMsg::OFF, |s| {

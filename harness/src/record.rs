@@ -36,6 +36,8 @@ pub(crate) struct Recorder {
     board: bool,
     /// PIL: the estimator's part of each step's instructions.
     pub(crate) estimator_instructions: Vec<u64>,
+    /// PIL: each control period's instructions, an anytime re-design's slice included.
+    pub(crate) period_instructions: Vec<u64>,
     misses: u64,
     /// Realtime runs: periods the plant started late (see `Summary::pacing_overruns`).
     pub(crate) overruns: u64,
@@ -112,6 +114,7 @@ impl Recorder {
             latencies_us: Vec::new(),
             board,
             estimator_instructions: Vec::new(),
+            period_instructions: Vec::new(),
             misses: 0,
             overruns: 0,
             qp_failures: 0,
@@ -165,6 +168,7 @@ impl Recorder {
         let instructions = self.board.then_some(act.instructions);
         if self.board {
             self.estimator_instructions.push(act.estimator_instructions);
+            self.period_instructions.push(act.period_instructions);
         }
         self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
         self.sensing = act.sensing;

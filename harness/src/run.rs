@@ -157,10 +157,12 @@ fn execute<const N: usize>(
     recorder.finish(rod)?;
     looped?;
     let (designs, board) = if opts.mode == Mode::Pil {
-        let steps = (
-            recorder.trace.instructions.as_slice(),
-            recorder.estimator_instructions.as_slice(),
-        );
+        let steps = crate::board::Counts {
+            steps: &recorder.trace.instructions,
+            estimator: &recorder.estimator_instructions,
+            periods: &recorder.period_instructions,
+            control_period: setup.clock.control_period,
+        };
         let board = crate::board::collect(&setup.controller, &setup.schedule, &report, steps)
             .map_err(RunError::Setup)?;
         (board.designs, Some(board.summary))

@@ -57,6 +57,8 @@ pub struct ControllerSetup {
     pub sensing: Sensing,
     /// The integral action's settings, if it is on (`[integral]`).
     pub integral: Option<IntegralSettings<f64>>,
+    /// PIL: whether the board re-designs anytime (`redesign`, resolved).
+    pub anytime: bool,
 }
 
 /// How the controller sees the arm.
@@ -136,6 +138,7 @@ impl ControllerSetup {
                 ..LawSettings::default()
             },
             grid: scenario.controller_elements,
+            anytime: scenario.anytime_redesign(),
             integral: scenario.integral.enabled.then_some(IntegralSettings {
                 gain: scenario.integral.gain,
                 period: scenario.control_period,

@@ -122,8 +122,17 @@ pub struct BoardSummary {
     /// reading and the stretch the activations hold).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimator_instructions: Option<Instructions>,
+    /// Instructions per control period: the step's, then an anytime re-design's in the time
+    /// the step leaves.
+    pub period_instructions: Instructions,
     /// Instructions of each on-board re-design, one per phase, in order.
     pub redesign_instructions: Vec<u64>,
+    /// Per phase, s: from the phase's first step to the first step on a design of its own
+    /// (0 for a design made before its phase began, the first phase's; the anytime re-design
+    /// puts its first start's result in effect as soon as it has it).
+    pub design_latency_s: Vec<f64>,
+    /// Per phase, s: from the phase's first step to the first step on its final design.
+    pub final_design_latency_s: Vec<f64>,
     /// The deepest the board's stack has been, bytes.
     pub stack_high_water_bytes: u32,
     /// The board's statics plus its stack's high-water mark, bytes.

@@ -9,6 +9,7 @@ use support::{assert_ok, flash_bytes, harness, out_dir, rows, run_in, scenario_f
 const SHORT: &str = r#"name = "grid-short"
 duration = 0.4
 controller_elements = 20
+redesign = "blocking"
 [[phases]]
 start = 0.0
 reach = [0.10, 0.12]
@@ -102,7 +103,8 @@ fn grids_that_cannot_run_are_refused() {
 }
 
 /// The board on a coarse grid: the firmware built for it answers as the host's f64 law does
-/// up to single precision; a firmware of another grid is refused at boot.
+/// up to single precision (each design made at once, as the host's are, so that the short
+/// second phase runs on its own design in both); a firmware of another grid is refused at boot.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_coarse_controller_runs_on_the_board() {
@@ -147,10 +149,10 @@ fn a_coarse_controller_runs_on_the_board() {
 }
 
 /// The firmware's default grid keeps the issue's budgets over full PIL runs: at most 84,000
-/// instructions a step (half a 1 ms period at 168 MHz), 32 KiB of RAM and 64 KiB of flash.
-/// Measured 43,610 / 40,430 instructions, 18,668 B of RAM and 65,048 B of flash. (The plant's
-/// grid's step does not keep its budget yet: 95,562; `harness/tests/pil.rs` guards that
-/// figure.)
+/// instructions a step and a period, the anytime re-design's slices included (half a 1 ms
+/// period at 168 MHz), 32 KiB of RAM and 64 KiB of flash. Measured (reach / grasp) 39,113 /
+/// 38,360 instructions a step, 82,286 a period; 31,192 B of RAM (the reach); 63,308 B of
+/// flash (62,424 B without the anytime re-design).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_default_grid_keeps_the_budgets() {
@@ -173,12 +175,33 @@ fn the_default_grid_keeps_the_budgets() {
         let s = summary(&out);
         let max = s["instructions"]["max"].as_u64().unwrap();
         assert!(max <= 84_000, "{scenario}: a step took {max} instructions");
+        let period = s["period_instructions"]["max"].as_u64().unwrap();
+        assert!(
+            period <= 84_000,
+            "{scenario}: a period took {period} instructions"
+        );
         let ram = s["ram_used_bytes"].as_u64().unwrap();
         assert!(ram <= 32 * 1024, "{scenario}: {ram} B of RAM");
+        // The reach's second design is made anytime: in effect within 1 s of the switch
+        // (measured 0.187 s, and its last 0.741 s).
+        for key in ["design_latency_s", "final_design_latency_s"] {
+            let latencies = s[key].as_array().unwrap();
+            assert!(
+                latencies.iter().all(|l| l.as_f64().unwrap() <= 1.0),
+                "{key}"
+            );
+        }
     }
-    // The runs built it; this returns its path.
-    let elf = harness::pil::firmware(None, 25, harness::pil::Features::NONE).unwrap();
-    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
-    println!("{}: {flash} B of flash", elf.display());
-    assert!(flash <= 64 * 1024, "{flash} B of flash");
+    // The runs built it (the anytime re-design's, the default at this grid); this returns its
+    // path. The plain one (every design at once) too.
+    let anytime = harness::pil::Features {
+        anytime: true,
+        ..harness::pil::Features::NONE
+    };
+    for features in [anytime, harness::pil::Features::NONE] {
+        let elf = harness::pil::firmware(None, 25, features).unwrap();
+        let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+        println!("{}: {flash} B of flash", elf.display());
+        assert!(flash <= 64 * 1024, "{flash} B of flash");
+    }
 }

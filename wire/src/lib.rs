@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 5;
+pub const LAYOUT_VERSION: u32 = 6;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -171,6 +171,10 @@ pub struct ActuationMsg {
     pub instructions: u64,
     /// The estimator's part of `instructions` (0 if not counted or not estimating).
     pub estimator_instructions: u64,
+    /// The whole control period's instructions on a board in the loop: the step's, then an
+    /// anytime re-design's in the time the step leaves (`instructions` when none runs; 0 if
+    /// not counted).
+    pub period_instructions: u64,
     /// What the controller's estimator refused and missed so far.
     pub sensing: CountsMsg,
     /// The integral action's state (all zero without one).
@@ -180,7 +184,7 @@ pub struct ActuationMsg {
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 24 + 16;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 8 + 24 + 16;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -216,7 +220,7 @@ pub struct BoardMsg {
     pub kind: u32,
     /// The scenario's phase of a re-design.
     pub phase: u32,
-    /// The state whose step followed the re-design.
+    /// The state whose step was the first on the design.
     pub seq: u64,
     /// [`BoardMsg::DESIGN`]: the re-design.
     pub design: mailbox::DesignMsg,
@@ -227,7 +231,7 @@ pub struct BoardMsg {
 }
 
 impl BoardMsg {
-    /// A re-design before the step of state `seq`.
+    /// A design the board put in effect at the step of state `seq`.
     pub const DESIGN: u32 = 1;
     /// The memory used, at the end of a run.
     pub const USAGE: u32 = 2;
@@ -364,6 +368,7 @@ mod tests {
             iterations: 3,
             instructions: 0,
             estimator_instructions: 0,
+            period_instructions: 0,
             sensing: CountsMsg::default(),
             integral: IntegralMsg::ZERO,
         };
@@ -396,7 +401,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 176);
+        assert_eq!(ActuationMsg::SIZE, 184);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

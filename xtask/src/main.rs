@@ -6,8 +6,8 @@
 //!   `python3` cannot make a virtual environment, `python3-venv` (apt-get on Debian or
 //!   Ubuntu, through `sudo` when not root).
 //! - `cargo xtask test`: `setup`, then the whole suite as CI runs it: formatting, clippy on the
-//!   host, on the firmware (also with its `integral` feature) and on the `no_std` `wire`
-//!   crate for the board, `cargo test --workspace -- --include-ignored` (the slow tests, marked
+//!   host, on the firmware (also with its `integral` and `anytime` features) and on the
+//!   `no_std` `wire` crate for the board, `cargo test --workspace -- --include-ignored` (the slow tests, marked
 //!   `#[ignore = "slow: …"]`, among them: the firmware's QEMU check, the processor-in-the-loop
 //!   runs and the full-length experiments), the board's integral action's unit test
 //!   (`firmware-common --features integral`), the firmware as docs/PIL.md runs it, its flash
@@ -193,9 +193,11 @@ fn test() -> Result {
     let cargo = cargo();
     let cargo = cargo.as_str();
     lint(cargo)?;
-    // The firmware as the workspace builds it, then with the integral action it leaves off.
+    // The firmware as the workspace builds it, then with the integral action and the anytime
+    // re-design it leaves off.
     let firmware = ["-p", "firmware-stm32f405", "-p", "firmware-mps2-an386"];
-    for features in [&[][..], &["--features", "firmware-mps2-an386/integral"]] {
+    let all = "firmware-mps2-an386/integral,firmware-mps2-an386/anytime";
+    for features in [&[][..], &["--features", all]] {
         let lints = ["--target", THUMB, "--", "-D", "warnings"];
         run(
             cargo,

@@ -467,6 +467,25 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
 ) -> DesignSummary<T> {
+    design_anytime_in(model, task, settings, workspace, fields, &mut |_| {})
+}
+
+/// [`design_summary_in`] as an anytime computation: `improved` is called after each start
+/// whose result beats the best so far (so first after the first start), with that result,
+/// its iterations and evaluations counted from the beginning and `matching_converged` not yet
+/// known (`false`). Every α in the box is a design (the matching condition holds at any α),
+/// so a caller may put each such result in effect at once, as a board does while it re-designs
+/// in the time its control periods leave; the last call's α is the returned one. The result
+/// is [`design_summary_in`]'s, bit for bit. (`improved` is a trait object so that a firmware
+/// with both holds one copy of the optimiser.)
+pub fn design_anytime_in<T: Real, K: TaskCost<T>, const N: usize>(
+    model: &Model<T, N>,
+    task: K,
+    settings: &DesignSettings,
+    workspace: &mut DesignWorkspace<T, N>,
+    fields: &mut MuscleFields<T, N>,
+    improved: &mut dyn FnMut(&DesignSummary<T>),
+) -> DesignSummary<T> {
     workspace.w.set_rest();
     let mut p = Problem {
         model,
@@ -505,6 +524,14 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
                 s => s,
             };
             best = Some((x, eval, status));
+            improved(&DesignSummary {
+                alpha: x.into(),
+                evaluation: eval,
+                iterations,
+                evaluations: p.evaluations,
+                status,
+                matching_converged: false,
+            });
         }
     }
     let (x, evaluation, status) = best.unwrap_or((
@@ -711,5 +738,39 @@ mod tests {
             design(&model, task, &DesignSettings::default()).status,
             DesignStatus::Converged
         );
+    }
+
+    /// The anytime design calls back with each start that beats the best so far: first after
+    /// the first start, each with a lower `J` and more work counted, the last with the α it
+    /// returns; and it returns what the plain design does, bit for bit (the callback changes no
+    /// arithmetic). On the board's grid in f32, where the redundant muscles let later starts
+    /// win by round-off, as on a board.
+    #[test]
+    fn an_anytime_design_reports_each_better_start() {
+        const NC: usize = 25;
+        let arm = ArmParams::nominal(1.0, true).for_board();
+        let model = Model::<f32, NC>::new(&arm).unwrap();
+        let task = Task::reach([0.10, 0.12]);
+        let settings = DesignSettings::default();
+        let mut fields = [[[0.0; WRENCH]; NC]; MUSCLES];
+        let mut ws = DesignWorkspace::EMPTY;
+        let plain = design_summary_in(&model, task, &settings, &mut ws, &mut fields);
+        let mut reports = std::vec::Vec::new();
+        let anytime = design_anytime_in(&model, task, &settings, &mut ws, &mut fields, &mut |s| {
+            reports.push(*s)
+        });
+        assert_eq!(anytime, plain);
+        assert!(!reports.is_empty() && reports.len() <= settings.starts);
+        for pair in reports.windows(2) {
+            assert!(pair[1].evaluation.cost < pair[0].evaluation.cost);
+            assert!(pair[1].iterations > pair[0].iterations);
+            assert!(pair[1].evaluations > pair[0].evaluations);
+        }
+        let last = reports.last().unwrap();
+        assert_eq!(last.alpha, plain.alpha);
+        assert_eq!(last.evaluation, plain.evaluation);
+        // The first start alone does a fraction of the work: what a board puts in effect
+        // first.
+        assert!(reports[0].evaluations < plain.evaluations);
     }
 }

@@ -3,7 +3,8 @@
 //! reach experiment, with one on-board re-design, every result one JSON line
 //! ([`sequence`]); the recorded states ([`reach_states`]); whole-line output for a
 //! semihosting console ([`lines`]); and, on bare-metal targets, what every Cortex-M board
-//! shares ([`cortex`]: the instruction counter, RAM use, exit). A board crate
+//! shares ([`cortex`]: the instruction counter, RAM use, exit); the board's side of PIL runs
+//! ([`pil`]) and its anytime re-design ([`redesign`]). A board crate
 //! (`firmware/<board>/`) adds its clock, its memory map and its main loop.
 #![no_std]
 
@@ -13,4 +14,5 @@ pub mod lines;
 pub mod pil;
 #[rustfmt::skip]
 pub mod reach_states;
+pub mod redesign;
 pub mod sequence;

@@ -2,21 +2,25 @@
 //! [`Mailbox`] and on the host (where tests drive it): each request the host's bridge writes
 //! is handled in place and answered ([`Board::handle`]).
 //!
-//! A step request whose phase is new first re-designs for the phase's task on board
-//! (`Controller::redesign`, with the host's design settings, so that the two make the same
-//! design up to single precision); the answer carries the re-design with its instruction
-//! count, and the step's own count. With sensors (the set-up's [`SensingMsg`]) the law reads
-//! the estimator's estimate after the request's reading, in the order of the host's
-//! controller: the design becomes one of the estimator's shapes with the re-design, then each
-//! step updates the estimate, runs the law on it and tells the estimator its activations; an
-//! estimate that is lost answers zero activations and `wire::SENSING_LOST`. The step's count
-//! includes the estimator's, which the answer also gives apart. With integral action (a
-//! firmware with the `integral` feature, and a set-up that asks for it) the observer follows
-//! each step, as in the host's controller: the model's force under the step's activations, the
-//! observer's update, its estimate the law's disturbance from the next step on; its cost is
-//! in the step's count. Counts come from a
-//! [`Counter`] restarted before each counted region, so that they depend only on the
-//! instructions run, never on how long the board waited for the host.
+//! A step request whose phase is new re-designs for the phase's task on board, with the host's
+//! design settings, so that the two make the same design up to single precision. The first phase's
+//! design is made at once, before its first step (`Controller::redesign`: the board designs before
+//! the loop starts, the plant waiting). A later phase's is, on a board with an anytime re-design
+//! ([`Board::with_anytime`]), a [`Job`] the firmware runs in the time its periods leave
+//! ([`crate::redesign`]) while the law keeps the last design; each design it hands over takes
+//! effect at the next step, whose answer carries it with the periods since the phase began and the
+//! re-design's instructions so far. Without one, every phase re-designs at once. The answer carries
+//! the step's own count. With sensors (the set-up's [`SensingMsg`]) the law reads the estimator's
+//! estimate after the request's reading, in the order of the host's controller: the design becomes
+//! one of the estimator's shapes with the re-design, then each step updates the estimate, runs the
+//! law on it and tells the estimator its activations; an estimate that is lost answers zero
+//! activations and `wire::SENSING_LOST`. The step's count includes the estimator's, which the
+//! answer also gives apart. With integral action (a firmware with the `integral` feature, and a
+//! set-up that asks for it) the observer follows each step, as in the host's controller: the
+//! model's force under the step's activations, the observer's update, its estimate the law's
+//! disturbance from the next step on; its cost is in the step's count. Counts come from a
+//! [`Counter`] restarted before each counted region, so that they depend only on the instructions
+//! run, never on how long the board waited for the host.
 //!
 //! [`Mailbox`]: wire::mailbox::Mailbox
 //! [`SensingMsg`]: wire::mailbox::SensingMsg
@@ -39,6 +43,7 @@ use wire::mailbox::{
 };
 use wire::{SENSING_LOST, design_status_code, status_code};
 
+use crate::redesign::{Handoff, Job};
 use crate::sequence::Counter;
 
 /// The controller on a grid of `N` elements, its re-design's work arrays, its estimator if the
@@ -54,6 +59,19 @@ pub struct Board<'a, const N: usize> {
     estimating: bool,
     /// The phase the controller's target belongs to (`None` before the first step).
     phase: Option<u32>,
+    /// Control periods since the phase's first step.
+    periods: u32,
+    /// Where an anytime re-design hands its designs over, if the firmware runs one.
+    handoff: Option<&'a Handoff<N>>,
+    /// Whether the set-up asked for anytime re-designs (else each is made at once).
+    anytime: bool,
+    /// A re-design for the firmware to start ([`Board::take_job`]).
+    job: Option<Job>,
+    /// The number of the last re-design asked for, or past it after a set-up: only that
+    /// re-design's hand-overs take effect.
+    current_job: u32,
+    /// That re-design's instructions so far ([`Board::ran_job`]).
+    job_instructions: u64,
     /// The integral action's observer, in static storage, if the firmware has one.
     #[cfg(feature = "integral")]
     observer: Option<&'a mut Observer<f32, N>>,
@@ -127,6 +145,12 @@ impl<'a, const N: usize> Board<'a, N> {
             configured: false,
             estimating: false,
             phase: None,
+            periods: 0,
+            handoff: None,
+            anytime: false,
+            job: None,
+            current_job: 0,
+            job_instructions: 0,
             #[cfg(feature = "integral")]
             observer: None,
             #[cfg(feature = "integral")]
@@ -140,6 +164,35 @@ impl<'a, const N: usize> Board<'a, N> {
     pub fn with_integral(mut self, observer: &'a mut Observer<f32, N>) -> Self {
         self.observer = Some(observer);
         self
+    }
+
+    /// The board with an anytime re-design: with a set-up that asks for it, a phase after the
+    /// first becomes a [`Job`] for the firmware ([`Board::take_job`]), whose designs arrive
+    /// through `handoff` (a set-up that does not re-designs at once).
+    ///
+    /// # Safety
+    /// [`Board::handle`] runs in a context that preempts the one running the jobs
+    /// ([`crate::redesign::run`] on `handoff`), never the other way round.
+    #[allow(unsafe_code)]
+    pub unsafe fn with_anytime(mut self, handoff: &'a Handoff<N>) -> Self {
+        self.handoff = Some(handoff);
+        self
+    }
+
+    /// The re-design to start, if a step asked for one since the last call: it runs on a copy
+    /// of [`Board::model`], and its designs take effect as they arrive.
+    pub fn take_job(&mut self) -> Option<Job> {
+        self.job.take()
+    }
+
+    /// Counts `instructions` more of the running re-design (the firmware's slices of it).
+    pub fn ran_job(&mut self, instructions: u64) {
+        self.job_instructions += instructions;
+    }
+
+    /// The law's model, which a re-design runs on.
+    pub fn model(&self) -> &Model<f32, N> {
+        self.law.model()
     }
 
     /// Handles `request` in place; `usage` measures the memory for [`Command::Stop`].
@@ -176,6 +229,9 @@ impl<'a, const N: usize> Board<'a, N> {
         (answer, next)
     }
 
+    /// Out of line: the set-up's temporaries (the arm's parameters, the model's) then take no
+    /// room in the step's frame.
+    #[inline(never)]
     fn configure(&mut self, request: &Request<N>) -> Code {
         let s = &request.settings;
         let arm = ArmParams::nominal(s.strength, s.hill != 0).for_board();
@@ -207,9 +263,16 @@ impl<'a, const N: usize> Board<'a, N> {
         if code != Code::Ok {
             return code;
         }
+        if s.anytime != 0 && self.handoff.is_none() {
+            return Code::NoAnytime;
+        }
         self.configured = true;
         self.estimating = sensing.is_some();
         self.phase = None;
+        // A re-design still running from before takes no effect (its number is past).
+        self.job = None;
+        self.current_job = self.current_job.wrapping_add(1);
+        self.anytime = s.anytime != 0;
         Code::Ok
     }
 
@@ -267,12 +330,27 @@ impl<'a, const N: usize> Board<'a, N> {
     }
 
     fn step(&mut self, request: &Request<N>, counter: &mut impl Counter, answer: &mut Answer) {
-        if self.phase != Some(request.phase) {
-            answer.design = self.redesign(&request.task, counter);
+        if self.phase == Some(request.phase) {
+            self.periods += 1;
+        } else {
+            let first = self.phase.is_none();
             self.phase = Some(request.phase);
+            self.periods = 0;
+            let task = task_of(&request.task);
+            if self.anytime && !first {
+                self.current_job += 1;
+                self.job = Some(Job {
+                    number: self.current_job,
+                    task,
+                });
+                self.job_instructions = 0;
+            } else {
+                answer.design = self.redesign(task, counter);
+            }
         }
         counter.restart();
         let start = counter.instructions();
+        self.adopt(answer);
         let estimating = self.estimating;
         let act = if let Some(eyes) = self.eyes.as_mut().filter(|_| estimating) {
             step_on_estimate(
@@ -287,6 +365,7 @@ impl<'a, const N: usize> Board<'a, N> {
             Some(self.law_step(&request.state, answer))
         };
         answer.instructions = (counter.instructions() - start) as u32;
+        answer.period_instructions = answer.instructions;
         let Some(act) = act else {
             answer.status = SENSING_LOST;
             return;
@@ -297,11 +376,44 @@ impl<'a, const N: usize> Board<'a, N> {
         answer.iterations = act.iterations;
     }
 
-    fn redesign(&mut self, task: &TaskMsg, counter: &mut impl Counter) -> DesignMsg {
-        let task = match TaskKind::try_from(task.kind) {
-            Ok(TaskKind::Grasp) => Task::grasp(task.point, task.radius),
-            _ => Task::reach(task.point),
+    /// Puts in effect the running re-design's design handed over since the last step, if
+    /// any, and reports it in `answer`.
+    fn adopt(&mut self, answer: &mut Answer) {
+        let Some(handoff) = self.handoff.filter(|_| self.anytime) else {
+            return;
         };
+        let (law, eyes, job) = (&mut *self.law, &mut self.eyes, self.current_job);
+        let estimating = self.estimating;
+        // SAFETY: steps run in the context that preempts the re-design's
+        // (`Board::with_anytime`'s contract).
+        #[allow(unsafe_code)]
+        let taken = unsafe {
+            handoff.take(|staged| {
+                if staged.job != job {
+                    return None;
+                }
+                let _ = law.set_target(&staged.strains);
+                if let Some(eyes) = eyes.as_mut().filter(|_| estimating) {
+                    (eyes.set_design)(eyes.estimator, law.model(), &staged.strains);
+                }
+                Some(DesignMsg {
+                    done: 1,
+                    status: design_status_code(staged.status),
+                    alpha: staged.alpha,
+                    tip_distance: staged.tip_distance,
+                    iterations: staged.iterations,
+                    instructions: self.job_instructions.min(u64::from(u32::MAX)) as u32,
+                    latency: self.periods,
+                    last: u32::from(staged.last),
+                })
+            })
+        };
+        if let Some(Some(design)) = taken {
+            answer.design = design;
+        }
+    }
+
+    fn redesign(&mut self, task: Task<f32>, counter: &mut impl Counter) -> DesignMsg {
         counter.restart();
         let start = counter.instructions();
         let d = self
@@ -319,7 +431,17 @@ impl<'a, const N: usize> Board<'a, N> {
             tip_distance: d.evaluation.tip_distance,
             iterations: d.iterations,
             instructions: (counter.instructions() - start) as u32,
+            latency: 0,
+            last: 1,
         }
+    }
+}
+
+/// The task a request names, in single precision.
+fn task_of(task: &TaskMsg) -> Task<f32> {
+    match TaskKind::try_from(task.kind) {
+        Ok(TaskKind::Grasp) => Task::grasp(task.point, task.radius),
+        _ => Task::reach(task.point),
     }
 }
 
@@ -364,8 +486,12 @@ mod tests {
         Code, Command, IntegralSettingsMsg, SensingMsg, SettingsMsg, TaskKind, TaskMsg, UsageMsg,
     };
 
+    use controller::math::WRENCH;
+    use controller::model::MUSCLES;
+
     use super::{Board, Eyes, Next};
     use crate::reach_states::STATES;
+    use crate::redesign::{Handoff, run};
     use crate::sequence::{Counter, ELEMENTS, Law, Workspace, init};
     use wire::SENSING_LOST;
     use wire::mailbox::Request;
@@ -385,7 +511,7 @@ mod tests {
     fn settings(couple_weight: f64) -> SettingsMsg {
         SettingsMsg {
             hill: 1,
-            _pad: 0,
+            anytime: 0,
             couple_weight,
             strength: 1.0,
             integral: IntegralSettingsMsg::OFF,
@@ -538,6 +664,90 @@ mod tests {
                 .code,
             u32::from(Code::UnknownCommand)
         );
+    }
+
+    /// With an anytime re-design the first phase still designs before its first step; a
+    /// later phase keeps the last design and asks for a job, whose hand-overs take effect at
+    /// the next step (the final one the host's one-go re-design, bit for bit, with the periods
+    /// since the phase began and the job's instructions); a stale job's hand-over is dropped.
+    #[test]
+    fn with_an_anytime_redesign_the_law_keeps_its_design_until_the_job_hands_over() {
+        let handoff = Box::new(Handoff::<ELEMENTS>::new());
+        let mut storage = Boxed::new();
+        // SAFETY: one thread: the job below runs between the board's steps.
+        #[allow(unsafe_code)]
+        let mut board = unsafe { storage.board(false).with_anytime(&handoff) };
+        let mut ticks = Ticks(0);
+        let ok = u32::from(Code::Ok);
+        let mut configure = request(Command::Configure, 0, 0);
+        configure.settings.anytime = 1;
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let settings = DesignSettings::default();
+        let (first, mouth) = (Task::reach([0.10, 0.12]), Task::reach([0.0, 0.04]));
+        host.redesign(first, &settings, &mut host_ws);
+        let mut step = |board: &mut Board<'_, ELEMENTS>, k: u64, phase: u32| {
+            let mut r = request(Command::Step, k, phase);
+            r.state = STATES[k as usize].clone();
+            if phase == 1 {
+                r.task.point = [0.0, 0.04];
+            }
+            let (answer, _) = board.handle(&r, &mut ticks, usage);
+            assert_eq!((answer.code, answer.seq), (ok, k));
+            answer
+        };
+        let a = step(&mut board, 0, 0);
+        assert_eq!((a.design.done, a.design.latency, a.design.last), (1, 0, 1));
+        assert!(board.take_job().is_none());
+        // The switch: the law answers on the first design, and a job is asked for.
+        for k in 1..3 {
+            let a = step(&mut board, k, 1);
+            assert_eq!(a.design.done, 0);
+            assert_eq!(a.activations, host.step(&STATES[k as usize]).activations);
+        }
+        let job = board.take_job().unwrap();
+        assert_eq!(job.task, mouth);
+        assert!(board.take_job().is_none());
+        // A hand-over from another job is not this phase's design.
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            handoff.put(|s| s.job = 7)
+        };
+        assert_eq!(step(&mut board, 3, 1).design.done, 0);
+        host.step(&STATES[3]);
+        let model = board.model().clone();
+        let mut ws = Box::new(Workspace::EMPTY);
+        let mut fields = Box::new([[[0.0; WRENCH]; ELEMENTS]; MUSCLES]);
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            run(&model, job, (&mut ws, &mut fields), &handoff)
+        };
+        board.ran_job(1234);
+        let d = host.redesign(mouth, &settings, &mut host_ws);
+        let a = step(&mut board, 4, 1);
+        assert_eq!((a.design.done, a.design.last), (1, 1));
+        assert_eq!((a.design.latency, a.design.instructions), (3, 1234));
+        assert_eq!(a.design.alpha, d.alpha);
+        assert_eq!(a.design.iterations, d.iterations);
+        assert_eq!(a.activations, host.step(&STATES[4]).activations);
+        assert_eq!(step(&mut board, 5, 1).design.done, 0);
+        // After a new set-up a job from before takes no effect, even one with the number
+        // the next job gets.
+        let reset = board.handle(&configure, &mut Ticks(0), usage);
+        assert_eq!(reset.0.code, ok);
+        step(&mut board, 6, 0);
+        step(&mut board, 7, 1);
+        let next = board.take_job().unwrap();
+        assert!(next.number > job.number);
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            handoff.put(|s| s.job = job.number)
+        };
+        assert_eq!(step(&mut board, 8, 1).design.done, 0);
     }
 
     /// With markers the board answers as the host's f32 controller on the host's f32

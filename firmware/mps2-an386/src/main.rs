@@ -4,9 +4,13 @@
 //! starts QEMU with it and bridges the mailbox to the plant.
 //!
 //! The board announces itself in the mailbox, then handles each request in place
-//! (`firmware_common::pil`): set-up, control steps (with an on-board re-design at each phase
-//! switch), and the stop, at which it measures its stack's high-water mark and exits. A
-//! HardFault writes a fault record into the mailbox and exits with a failure.
+//! (`firmware_common::pil`) in the period's interrupt (TIMER0, IRQ 8): set-up, control steps
+//! (with an on-board re-design at each phase switch), and the stop, at which it measures its
+//! stack's high-water mark and exits. Thread mode is the background: with the `anytime`
+//! feature it runs a phase's re-design (`firmware_common::redesign`) in the time each period
+//! leaves after its step, the interrupt taking the rest of the period's budget back with the
+//! timer, so that the law keeps its period while the board designs (docs/PIL.md); without it
+//! it sleeps. A HardFault writes a fault record into the mailbox and exits with a failure.
 //!
 //! **Instruction counts.** The bridge's QEMU options (`pil.args`; not `qemu.args`, so that
 //! `cargo run` does not start a board that would wait for a host forever) include
@@ -36,6 +40,10 @@ fn main() {
 mod board {
     //! The board's side: the mailbox's address, the clock, the main loop, the fault handler.
 
+    use core::sync::atomic::{AtomicPtr, Ordering};
+
+    use cortex_m::interrupt::InterruptNumber;
+    use cortex_m::peripheral::NVIC;
     use cortex_m_rt::{ExceptionFrame, entry, exception};
 
     use controller::design::DesignWorkspace;
@@ -76,6 +84,79 @@ mod board {
     /// The controller and the re-design's work arrays, in `.bss`, never stack temporaries.
     static mut LAW: Controller<f32, ELEMENTS> = Controller::EMPTY;
     static mut WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
+    /// A period's instruction budget, the re-design's slice included: half the 1 ms period
+    /// at 168 MHz.
+    const BUDGET: u64 = 84_000;
+    /// Instructions of the budget kept for closing a period after its slice: the interrupt's
+    /// entry, the slice's count and the answer's write (a few hundred; the periods' counts
+    /// are measured and reported, never assumed).
+    const CLOSING: u64 = 2_000;
+
+    /// The period's interrupt: TIMER0 of the CMSDK APB subsystem, IRQ 8 (QEMU's `mps2.c`).
+    #[derive(Clone, Copy)]
+    struct Period;
+
+    /// [`Period`]'s interrupt number.
+    const PERIOD_IRQ: i16 = 8;
+
+    // SAFETY: TIMER0's interrupt on this board, within its NVIC's lines.
+    #[allow(unsafe_code)]
+    unsafe impl InterruptNumber for Period {
+        fn number(self) -> u16 {
+            PERIOD_IRQ as u16
+        }
+    }
+
+    /// The period's interrupt's priority: below SysTick's (0).
+    const PERIOD_PRIORITY: u8 = 0x40;
+
+    /// The deadline of a period's slice: TIMER0 counting the system clock down to its
+    /// interrupt.
+    mod deadline {
+        /// TIMER0's registers.
+        const BASE: usize = 0x4000_0000;
+        const CTRL: usize = BASE;
+        const VALUE: usize = BASE + 0x4;
+        const RELOAD: usize = BASE + 0x8;
+        const INTCLEAR: usize = BASE + 0xc;
+        /// CTRL: enable, interrupt enable.
+        const ENABLE: u32 = 1 | 1 << 3;
+        /// Timer ticks per instruction, as a fraction: the system clock's 25 MHz against
+        /// `-icount shift=6`'s 64 ns an instruction, 1.6 ticks.
+        const TICKS: (u32, u32) = (8, 5);
+        const _: () = assert!(
+            TICKS.0 as u64 * 1_000_000_000
+                == TICKS.1 as u64 * (super::SYSCLK_HZ << super::ICOUNT_SHIFT)
+        );
+
+        fn put(register: usize, value: u32) {
+            // SAFETY: TIMER0's registers are mapped at `BASE`; writing them has no effect
+            // beyond the timer.
+            #[allow(unsafe_code)]
+            unsafe {
+                core::ptr::write_volatile(register as *mut u32, value)
+            };
+        }
+
+        /// Interrupts after `instructions` more (at most a period's budget; in 32 bits, so
+        /// that the board needs no 64-bit division routine).
+        pub fn arm(instructions: u32) {
+            let ticks = instructions.min(super::BUDGET as u32) * TICKS.0 / TICKS.1;
+            put(CTRL, 0);
+            put(RELOAD, u32::MAX);
+            put(VALUE, ticks.max(1));
+            put(INTCLEAR, 1);
+            put(CTRL, ENABLE);
+        }
+
+        /// Stops the timer and clears its interrupt.
+        pub fn disarm() {
+            put(CTRL, 0);
+            put(INTCLEAR, 1);
+            cortex_m::peripheral::NVIC::unpend(super::Period);
+        }
+    }
+
     /// The estimator, in `.bss` (a build with the `estimator` feature).
     #[cfg(feature = "estimator")]
     static mut ESTIMATOR: Estimator<f32, ELEMENTS> = Estimator::EMPTY;
@@ -113,35 +194,225 @@ mod board {
 
     #[entry]
     fn main() -> ! {
-        let Some(core) = cortex_m::Peripherals::take() else {
+        let Some(mut core) = cortex_m::Peripherals::take() else {
             exit(false)
         };
-        // SAFETY: `main` runs once and never returns, no interrupt handler touches these
-        // statics, and these are the only references ever taken to them.
+        // SAFETY: `main` runs once and never returns, and these are the only references ever
+        // taken to these statics; from here on only the period's interrupt uses them.
         #[allow(unsafe_code, clippy::deref_addrof)]
         let (law, workspace) = unsafe { (&mut *(&raw mut LAW), &mut *(&raw mut WORKSPACE)) };
-        let mut counter = SysTickCounter::<SYSCLK_HZ, ICOUNT_SHIFT>::start(core.SYST);
+        let counter = SysTickCounter::<SYSCLK_HZ, ICOUNT_SHIFT>::start(core.SYST);
         let board = Board::new(law, workspace, firmware_step::step, eyes());
         // SAFETY: as for `LAW` above: the only reference ever taken to the static.
         #[cfg(feature = "integral")]
         #[allow(unsafe_code, clippy::deref_addrof)]
         let board = board.with_integral(unsafe { &mut *(&raw mut OBSERVER) });
-        let mut board = board;
+        let board = jobs::attach(board);
         let mailbox = mailbox();
         mailbox.announce();
-        let mut seen = mailbox.request.seq();
+        let mut serving = Serving {
+            board,
+            counter,
+            seen: mailbox.request.seq(),
+            open: None,
+            resumed: 0,
+        };
+        // `main` never returns, so the state outlives every interrupt; from here on only the
+        // interrupt touches it.
+        SERVING.store(&raw mut serving, Ordering::Release);
+        // SAFETY: the interrupt's handler and its state are in place.
+        #[allow(unsafe_code)]
+        unsafe {
+            // Below SysTick, so that the instruction counter sees every wrap-around.
+            core.NVIC.set_priority(Period, PERIOD_PRIORITY);
+            NVIC::unmask(Period);
+        }
+        NVIC::pend(Period);
+        background()
+    }
+
+    /// The background: runs the re-designs the period's interrupt posts, else sleeps.
+    fn background() -> ! {
         loop {
-            let handled = mailbox
-                .request
-                .read_new(seen, |request| board.handle(request, &mut counter, usage));
+            if !jobs::run_posted() {
+                cortex_m::asm::wfi();
+            }
+        }
+    }
+
+    /// The anytime re-design (a build with the `anytime` feature): its statics, and the
+    /// background that runs it.
+    #[cfg(feature = "anytime")]
+    mod jobs {
+        use core::sync::atomic::{AtomicU8, Ordering};
+
+        use cortex_m::peripheral::NVIC;
+
+        use controller::design::DesignWorkspace;
+        use controller::math::WRENCH;
+        use controller::model::{MUSCLES, Model, MuscleFields};
+        use firmware_common::pil::Board;
+        use firmware_common::redesign::{self, Handoff, Job};
+
+        use super::{ELEMENTS, Period};
+
+        /// The re-design's hand-overs to the step.
+        static HANDOFF: Handoff<ELEMENTS> = Handoff::new();
+        /// The background's state: no re-design, one posted, one running.
+        static JOB_STATE: AtomicU8 = AtomicU8::new(IDLE);
+        const IDLE: u8 = 0;
+        const POSTED: u8 = 1;
+        const RUNNING: u8 = 2;
+        /// The posted re-design and its copy of the law's model (the interrupt writes them only
+        /// while idle), and its own work arrays.
+        static mut JOB: Option<Job> = None;
+        static mut JOB_MODEL: Model<f32, ELEMENTS> = Model::EMPTY;
+        static mut JOB_WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
+        static mut JOB_FIELDS: MuscleFields<f32, ELEMENTS> = [[[0.0; WRENCH]; ELEMENTS]; MUSCLES];
+
+        /// Runs the re-design the period's interrupt posted, if any, in the time its periods
+        /// leave, then has the interrupt answer the open period at once; whether one ran.
+        pub fn run_posted() -> bool {
+            let job = cortex_m::interrupt::free(|_| {
+                if JOB_STATE.load(Ordering::Relaxed) != POSTED {
+                    return None;
+                }
+                JOB_STATE.store(RUNNING, Ordering::Relaxed);
+                // SAFETY: posted: the interrupt wrote the job and the model and leaves them
+                // alone until the state is idle again; interrupts are masked here.
+                #[allow(unsafe_code)]
+                unsafe {
+                    JOB
+                }
+            });
+            let Some(job) = job else {
+                return false;
+            };
+            // SAFETY: running: nothing else touches the re-design's statics (the interrupt
+            // copies the model only while idle), and the interrupt, which takes the hand-overs,
+            // preempts this loop.
+            #[allow(unsafe_code, clippy::deref_addrof)]
+            unsafe {
+                let arrays = (&mut *(&raw mut JOB_WORKSPACE), &mut *(&raw mut JOB_FIELDS));
+                redesign::run(&*(&raw const JOB_MODEL), job, arrays, &HANDOFF);
+            }
+            JOB_STATE.store(IDLE, Ordering::Relaxed);
+            NVIC::pend(Period);
+            true
+        }
+
+        /// Whether a re-design is posted or running.
+        pub fn busy() -> bool {
+            JOB_STATE.load(Ordering::Relaxed) != IDLE
+        }
+
+        /// The board with the anytime re-design.
+        pub fn attach(board: Board<'static, ELEMENTS>) -> Board<'static, ELEMENTS> {
+            // SAFETY: the board handles requests only in the period's interrupt, which preempts
+            // the background loop that runs the re-designs on `HANDOFF`, never the other way
+            // round.
+            #[allow(unsafe_code)]
+            unsafe {
+                board.with_anytime(&HANDOFF)
+            }
+        }
+
+        /// Posts the re-design the board asks for, if the background is idle (else it waits
+        /// with the board until the running one ends).
+        pub fn post(board: &mut Board<'static, ELEMENTS>) {
+            if JOB_STATE.load(Ordering::Relaxed) != IDLE {
+                return;
+            }
+            let Some(job) = board.take_job() else {
+                return;
+            };
+            // SAFETY: idle: the background reads neither static until the state says posted,
+            // and it does not run while this interrupt does. The model is numbers only (no
+            // pointers, nothing to drop), so a bitwise copy is its clone, made in place rather
+            // than through a temporary the size of the model on this interrupt's stack.
+            #[allow(unsafe_code)]
+            unsafe {
+                core::ptr::copy_nonoverlapping(board.model(), &raw mut JOB_MODEL, 1);
+                JOB = Some(job);
+            }
+            JOB_STATE.store(POSTED, Ordering::Relaxed);
+        }
+    }
+
+    /// No anytime re-design: every design is made at once.
+    #[cfg(not(feature = "anytime"))]
+    mod jobs {
+        use firmware_common::pil::Board;
+
+        use super::ELEMENTS;
+
+        pub fn run_posted() -> bool {
+            false
+        }
+
+        pub fn busy() -> bool {
+            false
+        }
+
+        pub fn attach(board: Board<'static, ELEMENTS>) -> Board<'static, ELEMENTS> {
+            board
+        }
+
+        pub fn post(_: &mut Board<'static, ELEMENTS>) {}
+    }
+
+    /// What the period's interrupt keeps: the board, the counter, the last request seen and
+    /// the period whose answer waits for the end of its slice.
+    struct Serving {
+        board: Board<'static, ELEMENTS>,
+        counter: SysTickCounter<SYSCLK_HZ, ICOUNT_SHIFT>,
+        seen: u32,
+        /// The answer of a step whose period's slice a re-design is using.
+        open: Option<Answer>,
+        /// The count at which that slice began.
+        resumed: u64,
+    }
+
+    /// The period's interrupt's state, in `main`'s frame (which never returns): null until
+    /// `main` has set it up.
+    static SERVING: AtomicPtr<Serving> = AtomicPtr::new(core::ptr::null_mut());
+
+    #[exception]
+    #[allow(unsafe_code)]
+    unsafe fn DefaultHandler(irqn: i16) {
+        if irqn != PERIOD_IRQ {
+            return;
+        }
+        // SAFETY: null, or `main`'s state, set before this interrupt was unmasked, which
+        // lives as long as the program and which only this handler uses (it does not nest).
+        if let Some(serving) = unsafe { SERVING.load(Ordering::Acquire).as_mut() } {
+            serve(serving);
+        }
+    }
+
+    /// The period's interrupt: closes the open period (its slice is over, or the re-design
+    /// ended), then answers requests until a step leaves time to a re-design.
+    fn serve(s: &mut Serving) {
+        deadline::disarm();
+        let mailbox = mailbox();
+        if let Some(mut answer) = s.open.take() {
+            let end = s.counter.instructions();
+            s.board.ran_job(end - s.resumed);
+            answer.period_instructions = end as u32;
+            write(mailbox, &answer);
+        }
+        loop {
+            let handled = mailbox.request.read_new(s.seen, |request| {
+                s.board.handle(request, &mut s.counter, usage)
+            });
             let (answer, next) = match handled {
                 Ok(None) => continue,
                 Ok(Some((seq, reply))) => {
-                    seen = seq;
+                    s.seen = seq;
                     reply
                 }
                 Err(seq) => {
-                    seen = seq;
+                    s.seen = seq;
                     let torn = Answer {
                         code: Code::Torn.into(),
                         ..Answer::EMPTY
@@ -149,16 +420,36 @@ mod board {
                     (torn, Next::Wait)
                 }
             };
-            // SAFETY: the board is the answer slot's only writer.
-            #[allow(unsafe_code)]
-            unsafe {
-                mailbox.answer.write(|a| *a = answer);
-            }
             match next {
                 Next::Wait => {}
-                Next::Stop => exit(true),
-                Next::Fault => cortex_m::asm::udf(),
+                Next::Stop => {
+                    write(mailbox, &answer);
+                    exit(true)
+                }
+                Next::Fault => {
+                    write(mailbox, &answer);
+                    cortex_m::asm::udf()
+                }
             }
+            jobs::post(&mut s.board);
+            // A step (the only answer with a period count) leaves the rest of its period's
+            // budget to a running re-design.
+            let used = s.counter.instructions();
+            if jobs::busy() && answer.period_instructions != 0 && used + CLOSING < BUDGET {
+                s.open = Some(answer);
+                s.resumed = s.counter.instructions();
+                deadline::arm((BUDGET - CLOSING - s.resumed) as u32);
+                return;
+            }
+            write(mailbox, &answer);
+        }
+    }
+
+    fn write(mailbox: &Mailbox<ELEMENTS>, answer: &Answer) {
+        // SAFETY: the period's interrupt is the answer slot's only writer.
+        #[allow(unsafe_code)]
+        unsafe {
+            mailbox.answer.write(|a| *a = *answer);
         }
     }
 

@@ -149,8 +149,47 @@ pub struct Scenario {
     /// Integral action (a disturbance observer): off by default.
     #[serde(default, skip_serializing_if = "IntegralSpec::is_default")]
     pub integral: IntegralSpec,
+    /// PIL: how the board re-designs at a phase switch after the first (see [`Redesign`]);
+    /// by default anytime on a grid of at most [`ANYTIME_GRID`] elements without sensors,
+    /// blocking otherwise (see [`Scenario::anytime_redesign`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub redesign: Option<Redesign>,
     /// The phases, in order of `start`; the first starts at 0.
     pub phases: Vec<Phase>,
+}
+
+/// How a board in the loop (PIL) makes a phase's design after the first: in process and in
+/// HIL the host designs every phase before the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Redesign {
+    /// In the time each control period leaves after the step (at most 84,000 instructions a
+    /// period in all), while the law keeps the last design; each better start of the
+    /// multi-start takes effect as it is found.
+    Anytime,
+    /// At once, before the phase's first step: the plant waits for it (no control meanwhile
+    /// on a real arm).
+    Blocking,
+}
+
+/// The finest grid whose re-design meets its floor in the time the step leaves (a first
+/// design in effect within 1 s of the switch): the firmware's default, 25 elements. At 100
+/// the step itself takes 71–81 k of the 84 k instructions.
+pub const ANYTIME_GRID: usize = 25;
+
+impl Scenario {
+    /// Whether a board re-designs anytime ([`Scenario::redesign`], resolved): by default
+    /// where it keeps the period's budget. Not above [`ANYTIME_GRID`] elements, and not with
+    /// sensors, whose estimator takes a new design among its shapes at the hand-over (up to
+    /// 100 k instructions in that step, at 25 elements).
+    pub fn anytime_redesign(&self) -> bool {
+        match self.redesign {
+            Some(r) => r == Redesign::Anytime,
+            None => {
+                self.controller_elements <= ANYTIME_GRID && self.sensing.model == SensingModel::Full
+            }
+        }
+    }
 }
 
 fn default_name() -> String {

@@ -36,7 +36,7 @@ pub use slot::Slot;
 use crate::{CountsMsg, IntegralMsg};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 5;
+pub const MAILBOX_VERSION: u32 = 6;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -108,6 +108,8 @@ u32_enum! {
         NoEstimator = 4,
         /// The set-up asks for integral action, and the firmware has none.
         NoIntegral = 5,
+        /// The set-up asks for anytime re-designs, and the firmware has none.
+        NoAnytime = 6,
     }
 }
 
@@ -121,6 +123,7 @@ impl Code {
             Self::Torn => "the request changed while the board read it",
             Self::NoEstimator => "sensors asked of a firmware without the estimator",
             Self::NoIntegral => "integral action asked of a firmware without it",
+            Self::NoAnytime => "anytime re-designs asked of a firmware without them",
         }
     }
 }
@@ -164,8 +167,9 @@ impl TaskMsg {
 pub struct SettingsMsg {
     /// 1: Hill's force–length law on; 0: off.
     pub hill: u32,
-    /// Padding, 0.
-    pub _pad: u32,
+    /// 1: re-design a phase after the first anytime, in the time the periods leave (a board
+    /// that can); 0: at once, the host waiting.
+    pub anytime: u32,
     /// The couple weight of the law's error (see `LawSettings::couple_weight`), as the host
     /// has it.
     pub couple_weight: f64,
@@ -243,7 +247,7 @@ impl<const N: usize> Request<N> {
         task: TaskMsg::NONE,
         settings: SettingsMsg {
             hill: 0,
-            _pad: 0,
+            anytime: 0,
             couple_weight: 0.0,
             strength: 0.0,
             integral: IntegralSettingsMsg::OFF,
@@ -260,7 +264,7 @@ impl<const N: usize> Request<N> {
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
 #[repr(C)]
 pub struct DesignMsg {
-    /// 1 if this answer follows a re-design, else 0.
+    /// 1 if this answer's step is the first on this design, else 0.
     pub done: u32,
     /// The design's status code (`DesignStatus` in declaration order: 0 converged, 1
     /// iteration cap, 2 no decrease, 3 non-finite, 4 infeasible).
@@ -271,8 +275,15 @@ pub struct DesignMsg {
     pub tip_distance: f32,
     /// Its Levenberg–Marquardt iterations.
     pub iterations: u32,
-    /// The instructions it took.
+    /// The instructions it took (an anytime re-design's: so far, summed over the periods'
+    /// slices).
     pub instructions: u32,
+    /// The control periods from the phase's first step to this one, the first on this design:
+    /// 0 for a design made before its phase's first step, which the plant waited for.
+    pub latency: u32,
+    /// 1 if the design is the re-design's last (its final result), else 0: an anytime
+    /// re-design puts each better start in effect as it finds it.
+    pub last: u32,
 }
 
 impl DesignMsg {
@@ -284,6 +295,8 @@ impl DesignMsg {
         tip_distance: 0.0,
         iterations: 0,
         instructions: 0,
+        latency: 0,
+        last: 0,
     };
 }
 
@@ -332,8 +345,10 @@ pub struct Answer {
     pub design: DesignMsg,
     /// [`Command::Stop`]: the memory used.
     pub usage: UsageMsg,
-    /// Padding, 0.
-    pub _pad: u32,
+    /// A step's whole control period's instructions: the step's, then those of the anytime
+    /// re-design running in the time the step leaves, up to the answer (the step's count
+    /// when no re-design runs).
+    pub period_instructions: u32,
     /// The integral action's state after this step (all zero without one).
     pub integral: IntegralMsg,
 }
@@ -341,7 +356,7 @@ pub struct Answer {
 impl Answer {
     /// Bytes of the answer, the same on the board and on the host (checked at compile time).
     pub const SIZE: usize = {
-        let size = 200;
+        let size = 208;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -359,7 +374,7 @@ impl Answer {
         sensing: CountsMsg::ZERO,
         design: DesignMsg::NONE,
         usage: UsageMsg::NONE,
-        _pad: 0,
+        period_instructions: 0,
         integral: IntegralMsg::ZERO,
     };
 }
@@ -481,13 +496,14 @@ mod tests {
             Code::Torn,
             Code::NoEstimator,
             Code::NoIntegral,
+            Code::NoAnytime,
         ] {
             assert_eq!(Code::try_from(u32::from(c)), Ok(c));
         }
         for k in [TaskKind::None, TaskKind::Reach, TaskKind::Grasp] {
             assert_eq!(TaskKind::try_from(u32::from(k)), Ok(k));
         }
-        for bad in [6, 0x4f43_544f, u32::MAX] {
+        for bad in [7, 0x4f43_544f, u32::MAX] {
             assert_eq!(Command::try_from(bad), Err(bad));
             assert_eq!(Code::try_from(bad), Err(bad));
             assert_eq!(TaskKind::try_from(bad), Err(bad));
@@ -507,9 +523,9 @@ mod tests {
             208 + 6 * 4 * 100 + 208
         );
         // seq, code, status, 12 activations, error norm, iterations, the two instruction
-        // counts, the sensing counts (24), the design (68), the usage (8), 4 of padding, the
-        // integral action's (16).
-        assert_eq!(core::mem::size_of::<Answer>(), 200);
+        // counts, the sensing counts (24), the design (76), the usage (8), the period's
+        // instructions, the integral action's (16).
+        assert_eq!(core::mem::size_of::<Answer>(), 208);
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
@@ -517,10 +533,10 @@ mod tests {
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
         let request = 16 + 8 + 2816;
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 200);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 208);
         assert_eq!(
             core::mem::size_of::<Mailbox<100>>(),
-            request + 8 + 200 + 8 + 20 + 4
+            request + 8 + 208 + 8 + 20 + 4
         );
     }
 }

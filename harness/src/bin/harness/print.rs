@@ -33,12 +33,16 @@ pub(crate) fn run(summary: &Summary, out: &Path) -> Result<(), Box<dyn std::erro
     if let Some(b) = &summary.board {
         let i = &b.instructions;
         eprintln!(
-            "board: instructions per step p50 {}, p99 {}, max {}; re-designs {:?}; stack {} B, \
-             RAM {} B",
+            "board: instructions per step p50 {}, p99 {}, max {}; per period, re-design \
+             included, max {}; re-designs {:?}, in effect after {:?} s, final after {:?} s; \
+             stack {} B, RAM {} B",
             i.p50,
             i.p99,
             i.max,
+            b.period_instructions.max,
             b.redesign_instructions,
+            b.design_latency_s,
+            b.final_design_latency_s,
             b.stack_high_water_bytes,
             b.ram_used_bytes
         );
