@@ -264,7 +264,7 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
     );
     println!("designs in effect after {first:?} s, the last after {last:?} s");
     // The first phase's is made before the loop starts; the second's first start measured
-    // in effect after 0.196 s, its last after 0.76 s (the floor is 1 s, the aim 0.2 s).
+    // in effect after 0.196 s, its last after 0.745 s (the floor is 1 s, the aim 0.2 s).
     assert_eq!((first[0], last[0]), (0.0, 0.0));
     assert!(first[1] > 0.0 && first[1] < last[1] && last[1] <= 1.0);
     // A run that ends before the board has a design for its last phase: a clear error, the
@@ -353,7 +353,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 95,584 B, against 62,424 B without
+    // The runs built it; this returns its path. Measured 95,600 B, against 62,496 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
     // a golden value, 2.2 % above that figure, so that the estimator's flash does not grow
     // unseen.
@@ -385,7 +385,7 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 73 µm (the reach: its second design in effect 0.62 s after the
+        // Measured 0.7 and 85 µm (the reach: its second design in effect 0.62 s after the
         // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
         // 0.75 mm is 10× the worst.
         let (pil, _) = pil_beside_hil(&dir, name, extra, 7.5e-4);
@@ -396,11 +396,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 76,190 (reach) and 75,542 (grasp) instructions a step, 82,286 a period
+        // Measured 76,190 (reach) and 77,288 (grasp) instructions a step, 82,281 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.624 s, its last
-        // after 1.927 s (the step leaves the re-design 8–18 k instructions a period); the
+        // The anytime re-design's second design: measured in effect after 0.623 s, its last
+        // after 1.926 s (the step leaves the re-design 8–18 k instructions a period); the
         // floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -419,7 +419,7 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 40_600, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 72,468 B, against 63,308 B without
+    // The runs built it; this returns its path. Measured 72,548 B, against 63,428 B without
     // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
     // 2.1 % above that figure, so that it does not grow unseen.
     let features = harness::pil::Features {

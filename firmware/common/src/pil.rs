@@ -70,7 +70,10 @@ pub struct Board<'a, const N: usize> {
     /// The number of the last re-design asked for, or past it after a set-up: only that
     /// re-design's hand-overs take effect.
     current_job: u32,
-    /// That re-design's instructions so far ([`Board::ran_job`]).
+    /// The number of the re-design the firmware took last ([`Board::take_job`]): the one
+    /// running, if any.
+    running_job: u32,
+    /// The current re-design's instructions so far ([`Board::ran_job`]).
     job_instructions: u64,
     /// The integral action's observer, in static storage, if the firmware has one.
     #[cfg(feature = "integral")]
@@ -150,6 +153,7 @@ impl<'a, const N: usize> Board<'a, N> {
             anytime: false,
             job: None,
             current_job: 0,
+            running_job: 0,
             job_instructions: 0,
             #[cfg(feature = "integral")]
             observer: None,
@@ -182,12 +186,19 @@ impl<'a, const N: usize> Board<'a, N> {
     /// The re-design to start, if a step asked for one since the last call: it runs on a copy
     /// of [`Board::model`], and its designs take effect as they arrive.
     pub fn take_job(&mut self) -> Option<Job> {
-        self.job.take()
+        let job = self.job.take()?;
+        self.running_job = job.number;
+        Some(job)
     }
 
-    /// Counts `instructions` more of the running re-design (the firmware's slices of it).
+    /// Counts `instructions` more of the running re-design (the firmware's slices of it), if
+    /// it is the current one: the slices a re-design left behind by a phase switch or a
+    /// set-up runs before the next can start count in that one's latency, not in its
+    /// instructions.
     pub fn ran_job(&mut self, instructions: u64) {
-        self.job_instructions += instructions;
+        if self.running_job == self.current_job {
+            self.job_instructions += instructions;
+        }
     }
 
     /// The law's model, which a re-design runs on.
@@ -393,9 +404,7 @@ impl<'a, const N: usize> Board<'a, N> {
                     return None;
                 }
                 let _ = law.set_target(&staged.strains);
-                if let Some(eyes) = eyes.as_mut().filter(|_| estimating) {
-                    (eyes.set_design)(eyes.estimator, law.model(), &staged.strains);
-                }
+                show_design(eyes, estimating, law.model(), &staged.strains);
                 Some(DesignMsg {
                     done: 1,
                     status: design_status_code(staged.status),
@@ -419,11 +428,12 @@ impl<'a, const N: usize> Board<'a, N> {
         let d = self
             .law
             .redesign(task, &DesignSettings::default(), self.workspace);
-        if let Some(eyes) = &mut self.eyes {
-            if self.estimating {
-                (eyes.set_design)(eyes.estimator, self.law.model(), self.workspace.strains());
-            }
-        }
+        show_design(
+            &mut self.eyes,
+            self.estimating,
+            self.law.model(),
+            self.workspace.strains(),
+        );
         DesignMsg {
             done: 1,
             status: design_status_code(d.status),
@@ -434,6 +444,18 @@ impl<'a, const N: usize> Board<'a, N> {
             latency: 0,
             last: 1,
         }
+    }
+}
+
+/// Gives a new design's strains to the estimator, if the law reads its estimate.
+fn show_design<const N: usize>(
+    eyes: &mut Option<Eyes<'_, N>>,
+    estimating: bool,
+    model: &Model<f32, N>,
+    strains: &Strains<f32, N>,
+) {
+    if let Some(eyes) = eyes.as_mut().filter(|_| estimating) {
+        (eyes.set_design)(eyes.estimator, model, strains);
     }
 }
 
@@ -669,7 +691,8 @@ mod tests {
     /// With an anytime re-design the first phase still designs before its first step; a
     /// later phase keeps the last design and asks for a job, whose hand-overs take effect at
     /// the next step (the final one the host's one-go re-design, bit for bit, with the periods
-    /// since the phase began and the job's instructions); a stale job's hand-over is dropped.
+    /// since the phase began and the job's instructions); a stale job's hand-over is dropped,
+    /// and its slices are not counted in the next job's instructions.
     #[test]
     fn with_an_anytime_redesign_the_law_keeps_its_design_until_the_job_hands_over() {
         let handoff = Box::new(Handoff::<ELEMENTS>::new());
@@ -748,6 +771,23 @@ mod tests {
             handoff.put(|s| s.job = job.number)
         };
         assert_eq!(step(&mut board, 8, 1).design.done, 0);
+        // A phase switch while `next` runs: its slices count in the new job's latency, not
+        // in its instructions.
+        step(&mut board, 9, 0);
+        board.ran_job(500);
+        let last = board.take_job().unwrap();
+        board.ran_job(77);
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            handoff.put(|s| {
+                s.job = last.number;
+                s.last = true;
+            })
+        };
+        let a = step(&mut board, 10, 0);
+        assert_eq!((a.design.done, a.design.last), (1, 1));
+        assert_eq!((a.design.instructions, a.design.latency), (77, 1));
     }
 
     /// With markers the board answers as the host's f32 controller on the host's f32

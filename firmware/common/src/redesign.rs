@@ -132,24 +132,31 @@ pub unsafe fn run<const N: usize>(
     (workspace, fields): (&mut DesignWorkspace<f32, N>, &mut MuscleFields<f32, N>),
     handoff: &Handoff<N>,
 ) {
-    let hand = |s: &DesignSummary<f32>, last: bool| {
+    // `solved`: the final design's strains, which the design leaves in its workspace; a
+    // better start's are solved here from the rest state, as the final ones were.
+    let hand = |s: &DesignSummary<f32>, solved: Option<&Strains<f32, N>>| {
         // SAFETY: the caller's contract.
         unsafe {
             handoff.put(|staged| {
                 staged.job = job.number;
                 staged.alpha = s.alpha;
-                staged.strains.set_rest();
-                let _ = matching::solve(model, &s.alpha, &mut staged.strains);
+                match solved {
+                    Some(strains) => staged.strains.clone_from(strains),
+                    None => {
+                        staged.strains.set_rest();
+                        let _ = matching::solve(model, &s.alpha, &mut staged.strains);
+                    }
+                }
                 staged.tip_distance = s.evaluation.tip_distance;
                 staged.status = s.status;
                 staged.iterations = s.iterations;
-                staged.last = last;
+                staged.last = solved.is_some();
             });
         }
     };
     let settings = DesignSettings::default();
     let done = design_anytime_in(model, job.task, &settings, workspace, fields, &mut |s| {
-        hand(s, false)
+        hand(s, None)
     });
-    hand(&done, true);
+    hand(&done, Some(workspace.strains()));
 }
