@@ -48,6 +48,7 @@ pub fn collect<const N: usize>(
     let mut designs = Vec::new();
     let mut redesign_instructions = Vec::new();
     let (mut first_latency, mut final_latency) = (Vec::new(), Vec::new());
+    let mut finished = Vec::new();
     let latency = |m: &BoardMsg| f64::from(m.design.latency) * counts.control_period;
     for p in 0..schedule.len() {
         let mut reports = report
@@ -69,6 +70,7 @@ pub fn collect<const N: usize>(
         let last = reports.next_back().unwrap_or(first);
         first_latency.push(latency(first));
         final_latency.push(latency(last));
+        finished.push(last.design.last != 0);
         let d = last.design;
         designs.push(design::design_at(
             &model,
@@ -98,6 +100,7 @@ pub fn collect<const N: usize>(
             redesign_instructions,
             design_latency_s: first_latency,
             final_design_latency_s: final_latency,
+            designs_finished: finished,
             stack_high_water_bytes: usage.stack_high_water_bytes,
             ram_used_bytes: usage.ram_used_bytes,
         },

@@ -131,8 +131,13 @@ pub struct BoardSummary {
     /// (0 for a design made before its phase began, the first phase's; the anytime re-design
     /// puts its first start's result in effect as soon as it has it).
     pub design_latency_s: Vec<f64>,
-    /// Per phase, s: from the phase's first step to the first step on its final design.
+    /// Per phase, s: from the phase's first step to the first step on its last design, the
+    /// final one where [`BoardSummary::designs_finished`] says so.
     pub final_design_latency_s: Vec<f64>,
+    /// Per phase: whether its design was finished before the run or the phase ended (an
+    /// anytime re-design cut short runs the phase on its best start so far; a design made at
+    /// once is always finished).
+    pub designs_finished: Vec<bool>,
     /// The deepest the board's stack has been, bytes.
     pub stack_high_water_bytes: u32,
     /// The board's statics plus its stack's high-water mark, bytes.

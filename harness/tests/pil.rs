@@ -251,7 +251,7 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
     assert!(csv("a") == csv("b"), "two anytime PIL runs differ");
     assert_step_floor(&pil, "anytime");
     // While it runs, its slices fill each period to the budget less what closing the period
-    // takes (the 2,000 instructions kept back: measured 82,286 of 84,000).
+    // takes (the 2,000 instructions kept back).
     let period = pil["period_instructions"]["max"].as_u64().unwrap();
     assert!(period > STEP_FLOOR - 2_000, "{period}");
     let latency = |key: &str| -> Vec<f64> {
@@ -264,9 +264,10 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
     );
     println!("designs in effect after {first:?} s, the last after {last:?} s");
     // The first phase's is made before the loop starts; the second's first start measured
-    // in effect after 0.196 s, its last after 0.745 s (the floor is 1 s, the aim 0.2 s).
+    // in effect after 0.195 s, its last after 0.742 s (the floor is 1 s, the aim 0.2 s).
     assert_eq!((first[0], last[0]), (0.0, 0.0));
     assert!(first[1] > 0.0 && first[1] < last[1] && last[1] <= 1.0);
+    assert_eq!(pil["designs_finished"], serde_json::json!([true, true]));
     // A run that ends before the board has a design for its last phase: a clear error, the
     // time series kept.
     let short = ANYTIME.replace("duration = 1.0", "duration = 0.15");
@@ -284,6 +285,36 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
         err.contains("anytime re-designs asked of a firmware without them"),
         "{err}"
     );
+}
+
+/// A phase switch while the last phase's re-design runs ends that one after its start under
+/// way (its phase keeps its best start, reported unfinished), and the new phase's starts at
+/// once. Measured: the third phase's first and final designs in effect after 0.151 and
+/// 0.486 s; with the stale re-design run to its end, 0.51 and 0.845 s. The bounds sit between.
+#[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn a_phase_switch_ends_the_running_redesign() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-stale");
+    let text = ANYTIME.replace("duration = 1.0", "duration = 1.6")
+        + "[[phases]]\nstart = 0.45\nreach = [0.00, 0.05]\n";
+    let scenario = scenario_file(&dir, "stale.toml", &text);
+    let pil = run_in("pil", &scenario, &dir.join("pil"));
+    println!(
+        "designs in effect after {} s, the last after {} s, finished {}",
+        pil["design_latency_s"], pil["final_design_latency_s"], pil["designs_finished"]
+    );
+    assert_eq!(
+        pil["designs_finished"],
+        serde_json::json!([true, false, true])
+    );
+    let first = pil["design_latency_s"][2].as_f64().unwrap();
+    let last = pil["final_design_latency_s"][2].as_f64().unwrap();
+    assert!(
+        first <= 0.3 && last <= 0.65,
+        "the third phase's designs after {first}, {last} s"
+    );
+    assert_step_floor(&pil, "stale");
 }
 
 /// A PIL run of `scenario` into `out`, with `options`, that must fail: its standard error.
@@ -385,9 +416,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 85 µm (the reach: its second design in effect 0.62 s after the
-        // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.75 mm is 10× the worst.
+        // Measured 0.7 and 191 µm (the reach: its second design in effect 0.61 s after the
+        // switch on the board, at once in HIL; its final one not within the phase), 3.4 µm
+        // (the grasp); the issue asks 1 mm, 0.75 mm is 3.9× the worst.
         let (pil, _) = pil_beside_hil(&dir, name, extra, 7.5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
@@ -396,11 +427,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 76,190 (reach) and 77,288 (grasp) instructions a step, 82,281 a period
+        // Measured 76,170 (reach) and 77,268 (grasp) instructions a step, 82,506 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.623 s, its last
-        // after 1.926 s (the step leaves the re-design 8–18 k instructions a period); the
+        // The anytime re-design's second design: measured in effect after 0.612 s, its last
+        // start after 1.89 s, the final one not within the phase (the step leaves the re-design 8–18 k instructions a period); the
         // floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -411,17 +442,17 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 39,636 B (the reach; 33,852 B the grasp, which does not re-design in the
+        // Measured 39,696 B (the reach; 33,872 B the grasp, which does not re-design in the
         // loop; 24,568 B before the anytime re-design's work arrays, 9.3 KB, and its stack
         // under the step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden
-        // value, 2.4 % above, so that it does not grow unseen.
+        // value, 2.3 % above, so that it does not grow unseen.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 40_600, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 72,548 B, against 63,428 B without
+    // The runs built it; this returns its path. Measured 72,652 B, against 63,620 B without
     // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
-    // 2.1 % above that figure, so that it does not grow unseen.
+    // 1.9 % above that figure, so that it does not grow unseen.
     let features = harness::pil::Features {
         estimator: false,
         integral: true,

@@ -17,8 +17,8 @@ pub mod task;
 pub use cost::{Evaluation, NodeGradient, TaskCost, TaskWeights};
 pub use grasp::Grasp;
 pub use optimise::{
-    Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, MAX_STARTS, design,
-    design_anytime_in, design_at, design_in, design_summary_in,
+    Anytime, Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, MAX_STARTS,
+    design, design_anytime_in, design_at, design_in, design_summary_in,
 };
 pub use reach::Reach;
 pub use task::Task;

@@ -467,24 +467,47 @@ pub fn design_summary_in<T: Real, K: TaskCost<T>, const N: usize>(
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
 ) -> DesignSummary<T> {
-    design_anytime_in(model, task, settings, workspace, fields, &mut |_| {})
+    design_anytime_in(model, task, settings, workspace, fields, &mut Quiet)
 }
 
-/// [`design_summary_in`] as an anytime computation: `improved` is called after each start
-/// whose result beats the best so far (so first after the first start), with that result,
-/// its iterations and evaluations counted from the beginning and `matching_converged` not yet
-/// known (`false`). Every α in the box is a design (the matching condition holds at any α),
-/// so a caller may put each such result in effect at once, as a board does while it re-designs
-/// in the time its control periods leave; the last call's α is the returned one. The result
-/// is [`design_summary_in`]'s, bit for bit. (`improved` is a trait object so that a firmware
-/// with both holds one copy of the optimiser.)
+/// What an anytime design ([`design_anytime_in`]) tells its caller, and asks of it.
+pub trait Anytime<T> {
+    /// A start's result beat the best so far: `summary`, with its iterations and evaluations
+    /// counted from the beginning and `matching_converged` not yet known (`false`).
+    fn improved(&mut self, summary: &DesignSummary<T>);
+
+    /// Whether to end before the next start, with the best so far (a re-design no longer
+    /// wanted).
+    fn cancelled(&mut self) -> bool;
+}
+
+/// An anytime design run at once: told nothing, never cancelled.
+struct Quiet;
+
+impl<T> Anytime<T> for Quiet {
+    fn improved(&mut self, _: &DesignSummary<T>) {}
+
+    fn cancelled(&mut self) -> bool {
+        false
+    }
+}
+
+/// [`design_summary_in`] as an anytime computation: `progress` is told after each start
+/// whose result beats the best so far (so first after the first start), and asked before each
+/// start whether to go on. Every α in the box is a design (the matching condition holds at
+/// any α), so a caller may put each such result in effect at once, as a board does while it
+/// re-designs in the time its control periods leave; the last one told is the returned one.
+/// Not cancelled, the result is [`design_summary_in`]'s, bit for bit; cancelled, it is the
+/// best of the starts made (none before the first: α = 0, [`DesignStatus::IterationCap`]).
+/// (`progress` is a trait object so that a firmware with both holds one copy of the
+/// optimiser.)
 pub fn design_anytime_in<T: Real, K: TaskCost<T>, const N: usize>(
     model: &Model<T, N>,
     task: K,
     settings: &DesignSettings,
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
-    improved: &mut dyn FnMut(&DesignSummary<T>),
+    progress: &mut dyn Anytime<T>,
 ) -> DesignSummary<T> {
     workspace.w.set_rest();
     let mut p = Problem {
@@ -501,6 +524,9 @@ pub fn design_anytime_in<T: Real, K: TaskCost<T>, const N: usize>(
     let mut best: Option<(SVector<T, MUSCLES>, Evaluation<T>, DesignStatus)> = None;
     let mut iterations = 0;
     for start in 0..settings.starts.clamp(1, MAX_STARTS) {
+        if progress.cancelled() {
+            break;
+        }
         let x0 = match start {
             0 => SVector::<T, MUSCLES>::repeat(T::lit(0.25)),
             1 => SVector::zeros(),
@@ -524,7 +550,7 @@ pub fn design_anytime_in<T: Real, K: TaskCost<T>, const N: usize>(
                 s => s,
             };
             best = Some((x, eval, status));
-            improved(&DesignSummary {
+            progress.improved(&DesignSummary {
                 alpha: x.into(),
                 evaluation: eval,
                 iterations,
@@ -740,6 +766,60 @@ mod tests {
         );
     }
 
+    /// Records what an anytime design tells, and cancels it before start `stop_at` (counted
+    /// from 0), if set.
+    #[derive(Default)]
+    struct Told {
+        reports: std::vec::Vec<DesignSummary<f32>>,
+        asked: usize,
+        stop_at: Option<usize>,
+    }
+
+    impl Anytime<f32> for Told {
+        fn improved(&mut self, summary: &DesignSummary<f32>) {
+            self.reports.push(*summary);
+        }
+
+        fn cancelled(&mut self) -> bool {
+            self.asked += 1;
+            self.stop_at.is_some_and(|k| self.asked > k)
+        }
+    }
+
+    /// An anytime design cancelled before its third start returns what a design of two
+    /// starts does, bit for bit (the same starts in the same order), having told only those;
+    /// cancelled before the first it returns α = 0 at the iteration cap, having told nothing.
+    #[test]
+    fn a_cancelled_anytime_design_is_the_best_of_its_starts() {
+        const NC: usize = 25;
+        let model = Model::<f32, NC>::new(&ArmParams::nominal(1.0, true).for_board()).unwrap();
+        let task = Task::reach([0.10, 0.12]);
+        let mut fields = [[[0.0; WRENCH]; NC]; MUSCLES];
+        let mut ws = DesignWorkspace::EMPTY;
+        let two = DesignSettings {
+            starts: 2,
+            ..DesignSettings::default()
+        };
+        let plain = design_summary_in(&model, task, &two, &mut ws, &mut fields);
+        let settings = DesignSettings::default();
+        let mut told = Told {
+            stop_at: Some(2),
+            ..Told::default()
+        };
+        let cancelled = design_anytime_in(&model, task, &settings, &mut ws, &mut fields, &mut told);
+        assert_eq!(cancelled, plain);
+        assert_eq!(told.asked, 3);
+        assert!(!told.reports.is_empty() && told.reports.len() <= 2);
+        let mut none = Told {
+            stop_at: Some(0),
+            ..Told::default()
+        };
+        let nothing = design_anytime_in(&model, task, &settings, &mut ws, &mut fields, &mut none);
+        assert!(none.reports.is_empty());
+        assert_eq!(nothing.alpha, [0.0; MUSCLES]);
+        assert_eq!(nothing.status, DesignStatus::IterationCap);
+    }
+
     /// The anytime design calls back with each start that beats the best so far: first after
     /// the first start, each with a lower `J` and more work counted, the last with the α it
     /// returns; and it returns what the plain design does, bit for bit (the callback changes no
@@ -755,10 +835,9 @@ mod tests {
         let mut fields = [[[0.0; WRENCH]; NC]; MUSCLES];
         let mut ws = DesignWorkspace::EMPTY;
         let plain = design_summary_in(&model, task, &settings, &mut ws, &mut fields);
-        let mut reports = std::vec::Vec::new();
-        let anytime = design_anytime_in(&model, task, &settings, &mut ws, &mut fields, &mut |s| {
-            reports.push(*s)
-        });
+        let mut told = Told::default();
+        let anytime = design_anytime_in(&model, task, &settings, &mut ws, &mut fields, &mut told);
+        let reports = told.reports;
         assert_eq!(anytime, plain);
         assert!(!reports.is_empty() && reports.len() <= settings.starts);
         for pair in reports.windows(2) {

@@ -191,6 +191,12 @@ impl<'a, const N: usize> Board<'a, N> {
         Some(job)
     }
 
+    /// The number of the re-design now wanted: one running with another number is stale (a
+    /// phase switch or a set-up since), and the firmware may end it ([`crate::redesign::run`]).
+    pub fn current_job(&self) -> u32 {
+        self.current_job
+    }
+
     /// Counts `instructions` more of the running re-design (the firmware's slices of it), if
     /// it is the current one: the slices a re-design left behind by a phase switch or a
     /// set-up runs before the next can start count in that one's latency, not in its
@@ -349,7 +355,7 @@ impl<'a, const N: usize> Board<'a, N> {
             self.periods = 0;
             let task = task_of(&request.task);
             if self.anytime && !first {
-                self.current_job += 1;
+                self.current_job = self.current_job.wrapping_add(1);
                 self.job = Some(Job {
                     number: self.current_job,
                     task,
@@ -746,7 +752,7 @@ mod tests {
         // SAFETY: as above.
         #[allow(unsafe_code)]
         unsafe {
-            run(&model, job, (&mut ws, &mut fields), &handoff)
+            run(&model, job, (&mut ws, &mut fields), &handoff, &|| false)
         };
         board.ran_job(1234);
         let d = host.redesign(mouth, &settings, &mut host_ws);

@@ -15,10 +15,10 @@
 //! skipped, as a newer and better one replaces it.
 
 use core::cell::UnsafeCell;
-use core::sync::atomic::{AtomicBool, Ordering};
+use core::sync::atomic::{AtomicBool, Ordering, compiler_fence};
 
-use controller::design::{DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, Task};
-use controller::design::{design_anytime_in, matching};
+use controller::design::{Anytime, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace};
+use controller::design::{Task, design_anytime_in, matching};
 use controller::law::Strains;
 use controller::model::{Activations, Model, MuscleFields};
 
@@ -79,7 +79,9 @@ impl<const N: usize> Handoff<N> {
     /// handler on one core).
     #[allow(unsafe_code)]
     pub unsafe fn put(&self, fill: impl FnOnce(&mut Staged<N>)) {
-        self.full.store(false, Ordering::Release);
+        self.full.store(false, Ordering::Relaxed);
+        // The consumer preempts on this core: no write below may move above the store.
+        compiler_fence(Ordering::SeqCst);
         // SAFETY: the slot is not full, so the consumer does not read it, and it cannot run
         // between here and the store below except by preempting this write, which it then
         // leaves alone; no other producer runs (the caller's contract).
@@ -121,7 +123,9 @@ pub struct Job {
 
 /// Runs `job` on `model` (the law's, copied) with the default design settings, handing each
 /// better start to `handoff` as it is found and the final result last; the work arrays are
-/// the re-design's own, never the law's.
+/// the re-design's own, never the law's. Once `stale` says the job is no longer wanted (a phase
+/// switch or a set-up since), it ends before its next start and hands nothing more over, so
+/// that the next job starts.
 ///
 /// # Safety
 /// As [`Handoff::put`]: the caller's context is the one the consumer preempts.
@@ -131,20 +135,44 @@ pub unsafe fn run<const N: usize>(
     job: Job,
     (workspace, fields): (&mut DesignWorkspace<f32, N>, &mut MuscleFields<f32, N>),
     handoff: &Handoff<N>,
+    stale: &dyn Fn() -> bool,
 ) {
-    // `solved`: the final design's strains, which the design leaves in its workspace; a
-    // better start's are solved here from the rest state, as the final ones were.
-    let hand = |s: &DesignSummary<f32>, solved: Option<&Strains<f32, N>>| {
-        // SAFETY: the caller's contract.
+    let mut progress = Progress {
+        model,
+        job,
+        handoff,
+        stale,
+    };
+    let settings = DesignSettings::default();
+    let done = design_anytime_in(model, job.task, &settings, workspace, fields, &mut progress);
+    if !stale() {
+        progress.hand(&done, Some(workspace.strains()));
+    }
+}
+
+/// A job's hand-overs, and its cancellation.
+struct Progress<'a, const N: usize> {
+    model: &'a Model<f32, N>,
+    job: Job,
+    handoff: &'a Handoff<N>,
+    stale: &'a dyn Fn() -> bool,
+}
+
+impl<const N: usize> Progress<'_, N> {
+    /// Hands `s` over; `solved` is the final design's strains, which the design leaves in its
+    /// workspace, and a better start's are solved here from the rest state, as those were.
+    fn hand(&self, s: &DesignSummary<f32>, solved: Option<&Strains<f32, N>>) {
+        // SAFETY: `run`'s caller's contract.
+        #[allow(unsafe_code)]
         unsafe {
-            handoff.put(|staged| {
-                staged.job = job.number;
+            self.handoff.put(|staged| {
+                staged.job = self.job.number;
                 staged.alpha = s.alpha;
                 match solved {
                     Some(strains) => staged.strains.clone_from(strains),
                     None => {
                         staged.strains.set_rest();
-                        let _ = matching::solve(model, &s.alpha, &mut staged.strains);
+                        let _ = matching::solve(self.model, &s.alpha, &mut staged.strains);
                     }
                 }
                 staged.tip_distance = s.evaluation.tip_distance;
@@ -153,10 +181,59 @@ pub unsafe fn run<const N: usize>(
                 staged.last = solved.is_some();
             });
         }
-    };
-    let settings = DesignSettings::default();
-    let done = design_anytime_in(model, job.task, &settings, workspace, fields, &mut |s| {
-        hand(s, None)
-    });
-    hand(&done, Some(workspace.strains()));
+    }
+}
+
+impl<const N: usize> Anytime<f32> for Progress<'_, N> {
+    fn improved(&mut self, summary: &DesignSummary<f32>) {
+        self.hand(summary, None);
+    }
+
+    fn cancelled(&mut self) -> bool {
+        (self.stale)()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use core::cell::Cell;
+    use std::boxed::Box;
+
+    use controller::ArmParams;
+    use controller::math::WRENCH;
+    use controller::model::MUSCLES;
+
+    use super::*;
+
+    const N: usize = 25;
+
+    /// A job stale before its first start hands nothing over; one that turns stale after it
+    /// hands that start's design over (the board's interim one) but not a final one.
+    #[test]
+    #[allow(unsafe_code)]
+    fn a_stale_job_ends_early_and_hands_no_final_design() {
+        let model = Model::<f32, N>::new(&ArmParams::nominal(1.0, true).for_board()).unwrap();
+        let job = Job {
+            number: 3,
+            task: Task::reach([0.10, 0.12]),
+        };
+        let mut ws = Box::new(DesignWorkspace::EMPTY);
+        let mut fields = Box::new([[[0.0; WRENCH]; N]; MUSCLES]);
+        let handoff = Handoff::<N>::new();
+        // SAFETY (here and below): one thread, no consumer running.
+        unsafe { run(&model, job, (&mut ws, &mut fields), &handoff, &|| true) };
+        assert_eq!(unsafe { handoff.take(|_| ()) }, None);
+        let asked = Cell::new(0);
+        let stale = || {
+            asked.set(asked.get() + 1);
+            asked.get() > 1
+        };
+        unsafe { run(&model, job, (&mut ws, &mut fields), &handoff, &stale) };
+        assert_eq!(
+            unsafe { handoff.take(|s| (s.job, s.last)) },
+            Some((3, false))
+        );
+    }
 }

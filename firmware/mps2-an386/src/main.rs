@@ -244,7 +244,7 @@ mod board {
     /// background that runs it.
     #[cfg(feature = "anytime")]
     mod jobs {
-        use core::sync::atomic::{AtomicU8, Ordering};
+        use core::sync::atomic::{AtomicU8, AtomicU32, Ordering};
 
         use cortex_m::peripheral::NVIC;
 
@@ -260,6 +260,9 @@ mod board {
         static HANDOFF: Handoff<ELEMENTS> = Handoff::new();
         /// The background's state: no re-design, one posted, one running.
         static JOB_STATE: AtomicU8 = AtomicU8::new(IDLE);
+        /// The number of the re-design the board wants now ([`Board::current_job`]), which the
+        /// interrupt sets after each request: a running job of another number ends early.
+        static CURRENT: AtomicU32 = AtomicU32::new(0);
         const IDLE: u8 = 0;
         const POSTED: u8 = 1;
         const RUNNING: u8 = 2;
@@ -274,7 +277,7 @@ mod board {
         /// leave, then has the interrupt answer the open period at once; whether one ran.
         pub fn run_posted() -> bool {
             let job = cortex_m::interrupt::free(|_| {
-                if JOB_STATE.load(Ordering::Relaxed) != POSTED {
+                if JOB_STATE.load(Ordering::Acquire) != POSTED {
                     return None;
                 }
                 JOB_STATE.store(RUNNING, Ordering::Relaxed);
@@ -294,9 +297,12 @@ mod board {
             #[allow(unsafe_code, clippy::deref_addrof)]
             unsafe {
                 let arrays = (&mut *(&raw mut JOB_WORKSPACE), &mut *(&raw mut JOB_FIELDS));
-                redesign::run(&*(&raw const JOB_MODEL), job, arrays, &HANDOFF);
+                let stale = || CURRENT.load(Ordering::Acquire) != job.number;
+                redesign::run(&*(&raw const JOB_MODEL), job, arrays, &HANDOFF, &stale);
             }
-            JOB_STATE.store(IDLE, Ordering::Relaxed);
+            // Release: the job's reads of its statics stay before it (`post` overwrites them
+            // once it sees idle).
+            JOB_STATE.store(IDLE, Ordering::Release);
             NVIC::pend(Period);
             true
         }
@@ -320,7 +326,8 @@ mod board {
         /// Posts the re-design the board asks for, if the background is idle (else it waits
         /// with the board until the running one ends).
         pub fn post(board: &mut Board<'static, ELEMENTS>) {
-            if JOB_STATE.load(Ordering::Relaxed) != IDLE {
+            CURRENT.store(board.current_job(), Ordering::Release);
+            if JOB_STATE.load(Ordering::Acquire) != IDLE {
                 return;
             }
             let Some(job) = board.take_job() else {
@@ -335,7 +342,7 @@ mod board {
                 core::ptr::copy_nonoverlapping(board.model(), &raw mut JOB_MODEL, 1);
                 JOB = Some(job);
             }
-            JOB_STATE.store(POSTED, Ordering::Relaxed);
+            JOB_STATE.store(POSTED, Ordering::Release);
         }
     }
 
@@ -437,8 +444,10 @@ mod board {
             let used = s.counter.instructions();
             if jobs::busy() && answer.period_instructions != 0 && used + CLOSING < BUDGET {
                 s.open = Some(answer);
-                s.resumed = s.counter.instructions();
-                deadline::arm((BUDGET - CLOSING - s.resumed) as u32);
+                // The slice is counted from the count the budget was checked at, so that the
+                // deadline below is what the check allowed.
+                s.resumed = used;
+                deadline::arm((BUDGET - CLOSING - used) as u32);
                 return;
             }
             write(mailbox, &answer);

@@ -34,8 +34,8 @@ pub(crate) fn run(summary: &Summary, out: &Path) -> Result<(), Box<dyn std::erro
         let i = &b.instructions;
         eprintln!(
             "board: instructions per step p50 {}, p99 {}, max {}; per period, re-design \
-             included, max {}; re-designs {:?}, in effect after {:?} s, final after {:?} s; \
-             stack {} B, RAM {} B",
+             included, max {}; re-designs {:?}, in effect after {:?} s, last after {:?} s \
+             (finished {:?}); stack {} B, RAM {} B",
             i.p50,
             i.p99,
             i.max,
@@ -43,6 +43,7 @@ pub(crate) fn run(summary: &Summary, out: &Path) -> Result<(), Box<dyn std::erro
             b.redesign_instructions,
             b.design_latency_s,
             b.final_design_latency_s,
+            b.designs_finished,
             b.stack_high_water_bytes,
             b.ram_used_bytes
         );
