@@ -180,8 +180,8 @@ pub const ANYTIME_GRID: usize = 25;
 impl Scenario {
     /// Whether a board re-designs anytime ([`Scenario::redesign`], resolved): by default
     /// where it keeps the period's budget. Not above [`ANYTIME_GRID`] elements, and not with
-    /// sensors, whose estimator takes a new design among its shapes at the hand-over (up to
-    /// 100 k instructions in that step, at 25 elements).
+    /// sensors, whose estimator takes a new design among its shapes at the hand-over, in the
+    /// step that adopts it (docs/PIL.md).
     pub fn anytime_redesign(&self) -> bool {
         match self.redesign {
             Some(r) => r == Redesign::Anytime,
