@@ -55,17 +55,7 @@ pub fn collect<const N: usize>(
             .board
             .iter()
             .filter(|m| m.kind == BoardMsg::DESIGN && m.phase as usize == p);
-        let missing = || {
-            let mut e = format!("the board reported no design for phase {}", p + 1);
-            if controller.anytime && p > 0 {
-                e.push_str(
-                    ": its anytime re-design was not in effect by the run's end (the steps \
-                     leave it too little of each period; set `redesign = \"blocking\"` or a \
-                     coarser `controller_elements`)",
-                );
-            }
-            e
-        };
+        let missing = || no_design(p, schedule.len(), controller.anytime);
         let first = reports.next().ok_or_else(missing)?;
         let last = reports.next_back().unwrap_or(first);
         first_latency.push(latency(first));
@@ -105,4 +95,48 @@ pub fn collect<const N: usize>(
             ram_used_bytes: usage.ram_used_bytes,
         },
     })
+}
+
+/// The error of a run whose board reported no design for phase `p` (of `phases`, from 0).
+/// An anytime re-design of a later phase is cut short by the next phase's start or by the run's
+/// end, whichever comes first.
+fn no_design(p: usize, phases: usize, anytime: bool) -> String {
+    let mut e = format!("the board reported no design for phase {}", p + 1);
+    if anytime && p > 0 {
+        let by = if p + 1 < phases {
+            format!("phase {}'s start", p + 2)
+        } else {
+            "the run's end".to_string()
+        };
+        e.push_str(&format!(
+            ": its anytime re-design was not in effect by {by} (the steps leave it too little \
+             of each period; set `redesign = \"blocking\"` or a coarser `controller_elements`)"
+        ));
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::no_design;
+
+    #[test]
+    fn a_missing_design_names_what_cut_its_redesign_short() {
+        let last = no_design(1, 2, true);
+        assert!(last.contains("phase 2: its anytime re-design was not in effect by the run's end"));
+        let cut = no_design(1, 3, true);
+        assert!(
+            cut.contains("phase 2: its anytime re-design was not in effect by phase 3's start")
+        );
+        // A blocking board, or the first phase's design (made before the loop starts), has no
+        // re-design to blame.
+        assert_eq!(
+            no_design(1, 3, false),
+            "the board reported no design for phase 2"
+        );
+        assert_eq!(
+            no_design(0, 3, true),
+            "the board reported no design for phase 1"
+        );
+    }
 }
