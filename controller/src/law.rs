@@ -343,6 +343,14 @@ impl<T: Real, const N: usize> Controller<T, N> {
         &self.model
     }
 
+    /// Each longitudinal group's couple at each Voronoi point per unit weight of its muscles,
+    /// with Hill's factors at the last step's state, `∓φ_LM Fl·Fv` (N·m; top, bottom): what a
+    /// muscle `i` of the group puts there at activation `u_i` is `u_i` times its profile times
+    /// this. Where the estimator's prediction takes the muscles' force at its own estimate.
+    pub fn muscle_couples(&self) -> &[[T; LONGITUDINAL]; N] {
+        &self.unit_couples
+    }
+
     /// Sets the desired strains `w^d` (from the static design). Non-finite entries are
     /// rejected and the previous target kept.
     pub fn set_target(&mut self, target: &Strains<T, N>) -> Result<(), QpStatus> {

@@ -9,6 +9,7 @@ use controller::ArmParams;
 use controller::estimate::{
     Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors,
 };
+use controller::law::{Controller, LawSettings};
 use controller::model::{Model, Strains};
 use proptest::prelude::*;
 
@@ -92,6 +93,10 @@ proptest! {
         let model = Model::<f32, N>::new(&ArmParams::default().for_board()).unwrap();
         let kind = if strain { SensorKind::Strain } else { SensorKind::Marker };
         let mut e = Box::new(Estimator::<f32, N>::EMPTY);
+        let mut law = Box::new(Controller::<f32, N>::new(
+            &ArmParams::default().for_board(),
+            LawSettings::default(),
+        ).unwrap());
         e.init(&model, Some(&sensors(kind, second)), EstimatorSettings::new(1e-3)).unwrap();
         let mut rng = Rng(seed | 1);
         let places = sensors(kind, second).places;
@@ -120,7 +125,9 @@ proptest! {
             }
             e.update(&model, &reading);
             let u = core::array::from_fn(|_| rng.unit());
-            e.actuated(&model, &u);
+            // The law's Hill factors at the estimate, as the loop gives them.
+            law.step(e.estimate());
+            e.actuated(&model, &u, law.muscle_couples());
             let s = e.estimate();
             let finite = s.positions.iter().chain(&s.velocities).flatten()
                 .chain(&s.thetas).chain(&s.omegas).all(|v| v.is_finite());

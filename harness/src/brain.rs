@@ -148,7 +148,11 @@ impl<const N: usize> Brain<N> {
             None => IntegralMsg::ZERO,
         };
         if let Eyes::Sensors(e) = &mut self.eyes {
-            e.actuated(self.law.model(), &act.activations);
+            e.actuated(
+                self.law.model(),
+                &act.activations,
+                self.law.muscle_couples(),
+            );
         }
         ActuationMsg {
             seq: msg.seq,

@@ -166,6 +166,7 @@ impl Sensing {
         let mut settings = EstimatorSettings::new(period);
         settings.timeout = spec.timeout;
         settings.acceleration = spec.acceleration;
+        settings.motion = spec.motion;
         // A frame `latency` old is on time; two periods more are the reading's rounding.
         settings.max_age = settings.max_age.max(spec.latency + 2.0 * period);
         let (kind, noise) = match spec.model {
@@ -280,8 +281,8 @@ mod tests {
     }
 
     /// A `[sensing]` table reaches the estimator: the sensors at their places on the model's
-    /// arm, the noise, the process noise and the shapes' errors (a default kept); a negative
-    /// shapes' error is refused.
+    /// arm, the noise, the process noise, the shapes' errors (a default kept) and the
+    /// prediction; a negative shapes' error is refused.
     #[test]
     fn the_sensing_table_sets_the_estimator() {
         let text = |extra: &str| {
@@ -304,6 +305,13 @@ mod tests {
         assert_eq!((sensors.noise[0], settings.acceleration), (0.5, 1e-3));
         let defaults = EstimatorSettings::<f64>::new(1e-3).shape_error;
         assert_eq!(settings.shape_error, [defaults[0], 0.25]);
+        // The model's motion by default; `motion = false` leaves the rate that decays.
+        assert!(settings.motion);
+        let scenario = Scenario::parse(&text("motion = false")).unwrap();
+        let Sensing::Sensors(_, settings) = Setup::of(&scenario).controller.sensing else {
+            panic!("strain sensors");
+        };
+        assert!(!settings.motion);
         let err = Scenario::parse(&text("position_shape_error = -1.0")).unwrap_err();
         assert!(
             err.to_string().contains("sensing.position_shape_error"),

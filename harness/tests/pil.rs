@@ -368,8 +368,8 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 4.1 µm and 37 µm (the reach), 12 µm (the grasp): 1 mm is the
-        // requirement, 0.3 mm 8× the worst.
+        // Measured 9.0 µm and 26 µm (the reach), 6.1 µm (the grasp): 1 mm is the
+        // requirement, 0.3 mm 11× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
         // Both estimators took every frame (4 s and 3 s at 120 Hz).
         assert_eq!(pil["sensing"], hil["sensing"], "{name}");
@@ -377,17 +377,18 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 74,243 (reach) and 71,730 (grasp), the estimator's part at most 37,429;
-        // RAM 26,544 B (its re-designs made at once: sensors, see `redesign`).
+        // Measured 81,607 (reach) and 80,102 (grasp), the estimator's part at most 45,252 with
+        // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
+        // 27,648 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 95,600 B, against 62,496 B without
-    // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
-    // a golden value, 2.2 % above that figure, so that the estimator's flash does not grow
-    // unseen.
+    // The runs built it; this returns its path. Measured 111,200 B (95,600 B before the model's
+    // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
+    // says what it needs). The bound is a golden value, 2.2 % above that figure, so that the
+    // estimator's flash does not grow unseen.
     let elf = harness::pil::firmware(
         None,
         25,
@@ -400,7 +401,7 @@ fn with_markers_pil_tracks_hil() {
     .unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    assert!(flash <= 97_700, "{flash} B of flash");
+    assert!(flash <= 113_600, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action,

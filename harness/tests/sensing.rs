@@ -11,6 +11,7 @@ use controller::ArmParams;
 use controller::design::{matching, shooting};
 use controller::estimate::shape::{self, Strains};
 use controller::estimate::{Estimator, Health};
+use controller::law::Controller;
 use controller::model::{Activations, Model};
 use harness::scenario::Scenario;
 use harness::sensing::SensorModel;
@@ -64,11 +65,15 @@ fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
     estimator.set_design(&model, &design);
     let mut reader = SensorModel::new(&setup.sensing, &setup.plant.arm, scenario.control_period)
         .expect("sensors");
+    let mut law =
+        Box::new(Controller::<f64, N>::new(&setup.controller.arm, setup.controller.law).unwrap());
     for k in 0..periods {
         let reading = reader.read(k, rod.state());
         assert_ne!(estimator.update(&model, &reading), Health::Lost);
-        // The activations that hold the rod, as the law's answer would be.
-        estimator.actuated(&model, &ALPHA);
+        // The activations that hold the rod, as the law's answer would be, and the law's
+        // Hill factors at the estimate.
+        law.step(estimator.estimate());
+        estimator.actuated(&model, &ALPHA, law.muscle_couples());
     }
     let mut estimated = Strains::<f64, N>::ZERO;
     shape::strains_of(&model, estimator.estimate(), &mut estimated);
@@ -91,26 +96,28 @@ fn fitted(sensing: &str, periods: u64) -> (f64, f64) {
 
 /// Exact readings of a shape the estimator's design holds, for 2 s: the first frame is fitted
 /// on the stretch the activations hold on the straight arm, and the tracks average that frame
-/// out, each frame weighed with the shapes' error (0.3 mm for a marker). Measured 1.8e-8 m and
-/// 1.1e-5 m⁻¹; the bounds are 10× that.
+/// out, each frame weighed with the shapes' error (0.3 mm for a marker), the model's motion
+/// holding the shape between frames. Measured 2.7e-10 m and 7.1e-7 m⁻¹ (with a rate that
+/// only decays, 1.8e-8 m and 1.1e-5 m⁻¹); the bounds are 10× that.
 #[test]
 fn exact_markers_give_the_plants_shape() {
     let (curvature, position) = fitted("model = \"markers\"", 2000);
-    assert!(position < 2e-7, "{position:e} m");
-    assert!(curvature < 1e-4, "{curvature:e} m⁻¹");
+    assert!(position < 3e-9, "{position:e} m");
+    assert!(curvature < 7e-6, "{curvature:e} m⁻¹");
 }
 
-/// Measured 2.3e-11 m and 1.3e-8 m⁻¹; the bounds are 10× that.
+/// Measured 6.5e-12 m and 9.1e-9 m⁻¹ (2.3e-11 m and 1.3e-8 m⁻¹ with a rate that only
+/// decays); the bounds are 10× that.
 #[test]
 fn exact_strain_sensors_give_the_plants_shape() {
     let (curvature, position) = fitted("model = \"strain\"", 2000);
-    assert!(position < 2.5e-10, "{position:e} m");
-    assert!(curvature < 1.5e-7, "{curvature:e} m⁻¹");
+    assert!(position < 7e-11, "{position:e} m");
+    assert!(curvature < 1e-7, "{curvature:e} m⁻¹");
 }
 
-/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.39 mm at the worst node and
-/// 0.52 m⁻¹ (seed 3; the tracks' rates wander on the noise between frames). The bounds are
-/// 5.1× and 5.7×: seeds 1, 2, 4 and 5 end 0.18–2.4 mm and 0.32–1.4 m⁻¹ off.
+/// 1 s of the still rod, 120 frames of σ = 0.15 mm: measured 0.70 mm at the worst node and
+/// 0.29 m⁻¹ (seed 3; with a rate that only decays 0.39 mm and 0.52 m⁻¹, and seeds 1, 2, 4
+/// and 5 0.18–2.4 mm and 0.32–1.4 m⁻¹). The bounds are 2.9× and 10×.
 #[test]
 fn noisy_markers_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted(
@@ -121,8 +128,9 @@ fn noisy_markers_give_the_plants_shape_within_their_noise() {
     assert!(curvature < 3.0, "{curvature:e} m⁻¹");
 }
 
-/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 2.0 mm and 1.4 m⁻¹ (seed 3: the curvature
-/// carries the noise into the nodes); bounds 2× and 3.5×.
+/// 1 s, 120 frames of σ = 0.5 m⁻¹: measured 1.8 mm and 0.54 m⁻¹ (seed 3: the curvature
+/// carries the noise into the nodes; with a rate that only decays 2.0 mm and 1.4 m⁻¹);
+/// bounds 2.2× and 9.3×.
 #[test]
 fn noisy_strain_sensors_give_the_plants_shape_within_their_noise() {
     let (curvature, position) = fitted("model = \"strain\"\ncurvature_noise = 0.5\nseed = 3", 1000);
@@ -180,22 +188,24 @@ fn first_reach(name: &str, sensing: &str) -> Vec<f64> {
         .collect()
 }
 
-/// Ten markers at 120 Hz, σ = 0.15 mm: the tip ends the 2 s phase within the 2 mm
-/// floor of its design. Measured 0.51, 0.01 and 0.12 mm (seeds 1–3).
+/// Ten markers at 120 Hz, σ = 0.15 mm: the tip ends the 2 s phase within the aim of
+/// 0.5 mm from its design (its floor is 2 mm). Measured 0.17, 0.12 and 0.06 mm (seeds 1–3;
+/// with a rate that only decays, 0.51, 0.01 and 0.12 mm).
 #[test]
 fn noisy_markers_reach_the_first_target() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let ends = first_reach("markers", "model = \"markers\"\nposition_noise = 1.5e-4");
-    assert!(ends.iter().all(|&d| d < 2e-3), "{ends:?}");
+    assert!(ends.iter().all(|&d| d < 0.5e-3), "{ends:?}");
 }
 
-/// Ten strain sensors over the arm at 120 Hz, σ = 0.5 m⁻¹: within the 2 mm floor. Measured
-/// 1.67, 0.08 and 0.98 mm (seeds 1–3).
+/// Ten strain sensors over the arm at 120 Hz, σ = 0.5 m⁻¹: within 1 mm, half the 2 mm
+/// floor. Measured 0.22, 0.02 and 0.02 mm (seeds 1–3; with a rate that only decays, 1.67,
+/// 0.08 and 0.98 mm).
 #[test]
 fn noisy_strain_sensors_reach_the_first_target() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let ends = first_reach("strain", "model = \"strain\"\ncurvature_noise = 0.5");
-    assert!(ends.iter().all(|&d| d < 2e-3), "{ends:?}");
+    assert!(ends.iter().all(|&d| d < 1e-3), "{ends:?}");
 }
 
 /// The readings are drawn on the plant's side: a HIL run sees the stream an in-process run

@@ -25,7 +25,6 @@
 //! is curvature shape `i` below [`Basis::first_stretch`] and stretch shape
 //! `i − first_stretch` from it.
 
-use super::EstimatorSettings;
 use super::shape;
 use super::{BASIS, Track};
 use crate::Real;
@@ -231,26 +230,26 @@ impl<T: Real, const N: usize> Basis<T, N> {
         }
     }
 
-    /// The state of `tracks` predicted `lead` s ahead, without changing them: the shape of
-    /// their values, moving at their rates, into `out`.
+    /// The shape of coefficients `values` moving at `rates`, into `out`.
     pub fn state(
         &self,
         model: &Model<T, N>,
-        tracks: &[Track<T>; BASIS],
-        lead: T,
-        settings: &EstimatorSettings<T>,
+        values: &[T; BASIS],
+        rates: &[T; BASIS],
         out: &mut ArmState<T, N>,
     ) {
-        let mut values = [T::zero(); BASIS];
-        let mut rates = [T::zero(); BASIS];
-        for (i, t) in tracks.iter().enumerate() {
-            (values[i], rates[i]) = t.ahead(lead, settings);
-        }
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
         let (mut kappa_rate, mut stretch_rate) = ([T::zero(); N], [T::zero(); N]);
-        self.strains(&values, &mut kappa, &mut stretch);
-        self.combine(&rates, &mut kappa_rate, &mut stretch_rate);
+        self.strains(values, &mut kappa, &mut stretch);
+        self.combine(rates, &mut kappa_rate, &mut stretch_rate);
         shape::shoot(model, [&kappa, &stretch], [&kappa_rate, &stretch_rate], out);
+    }
+
+    /// The curvature's rate per Voronoi point (m⁻¹ s⁻¹) of coefficient rates `rates`.
+    pub fn curvature_rates(&self, rates: &[T; BASIS]) -> [T; N] {
+        let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
+        self.combine(rates, &mut kappa, &mut stretch);
+        kappa
     }
 }
 

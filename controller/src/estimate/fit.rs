@@ -449,7 +449,7 @@ fn markers<T: Real, const N: usize>(
 
 /// Cholesky's `L` of the symmetric `n × n` matrix in `a`, over its lower triangle; whether it
 /// is positive definite.
-fn factorise<T: Real>(a: &mut [[T; BASIS]; BASIS], n: usize) -> bool {
+pub(super) fn factorise<T: Real, const M: usize>(a: &mut [[T; M]; M], n: usize) -> bool {
     for i in 0..n {
         for j in 0..=i {
             let mut sum = a[i][j];
@@ -470,7 +470,7 @@ fn factorise<T: Real>(a: &mut [[T; BASIS]; BASIS], n: usize) -> bool {
 }
 
 /// `x` with `L Lᵀ x = r`, `L` the lower triangle of `l`.
-fn substitute<T: Real>(l: &[[T; BASIS]; BASIS], r: &[T; BASIS], n: usize) -> [T; BASIS] {
+pub(super) fn substitute<T: Real, const M: usize>(l: &[[T; M]; M], r: &[T; M], n: usize) -> [T; M] {
     let mut x = *r;
     for i in 0..n {
         let mut v = x[i];

@@ -11,10 +11,11 @@
 //!   used, at the time the frame was taken, in the period the fit ends).
 //! - **The stretch** ([`held`]): where no sensor reads it, the one the law's last activations
 //!   hold on the estimated curvature ([`Estimator::actuated`]).
-//! - **In time** ([`track`]): each coefficient is tracked by a Kalman filter of a
-//!   constant-rate model with a decaying rate, updated with the frame's fit at the time the
-//!   frame was taken and predicted to every control period in between, which gives the rates
-//!   Hill's `Fv` needs.
+//! - **In time** ([`track`], [`motion`]): each coefficient is tracked by a Kalman filter whose
+//!   prediction is the model's own motion of the shapes under the law's activations
+//!   ([`EstimatorSettings::motion`]; otherwise a rate that decays), corrected with the frame's
+//!   fit at the time the frame was taken and predicted to every control period in between,
+//!   which gives the rates Hill's `Fv` needs.
 //! - **Out:** the estimate as an [`ArmState`] on the controller's grid, the one the law reads,
 //!   consistent with its strains by construction.
 //!
@@ -29,15 +30,18 @@
 pub mod basis;
 pub mod fit;
 pub mod held;
+pub mod motion;
 pub mod shape;
 pub mod track;
 
 use crate::Real;
+use crate::groups::LONGITUDINAL;
 use crate::model::{Activations, ArmState, Model, Strains};
 
 use basis::Basis;
 use fit::Place;
-use track::Track;
+use motion::Motion;
+use track::{Step, Track};
 
 /// The most sensors a reading carries.
 pub const MAX_SENSORS: usize = 16;
@@ -129,6 +133,9 @@ pub struct EstimatorSettings<T> {
     /// The rate at which a coefficient's rate decays when no frame corrects it, s⁻¹. Default 8
     /// (the arm's own damping rate).
     pub rate_decay: T,
+    /// Whether the tracks predict with the model's motion of the curvature shapes under the
+    /// law's activations ([`motion`]), rather than a rate that only decays. Default true.
+    pub motion: bool,
     /// The prediction's weight in a frame's fit, relative to the data's mean: it holds the
     /// shapes no sensor of the frame sees. Default 1e-6.
     pub prior: T,
@@ -154,6 +161,7 @@ impl<T: Real> EstimatorSettings<T> {
             iterations: 3,
             acceleration: T::lit(1e-4),
             rate_decay: T::lit(8.0),
+            motion: true,
             prior: T::lit(1e-6),
             timeout: T::lit(0.1),
             max_age: T::lit(0.05),
@@ -213,8 +221,11 @@ pub struct Estimator<T: Real, const N: usize> {
     tracks: [Track<T>; BASIS],
     /// Time since the set-up, s.
     now: T,
-    /// The time the tracks are at (the last fitted frame's), s.
+    /// The time the tracks are at: the last fitted frame's, or now with
+    /// [`EstimatorSettings::motion`], s.
     tracked: T,
+    /// When the last fitted frame was taken, s.
+    fitted_at: T,
     /// Whether a frame has been fitted (the tracks then have a start).
     fitted: bool,
     /// The last accepted frame's number, and when it was taken, s.
@@ -224,6 +235,16 @@ pub struct Estimator<T: Real, const N: usize> {
     /// The accepted frame next to be fitted.
     waiting: Slot<Accepted<T>>,
     counts: Counts,
+    /// The coefficients and their rates now, as the estimate has them.
+    current: [[T; BASIS]; 2],
+    /// The model's motion, its mass matrix factorised at the estimate of a period the fit did
+    /// not work in (the last before now, or the first after the shapes changed).
+    motion: Motion<T, N>,
+    /// Whether the fit took an observation this period.
+    observed: bool,
+    /// The model's accelerations of the coefficients under the law's last activations, s⁻²
+    /// (zero without [`EstimatorSettings::motion`]).
+    accelerations: [T; BASIS],
     estimate: ArmState<T, N>,
 }
 
@@ -317,6 +338,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             iterations: 0,
             acceleration: T::ZERO,
             rate_decay: T::ZERO,
+            motion: false,
             prior: T::ZERO,
             timeout: T::ZERO,
             max_age: T::ZERO,
@@ -328,6 +350,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         tracks: [Track::ZERO; BASIS],
         now: T::ZERO,
         tracked: T::ZERO,
+        fitted_at: T::ZERO,
         fitted: false,
         last_frame: None,
         pending: Slot::empty(Pending {
@@ -343,6 +366,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             missed_frames: 0,
             skipped_frames: 0,
         },
+        current: [[T::ZERO; BASIS]; 2],
+        motion: Motion::NONE,
+        observed: false,
+        accelerations: [T::ZERO; BASIS],
         estimate: ArmState::ZERO,
     };
 
@@ -371,11 +398,13 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.tracks = [Track::ZERO; BASIS];
         self.now = T::zero();
         self.tracked = T::zero();
+        self.fitted_at = T::zero();
         self.fitted = false;
         self.last_frame = None;
         self.pending.clear();
         self.waiting.clear();
         self.counts = Counts::default();
+        self.still();
         self.shape_ahead(model, T::zero());
         Ok(())
     }
@@ -397,18 +426,48 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         old.strains(&values, &mut kappa, &mut stretch);
         self.basis.build(model, design, &kappa, self.fits_stretch());
         self.basis.carry_over(model, &old, &mut self.tracks);
+        self.still();
+    }
+
+    /// No motion until the next linearisation, in the next activations.
+    fn still(&mut self) {
+        self.motion = Motion::NONE;
+        self.accelerations = [T::zero(); BASIS];
     }
 
     /// The activations the law answered, in force until the next update: where the stretch is
     /// not fitted, it becomes the one they hold on the estimated curvature ([`held`]).
-    pub fn actuated(&mut self, model: &Model<T, N>, activations: &Activations<T>) {
-        if self.fits_stretch() {
+    ///
+    /// With [`EstimatorSettings::motion`] they also set the model's accelerations of the
+    /// shapes until then ([`motion`]), its mass matrix factorised anew in each period the fit
+    /// takes no observation in (so that the periods that observe a frame carry no more).
+    ///
+    /// `couples` are each longitudinal group's couple per unit weight at each Voronoi point at
+    /// the estimate ([`crate::law::Controller::muscle_couples`], N·m): Hill's factors there,
+    /// which the law has just taken.
+    pub fn actuated(
+        &mut self,
+        model: &Model<T, N>,
+        activations: &Activations<T>,
+        couples: &[[T; LONGITUDINAL]; N],
+    ) {
+        if !self.fits_stretch() {
+            let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
+            let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
+            self.basis.strains(&values, &mut kappa, &mut stretch);
+            held::held_stretch(model, activations, &kappa, &mut self.basis.held);
+        }
+        if !(self.settings.motion && self.sensors.count > 0) {
             return;
         }
-        let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
-        let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
-        self.basis.strains(&values, &mut kappa, &mut stretch);
-        held::held_stretch(model, activations, &kappa, &mut self.basis.held);
+        let [values, _] = &self.current;
+        if !self.observed {
+            let period = self.settings.period;
+            self.motion.linearise(model, &self.basis, values, period);
+        }
+        self.accelerations = self
+            .motion
+            .accelerations(model, values, activations, couples);
     }
 
     /// Whether the stretch is among the shapes: fitted to sensors that see it, or projected
@@ -459,15 +518,24 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// ends, corrects the tracks at the frame's time), and the estimate is predicted to now.
     pub fn update(&mut self, model: &Model<T, N>, reading: &Reading<T>) -> Health {
         self.now += self.settings.period;
+        self.observed = false;
         if reading.present != 0 {
             self.accept(reading);
         }
         let updated = self.fit(model);
-        let lead = self.now - self.tracked;
-        self.shape_ahead(model, lead);
+        if self.settings.motion && self.fitted {
+            // The tracks are kept at now, a period at a time: over a frame's interval the
+            // faster shapes turn many times under the model's forces.
+            let step = Step::over(self.now - self.tracked, &self.settings);
+            for (t, &a) in self.tracks.iter_mut().zip(&self.accelerations) {
+                t.advance(&step, a, &self.settings);
+            }
+            self.tracked = self.now;
+        }
+        self.shape_ahead(model, self.now - self.tracked);
         if updated {
             Health::Updated
-        } else if lead > self.settings.timeout {
+        } else if self.now - self.fitted_at > self.settings.timeout {
             Health::Lost
         } else {
             Health::Predicted
@@ -518,12 +586,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let Some(frame) = self.waiting.take() else {
                 return false;
             };
+            // Back in time (a late frame, the tracks at now) without the process noise.
             let since = frame.taken - self.tracked;
             let pending = self.pending.fill();
             pending.frame = frame;
             pending.predicted = self.tracks;
-            for t in &mut pending.predicted {
-                t.predict(since, &self.settings);
+            for (t, &a) in pending.predicted.iter_mut().zip(&self.accelerations) {
+                if since >= T::zero() {
+                    t.predict(since, a, &self.settings);
+                } else {
+                    (t.value, t.rate) = t.ahead(since, a, &self.settings);
+                }
             }
             let prediction = core::array::from_fn(|i| pending.predicted[i].value);
             pending.fit.restart(prediction);
@@ -531,6 +604,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let Some(pending) = self.pending.get_mut() else {
             return false;
         };
+        self.observed = true;
         let frame = fit::Frame {
             model,
             basis: &self.basis,
@@ -555,31 +629,69 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             self.counts.rejected_frames += 1;
             return false;
         };
-        self.tracks = predicted;
-        for ((t, &z), &r) in self.tracks.iter_mut().zip(&values).zip(&variances) {
+        let mut corrected = predicted;
+        for ((t, &z), &r) in corrected.iter_mut().zip(&values).zip(&variances) {
             if self.fitted {
                 t.correct(z, r);
             } else {
                 t.start(z, r);
             }
         }
+        if self.settings.motion && self.fitted {
+            self.carry_correction(&corrected, &predicted, taken);
+        } else {
+            self.tracks = corrected;
+            self.tracked = taken;
+        }
         self.fitted = true;
-        self.tracked = taken;
+        self.fitted_at = taken;
         self.counts.frames += 1;
         true
     }
 }
 
 impl<T: Real, const N: usize> Estimator<T, N> {
+    /// The tracks kept at now take the correction a frame taken at `taken` made (from
+    /// `predicted` to `corrected`), carried from then to now through the model's motion, a
+    /// period at a time: a correction of a fast shape is a quarter of its swing old after
+    /// four periods, and added as it was it pumps the swing up.
+    fn carry_correction(
+        &mut self,
+        corrected: &[Track<T>; BASIS],
+        predicted: &[Track<T>; BASIS],
+        taken: T,
+    ) {
+        let mut change = [Track::ZERO; BASIS];
+        for ((d, c), p) in change.iter_mut().zip(corrected).zip(predicted) {
+            d.value = c.value - p.value;
+            d.rate = c.rate - p.rate;
+        }
+        let period = self.settings.period;
+        let step = Step::over(period, &self.settings);
+        let mut left = self.now - taken;
+        while left > period * T::lit(0.5) {
+            let values = core::array::from_fn(|i| change[i].value);
+            let a = self.motion.of_change(&values);
+            for (d, &a) in change.iter_mut().zip(&a) {
+                d.coast(&step, a);
+            }
+            left -= period;
+        }
+        for ((t, d), c) in self.tracks.iter_mut().zip(&change).zip(corrected) {
+            t.value += d.value;
+            t.rate += d.rate;
+            t.covariance = c.covariance;
+        }
+    }
+
     /// The estimate: the tracks' shape `lead` s past the last accepted frame.
     fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
-        self.basis.state(
-            model,
-            &self.tracks,
-            lead,
-            &self.settings,
-            &mut self.estimate,
-        );
+        let [values, rates] = &mut self.current;
+        let step = Step::over(lead, &self.settings);
+        for (i, (t, &a)) in self.tracks.iter().zip(&self.accelerations).enumerate() {
+            (values[i], rates[i]) = t.ahead_by(&step, a);
+        }
+        self.basis.state(model, values, rates, &mut self.estimate);
     }
 }
 

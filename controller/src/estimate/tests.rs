@@ -95,20 +95,46 @@ fn worst(estimate: &ArmState<f64, N>, state: &ArmState<f64, N>) -> f64 {
 }
 
 /// An estimator for `sensors`, with `design` its design, whose tracks follow exact frames
-/// closely (a process noise of 1, against the default 1e-4 that smooths noisy ones).
+/// closely (a process noise of 1, against the default 1e-4 that smooths noisy ones) and
+/// predict with a decaying rate (the model's motion is tested on its own, below).
 fn estimator(
     model: &Model<f64, N>,
     sensors: &Sensors<f64>,
     design: &Strains<f64, N>,
 ) -> Estimator<f64, N> {
+    moving(model, sensors, design, false)
+}
+
+/// [`estimator`], predicting with the model's motion if `motion`.
+fn moving(
+    model: &Model<f64, N>,
+    sensors: &Sensors<f64>,
+    design: &Strains<f64, N>,
+    motion: bool,
+) -> Estimator<f64, N> {
     let mut e = Estimator::<f64, N>::EMPTY;
     let settings = EstimatorSettings {
         acceleration: 1.0,
+        motion,
         ..EstimatorSettings::new(PERIOD)
     };
     e.init(model, Some(sensors), settings).unwrap();
     e.set_design(model, design);
     e
+}
+
+/// The law's couples per unit weight (`Controller::muscle_couples`) at `state`, taken at
+/// rest: Hill's static factors (these tests' arms are still).
+fn couples_at(model: &Model<f64, N>, state: &ArmState<f64, N>) -> [[f64; LONGITUDINAL]; N] {
+    let mut strains = shape::Strains::ZERO;
+    shape::strains_of(model, state, &mut strains);
+    let nu: [[f64; 2]; N] = core::array::from_fn(|j| [1.0 + strains.stretch[j], 0.0]);
+    core::array::from_fn(|k| {
+        let lever = model.voronoi[k].muscle_lever;
+        let (_, f) =
+            crate::model::muscle::voronoi_static(&model.hill, lever, &nu, &strains.kappa, k);
+        [-lever * f[0], lever * f[1]]
+    })
 }
 
 /// One control period as the loop runs it: the update, then the law's activations `alpha`
@@ -120,7 +146,8 @@ fn update(
     alpha: &Activations<f64>,
 ) -> Health {
     let health = e.update(model, reading);
-    e.actuated(model, alpha);
+    let couples = couples_at(model, e.estimate());
+    e.actuated(model, alpha, &couples);
     health
 }
 
@@ -173,23 +200,27 @@ fn hold(
     health
 }
 
+/// With a rate that decays and with the model's motion alike: a design held by its
+/// activations is at rest in the model too.
 #[test]
 fn exact_markers_of_a_design_give_its_shape() {
     let (model, w, state) = designed(&ALPHA);
     let sensors = markers(10);
-    let mut e = estimator(&model, &sensors, &w);
-    assert_ne!(
-        hold(&model, &mut e, (&sensors, &ALPHA), &state, 320),
-        Health::Lost
-    );
-    // The design is one of the shapes, and its activations hold its stretch: the first frame
-    // is fitted on the straight arm's muscle stretches, which the later ones correct, each
-    // weighed with the shapes' error of 0.3 mm. Measured 4.1e-9 m after 40 frames; 4e-8 is
-    // about 10× that.
-    settle(&model, &mut e, &ALPHA);
-    let error = worst(e.estimate(), &state);
-    assert!(error < 4e-8, "{error:e} m");
-    assert_eq!((e.counts().frames, e.counts().skipped_frames), (40, 0));
+    for motion in [false, true] {
+        let mut e = moving(&model, &sensors, &w, motion);
+        assert_ne!(
+            hold(&model, &mut e, (&sensors, &ALPHA), &state, 320),
+            Health::Lost
+        );
+        // The design is one of the shapes, and its activations hold its stretch: the first
+        // frame is fitted on the straight arm's muscle stretches, which the later ones correct,
+        // each weighed with the shapes' error of 0.3 mm. Measured 4.1e-9 m after 40 frames
+        // (2.3e-10 m with the model's motion); 4e-8 is about 10× the larger.
+        settle(&model, &mut e, &ALPHA);
+        let error = worst(e.estimate(), &state);
+        assert!(error < 4e-8, "{error:e} m with motion {motion}");
+        assert_eq!((e.counts().frames, e.counts().skipped_frames), (40, 0));
+    }
 }
 
 /// A frame's fit is spread over periods, one observation a period, and its answer is used at
@@ -457,9 +488,17 @@ fn repeated_stale_and_thin_frames_are_refused() {
 /// Without frames the estimate holds the still arm, and is lost past the timeout.
 #[test]
 fn the_estimate_holds_then_is_lost_after_the_timeout() {
+    for motion in [false, true] {
+        holds_then_is_lost(motion);
+    }
+}
+
+/// [`the_estimate_holds_then_is_lost_after_the_timeout`], with the model's motion if `motion`
+/// (whose tracks are kept at now, not at the last frame's time).
+fn holds_then_is_lost(motion: bool) {
     let (model, w, state) = designed(&ALPHA);
     let sensors = markers(10);
-    let mut e = estimator(&model, &sensors, &w);
+    let mut e = moving(&model, &sensors, &w, motion);
     hold(&model, &mut e, (&sensors, &ALPHA), &state, 321);
     // The last frame was taken at period 320 (0-based), and its fit ends some periods later:
     // `timeout` after it was taken, less a period, the estimate is still held.
@@ -472,7 +511,9 @@ fn the_estimate_holds_then_is_lost_after_the_timeout() {
             Health::Predicted
         );
     }
-    assert!(worst(e.estimate(), &state) < 1e-6);
+    // The still design predicted 0.1 s on: measured 1.2e-8 m (1.2e-9 m with the model's
+    // motion); 1e-7 is about 10× the larger.
+    assert!(worst(e.estimate(), &state) < 1e-7);
     let mut lost = false;
     for _ in 0..3 {
         lost |= update(&model, &mut e, &Reading::NONE, &ALPHA) == Health::Lost;

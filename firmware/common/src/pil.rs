@@ -30,6 +30,7 @@ use controller::design::{DesignSettings, DesignWorkspace, Task};
 use controller::estimate::{
     Estimator, EstimatorError, EstimatorSettings, Health, Reading, Sensors,
 };
+use controller::groups::LONGITUDINAL;
 #[cfg(feature = "integral")]
 use controller::integral::{IntegralSettings, Observer};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
@@ -102,7 +103,8 @@ pub type Sense<const N: usize> =
     fn(&mut Estimator<f32, N>, &Model<f32, N>, &Reading<f32>) -> Health;
 
 /// The estimator told the law's activations ([`Estimator::actuated`]).
-pub type Actuated<const N: usize> = fn(&mut Estimator<f32, N>, &Model<f32, N>, &Activations<f32>);
+pub type Actuated<const N: usize> =
+    fn(&mut Estimator<f32, N>, &Model<f32, N>, &Activations<f32>, &[[f32; LONGITUDINAL]; N]);
 
 /// A firmware's estimator: its storage and its functions, which the firmware names (and
 /// compiles where it chooses), so that a firmware without one never instantiates them.
@@ -494,7 +496,8 @@ fn step_on_estimate<const N: usize>(
     }
     let act = step(law, eyes.estimator.estimate());
     let stepped = counter.instructions();
-    (eyes.actuated)(eyes.estimator, law.model(), &act.activations);
+    let couples = law.muscle_couples();
+    (eyes.actuated)(eyes.estimator, law.model(), &act.activations, couples);
     answer.estimator_instructions = (sensed - start + counter.instructions() - stepped) as u32;
     Some(act)
 }
@@ -837,7 +840,7 @@ mod tests {
             let (answer, _) = board.handle(&step, &mut ticks, usage);
             estimator.update(host.model(), &step.reading);
             let act = host.step(estimator.estimate());
-            estimator.actuated(host.model(), &act.activations);
+            estimator.actuated(host.model(), &act.activations, host.muscle_couples());
             assert_eq!(answer.activations, act.activations, "state {k}");
             assert_eq!(answer.error_norm.to_bits(), act.error_norm.to_bits());
             assert_eq!(answer.sensing, estimator.counts().into());

@@ -11,6 +11,7 @@
 #![no_std]
 
 use controller::estimate::{Estimator, Health, Reading};
+use controller::groups::LONGITUDINAL;
 use controller::law::{Actuation, ArmState, Controller};
 use controller::model::{Activations, Model};
 
@@ -84,6 +85,7 @@ pub fn actuated(
     estimator: &mut Estimator<f32, ELEMENTS>,
     model: &Model<f32, ELEMENTS>,
     activations: &Activations<f32>,
+    couples: &[[f32; LONGITUDINAL]; ELEMENTS],
 ) {
-    estimator.actuated(model, activations);
+    estimator.actuated(model, activations, couples);
 }

@@ -79,6 +79,10 @@ pub struct SensingSpec {
     /// (coefficient² s⁻³). Smaller trusts the frames less and smooths more. Default the
     /// estimator's (`EstimatorSettings::acceleration`).
     pub acceleration: f64,
+    /// Whether the estimator predicts between frames with the model's own motion of its
+    /// shapes under the law's activations (`EstimatorSettings::motion`, docs/MODEL.md §7.3);
+    /// false: a rate that only decays. Default true.
+    pub motion: bool,
     /// What the estimator's shapes miss of a moving arm as a marker's coordinates see it, m,
     /// weighed with the noise in quadrature. Default the estimator's
     /// (`EstimatorSettings::shape_error`).
@@ -111,6 +115,7 @@ impl Default for SensingSpec {
             occluded: None,
             timeout: estimator.timeout,
             acceleration: estimator.acceleration,
+            motion: estimator.motion,
             position_shape_error: estimator.shape_error[0],
             curvature_shape_error: estimator.shape_error[1],
             seed: 0,

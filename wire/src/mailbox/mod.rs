@@ -36,7 +36,7 @@ pub use slot::Slot;
 use crate::{CountsMsg, IntegralMsg};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 6;
+pub const MAILBOX_VERSION: u32 = 7;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;

@@ -30,8 +30,8 @@ pub struct SensingMsg {
     pub iterations: u32,
     /// `EstimatorSettings::min_sensors`.
     pub min_sensors: u32,
-    /// Padding, 0.
-    pub _pad: u32,
+    /// 1 if the estimator predicts with the model's motion (`EstimatorSettings::motion`).
+    pub motion: u32,
     /// `Sensors::places`, m.
     pub places: [f32; MAX_SENSORS],
     /// `Sensors::noise`.
@@ -60,7 +60,7 @@ impl SensingMsg {
         second: 0,
         iterations: 0,
         min_sensors: 0,
-        _pad: 0,
+        motion: 0,
         places: [0.0; MAX_SENSORS],
         noise: [0.0; 2],
         period: 0.0,
@@ -84,7 +84,7 @@ impl SensingMsg {
             second: u32::from(sensors.second),
             iterations: settings.iterations,
             min_sensors: settings.min_sensors as u32,
-            _pad: 0,
+            motion: u32::from(settings.motion),
             places: sensors.places.map(single),
             noise: sensors.noise.map(single),
             period: single(settings.period),
@@ -123,6 +123,7 @@ impl SensingMsg {
             max_age: self.max_age,
             min_sensors: self.min_sensors as usize,
             shape_error: self.shape_error,
+            motion: self.motion != 0,
         };
         Ok(Some((sensors, settings)))
     }
