@@ -244,13 +244,6 @@ impl<T: Real, const N: usize> Basis<T, N> {
         self.combine(rates, &mut kappa_rate, &mut stretch_rate);
         shape::shoot(model, [&kappa, &stretch], [&kappa_rate, &stretch_rate], out);
     }
-
-    /// The curvature's rate per Voronoi point (m⁻¹ s⁻¹) of coefficient rates `rates`.
-    pub fn curvature_rates(&self, rates: &[T; BASIS]) -> [T; N] {
-        let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
-        self.combine(rates, &mut kappa, &mut stretch);
-        kappa
-    }
 }
 
 /// A point's or an element's weight in the energy product (see the module): `D_k EI_k` for a

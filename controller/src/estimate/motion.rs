@@ -31,7 +31,7 @@ use super::BASIS;
 use super::basis::{Basis, CURVATURES};
 use super::fit::{factorise, substitute};
 use crate::Real;
-use crate::groups::{GROUPS, Group, LONGITUDINAL};
+use crate::groups::LONGITUDINAL;
 use crate::math::{DIM, Vector};
 use crate::model::{Activations, MUSCLES, Model, muscle};
 
@@ -62,9 +62,9 @@ impl<T: Real, const N: usize> Motion<T, N> {
     };
 
     /// Linearises at coefficients `values` (a shape in `basis`): the mass matrix factorised,
-    /// the shapes' work per couple, the muscles' reach. Left [`Motion::NONE`] if the mass matrix is not positive definite,
-    /// or if a period `dt` (s) of the tracks' symplectic steps could let its fastest shape
-    /// grow: that needs `ω dt < 2`, and `ω² ≤ tr(M⁻¹)` (the shapes store `½|c|²`), so it is
+    /// the shapes' work per couple, the muscles' reach. Left [`Motion::NONE`] if the mass
+    /// matrix is not positive definite, or if a period `dt` (s) of the tracks' symplectic steps
+    /// could let its fastest shape grow: that needs `ω dt < 2`, and `ω² ≤ tr(M⁻¹)` (the shapes store `½|c|²`), so it is
     /// asked that `tr(M⁻¹) dt² < 4` (at the straight arm `ω` is at most about 300 s⁻¹, `ω dt`
     /// 0.3; a wild estimate, an arm shrunk to a point, is refused).
     pub fn linearise(
@@ -92,7 +92,7 @@ impl<T: Real, const N: usize> Motion<T, N> {
             }
             // The reach with this shape's `Fl` (static).
             let (_, fl) = muscle::voronoi_static(&model.hill, v.muscle_lever, &nu, &kappa, k);
-            let group = group_profiles(&model.voronoi_profiles[k]);
+            let group = muscle::group_weights(&model.voronoi_profiles[k], &[T::one(); MUSCLES]);
             for g in 0..LONGITUDINAL {
                 let sign = if g == 0 { -T::one() } else { T::one() };
                 let couple = sign * v.muscle_lever * fl[g] * group[g];
@@ -122,11 +122,10 @@ impl<T: Real, const N: usize> Motion<T, N> {
         couples: &[[T; LONGITUDINAL]; N],
     ) -> [T; BASIS] {
         let n = self.count;
-        let mut out = [T::zero(); BASIS];
         let size = values[..n].iter().fold(T::zero(), |s, c| s + *c * *c);
         // Written so that a NaN size predicts nothing too.
         if !(n > 0 && size <= T::lit(4.0) * self.reach) {
-            return out;
+            return [T::zero(); BASIS];
         }
         let mut rhs = [T::zero(); CURVATURES];
         for (i, r) in rhs.iter_mut().enumerate().take(n) {
@@ -141,42 +140,30 @@ impl<T: Real, const N: usize> Motion<T, N> {
                 }
             }
         }
-        let x = substitute(&self.factor, &rhs, n);
-        if x[..n].iter().all(|v| v.is_finite()) {
-            out[..n].copy_from_slice(&x[..n]);
-        }
-        out
+        self.solved(&rhs)
     }
-}
 
-impl<T: Real, const N: usize> Motion<T, N> {
     /// The accelerations of a small change `delta` of the coefficients from the elastic force
     /// alone, `−M⁻¹ δc`: how a correction moves on (the muscles' change with it left out).
     pub fn of_change(&self, delta: &[T; BASIS]) -> [T; BASIS] {
-        let n = self.count;
-        let mut out = [T::zero(); BASIS];
-        if n == 0 {
-            return out;
-        }
         let mut rhs = [T::zero(); CURVATURES];
-        for (r, &d) in rhs.iter_mut().zip(delta).take(n) {
+        for (r, &d) in rhs.iter_mut().zip(delta).take(self.count) {
             *r = -d;
         }
-        let x = substitute(&self.factor, &rhs, n);
+        self.solved(&rhs)
+    }
+
+    /// `M⁻¹ rhs` over the curvature shapes, zero elsewhere, and everywhere if not finite (or
+    /// before a linearisation).
+    fn solved(&self, rhs: &[T; CURVATURES]) -> [T; BASIS] {
+        let n = self.count;
+        let mut out = [T::zero(); BASIS];
+        let x = substitute(&self.factor, rhs, n);
         if x[..n].iter().all(|v| v.is_finite()) {
             out[..n].copy_from_slice(&x[..n]);
         }
         out
     }
-}
-
-/// The summed profiles of each group's muscles at a point: their weights at full activation.
-fn group_profiles<T: Real>(profiles: &[T; MUSCLES]) -> [T; GROUPS] {
-    let mut w = [T::zero(); GROUPS];
-    for (m, &p) in profiles.iter().enumerate() {
-        w[Group::index_of(m)] += p;
-    }
-    w
 }
 
 /// `tr(M⁻¹) = ‖L⁻¹‖²_F` of the Cholesky factor `L` of `M` (its lower `n × n` triangle): with
