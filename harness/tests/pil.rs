@@ -377,7 +377,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 81,607 (reach) and 80,102 (grasp), the estimator's part at most 45,252 with
+        // Measured 81,030 (reach) and 79,780 (grasp), the estimator's part at most 44,672 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
         // 27,648 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
@@ -385,7 +385,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 111,200 B (95,600 B before the model's
+    // The runs built it; this returns its path. Measured 110,224 B (95,600 B before the model's
     // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
     // says what it needs). The bound is a golden value, 2.2 % above that figure, so that the
     // estimator's flash does not grow unseen.
@@ -401,7 +401,7 @@ fn with_markers_pil_tracks_hil() {
     .unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    assert!(flash <= 113_600, "{flash} B of flash");
+    assert!(flash <= 112_700, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action,

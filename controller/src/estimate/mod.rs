@@ -457,7 +457,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             self.basis.strains(&values, &mut kappa, &mut stretch);
             held::held_stretch(model, activations, &kappa, &mut self.basis.held);
         }
-        if !(self.settings.motion && self.sensors.count > 0) {
+        // Before the first fitted frame there is no estimate to move: the straight arm at rest
+        // is all the estimator knows.
+        if !(self.settings.motion && self.sensors.count > 0 && self.fitted) {
             return;
         }
         let [values, _] = &self.current;

@@ -521,6 +521,28 @@ fn holds_then_is_lost(motion: bool) {
     assert!(lost);
 }
 
+/// Before its first frame the estimator knows only that the run starts on the straight arm at
+/// rest: with the model's motion too, periods without frames (a sensor's latency, a first frame
+/// lost) leave it there whatever the law's activations, in every period. (The model's motion
+/// started from the straight arm before the first frame swung it to seven times the design's
+/// curvature within three periods.)
+#[test]
+fn before_the_first_frame_the_estimate_stays_straight() {
+    let (model, w, _) = designed(&ALPHA);
+    for motion in [false, true] {
+        let mut e = moving(&model, &markers(10), &w, motion);
+        for k in 0..20 {
+            let health = update(&model, &mut e, &Reading::NONE, &ALPHA);
+            assert_eq!(health, Health::Predicted);
+            // Only the stretch the activations hold moves the nodes, along the arm.
+            let s = e.estimate();
+            let bent = s.thetas.iter().chain(s.omegas.iter()).any(|&t| t != 0.0)
+                || s.positions.iter().any(|p| p[1] != 0.0);
+            assert!(!bent, "period {k}, motion {motion}");
+        }
+    }
+}
+
 #[test]
 fn missing_frames_are_counted() {
     let (model, w, state) = designed(&ALPHA);
