@@ -20,8 +20,10 @@
 //! each period's start (the activations are held over it).
 
 use crate::Real;
+use crate::estimate::scales::Scales;
+use crate::law::Controller;
 use crate::math::{WRENCH, Wrench};
-use crate::model::{ArmState, MUSCLES, Model};
+use crate::model::{Activations, ArmState, MUSCLES, Model};
 
 /// The observer's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,6 +133,28 @@ impl<T: Real, const N: usize> Observer<T, N> {
         self.started = false;
         self.residual = [[T::zero(); WRENCH]; N];
         self.resets = self.resets.saturating_add(1);
+    }
+}
+
+/// What an arm whose stiffness and muscle strength are `scales` times the model's has beyond
+/// the model's forces at the law's last state under activations `u`, into `out` (per segment, N
+/// and N·m): `(a − 1) E + (b − 1) Σ u_i G_i`, `E` the elastic force. Integral action on
+/// sensors (docs/MODEL.md §8.2): the estimator learns the scales
+/// ([`crate::estimate::scales`]), and the law cancels this as it cancels the observer's `r`.
+pub fn scaled_difference<T: Real, const N: usize>(
+    law: &Controller<T, N>,
+    scales: &Scales<T>,
+    u: &Activations<T>,
+    out: &mut [Wrench<T>; N],
+) {
+    let mut elastic = [[T::zero(); WRENCH]; N];
+    law.model_force(&[T::zero(); MUSCLES], &mut elastic);
+    law.model_force(u, out);
+    let (a, b) = (scales.stiffness - T::one(), scales.strength - T::one());
+    for (o, e) in out.iter_mut().zip(&elastic) {
+        for (oc, &ec) in o.iter_mut().zip(e) {
+            *oc = a * ec + b * (*oc - ec);
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
-use controller::integral::Observer;
+use controller::integral::{Observer, scaled_difference};
 use controller::law::Controller;
 use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
@@ -106,11 +106,11 @@ impl<const N: usize> Brain<N> {
         }
         let model = self.law.model();
         // The state is read in place, in the controller's own layout.
-        let (state, counts) = match &mut self.eyes {
-            Eyes::State => (&msg.state, CountsMsg::default()),
+        let (state, counts, learnt) = match &mut self.eyes {
+            Eyes::State => (&msg.state, CountsMsg::default(), None),
             Eyes::Shapes(e) => {
                 let counts = e.counts().into();
-                (e.fit_state(model, &msg.state), counts)
+                (e.fit_state(model, &msg.state), counts, None)
             }
             Eyes::Sensors(e) => {
                 let health = e.update(model, &msg.reading);
@@ -129,12 +129,24 @@ impl<const N: usize> Brain<N> {
                         integral: IntegralMsg::ZERO,
                     };
                 }
-                (e.estimate(), counts)
+                let learnt = (*e.scales(), e.scale_resets());
+                (e.estimate(), counts, Some(learnt))
             }
         };
         let act = self.law.step(state);
-        let integral = match &mut self.observer {
-            Some(observer) => {
+        let integral = match (&mut self.observer, learnt) {
+            (Some(_), Some((scales, resets))) => {
+                let mut r = [[0.0; WRENCH]; N];
+                scaled_difference(&self.law, &scales, &act.activations, &mut r);
+                self.law.set_disturbance(Some(&r));
+                IntegralMsg {
+                    largest: r.iter().flatten().fold(0.0, |m: f64, v| m.max(v.abs())),
+                    resets,
+                    _pad: 0,
+                    scales: [scales.stiffness, scales.strength, scales.damping],
+                }
+            }
+            (Some(observer), _) => {
                 let mut force = [[0.0; WRENCH]; N];
                 self.law.model_force(&act.activations, &mut force);
                 let r = observer.update(self.law.model(), state, &force);
@@ -142,10 +154,10 @@ impl<const N: usize> Brain<N> {
                 IntegralMsg {
                     largest: observer.largest(),
                     resets: observer.resets(),
-                    _pad: 0,
+                    ..IntegralMsg::ZERO
                 }
             }
-            None => IntegralMsg::ZERO,
+            (None, _) => IntegralMsg::ZERO,
         };
         if let Eyes::Sensors(e) = &mut self.eyes {
             e.actuated(

@@ -19,7 +19,9 @@ use crate::figures::{self, Snapshot, Trace};
 use crate::options::RunOptions;
 use crate::report::{TaskReport, distance};
 use crate::setup::{Clock, Schedule, Setup};
-use crate::summary::{IntegralSummary, Latency, PhaseSummary, SensingSummary, Summary};
+use crate::summary::{
+    IntegralSummary, Latency, PhaseSummary, ScalesSummary, SensingSummary, Summary,
+};
 use crate::wire::{ActuationMsg, CountsMsg, IntegralMsg, status_code, status_name};
 
 /// What the loop records: the CSV (written as it goes), the figures' trace, the latencies,
@@ -250,6 +252,14 @@ impl Recorder {
             integral: setup.controller.integral.map(|_| IntegralSummary {
                 largest: self.integral.largest,
                 resets: self.integral.resets.into(),
+                scales: setup.controller.sensing.reads().then(|| {
+                    let [stiffness, strength, damping] = self.integral.scales;
+                    ScalesSummary {
+                        stiffness,
+                        strength,
+                        damping,
+                    }
+                }),
             }),
             distal_to_design_max: distal,
             board: None,

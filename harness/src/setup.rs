@@ -167,6 +167,10 @@ impl Sensing {
         settings.timeout = spec.timeout;
         settings.acceleration = spec.acceleration;
         settings.motion = spec.motion;
+        // Integral action on sensors: the estimator learns the arm's scales at the gain.
+        if scenario.integral.enabled {
+            settings.adaptation = scenario.integral.gain;
+        }
         // A frame `latency` old is on time; two periods more are the reading's rounding.
         settings.max_age = settings.max_age.max(spec.latency + 2.0 * period);
         let (kind, noise) = match spec.model {

@@ -54,7 +54,7 @@ pub struct Summary {
     /// An estimating controller's frames (absent when it reads the state).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensing: Option<SensingSummary>,
-    /// The integral action's observer (absent when `[integral]` is off).
+    /// The integral action's state (absent when `[integral]` is off).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub integral: Option<IntegralSummary>,
     /// PIL: what the board measured of itself (absent in other modes).
@@ -64,7 +64,8 @@ pub struct Summary {
     pub total_wall_s: f64,
 }
 
-/// What the integral action's observer held (docs/MODEL.md §8).
+/// What the integral action held (docs/MODEL.md §8): the observer's estimate, or on sensors
+/// the force the learnt scales make.
 #[derive(Clone, Debug, Serialize)]
 pub struct IntegralSummary {
     /// The largest entry of its estimate over the run, N or N·m (the observer's state,
@@ -72,6 +73,21 @@ pub struct IntegralSummary {
     pub largest: f64,
     /// Its restarts on a non-finite estimate.
     pub resets: u64,
+    /// On sensors, the arm's scales the estimator learnt, at the run's end (absent on the
+    /// state, where the observer runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scales: Option<ScalesSummary>,
+}
+
+/// The arm as the estimator learnt it (docs/MODEL.md §8.2), each a multiple of the model's.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScalesSummary {
+    /// The stiffness's.
+    pub stiffness: f64,
+    /// The muscles' strength's.
+    pub strength: f64,
+    /// The damping's.
+    pub damping: f64,
 }
 
 /// What an estimating controller was given and what it made of it.

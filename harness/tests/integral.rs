@@ -127,16 +127,60 @@ fn a_firmware_without_the_integral_action_refuses_it() {
     );
 }
 
-/// With sensors the observer's momentum would be the estimator's (measured: a 20 % softer arm
-/// on markers at σ = 0.15 mm ends 243 mm off with it, 42 mm without): refused up front, naming
-/// the table.
+/// Ten markers at σ = 0.15 mm, seed 1.
+const MARKERS: &str = "[sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n";
+
+/// On markers the estimator learns the arm's stiffness and strength scales (docs/MODEL.md
+/// §8.2) and the law cancels what they add to its model: a plant 20 % softer or 20 % weaker
+/// reaches the first target (the issue's floor on markers is 3 mm; without integral action
+/// 35.9 and 31.6 mm off, measured 0.18 and 0.34 mm with it, so 1.5 mm), and the learnt ratio of
+/// strength to stiffness is the plant's, 1/0.8 and 0.8 (measured 0.33 % and 0.65 % off at the
+/// run's end; 2 %).
 #[test]
-fn the_integral_action_with_sensors_is_refused() {
-    let text = "name = \"i\"\nduration = 0.1\n[sensing]\nmodel = \"markers\"\n\
-                [integral]\nenabled = true\n[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
-    let stderr = refused("integral-sensors", text, &["--mode", "in-process"]);
-    assert!(
-        stderr.contains("`[integral]` needs the plant's state"),
-        "{stderr}"
-    );
+fn on_markers_a_softer_or_a_weaker_arm_reaches_the_first_target() {
+    let plants = [
+        ("softer", "youngs_modulus = 0.8\nshear_modulus = 0.8", 1.25),
+        (
+            "weaker",
+            "longitudinal_strength = 0.8\ntransverse_strength = 0.8",
+            0.8,
+        ),
+    ];
+    for (name, plant, ratio) in plants {
+        let extra = format!("{MARKERS}[plant]\n{plant}\n[integral]\nenabled = true");
+        let (tips, integral) = reach(&format!("integral-markers-{name}"), &extra, "in-process");
+        let g = gap(tips[0], [0.10, 0.12]);
+        let scales = &integral["scales"];
+        let learnt = scales["strength"].as_f64().unwrap() / scales["stiffness"].as_f64().unwrap();
+        println!("{name}: first target {:.3} mm, ratio {learnt:.4}", g * 1e3);
+        assert!(g < 1.5e-3, "{name}: {g:e} m");
+        assert!((learnt / ratio - 1.0).abs() < 0.02, "{name}: {scales}");
+        assert_eq!(integral["resets"], 0, "{name}");
+    }
+}
+
+/// The exact state fitted through the shapes has neither the momentum the observer needs nor
+/// the tracks the scales are learnt from, and sensors without the model's motion have no
+/// prediction to correct: both refused up front, naming the table.
+#[test]
+fn the_integral_action_without_a_state_or_the_models_motion_is_refused() {
+    let phases = "[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let integral = "[integral]\nenabled = true\n";
+    let cases = [
+        ("estimate = true", "does not run on `[sensing] estimate`"),
+        (
+            "model = \"markers\"\nmotion = false",
+            "needs `[sensing] motion = true`",
+        ),
+    ];
+    for (k, (sensing, says)) in cases.into_iter().enumerate() {
+        let text =
+            format!("name = \"i\"\nduration = 0.1\n[sensing]\n{sensing}\n{integral}{phases}");
+        let stderr = refused(
+            &format!("integral-refused-{k}"),
+            &text,
+            &["--mode", "in-process"],
+        );
+        assert!(stderr.contains(says), "{stderr}");
+    }
 }

@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 6;
+pub const LAYOUT_VERSION: u32 = 7;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -116,12 +116,17 @@ impl CountsMsg {
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend, PlacementDefault))]
 #[repr(C)]
 pub struct IntegralMsg {
-    /// The observer's estimate's largest entry now, N or N·m.
+    /// The estimate's largest entry now (the observer's, or what the learnt scales make of the
+    /// model's forces), N or N·m.
     pub largest: f64,
-    /// Restarts of the observer on a non-finite or runaway estimate, over the run.
+    /// Restarts of the observer or of the scales on a non-finite or runaway estimate, over the
+    /// run.
     pub resets: u32,
     /// Padding, 0.
     pub _pad: u32,
+    /// On sensors, the arm's stiffness, strength and damping as multiples of the model's, as
+    /// the estimator has learnt them (`controller::estimate::scales`); zero otherwise.
+    pub scales: [f64; 3],
 }
 
 impl IntegralMsg {
@@ -130,6 +135,7 @@ impl IntegralMsg {
         largest: 0.0,
         resets: 0,
         _pad: 0,
+        scales: [0.0; 3],
     };
 }
 
@@ -184,7 +190,7 @@ pub struct ActuationMsg {
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 8 + 24 + 16;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 8 + 24 + 40;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -401,7 +407,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 184);
+        assert_eq!(ActuationMsg::SIZE, 208);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

@@ -31,6 +31,7 @@ pub mod basis;
 pub mod fit;
 pub mod held;
 pub mod motion;
+pub mod scales;
 pub mod shape;
 pub mod track;
 
@@ -40,7 +41,8 @@ use crate::model::{Activations, ArmState, Model, Strains};
 
 use basis::Basis;
 use fit::Place;
-use motion::Motion;
+use motion::{Forces, Motion};
+use scales::{Adaptation, Scales};
 use track::{Step, Track};
 
 /// The most sensors a reading carries.
@@ -136,6 +138,10 @@ pub struct EstimatorSettings<T> {
     /// Whether the tracks predict with the model's motion of the curvature shapes under the
     /// law's activations ([`motion`]), rather than a rate that only decays. Default true.
     pub motion: bool,
+    /// The rate at which the arm's stiffness and strength scales follow the frames'
+    /// corrections, s⁻¹ ([`scales`], docs/MODEL.md §8.2); zero (the default) keeps the
+    /// model's. Only with [`EstimatorSettings::motion`].
+    pub adaptation: T,
     /// The prediction's weight in a frame's fit, relative to the data's mean: it holds the
     /// shapes no sensor of the frame sees. Default 1e-6.
     pub prior: T,
@@ -162,6 +168,7 @@ impl<T: Real> EstimatorSettings<T> {
             acceleration: T::lit(1e-4),
             rate_decay: T::lit(8.0),
             motion: true,
+            adaptation: T::zero(),
             prior: T::lit(1e-6),
             timeout: T::lit(0.1),
             max_age: T::lit(0.05),
@@ -242,7 +249,11 @@ pub struct Estimator<T: Real, const N: usize> {
     motion: Motion<T, N>,
     /// Whether the fit took an observation this period.
     observed: bool,
-    /// The model's accelerations of the coefficients under the law's last activations, s⁻²
+    /// The model's forces on the shapes at the estimate under the law's last activations.
+    forces: Forces<T>,
+    /// The arm's stiffness and strength as the frames' corrections have them.
+    adaptation: Adaptation<T>,
+    /// The accelerations of the coefficients under `forces` on an arm of those scales, s⁻²
     /// (zero without [`EstimatorSettings::motion`]).
     accelerations: [T; BASIS],
     estimate: ArmState<T, N>,
@@ -339,6 +350,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             acceleration: T::ZERO,
             rate_decay: T::ZERO,
             motion: false,
+            adaptation: T::ZERO,
             prior: T::ZERO,
             timeout: T::ZERO,
             max_age: T::ZERO,
@@ -369,6 +381,8 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         current: [[T::ZERO; BASIS]; 2],
         motion: Motion::NONE,
         observed: false,
+        forces: Forces::ZERO,
+        adaptation: Adaptation::new(T::ZERO),
         accelerations: [T::ZERO; BASIS],
         estimate: ArmState::ZERO,
     };
@@ -404,6 +418,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.pending.clear();
         self.waiting.clear();
         self.counts = Counts::default();
+        self.adaptation = Adaptation::new(if settings.motion {
+            settings.adaptation
+        } else {
+            T::zero()
+        });
         self.still();
         self.shape_ahead(model, T::zero());
         Ok(())
@@ -432,6 +451,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// No motion until the next linearisation, in the next activations.
     fn still(&mut self) {
         self.motion = Motion::NONE;
+        self.forces = Forces::ZERO;
         self.accelerations = [T::zero(); BASIS];
     }
 
@@ -455,7 +475,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
             let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
             self.basis.strains(&values, &mut kappa, &mut stretch);
-            held::held_stretch(model, activations, &kappa, &mut self.basis.held);
+            // The arm's stretch under `u` is the model's under `ratio · u` (the axial balance
+            // scales as the bending one).
+            let ratio = self.adaptation.scales().ratio();
+            let held = activations.map(|u| u * ratio);
+            held::held_stretch(model, &held, &kappa, &mut self.basis.held);
         }
         // Before the first fitted frame there is no estimate to move: the straight arm at rest
         // is all the estimator knows.
@@ -467,9 +491,20 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let period = self.settings.period;
             self.motion.linearise(model, &self.basis, values, period);
         }
+        self.forces = self.motion.forces(model, values, activations, couples);
+        let [_, rates] = &self.current;
+        let gamma = self.settings.rate_decay;
+        for (d, m) in self
+            .forces
+            .damping
+            .iter_mut()
+            .zip(self.motion.force_of(rates))
+        {
+            *d = -gamma * m;
+        }
         self.accelerations = self
             .motion
-            .accelerations(model, values, activations, couples);
+            .accelerations(&self.forces, self.adaptation.scales());
     }
 
     /// Whether the stretch is among the shapes: fitted to sensors that see it, or projected
@@ -481,6 +516,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// Whether a frame is being fitted or waits to be.
     pub fn fitting(&self) -> bool {
         self.pending.is_full() || self.waiting.is_full()
+    }
+
+    /// The arm's stiffness and strength as multiples of the model's, as learnt so far
+    /// ([`EstimatorSettings::adaptation`]; the model's own without it).
+    pub fn scales(&self) -> &Scales<T> {
+        self.adaptation.scales()
+    }
+
+    /// How many times the scales started again at the model's (not finite, or out of bounds).
+    pub fn scale_resets(&self) -> u32 {
+        self.adaptation.resets()
     }
 
     /// What was refused and missed so far.
@@ -640,6 +686,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             }
         }
         if self.settings.motion && self.fitted {
+            self.learn(&corrected, &predicted);
             self.carry_correction(&corrected, &predicted, taken);
         } else {
             self.tracks = corrected;
@@ -684,6 +731,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             t.rate += d.rate;
             t.covariance = c.covariance;
         }
+    }
+
+    /// The scales take the evidence of a frame's correction of the rates (from `predicted` to
+    /// `corrected`): the force it took, `M δċ` ([`scales`]).
+    fn learn(&mut self, corrected: &[Track<T>; BASIS], predicted: &[Track<T>; BASIS]) {
+        if !self.adaptation.learns() {
+            return;
+        }
+        let change = core::array::from_fn(|i| corrected[i].rate - predicted[i].rate);
+        let impulse = self.motion.force_of(&change);
+        self.adaptation.learn(&impulse, &self.forces);
     }
 
     /// The estimate: the tracks' shape `lead` s past the last accepted frame.

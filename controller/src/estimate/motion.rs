@@ -30,6 +30,7 @@
 use super::BASIS;
 use super::basis::{Basis, CURVATURES};
 use super::fit::{factorise, substitute};
+use super::scales::Scales;
 use crate::Real;
 use crate::groups::LONGITUDINAL;
 use crate::math::{DIM, Vector};
@@ -50,6 +51,29 @@ pub struct Motion<T, const N: usize> {
     /// the muscles' lengths, where its own stiffness can outrun a period's step), and predicts
     /// nothing.
     reach: T,
+}
+
+/// The model's generalised forces on the curvature shapes at a state (see the module), per
+/// unit coefficient: what [`Motion::accelerations`] solves for and what a frame's correction
+/// is weighed against ([`super::scales`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Forces<T> {
+    /// The elastic force `−c`.
+    pub elastic: [T; CURVATURES],
+    /// The muscles' force `−f` under the law's activations.
+    pub muscles: [T; CURVATURES],
+    /// The damping's force `−γ M ċ` at the estimate's rates (the tracks apply it as their
+    /// rates' decay).
+    pub damping: [T; CURVATURES],
+}
+
+impl<T: Real> Forces<T> {
+    /// None.
+    pub const ZERO: Self = Self {
+        elastic: [T::ZERO; CURVATURES],
+        muscles: [T::ZERO; CURVATURES],
+        damping: [T::ZERO; CURVATURES],
+    };
 }
 
 impl<T: Real, const N: usize> Motion<T, N> {
@@ -109,38 +133,72 @@ impl<T: Real, const N: usize> Motion<T, N> {
             .fold(T::zero(), T::max);
     }
 
-    /// The coefficients' accelerations at `values` under activations `u`, without the
-    /// damping, s⁻² per unit coefficient: `M⁻¹ (−c − f)`, the muscles' couple per unit weight
-    /// of each longitudinal group at each Voronoi point `couples` (N·m, with Hill's factors at
-    /// the estimate: [`crate::law::Controller::muscle_couples`]); zero for the stretch shapes,
-    /// and everywhere before a linearisation or out of the model's range.
-    pub fn accelerations(
+    /// The model's generalised forces on the curvature shapes at `values` under activations
+    /// `u`, without the damping (per unit coefficient): the elastic `−c` and the muscles' `−f`,
+    /// from each longitudinal group's couple per unit weight at each Voronoi point `couples`
+    /// (N·m, with Hill's factors at the estimate:
+    /// [`crate::law::Controller::muscle_couples`]); zero before a linearisation or out of the
+    /// model's range, where nothing is predicted.
+    pub fn forces(
         &self,
         model: &Model<T, N>,
         values: &[T; BASIS],
         u: &Activations<T>,
         couples: &[[T; LONGITUDINAL]; N],
-    ) -> [T; BASIS] {
+    ) -> Forces<T> {
         let n = self.count;
         let size = values[..n].iter().fold(T::zero(), |s, c| s + *c * *c);
+        let mut forces = Forces::ZERO;
         // Written so that a NaN size predicts nothing too.
         if !(n > 0 && size <= T::lit(4.0) * self.reach) {
-            return [T::zero(); BASIS];
+            return forces;
         }
-        let mut rhs = [T::zero(); CURVATURES];
-        for (i, r) in rhs.iter_mut().enumerate().take(n) {
-            *r = -values[i];
+        for (e, &c) in forces.elastic.iter_mut().zip(values).take(n) {
+            *e = -c;
         }
         for (k, (shapes, unit)) in self.bending.iter().zip(couples).enumerate() {
             let weights = muscle::group_weights(&model.voronoi_profiles[k], u);
             let couple = weights[0] * unit[0] + weights[1] * unit[1];
             if couple != T::zero() {
-                for (r, &f) in rhs.iter_mut().zip(shapes).take(n) {
-                    *r -= couple * f;
+                for (m, &f) in forces.muscles.iter_mut().zip(shapes).take(n) {
+                    *m -= couple * f;
                 }
             }
         }
+        forces
+    }
+
+    /// The coefficients' accelerations under `forces` on an arm whose stiffness and muscle
+    /// strength are `scales` times the model's, s⁻² per unit coefficient:
+    /// `M⁻¹ (a (−c) + b (−f))`; zero for the stretch shapes.
+    pub fn accelerations(&self, forces: &Forces<T>, scales: &Scales<T>) -> [T; BASIS] {
+        let mut rhs = [T::zero(); CURVATURES];
+        let more_damping = scales.damping - T::one();
+        for (i, r) in rhs.iter_mut().enumerate() {
+            *r = scales.stiffness * forces.elastic[i]
+                + scales.strength * forces.muscles[i]
+                + more_damping * forces.damping[i];
+        }
         self.solved(&rhs)
+    }
+
+    /// `M ċ`: the generalised force that changes the coefficients' rates by `rates` in a
+    /// second (per unit coefficient); zero before a linearisation.
+    pub fn force_of(&self, rates: &[T; BASIS]) -> [T; CURVATURES] {
+        let n = self.count;
+        let l = &self.factor;
+        // Lᵀ ċ, then L of it.
+        let mut half = [T::zero(); CURVATURES];
+        for (i, h) in half.iter_mut().enumerate().take(n) {
+            *h = (i..n).fold(T::zero(), |s, k| s + l[k][i] * rates[k]);
+        }
+        core::array::from_fn(|i| {
+            if i < n {
+                (0..=i).fold(T::zero(), |s, k| s + l[i][k] * half[k])
+            } else {
+                T::zero()
+            }
+        })
     }
 
     /// The accelerations of a small change `delta` of the coefficients from the elastic force
@@ -226,6 +284,7 @@ mod tests {
     use crate::model::Strains;
 
     const N: usize = 100;
+    const UNIT: Scales<f64> = Scales::UNIT;
     const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
     /// The law's couples per unit weight (`Controller::muscle_couples`) of an arm at rest
@@ -259,9 +318,10 @@ mod tests {
         motion.linearise(&model, &basis, &c, 1e-3);
         let still = [0.0; BASIS];
         let couples = static_couples(&model, &w);
-        let at_rest = motion.accelerations(&model, &c, &ALPHA, &couples);
+        let at_rest = motion.accelerations(&motion.forces(&model, &c, &ALPHA, &couples), &UNIT);
         // Straight under α, the arm starts toward the design: the design's coefficient first.
-        let straight = motion.accelerations(&model, &still, &ALPHA, &couples);
+        let straight =
+            motion.accelerations(&motion.forces(&model, &still, &ALPHA, &couples), &UNIT);
         let scale = straight.iter().fold(0.0f64, |m, a| m.max(a.abs()));
         assert!(straight[0] > 0.0 && scale > 1.0, "{straight:?}");
         // Round-off of the projection and the matching condition's tolerance: measured
@@ -269,6 +329,36 @@ mod tests {
         for a in at_rest {
             assert!(a.abs() < 2e-14 * scale, "{at_rest:?}");
         }
+    }
+
+    /// `M ċ` from the Cholesky factor is the mass matrix as summed from the nodes (its lower
+    /// triangle, mirrored) times `ċ`.
+    #[test]
+    fn the_force_of_a_rate_is_the_mass_matrix_times_it() {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let mut w = Strains::rest();
+        assert!(matching::solve(&model, &ALPHA, &mut w).all_converged());
+        let basis = shapes(&model, &w);
+        let c = basis.project(&model, &w.kappa, &[0.0; N]);
+        let mut motion = std::boxed::Box::new(Motion::<f64, N>::NONE);
+        motion.linearise(&model, &basis, &c, 1e-3);
+        let n = motion.count;
+        let (mut kappa, mut stretch) = ([0.0; N], [0.0; N]);
+        basis.strains(&c, &mut kappa, &mut stretch);
+        let mass = mass_matrix(&model, &basis, n, &kappa, &stretch);
+        let rates: [f64; BASIS] = core::array::from_fn(|i| 0.3 - 0.1 * i as f64);
+        let force = motion.force_of(&rates);
+        let scale = force.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+        for (i, &f) in force.iter().enumerate().take(n) {
+            let direct: f64 = (0..n).map(|k| mass[i.max(k)][i.min(k)] * rates[k]).sum();
+            // Round-off of the factorisation and its product: measured 3.1e-16 of the largest
+            // entry; 3e-15 is ten times that.
+            assert!(
+                (f - direct).abs() < 3e-15 * scale,
+                "{i}: {f} against {direct}"
+            );
+        }
+        assert!(scale > 0.0 && force[n..].iter().all(|&f| f == 0.0));
     }
 
     /// The lowest frequency of the reduced equations on a uniform arm, Hill off, is the

@@ -18,7 +18,9 @@
 //! answer also gives apart. With integral action (a firmware with the `integral` feature, and a
 //! set-up that asks for it) the observer follows each step, as in the host's controller: the
 //! model's force under the step's activations, the observer's update, its estimate the law's
-//! disturbance from the next step on; its cost is in the step's count. Counts come from a
+//! disturbance from the next step on; on sensors, the estimator's learnt scales instead
+//! (`controller::estimate::scales`, at the set-up's integral gain), what they add to the model's
+//! forces the law's disturbance. Its cost is in the step's count. Counts come from a
 //! [`Counter`] restarted before each counted region, so that they depend only on the instructions
 //! run, never on how long the board waited for the host.
 //!
@@ -32,7 +34,7 @@ use controller::estimate::{
 };
 use controller::groups::LONGITUDINAL;
 #[cfg(feature = "integral")]
-use controller::integral::{IntegralSettings, Observer};
+use controller::integral::{IntegralSettings, Observer, scaled_difference};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
 #[cfg(feature = "integral")]
 use controller::math::WRENCH;
@@ -79,9 +81,12 @@ pub struct Board<'a, const N: usize> {
     /// The integral action's observer, in static storage, if the firmware has one.
     #[cfg(feature = "integral")]
     observer: Option<&'a mut Observer<f32, N>>,
-    /// Whether the set-up asked for integral action.
+    /// Whether the set-up asked for integral action on the state (the observer).
     #[cfg(feature = "integral")]
     integrating: bool,
+    /// Whether it asked for integral action on sensors (the estimator's scales).
+    #[cfg(feature = "integral")]
+    scaling: bool,
 }
 
 /// The law's control step a board runs.
@@ -161,6 +166,8 @@ impl<'a, const N: usize> Board<'a, N> {
             observer: None,
             #[cfg(feature = "integral")]
             integrating: false,
+            #[cfg(feature = "integral")]
+            scaling: false,
         }
     }
 
@@ -259,28 +266,42 @@ impl<'a, const N: usize> Board<'a, N> {
             ..LawSettings::default()
         };
         self.configured = false;
-        let Ok(sensing) = s.sensing.sensors() else {
+        let Ok(mut sensing) = s.sensing.sensors() else {
             return Code::InvalidSettings;
         };
         if self.law.init(&arm, settings).is_err() {
             return Code::InvalidSettings;
         }
-        if let Some((sensors, settings)) = &sensing {
+        let integral = s.integral.gain != 0.0;
+        if let Some((sensors, settings)) = &mut sensing {
             let Some(eyes) = &mut self.eyes else {
                 return Code::NoEstimator;
             };
+            // On sensors the integral action is the estimator's scales, learnt at its gain
+            // (as the host's set-up has it).
+            if integral {
+                if !cfg!(feature = "integral") {
+                    return Code::NoIntegral;
+                }
+                settings.adaptation = s.integral.gain as f32;
+            }
             let model = self.law.model();
             if (eyes.init)(eyes.estimator, model, Some(sensors), *settings).is_err() {
                 return Code::InvalidSettings;
             }
         }
-        // The observer reads the state: the host refuses sensors with it, and so does the board.
-        if s.integral.gain != 0.0 && sensing.is_some() {
-            return Code::InvalidSettings;
-        }
-        let code = self.set_integral(&s.integral);
+        // The observer reads the state: on sensors it is not set up.
+        let code = if sensing.is_some() {
+            self.set_integral(&IntegralSettingsMsg::OFF)
+        } else {
+            self.set_integral(&s.integral)
+        };
         if code != Code::Ok {
             return code;
+        }
+        #[cfg(feature = "integral")]
+        {
+            self.scaling = integral && sensing.is_some();
         }
         if s.anytime != 0 && self.handoff.is_none() {
             return Code::NoAnytime;
@@ -340,7 +361,7 @@ impl<'a, const N: usize> Board<'a, N> {
             answer.integral = IntegralMsg {
                 largest: f64::from(observer.largest()),
                 resets: observer.resets(),
-                _pad: 0,
+                ..IntegralMsg::ZERO
             };
         }
         #[cfg(not(feature = "integral"))]
@@ -371,15 +392,13 @@ impl<'a, const N: usize> Board<'a, N> {
         let start = counter.instructions();
         self.adopt(answer);
         let estimating = self.estimating;
+        #[cfg(feature = "integral")]
+        let scaling = self.scaling;
+        #[cfg(not(feature = "integral"))]
+        let scaling = false;
         let act = if let Some(eyes) = self.eyes.as_mut().filter(|_| estimating) {
-            step_on_estimate(
-                self.law,
-                self.step,
-                eyes,
-                &request.reading,
-                (counter, start),
-                answer,
-            )
+            let law = (&mut *self.law, self.step, scaling);
+            step_on_estimate(law, eyes, &request.reading, (counter, start), answer)
         } else {
             Some(self.law_step(&request.state, answer))
         };
@@ -475,13 +494,13 @@ fn task_of(task: &TaskMsg) -> Task<f32> {
     }
 }
 
-/// The estimator's update on `reading`, the law's `step` on its estimate, the estimator told
-/// the activations; `None` if the estimate is lost (the answer's activations stay zero, the
-/// muscles relaxed). The estimator's instructions since `start` (the step's count) go into
-/// `answer`, with its counts.
+/// The estimator's update on `reading`, the law's `step` on its estimate (and, if `scaling`,
+/// the integral action's disturbance from the estimator's scales), the estimator told the
+/// activations; `None` if the estimate is lost (the answer's activations stay zero, the muscles
+/// relaxed). The estimator's instructions since `start` (the step's count) go into `answer`,
+/// with its counts.
 fn step_on_estimate<const N: usize>(
-    law: &mut Controller<f32, N>,
-    step: Step<N>,
+    (law, step, scaling): (&mut Controller<f32, N>, Step<N>, bool),
     eyes: &mut Eyes<'_, N>,
     reading: &Reading<f32>,
     (counter, start): (&mut impl Counter, u64),
@@ -495,11 +514,46 @@ fn step_on_estimate<const N: usize>(
         return None;
     }
     let act = step(law, eyes.estimator.estimate());
+    if scaling {
+        cancel_scales(law, eyes.estimator, &act.activations, answer);
+    }
     let stepped = counter.instructions();
     let couples = law.muscle_couples();
     (eyes.actuated)(eyes.estimator, law.model(), &act.activations, couples);
     answer.estimator_instructions = (sensed - start + counter.instructions() - stepped) as u32;
     Some(act)
+}
+
+/// The law's disturbance from the next step on: what the estimator's learnt scales add to the
+/// model's forces under `activations` (`controller::integral::scaled_difference`), reported in
+/// `answer`.
+#[cfg(feature = "integral")]
+fn cancel_scales<const N: usize>(
+    law: &mut Controller<f32, N>,
+    estimator: &Estimator<f32, N>,
+    activations: &Activations<f32>,
+    answer: &mut Answer,
+) {
+    let scales = estimator.scales();
+    let mut r = [[0.0; WRENCH]; N];
+    scaled_difference(law, scales, activations, &mut r);
+    law.set_disturbance(Some(&r));
+    answer.integral = IntegralMsg {
+        largest: f64::from(r.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()))),
+        resets: estimator.scale_resets(),
+        scales: [scales.stiffness, scales.strength, scales.damping].map(f64::from),
+        ..IntegralMsg::ZERO
+    };
+}
+
+/// Without integral action nothing is cancelled (the set-up refused it).
+#[cfg(not(feature = "integral"))]
+fn cancel_scales<const N: usize>(
+    _: &mut Controller<f32, N>,
+    _: &Estimator<f32, N>,
+    _: &Activations<f32>,
+    _: &mut Answer,
+) {
 }
 
 #[cfg(test)]
@@ -865,6 +919,67 @@ mod tests {
         assert_eq!(lost.sensing, counts.into());
         assert_eq!(counts.frames + counts.skipped_frames, 6);
         assert!(counts.frames > 0);
+    }
+
+    /// With markers and integral action the board learns the arm's scales as the host's f32
+    /// estimator does, at the set-up's integral gain, and cancels what they add to the model's
+    /// forces as the host's law does: the answers and the scales bit for bit, the observer not
+    /// needed (nor set up).
+    #[cfg(feature = "integral")]
+    #[test]
+    fn with_markers_and_integral_action_the_board_learns_the_scales_as_the_host() {
+        use controller::integral::scaled_difference;
+        use controller::math::WRENCH;
+
+        let mut storage = Boxed::new();
+        let mut board = storage.board(true);
+        let mut ticks = Ticks(0);
+        let mut configure = request(Command::Configure, 0, 0);
+        configure.settings.sensing = markers();
+        configure.settings.integral = IntegralSettingsMsg {
+            gain: 20.0,
+            period: 1e-3,
+            damping: 8.0,
+        };
+        let ok = u32::from(Code::Ok);
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
+
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let mut estimator = Box::new(Estimator::<f32, ELEMENTS>::EMPTY);
+        let (sensors, mut settings) = markers().sensors().unwrap().unwrap();
+        settings.adaptation = 20.0;
+        estimator
+            .init(host.model(), Some(&sensors), settings)
+            .unwrap();
+        host.redesign(
+            Task::reach([0.10, 0.12]),
+            &DesignSettings::default(),
+            &mut host_ws,
+        );
+        estimator.set_design(host.model(), host_ws.strains());
+        let mut moved = false;
+        // A frame every eight periods, the arm jumping between the recorded states: the
+        // frames correct the model's motion, and the scales move.
+        for k in 0..64 {
+            let mut step = request(Command::Step, k as u64, 0);
+            if k % 8 == 0 {
+                step.reading = marker_reading((k / 8) % STATES.len(), (k / 8) as u32);
+            }
+            let (answer, _) = board.handle(&step, &mut ticks, usage);
+            estimator.update(host.model(), &step.reading);
+            let act = host.step(estimator.estimate());
+            let mut r = [[0.0; WRENCH]; ELEMENTS];
+            scaled_difference(&host, estimator.scales(), &act.activations, &mut r);
+            host.set_disturbance(Some(&r));
+            estimator.actuated(host.model(), &act.activations, host.muscle_couples());
+            let s = estimator.scales();
+            let scales = [s.stiffness, s.strength, s.damping].map(f64::from);
+            assert_eq!(answer.activations, act.activations, "period {k}");
+            assert_eq!(answer.integral.scales, scales, "period {k}");
+            moved |= scales != [1.0; 3];
+        }
+        assert!(moved, "{:?}", estimator.scales());
     }
 
     /// With integral action the board answers as the host's f32 law followed by its f32

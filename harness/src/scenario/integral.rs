@@ -1,5 +1,6 @@
-//! `[integral]`: integral action, a disturbance observer on the arm's momentum (docs/MODEL.md
-//! §8); off by default (the paper's law, bit for bit).
+//! `[integral]`: integral action (docs/MODEL.md §8), off by default (the paper's law, bit for
+//! bit): on the state, a disturbance observer on the arm's momentum; on sensors, the arm's
+//! stiffness, strength and damping scales learnt by the estimator.
 //!
 //! ```toml
 //! [integral]
@@ -18,7 +19,9 @@ use super::{ScenarioError, SensingSpec};
 pub struct IntegralSpec {
     /// Whether the law cancels the observer's estimate too. Default false.
     pub enabled: bool,
-    /// The observer's gain `K`, s⁻¹ (`controller::integral::IntegralSettings::gain`).
+    /// The rate at which it follows the model's error, s⁻¹: on the state the observer's gain
+    /// `K` (`controller::integral::IntegralSettings::gain`), on sensors the scales' `k`
+    /// (`controller::estimate::EstimatorSettings::adaptation`). Default 20.
     pub gain: f64,
 }
 
@@ -31,15 +34,24 @@ impl IntegralSpec {
         *self == Self::default()
     }
 
-    /// Checks the gain, and that the controller reads the state: the observer needs the
-    /// arm's momentum, which the estimator's tracks do not give well enough yet (measured, on
-    /// markers at σ = 0.15 mm a 20 % softer arm ends the first target 243 mm off with it and
-    /// 42 mm without; docs/MODEL.md §8).
+    /// Checks the gain, and that the controller can run it: on the state (the observer on its
+    /// momentum) or on sensors whose estimator predicts with the model's motion (the scales
+    /// are learnt from that prediction's corrections); not on the exact state fitted through
+    /// the shapes, which has neither (measured, the observer there ends the first target 150 mm
+    /// off; docs/MODEL.md §8).
     pub(super) fn validate(&self, sensing: &SensingSpec) -> Result<(), ScenarioError> {
-        if self.enabled && (sensing.reads() || sensing.estimate) {
+        if self.enabled && sensing.estimate && !sensing.reads() {
             return invalid(
-                "`[integral]` needs the plant's state: it does not run with `[sensing]` sensors \
-                 or `estimate` yet (docs/MODEL.md §8)"
+                "`[integral]` does not run on `[sensing] estimate` (the exact state fitted \
+                 through the shapes): it runs on the state itself or on sensors \
+                 (docs/MODEL.md §8)"
+                    .into(),
+            );
+        }
+        if self.enabled && sensing.reads() && !sensing.motion {
+            return invalid(
+                "`[integral]` on sensors needs `[sensing] motion = true`: the arm's scales are \
+                 learnt from what the frames correct of the model's motion (docs/MODEL.md §8.2)"
                     .into(),
             );
         }

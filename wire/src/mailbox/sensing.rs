@@ -124,6 +124,7 @@ impl SensingMsg {
             min_sensors: self.min_sensors as usize,
             shape_error: self.shape_error,
             motion: self.motion != 0,
+            adaptation: 0.0,
         };
         Ok(Some((sensors, settings)))
     }
