@@ -465,6 +465,58 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     assert!(flash <= 74_000, "{flash} B of flash");
 }
 
+/// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
+/// (σ = 0.15 mm, seed 1), with integral action, on the firmware's default grid: the board's
+/// estimator learns the arm's scales (f32) as HIL's does (f64), and the phases end together.
+/// The step, its estimator and cancellation included, does not keep its budget, nor the RAM
+/// and flash: golden bounds, so that they do not grow unseen (docs/PIL.md says what it needs).
+#[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-markers-integral");
+    let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
+                 [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
+                 [integral]\nenabled = true\n";
+    for name in ["reach.toml", "grasp.toml"] {
+        // Measured 6.1 and 22.7 µm (the reach), 15.7 µm (the grasp); the issue asks 1 mm,
+        // 0.22 mm is 10× the worst.
+        let (pil, hil) = pil_beside_hil(&dir, name, extra, 2.2e-4);
+        let ratio = |s: &serde_json::Value| {
+            let scales = &s["integral"]["scales"];
+            scales["strength"].as_f64().unwrap() / scales["stiffness"].as_f64().unwrap()
+        };
+        let (board, host) = (ratio(&pil), ratio(&hil));
+        let steps = &pil["instructions"];
+        let ram = pil["ram_used_bytes"].as_u64().unwrap();
+        println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 (the reach,
+        // 1.2408 against 1.2399) and 6e-4 apart; 9e-3 is 10× the larger.
+        assert!(
+            (board - host).abs() < 9e-3,
+            "{name}: {board} against {host}"
+        );
+        let largest = steps["max"].as_u64().unwrap();
+        // Measured 126,673 (the reach) and 119,737 (the grasp), the estimator's part at most
+        // 47,780: over the 84,000 budget (the law, the model's forces twice and the
+        // cancellation's QP take the rest). A golden bound, 2.6 % above.
+        assert!(largest <= 130_000, "{name}: {largest} instructions");
+        // Measured 33,180 B, over 32 KiB. A golden bound, 2.5 % above.
+        assert!(ram <= 34_000, "{name}: {ram} B of RAM");
+    }
+    let features = harness::pil::Features {
+        estimator: true,
+        integral: true,
+        anytime: false,
+    };
+    let elf = harness::pil::firmware(None, 25, features).unwrap();
+    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+    println!("{}: {flash} B of flash", elf.display());
+    // Measured 131,204 B, against 110,224 B with the estimator alone. A golden bound, 2.1 %
+    // above.
+    assert!(flash <= 134_000, "{flash} B of flash");
+}
+
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits
 /// until it has written part of its time series, and returns it with its emulator's pid.
 fn start_pil(args: &[&str], dir: &Path) -> (Child, u32) {

@@ -296,6 +296,7 @@ mod tests {
         assert_eq!((r.muscle_strength, p.muscle_strength), (1.0, 1.5));
         let robust = Scenario::parse(include_str!("../../../scenarios/reach-robust.toml")).unwrap();
         assert!(robust.integral.enabled && !robust.plant.is_nominal());
+        assert!(robust.sensing.reads());
         // The default strength and plant are not written out, so that a written scenario reads
         // as before.
         let written = toml::to_string(&r).unwrap();
