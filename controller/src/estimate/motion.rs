@@ -58,6 +58,10 @@ pub struct Motion<T, const N: usize> {
 /// is weighed against ([`super::scales`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Forces<T> {
+    /// The model's whole force `−c − f`, summed as the elastic force less each Voronoi point's
+    /// muscle couple in turn (the scales then add only their differences from 1, so that the
+    /// model's own scales predict as without them, bit for bit).
+    pub model: [T; CURVATURES],
     /// The elastic force `−c`.
     pub elastic: [T; CURVATURES],
     /// The muscles' force `−f` under the law's activations.
@@ -70,6 +74,7 @@ pub struct Forces<T> {
 impl<T: Real> Forces<T> {
     /// None.
     pub const ZERO: Self = Self {
+        model: [T::ZERO; CURVATURES],
         elastic: [T::ZERO; CURVATURES],
         muscles: [T::ZERO; CURVATURES],
         damping: [T::ZERO; CURVATURES],
@@ -156,12 +161,14 @@ impl<T: Real, const N: usize> Motion<T, N> {
         for (e, &c) in forces.elastic.iter_mut().zip(values).take(n) {
             *e = -c;
         }
+        forces.model = forces.elastic;
         for (k, (shapes, unit)) in self.bending.iter().zip(couples).enumerate() {
             let weights = muscle::group_weights(&model.voronoi_profiles[k], u);
             let couple = weights[0] * unit[0] + weights[1] * unit[1];
             if couple != T::zero() {
-                for (m, &f) in forces.muscles.iter_mut().zip(shapes).take(n) {
-                    *m -= couple * f;
+                for (i, &f) in shapes.iter().enumerate().take(n) {
+                    forces.model[i] -= couple * f;
+                    forces.muscles[i] -= couple * f;
                 }
             }
         }
@@ -173,11 +180,12 @@ impl<T: Real, const N: usize> Motion<T, N> {
     /// `M⁻¹ (a (−c) + b (−f))`; zero for the stretch shapes.
     pub fn accelerations(&self, forces: &Forces<T>, scales: &Scales<T>) -> [T; BASIS] {
         let mut rhs = [T::zero(); CURVATURES];
-        let more_damping = scales.damping - T::one();
+        let more = [scales.stiffness, scales.strength, scales.damping].map(|s| s - T::one());
         for (i, r) in rhs.iter_mut().enumerate() {
-            *r = scales.stiffness * forces.elastic[i]
-                + scales.strength * forces.muscles[i]
-                + more_damping * forces.damping[i];
+            *r = forces.model[i]
+                + more[0] * forces.elastic[i]
+                + more[1] * forces.muscles[i]
+                + more[2] * forces.damping[i];
         }
         self.solved(&rhs)
     }

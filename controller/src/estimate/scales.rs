@@ -137,6 +137,7 @@ mod tests {
 
     fn forces(elastic: [f64; CURVATURES], muscles: [f64; CURVATURES]) -> Forces<f64> {
         Forces {
+            model: core::array::from_fn(|i| elastic[i] + muscles[i]),
             elastic,
             muscles,
             damping: core::array::from_fn(|i| 0.3 * (i as f64 - 2.0)),
