@@ -129,7 +129,7 @@ impl<const N: usize> Brain<N> {
                         integral: IntegralMsg::ZERO,
                     };
                 }
-                let learnt = (*e.scales(), e.scale_resets());
+                let learnt = (e.scales(), e.scale_resets());
                 (e.estimate(), counts, Some(learnt))
             }
         };

@@ -377,15 +377,15 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 81,030 (reach) and 79,780 (grasp), the estimator's part at most 44,672 with
+        // Measured 80,917 (reach) and 79,668 (grasp), the estimator's part at most 44,563 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
-        // 27,648 B (its re-designs made at once: sensors, see `redesign`).
+        // 27,696 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 110,224 B (95,600 B before the model's
+    // The runs built it; this returns its path. Measured 110,336 B (95,600 B before the model's
     // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
     // says what it needs). The bound is a golden value, 2.2 % above that figure, so that the
     // estimator's flash does not grow unseen.
@@ -479,9 +479,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 6.1 and 22.7 µm (the reach), 15.7 µm (the grasp); the issue asks 1 mm,
-        // 0.22 mm is 10× the worst.
-        let (pil, hil) = pil_beside_hil(&dir, name, extra, 2.2e-4);
+        // Measured 8.4 and 16.1 µm (the reach), 10.8 µm (the grasp); the issue asks 1 mm,
+        // 0.16 mm is 10× the worst.
+        let (pil, hil) = pil_beside_hil(&dir, name, extra, 1.6e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
             scales["strength"].as_f64().unwrap() / scales["stiffness"].as_f64().unwrap()
@@ -491,17 +491,17 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
         // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 (the reach,
-        // 1.2408 against 1.2399) and 6e-4 apart; 9e-3 is 10× the larger.
+        // 1.2408 against 1.2399) and 4e-4 apart; 9e-3 is 10× the larger.
         assert!(
             (board - host).abs() < 9e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // Measured 126,673 (the reach) and 119,737 (the grasp), the estimator's part at most
-        // 47,780: over the 84,000 budget (the law, the model's forces twice and the
-        // cancellation's QP take the rest). A golden bound, 2.6 % above.
+        // Measured 127,088 (the reach) and 120,148 (the grasp), the estimator's part at most
+        // 48,164: over the 84,000 budget (the law, the model's forces twice and the
+        // cancellation's QP take the rest). A golden bound, 2.3 % above.
         assert!(largest <= 130_000, "{name}: {largest} instructions");
-        // Measured 33,180 B, over 32 KiB. A golden bound, 2.5 % above.
+        // Measured 33,204 B, over 32 KiB. A golden bound, 2.4 % above.
         assert!(ram <= 34_000, "{name}: {ram} B of RAM");
     }
     let features = harness::pil::Features {
@@ -512,9 +512,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 131,204 B, against 110,224 B with the estimator alone. A golden bound, 2.1 %
+    // Measured 122,992 B, against 110,336 B with the estimator alone. A golden bound, 2.0 %
     // above.
-    assert!(flash <= 134_000, "{flash} B of flash");
+    assert!(flash <= 125_500, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

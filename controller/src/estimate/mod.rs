@@ -16,6 +16,9 @@
 //!   ([`EstimatorSettings::motion`]; otherwise a rate that decays), corrected with the frame's
 //!   fit at the time the frame was taken and predicted to every control period in between,
 //!   which gives the rates Hill's `Fv` needs.
+//! - **The arm's scales** ([`scales`], with [`EstimatorSettings::adaptation`]): its stiffness,
+//!   strength and damping as multiples of the model's, learnt from what the frames correct of
+//!   that prediction, for the law's integral action on sensors (docs/MODEL.md §8.2).
 //! - **Out:** the estimate as an [`ArmState`] on the controller's grid, the one the law reads,
 //!   consistent with its strains by construction.
 //!
@@ -31,6 +34,7 @@ pub mod basis;
 pub mod fit;
 pub mod held;
 pub mod motion;
+#[cfg(feature = "integral")]
 pub mod scales;
 pub mod shape;
 pub mod track;
@@ -42,6 +46,7 @@ use crate::model::{Activations, ArmState, Model, Strains};
 use basis::Basis;
 use fit::Place;
 use motion::{Forces, Motion};
+#[cfg(feature = "integral")]
 use scales::{Adaptation, Scales};
 use track::{Step, Track};
 
@@ -140,7 +145,8 @@ pub struct EstimatorSettings<T> {
     pub motion: bool,
     /// The rate at which the arm's stiffness and strength scales follow the frames'
     /// corrections, s⁻¹ ([`scales`], docs/MODEL.md §8.2); zero (the default) keeps the
-    /// model's. Only with [`EstimatorSettings::motion`].
+    /// model's. Only with [`EstimatorSettings::motion`], and with the crate's `integral`
+    /// feature (without it the scales are the model's).
     pub adaptation: T,
     /// The prediction's weight in a frame's fit, relative to the data's mean: it holds the
     /// shapes no sensor of the frame sees. Default 1e-6.
@@ -251,7 +257,8 @@ pub struct Estimator<T: Real, const N: usize> {
     observed: bool,
     /// The model's forces on the shapes at the estimate under the law's last activations.
     forces: Forces<T>,
-    /// The arm's stiffness and strength as the frames' corrections have them.
+    /// The arm's stiffness, strength and damping as the frames' corrections have them.
+    #[cfg(feature = "integral")]
     adaptation: Adaptation<T>,
     /// The accelerations of the coefficients under `forces` on an arm of those scales, s⁻²
     /// (zero without [`EstimatorSettings::motion`]).
@@ -382,6 +389,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         motion: Motion::NONE,
         observed: false,
         forces: Forces::ZERO,
+        #[cfg(feature = "integral")]
         adaptation: Adaptation::new(T::ZERO),
         accelerations: [T::ZERO; BASIS],
         estimate: ArmState::ZERO,
@@ -418,11 +426,15 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.pending.clear();
         self.waiting.clear();
         self.counts = Counts::default();
-        self.adaptation = Adaptation::new(if settings.motion {
-            settings.adaptation
-        } else {
-            T::zero()
-        });
+        #[cfg(feature = "integral")]
+        {
+            let gain = if settings.motion {
+                settings.adaptation
+            } else {
+                T::zero()
+            };
+            self.adaptation = Adaptation::new(gain);
+        }
         self.still();
         self.shape_ahead(model, T::zero());
         Ok(())
@@ -475,11 +487,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
             let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
             self.basis.strains(&values, &mut kappa, &mut stretch);
-            // The arm's stretch under `u` is the model's under `ratio · u` (the axial balance
-            // scales as the bending one).
-            let ratio = self.adaptation.scales().ratio();
-            let held = activations.map(|u| u * ratio);
-            held::held_stretch(model, &held, &kappa, &mut self.basis.held);
+            held::held_stretch(
+                model,
+                &self.held_by(activations),
+                &kappa,
+                &mut self.basis.held,
+            );
         }
         // Before the first fitted frame there is no estimate to move: the straight arm at rest
         // is all the estimator knows.
@@ -492,19 +505,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             self.motion.linearise(model, &self.basis, values, period);
         }
         self.forces = self.motion.forces(model, values, activations, couples);
-        let [_, rates] = &self.current;
-        let gamma = self.settings.rate_decay;
-        for (d, m) in self
-            .forces
-            .damping
-            .iter_mut()
-            .zip(self.motion.force_of(rates))
-        {
-            *d = -gamma * m;
-        }
-        self.accelerations = self
-            .motion
-            .accelerations(&self.forces, self.adaptation.scales());
+        #[cfg(feature = "integral")]
+        self.scale_forces();
+        self.accelerations = self.motion.accelerations(&self.forces);
     }
 
     /// Whether the stretch is among the shapes: fitted to sensors that see it, or projected
@@ -516,17 +519,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// Whether a frame is being fitted or waits to be.
     pub fn fitting(&self) -> bool {
         self.pending.is_full() || self.waiting.is_full()
-    }
-
-    /// The arm's stiffness and strength as multiples of the model's, as learnt so far
-    /// ([`EstimatorSettings::adaptation`]; the model's own without it).
-    pub fn scales(&self) -> &Scales<T> {
-        self.adaptation.scales()
-    }
-
-    /// How many times the scales started again at the model's (not finite, or out of bounds).
-    pub fn scale_resets(&self) -> u32 {
-        self.adaptation.resets()
     }
 
     /// What was refused and missed so far.
@@ -686,6 +678,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             }
         }
         if self.settings.motion && self.fitted {
+            #[cfg(feature = "integral")]
             self.learn(&corrected, &predicted);
             self.carry_correction(&corrected, &predicted, taken);
         } else {
@@ -733,6 +726,57 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
     }
 
+    /// The estimate: the tracks' shape `lead` s past the last accepted frame.
+    fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
+        let [values, rates] = &mut self.current;
+        let step = Step::over(lead, &self.settings);
+        for (i, (t, &a)) in self.tracks.iter().zip(&self.accelerations).enumerate() {
+            (values[i], rates[i]) = t.ahead_by(&step, a);
+        }
+        self.basis.state(model, values, rates, &mut self.estimate);
+    }
+}
+
+/// Integral action on sensors: the arm's scales (docs/MODEL.md §8.2).
+#[cfg(feature = "integral")]
+impl<T: Real, const N: usize> Estimator<T, N> {
+    /// The arm's stiffness and strength as multiples of the model's, as learnt so far
+    /// ([`EstimatorSettings::adaptation`]; the model's own without it).
+    pub fn scales(&self) -> Scales<T> {
+        self.adaptation.scales()
+    }
+
+    /// How many times the scales started again at the model's (not finite, or out of bounds).
+    pub fn scale_resets(&self) -> u32 {
+        self.adaptation.resets()
+    }
+
+    /// The activations whose stretch on the model is the arm's under `u`: `u` times the
+    /// learnt ratio of strength to stiffness (the axial balance scales as the bending one).
+    fn held_by(&self, u: &Activations<T>) -> Activations<T> {
+        let ratio = self.scales().ratio();
+        u.map(|u| u * ratio)
+    }
+
+    /// Where the scales are learnt: the damping's force at the estimate's rates, and what the
+    /// scales add to the prediction's force.
+    fn scale_forces(&mut self) {
+        if !self.adaptation.learns() {
+            return;
+        }
+        let [_, rates] = &self.current;
+        let gamma = self.settings.rate_decay;
+        for (d, m) in self
+            .forces
+            .damping
+            .iter_mut()
+            .zip(self.motion.force_of(rates))
+        {
+            *d = -gamma * m;
+        }
+        self.scales().apply(&mut self.forces);
+    }
+
     /// The scales take the evidence of a frame's correction of the rates (from `predicted` to
     /// `corrected`): the force it took, `M δċ` ([`scales`]).
     fn learn(&mut self, corrected: &[Track<T>; BASIS], predicted: &[Track<T>; BASIS]) {
@@ -743,15 +787,14 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let impulse = self.motion.force_of(&change);
         self.adaptation.learn(&impulse, &self.forces);
     }
+}
 
-    /// The estimate: the tracks' shape `lead` s past the last accepted frame.
-    fn shape_ahead(&mut self, model: &Model<T, N>, lead: T) {
-        let [values, rates] = &mut self.current;
-        let step = Step::over(lead, &self.settings);
-        for (i, (t, &a)) in self.tracks.iter().zip(&self.accelerations).enumerate() {
-            (values[i], rates[i]) = t.ahead_by(&step, a);
-        }
-        self.basis.state(model, values, rates, &mut self.estimate);
+/// Without integral action the model's own arm.
+#[cfg(not(feature = "integral"))]
+impl<T: Real, const N: usize> Estimator<T, N> {
+    /// The activations themselves: the model's stretch is the arm's.
+    fn held_by(&self, u: &Activations<T>) -> Activations<T> {
+        *u
     }
 }
 

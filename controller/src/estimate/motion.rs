@@ -30,7 +30,6 @@
 use super::BASIS;
 use super::basis::{Basis, CURVATURES};
 use super::fit::{factorise, substitute};
-use super::scales::Scales;
 use crate::Real;
 use crate::groups::LONGITUDINAL;
 use crate::math::{DIM, Vector};
@@ -53,30 +52,35 @@ pub struct Motion<T, const N: usize> {
     reach: T,
 }
 
-/// The model's generalised forces on the curvature shapes at a state (see the module), per
-/// unit coefficient: what [`Motion::accelerations`] solves for and what a frame's correction
-/// is weighed against ([`super::scales`]).
+/// The generalised forces on the curvature shapes at a state (see the module), per unit
+/// coefficient: what [`Motion::accelerations`] solves for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Forces<T> {
-    /// The model's whole force `−c − f`, summed as the elastic force less each Voronoi point's
-    /// muscle couple in turn (the scales then add only their differences from 1, so that the
-    /// model's own scales predict as without them, bit for bit).
-    pub model: [T; CURVATURES],
+    /// The force the prediction takes: the model's `−c − f`, summed as the elastic force less
+    /// each Voronoi point's muscle couple in turn (with integral action on sensors, plus what
+    /// the arm's learnt scales add: `super::scales`).
+    pub total: [T; CURVATURES],
     /// The elastic force `−c`.
+    #[cfg(feature = "integral")]
     pub elastic: [T; CURVATURES],
     /// The muscles' force `−f` under the law's activations.
+    #[cfg(feature = "integral")]
     pub muscles: [T; CURVATURES],
     /// The damping's force `−γ M ċ` at the estimate's rates (the tracks apply it as their
-    /// rates' decay).
+    /// rates' decay), set by the estimator where it learns the scales.
+    #[cfg(feature = "integral")]
     pub damping: [T; CURVATURES],
 }
 
 impl<T: Real> Forces<T> {
     /// None.
     pub const ZERO: Self = Self {
-        model: [T::ZERO; CURVATURES],
+        total: [T::ZERO; CURVATURES],
+        #[cfg(feature = "integral")]
         elastic: [T::ZERO; CURVATURES],
+        #[cfg(feature = "integral")]
         muscles: [T::ZERO; CURVATURES],
+        #[cfg(feature = "integral")]
         damping: [T::ZERO; CURVATURES],
     };
 }
@@ -158,38 +162,36 @@ impl<T: Real, const N: usize> Motion<T, N> {
         if !(n > 0 && size <= T::lit(4.0) * self.reach) {
             return forces;
         }
-        for (e, &c) in forces.elastic.iter_mut().zip(values).take(n) {
-            *e = -c;
+        for (t, &c) in forces.total.iter_mut().zip(values).take(n) {
+            *t = -c;
         }
-        forces.model = forces.elastic;
+        #[cfg(feature = "integral")]
+        {
+            forces.elastic = forces.total;
+        }
         for (k, (shapes, unit)) in self.bending.iter().zip(couples).enumerate() {
             let weights = muscle::group_weights(&model.voronoi_profiles[k], u);
             let couple = weights[0] * unit[0] + weights[1] * unit[1];
             if couple != T::zero() {
                 for (i, &f) in shapes.iter().enumerate().take(n) {
-                    forces.model[i] -= couple * f;
-                    forces.muscles[i] -= couple * f;
+                    forces.total[i] -= couple * f;
+                    #[cfg(feature = "integral")]
+                    {
+                        forces.muscles[i] -= couple * f;
+                    }
                 }
             }
         }
         forces
     }
 
-    /// The coefficients' accelerations under `forces` on an arm whose stiffness and muscle
-    /// strength are `scales` times the model's, s⁻² per unit coefficient:
-    /// `M⁻¹ (a (−c) + b (−f))`; zero for the stretch shapes.
-    pub fn accelerations(&self, forces: &Forces<T>, scales: &Scales<T>) -> [T; BASIS] {
-        let mut rhs = [T::zero(); CURVATURES];
-        let more = [scales.stiffness, scales.strength, scales.damping].map(|s| s - T::one());
-        for (i, r) in rhs.iter_mut().enumerate() {
-            *r = forces.model[i]
-                + more[0] * forces.elastic[i]
-                + more[1] * forces.muscles[i]
-                + more[2] * forces.damping[i];
-        }
-        self.solved(&rhs)
+    /// The coefficients' accelerations under `forces`, s⁻² per unit coefficient:
+    /// `M⁻¹ total`; zero for the stretch shapes.
+    pub fn accelerations(&self, forces: &Forces<T>) -> [T; BASIS] {
+        self.solved(&forces.total)
     }
 
+    #[cfg(feature = "integral")]
     /// `M ċ`: the generalised force that changes the coefficients' rates by `rates` in a
     /// second (per unit coefficient); zero before a linearisation.
     pub fn force_of(&self, rates: &[T; BASIS]) -> [T; CURVATURES] {
@@ -292,7 +294,6 @@ mod tests {
     use crate::model::Strains;
 
     const N: usize = 100;
-    const UNIT: Scales<f64> = Scales::UNIT;
     const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
     /// The law's couples per unit weight (`Controller::muscle_couples`) of an arm at rest
@@ -326,10 +327,9 @@ mod tests {
         motion.linearise(&model, &basis, &c, 1e-3);
         let still = [0.0; BASIS];
         let couples = static_couples(&model, &w);
-        let at_rest = motion.accelerations(&motion.forces(&model, &c, &ALPHA, &couples), &UNIT);
+        let at_rest = motion.accelerations(&motion.forces(&model, &c, &ALPHA, &couples));
         // Straight under α, the arm starts toward the design: the design's coefficient first.
-        let straight =
-            motion.accelerations(&motion.forces(&model, &still, &ALPHA, &couples), &UNIT);
+        let straight = motion.accelerations(&motion.forces(&model, &still, &ALPHA, &couples));
         let scale = straight.iter().fold(0.0f64, |m, a| m.max(a.abs()));
         assert!(straight[0] > 0.0 && scale > 1.0, "{straight:?}");
         // Round-off of the projection and the matching condition's tolerance: measured
@@ -339,6 +339,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "integral")]
     /// `M ċ` from the Cholesky factor is the mass matrix as summed from the nodes (its lower
     /// triangle, mirrored) times `ċ`.
     #[test]

@@ -1,22 +1,23 @@
-//! The arm's stiffness and muscle strength as multiples of the model's, learnt from what the
-//! frames correct (docs/MODEL.md §8.2): integral action where the controller sees the arm only
-//! through its sensors.
+//! The arm's stiffness, muscle strength and damping as multiples of the model's, learnt from
+//! what the frames correct (docs/MODEL.md §8.2): integral action where the controller sees the
+//! arm only through its sensors.
 //!
-//! The tracks predict each frame with the model's motion on the curvature shapes, now with the
-//! scales: `M c̈ = a (−c) + b (−f)` (the elastic and muscle forces of [`Forces`]). On an arm
-//! whose stiffness and strength are `a*` and `b*` times the model's, a frame finds the rates
-//! off by what the forces' difference did since the last frame: over an interval `τ`, the
-//! correction `δċ` of the rates measures the residual force `ε = M δċ / τ ≈ (a* − a)(−c) +
-//! (b* − b)(−f)` (in a steady state exactly: the rates stay put, so each correction makes up
-//! what the interval's prediction missed). The scales follow it by a normalised gradient,
+//! The tracks predict each frame with the model's motion on the curvature shapes, with the
+//! scales: `M c̈ = a (−c) + b (−f) + d (−γ M ċ)` (the elastic, muscle and damping forces of
+//! [`Forces`]). On an arm whose scales are `a*`, `b*` and `d*`, a frame finds the rates off by
+//! what the forces' difference did since the last frame: over an interval `τ`, the correction
+//! `δċ` of the rates measures the residual force, `M δċ / τ ≈ ε = (a* − a)(−c) + (b* − b)(−f) +
+//! (d* − d)(−γ M ċ)` (in a steady state exactly: the rates stay put, so each correction makes
+//! up what the interval's prediction missed). The scales follow it by a normalised gradient,
 //!
-//! `a ← a + k τ ⟨ε, −c⟩ / (|c|² + |f|²)`,   `b ← b + k τ ⟨ε, −f⟩ / (|c|² + |f|²)`,
+//! `a ← a + k ⟨M δċ, −c⟩ / N`,  `b ← b + k ⟨M δċ, −f⟩ / N`,  `d ← d + k ⟨M δċ, −γ M ċ⟩ / N`,
 //!
-//! an integral of the frames' evidence at the rate `k` ([`Adaptation::gain`]), which stops
-//! where the prediction is the arm's. At rest with a free tip `c = −(b*/a*) f`, the two
-//! regressors are parallel, and only the ratio `b/a` is learnt: all the statics need (the law
-//! then asks the muscles for the model's stress, [`Scales::ratio`]). Bounded: a scale that is
-//! not finite or leaves `[1/4, 4]` starts again at the model's, counted.
+//! `N = |c|² + |f|² + |γ M ċ|²`: an integral of the frames' evidence at the rate `k` (s⁻¹,
+//! [`Adaptation::new`]), which stops where the prediction is the arm's. At rest with a free
+//! tip `c = −(b*/a*) f` and `ċ = 0`: the elastic and muscle regressors are parallel and only
+//! the ratio `b/a` is learnt, all the statics need (the law then asks the muscles for the
+//! model's stress, [`Scales::ratio`]). Bounded: a scale that is not finite or leaves
+//! `[1/4, 4]` starts again at the model's, counted.
 
 use super::basis::CURVATURES;
 use super::motion::Forces;
@@ -46,6 +47,17 @@ impl<T: Real> Scales<T> {
     pub fn ratio(&self) -> T {
         self.strength / self.stiffness
     }
+
+    /// Adds to the force the prediction takes what these scales add to the model's:
+    /// `(a − 1)(−c) + (b − 1)(−f) + (d − 1)(−γ M ċ)` (nothing for the model's own scales).
+    pub fn apply(&self, forces: &mut Forces<T>) {
+        let more = [self.stiffness, self.strength, self.damping].map(|s| s - T::one());
+        for (i, t) in forces.total.iter_mut().enumerate() {
+            *t += more[0] * forces.elastic[i]
+                + more[1] * forces.muscles[i]
+                + more[2] * forces.damping[i];
+        }
+    }
 }
 
 /// The smallest and largest scale kept: past them the estimate is not an arm's.
@@ -54,7 +66,9 @@ const BOUNDS: [f64; 2] = [0.25, 4.0];
 /// The scales and how they are learnt (see the module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Adaptation<T> {
-    scales: Scales<T>,
+    /// Each scale less one (stiffness, strength, damping): all zero on the model's own arm, so
+    /// that an estimator in static storage stays in `.bss`.
+    offsets: [T; 3],
     /// The rate `k` at which the scales follow the frames' evidence, s⁻¹; zero keeps the
     /// model's.
     gain: T,
@@ -66,7 +80,7 @@ impl<T: Real> Adaptation<T> {
     /// The model's scales, learnt at `gain` s⁻¹ (zero: never).
     pub const fn new(gain: T) -> Self {
         Self {
-            scales: Scales::UNIT,
+            offsets: [T::ZERO; 3],
             gain,
             resets: 0,
         }
@@ -78,8 +92,13 @@ impl<T: Real> Adaptation<T> {
     }
 
     /// The scales now.
-    pub fn scales(&self) -> &Scales<T> {
-        &self.scales
+    pub fn scales(&self) -> Scales<T> {
+        let [a, b, d] = self.offsets.map(|o| T::one() + o);
+        Scales {
+            stiffness: a,
+            strength: b,
+            damping: d,
+        }
     }
 
     /// How many times they started again at the model's.
@@ -100,19 +119,14 @@ impl<T: Real> Adaptation<T> {
             return;
         }
         let step = self.gain / norm;
-        self.scales.stiffness += step * dot(impulse, elastic);
-        self.scales.strength += step * dot(impulse, muscles);
-        self.scales.damping += step * dot(impulse, damping);
-        let [low, high] = BOUNDS.map(T::lit);
-        let within = |s: T| s >= low && s <= high;
+        let evidence = [elastic, muscles, damping].map(|f| dot(impulse, f));
+        for (o, e) in self.offsets.iter_mut().zip(evidence) {
+            *o += step * e;
+        }
+        let [low, high] = BOUNDS.map(|b| T::lit(b - 1.0));
         // Written so that a NaN fails it too.
-        let scales = [
-            self.scales.stiffness,
-            self.scales.strength,
-            self.scales.damping,
-        ];
-        if !scales.into_iter().all(within) {
-            self.scales = Scales::UNIT;
+        if !self.offsets.iter().all(|&o| o >= low && o <= high) {
+            self.offsets = [T::zero(); 3];
             self.resets = self.resets.saturating_add(1);
         }
     }
@@ -137,7 +151,7 @@ mod tests {
 
     fn forces(elastic: [f64; CURVATURES], muscles: [f64; CURVATURES]) -> Forces<f64> {
         Forces {
-            model: core::array::from_fn(|i| elastic[i] + muscles[i]),
+            total: core::array::from_fn(|i| elastic[i] + muscles[i]),
             elastic,
             muscles,
             damping: core::array::from_fn(|i| 0.3 * (i as f64 - 2.0)),
@@ -160,7 +174,7 @@ mod tests {
         };
         let mut a = Adaptation::new(20.0);
         for _ in 0..20_000 {
-            let i = impulse(&f, &truth, a.scales());
+            let i = impulse(&f, &truth, &a.scales());
             a.learn(&i, &f);
         }
         let s = a.scales();
@@ -188,7 +202,7 @@ mod tests {
         f.damping = [0.0; CURVATURES];
         let mut a = Adaptation::new(20.0);
         for _ in 0..20_000 {
-            let i = impulse(&f, &truth, a.scales());
+            let i = impulse(&f, &truth, &a.scales());
             a.learn(&i, &f);
         }
         // The ratio's error shrinks by a factor 1 − k c a frame to round-off (measured 6.4e-15
@@ -207,15 +221,15 @@ mod tests {
         let f = forces([1.0; CURVATURES], [0.5; CURVATURES]);
         let mut off = Adaptation::new(0.0);
         off.learn(&[1.0; CURVATURES], &f);
-        assert_eq!(*off.scales(), Scales::UNIT);
+        assert_eq!(off.scales(), Scales::UNIT);
         assert!(!off.learns());
         let mut a = Adaptation::new(20.0);
         a.learn(&[1e-3; CURVATURES], &f);
         assert!(a.scales().stiffness > 1.0 && a.resets() == 0);
         a.learn(&[f64::NAN; CURVATURES], &f);
-        assert_eq!((*a.scales(), a.resets()), (Scales::UNIT, 1));
+        assert_eq!((a.scales(), a.resets()), (Scales::UNIT, 1));
         // A step of k |impulse| / |forces| = 20 · 1 / 1.1: past four.
         a.learn(&[1.0; CURVATURES], &f);
-        assert_eq!((*a.scales(), a.resets()), (Scales::UNIT, 2));
+        assert_eq!((a.scales(), a.resets()), (Scales::UNIT, 2));
     }
 }

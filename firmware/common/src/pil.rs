@@ -536,7 +536,7 @@ fn cancel_scales<const N: usize>(
 ) {
     let scales = estimator.scales();
     let mut r = [[0.0; WRENCH]; N];
-    scaled_difference(law, scales, activations, &mut r);
+    scaled_difference(law, &scales, activations, &mut r);
     law.set_disturbance(Some(&r));
     answer.integral = IntegralMsg {
         largest: f64::from(r.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()))),
@@ -970,7 +970,7 @@ mod tests {
             estimator.update(host.model(), &step.reading);
             let act = host.step(estimator.estimate());
             let mut r = [[0.0; WRENCH]; ELEMENTS];
-            scaled_difference(&host, estimator.scales(), &act.activations, &mut r);
+            scaled_difference(&host, &estimator.scales(), &act.activations, &mut r);
             host.set_disturbance(Some(&r));
             estimator.actuated(host.model(), &act.activations, host.muscle_couples());
             let s = estimator.scales();
