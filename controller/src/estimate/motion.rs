@@ -314,17 +314,57 @@ mod tests {
         basis
     }
 
+    /// The design of `ALPHA` on the default arm, and the motion linearised there.
+    struct AtDesign {
+        model: Model<f64, N>,
+        /// The design's strains.
+        strains: Strains<f64, N>,
+        /// The shapes around them.
+        basis: Basis<f64, N>,
+        /// The design's coefficients.
+        values: [f64; BASIS],
+        motion: std::boxed::Box<Motion<f64, N>>,
+    }
+
+    fn at_the_design() -> AtDesign {
+        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
+        let mut strains = Strains::rest();
+        assert!(matching::solve(&model, &ALPHA, &mut strains).all_converged());
+        let basis = shapes(&model, &strains);
+        let values = basis.project(&model, &strains.kappa, &[0.0; N]);
+        let mut motion = std::boxed::Box::new(Motion::<f64, N>::NONE);
+        motion.linearise(&model, &basis, &values, 1e-3);
+        AtDesign {
+            model,
+            strains,
+            basis,
+            values,
+            motion,
+        }
+    }
+
     /// A design's shape is at rest under its activations: the matching condition is the
     /// reduced equations' equilibrium, Hill's law on.
     #[test]
     fn a_design_is_at_rest_under_its_activations() {
-        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
-        let mut w = Strains::rest();
-        assert!(matching::solve(&model, &ALPHA, &mut w).all_converged());
-        let basis = shapes(&model, &w);
-        let c = basis.project(&model, &w.kappa, &[0.0; N]);
-        let mut motion = std::boxed::Box::new(Motion::<f64, N>::NONE);
-        motion.linearise(&model, &basis, &c, 1e-3);
+        let AtDesign {
+            model,
+            strains: w,
+            basis,
+            values: c,
+            motion,
+        } = at_the_design();
+        // The design is among its own shapes: its coefficients give back its curvature.
+        let (mut kappa, mut stretch) = ([0.0; N], [0.0; N]);
+        basis.strains(&c, &mut kappa, &mut stretch);
+        let size = w.kappa.iter().fold(0.0f64, |m, k| m.max(k.abs()));
+        let off = kappa
+            .iter()
+            .zip(&w.kappa)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        // Round-off of the orthonormalisation: measured 1.1e-15 of the largest curvature;
+        // 1e-14 is ten times that.
+        assert!(off < 1e-14 * size, "{off:e} of {size:e}");
         let still = [0.0; BASIS];
         let couples = static_couples(&model, &w);
         let at_rest = motion.accelerations(&motion.forces(&model, &c, &ALPHA, &couples));
@@ -339,18 +379,18 @@ mod tests {
         }
     }
 
-    #[cfg(feature = "integral")]
     /// `M ċ` from the Cholesky factor is the mass matrix as summed from the nodes (its lower
     /// triangle, mirrored) times `ċ`.
+    #[cfg(feature = "integral")]
     #[test]
     fn the_force_of_a_rate_is_the_mass_matrix_times_it() {
-        let model = Model::<f64, N>::new(&ArmParams::default()).unwrap();
-        let mut w = Strains::rest();
-        assert!(matching::solve(&model, &ALPHA, &mut w).all_converged());
-        let basis = shapes(&model, &w);
-        let c = basis.project(&model, &w.kappa, &[0.0; N]);
-        let mut motion = std::boxed::Box::new(Motion::<f64, N>::NONE);
-        motion.linearise(&model, &basis, &c, 1e-3);
+        let AtDesign {
+            model,
+            basis,
+            values: c,
+            motion,
+            ..
+        } = at_the_design();
         let n = motion.count;
         let (mut kappa, mut stretch) = ([0.0; N], [0.0; N]);
         basis.strains(&c, &mut kappa, &mut stretch);

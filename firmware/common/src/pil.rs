@@ -853,6 +853,26 @@ mod tests {
         assert_eq!((a.design.instructions, a.design.latency), (77, 1));
     }
 
+    /// The host's f32 law and estimator on `markers()`, the scales learnt at `adaptation`
+    /// (s⁻¹, 0: not), the first reach target designed and among the estimator's shapes.
+    fn host_on_markers(adaptation: f32) -> (Box<Law>, Box<Estimator<f32, ELEMENTS>>) {
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let mut estimator = Box::new(Estimator::<f32, ELEMENTS>::EMPTY);
+        let (sensors, mut settings) = markers().sensors().unwrap().unwrap();
+        settings.adaptation = adaptation;
+        estimator
+            .init(host.model(), Some(&sensors), settings)
+            .unwrap();
+        host.redesign(
+            Task::reach([0.10, 0.12]),
+            &DesignSettings::default(),
+            &mut host_ws,
+        );
+        estimator.set_design(host.model(), host_ws.strains());
+        (host, estimator)
+    }
+
     /// With markers the board answers as the host's f32 controller on the host's f32
     /// estimator, bit for bit, in the host controller's order (the design a shape at the
     /// re-design; update, step, activations told), and counts the estimator apart; once no
@@ -874,19 +894,7 @@ mod tests {
         let ok = u32::from(Code::Ok);
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
 
-        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
-        assert!(init(&mut host));
-        let mut estimator = Box::new(Estimator::<f32, ELEMENTS>::EMPTY);
-        let (sensors, settings) = markers().sensors().unwrap().unwrap();
-        estimator
-            .init(host.model(), Some(&sensors), settings)
-            .unwrap();
-        host.redesign(
-            Task::reach([0.10, 0.12]),
-            &DesignSettings::default(),
-            &mut host_ws,
-        );
-        estimator.set_design(host.model(), host_ws.strains());
+        let (mut host, mut estimator) = host_on_markers(0.0);
         for k in 0..6 {
             let mut step = request(Command::Step, k as u64, 0);
             step.state = ArmState::ZERO;
@@ -944,20 +952,7 @@ mod tests {
         let ok = u32::from(Code::Ok);
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
 
-        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
-        assert!(init(&mut host));
-        let mut estimator = Box::new(Estimator::<f32, ELEMENTS>::EMPTY);
-        let (sensors, mut settings) = markers().sensors().unwrap().unwrap();
-        settings.adaptation = 20.0;
-        estimator
-            .init(host.model(), Some(&sensors), settings)
-            .unwrap();
-        host.redesign(
-            Task::reach([0.10, 0.12]),
-            &DesignSettings::default(),
-            &mut host_ws,
-        );
-        estimator.set_design(host.model(), host_ws.strains());
+        let (mut host, mut estimator) = host_on_markers(20.0);
         let mut moved = false;
         // A frame every eight periods, the arm jumping between the recorded states: the
         // frames correct the model's motion, and the scales move.
