@@ -158,34 +158,12 @@ impl<T: Real, const N: usize> Basis<T, N> {
     /// projection.
     pub fn carry_over(&self, model: &Model<T, N>, old: &Self, tracks: &mut [Track<T>; BASIS]) {
         let mut moved = [Track::ZERO; BASIS];
-        let kinds = [
-            (
-                self.curvatures(),
-                old.curvatures(),
-                0,
-                0,
-                curvature_weight as Weight<T, N>,
-            ),
-            (
-                self.stretches(),
-                old.stretches(),
-                self.first_stretch,
-                old.first_stretch,
-                stretch_weight,
-            ),
-        ];
-        for (new, was, at, from, weight) in kinds {
-            for (m, shape) in moved[at..].iter_mut().zip(new) {
-                for (t, other) in tracks[from..].iter().zip(was) {
-                    let p = product(model, weight, shape, other);
-                    m.value += p * t.value;
-                    m.rate += p * t.rate;
-                    for (a, b) in m.covariance.iter_mut().zip(&t.covariance) {
-                        *a += p * p * *b;
-                    }
-                }
-            }
-        }
+        let (bent, stretched) = moved.split_at_mut(self.first_stretch);
+        let (was_bent, was_stretched) = tracks.split_at(old.first_stretch);
+        let curvatures = (self.curvatures(), old.curvatures());
+        carry(model, curvature_weight, curvatures, was_bent, bent);
+        let stretches = (self.stretches(), old.stretches());
+        carry(model, stretch_weight, stretches, was_stretched, stretched);
         *tracks = moved;
     }
 
@@ -248,7 +226,26 @@ impl<T: Real, const N: usize> Basis<T, N> {
 
 /// A point's or an element's weight in the energy product (see the module): `D_k EI_k` for a
 /// curvature at Voronoi point `k`, `Δs EA_k` for a stretch of element `k`, J per unit strain².
-type Weight<T, const N: usize> = fn(&Model<T, N>, usize) -> T;
+/// One kind's tracks `was`, kept in the old shapes, projected onto the new ones into `moved`
+/// (`(new, old)` shapes of that kind, weighed by `weight`): see [`Basis::carry_over`].
+fn carry<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    weight: impl Fn(&Model<T, N>, usize) -> T + Copy,
+    (new, old): (&[[T; N]], &[[T; N]]),
+    was: &[Track<T>],
+    moved: &mut [Track<T>],
+) {
+    for (m, shape) in moved.iter_mut().zip(new) {
+        for (t, other) in was.iter().zip(old) {
+            let p = product(model, weight, shape, other);
+            m.value += p * t.value;
+            m.rate += p * t.rate;
+            for (a, b) in m.covariance.iter_mut().zip(&t.covariance) {
+                *a += p * p * *b;
+            }
+        }
+    }
+}
 
 fn curvature_weight<T: Real, const N: usize>(model: &Model<T, N>, k: usize) -> T {
     model.voronoi[k].length * model.voronoi[k].bend_stiffness
@@ -261,7 +258,7 @@ fn stretch_weight<T: Real, const N: usize>(model: &Model<T, N>, k: usize) -> T {
 /// The energy product of two strain fields of one kind, weighed by `weight`, J.
 fn product<T: Real, const N: usize>(
     model: &Model<T, N>,
-    weight: Weight<T, N>,
+    weight: impl Fn(&Model<T, N>, usize) -> T,
     a: &[T; N],
     b: &[T; N],
 ) -> T {
@@ -276,7 +273,7 @@ fn product<T: Real, const N: usize>(
 /// (modified Gram–Schmidt in the energy; the candidate is overwritten); 1 if added, else 0.
 fn add<T: Real, const N: usize, const M: usize>(
     model: &Model<T, N>,
-    weight: Weight<T, N>,
+    weight: impl Fn(&Model<T, N>, usize) -> T + Copy,
     candidate: &mut [T; N],
     shapes: &mut [[T; N]; M],
     count: usize,
