@@ -379,13 +379,13 @@ fn with_markers_pil_tracks_hil() {
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
         // Measured 80,917 (reach) and 79,668 (grasp), the estimator's part at most 44,563 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
-        // 27,696 B (its re-designs made at once: sensors, see `redesign`).
+        // 27,712 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 110,336 B (95,600 B before the model's
+    // The runs built it; this returns its path. Measured 110,232 B (95,600 B before the model's
     // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
     // says what it needs). The bound is a golden value, 2.2 % above that figure, so that the
     // estimator's flash does not grow unseen.
@@ -512,7 +512,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 122,992 B, against 110,336 B with the estimator alone. A golden bound, 2.0 %
+    // Measured 122,920 B, against 110,232 B with the estimator alone. A golden bound, 2.1 %
     // above.
     assert!(flash <= 125_500, "{flash} B of flash");
 }
