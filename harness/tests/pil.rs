@@ -368,7 +368,7 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 9.0 µm and 26 µm (the reach), 6.1 µm (the grasp): 1 mm is the
+        // Measured 9.0 µm and 25 µm (the reach), 6.1 µm (the grasp): 1 mm is the
         // requirement, 0.3 mm 11× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
         // Both estimators took every frame (4 s and 3 s at 120 Hz).
@@ -377,7 +377,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 80,917 (reach) and 79,668 (grasp), the estimator's part at most 44,563 with
+        // Measured 81,327 (reach) and 79,648 (grasp), the estimator's part at most 44,540 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
         // 27,712 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
@@ -385,9 +385,9 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 110,232 B (95,600 B before the model's
+    // The runs built it; this returns its path. Measured 110,384 B (95,600 B before the model's
     // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
-    // says what it needs). The bound is a golden value, 2.2 % above that figure, so that the
+    // says what it needs). The bound is a golden value, 2.1 % above that figure, so that the
     // estimator's flash does not grow unseen.
     let elf = harness::pil::firmware(
         None,
@@ -479,9 +479,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 8.4 and 16.1 µm (the reach), 10.8 µm (the grasp); the issue asks 1 mm,
-        // 0.16 mm is 10× the worst.
-        let (pil, hil) = pil_beside_hil(&dir, name, extra, 1.6e-4);
+        // Measured 8.4 and 29.5 µm (the reach), 10.8 µm (the grasp); the issue asks 1 mm,
+        // 0.3 mm is 10× the worst.
+        let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
             scales["strength"].as_f64().unwrap() / scales["stiffness"].as_f64().unwrap()
@@ -491,16 +491,16 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
         // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 (the reach,
-        // 1.2408 against 1.2399) and 4e-4 apart; 9e-3 is 10× the larger.
+        // 1.2405 against 1.2399) and 4e-4 apart; 6e-3 is 10× the larger.
         assert!(
-            (board - host).abs() < 9e-3,
+            (board - host).abs() < 6e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // Measured 127,088 (the reach) and 120,148 (the grasp), the estimator's part at most
-        // 48,164: over the 84,000 budget (the law, the model's forces twice and the
-        // cancellation's QP take the rest). A golden bound, 2.3 % above.
-        assert!(largest <= 130_000, "{name}: {largest} instructions");
+        // Measured 121,385 (the reach) and 120,150 (the grasp), the estimator's part at most
+        // 48,167: over the 84,000 budget (the law, the model's forces twice and the
+        // cancellation's QP take the rest). A golden bound, 2.2 % above.
+        assert!(largest <= 124_000, "{name}: {largest} instructions");
         // Measured 33,204 B, over 32 KiB. A golden bound, 2.4 % above.
         assert!(ram <= 34_000, "{name}: {ram} B of RAM");
     }
@@ -512,7 +512,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 122,920 B, against 110,232 B with the estimator alone. A golden bound, 2.1 %
+    // Measured 123,128 B, against 110,384 B with the estimator alone. A golden bound, 1.9 %
     // above.
     assert!(flash <= 125_500, "{flash} B of flash");
 }

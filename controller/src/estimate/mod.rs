@@ -255,6 +255,10 @@ pub struct Estimator<T: Real, const N: usize> {
     motion: Motion<T, N>,
     /// Whether the fit took an observation this period.
     observed: bool,
+    /// Whether the shapes of a running estimate changed since the last activations
+    /// ([`Estimator::set_design`]): that work takes the place of the period's observation and
+    /// factorisation, so that a board adopting a design in a control step carries no more.
+    reshaped: bool,
     /// The model's forces on the shapes at the estimate under the law's last activations.
     forces: Forces<T>,
     /// The arm's stiffness, strength and damping as the frames' corrections have them.
@@ -388,6 +392,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         current: [[T::ZERO; BASIS]; 2],
         motion: Motion::NONE,
         observed: false,
+        reshaped: false,
         forces: Forces::ZERO,
         #[cfg(feature = "integral")]
         adaptation: Adaptation::new(T::ZERO),
@@ -426,6 +431,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.pending.clear();
         self.waiting.clear();
         self.counts = Counts::default();
+        self.reshaped = false;
         #[cfg(feature = "integral")]
         {
             let gain = if settings.motion {
@@ -458,6 +464,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.basis.build(model, design, &kappa, self.fits_stretch());
         self.basis.carry_over(model, &old, &mut self.tracks);
         self.still();
+        self.reshaped = self.fitted;
     }
 
     /// No motion until the next linearisation, in the next activations.
@@ -472,7 +479,8 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     ///
     /// With [`EstimatorSettings::motion`] they also set the model's accelerations of the
     /// shapes until then ([`motion`]), its mass matrix factorised anew in each period the fit
-    /// takes no observation in (so that the periods that observe a frame carry no more).
+    /// takes no observation in and the shapes did not change in (so that those periods carry
+    /// no more; until then the shapes coast).
     ///
     /// `couples` are each longitudinal group's couple per unit weight at each Voronoi point at
     /// the estimate ([`crate::law::Controller::muscle_couples`], N·m): Hill's factors there,
@@ -494,13 +502,14 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                 &mut self.basis.held,
             );
         }
+        let reshaped = core::mem::replace(&mut self.reshaped, false);
         // Before the first fitted frame there is no estimate to move: the straight arm at rest
         // is all the estimator knows.
         if !(self.settings.motion && self.sensors.count > 0 && self.fitted) {
             return;
         }
         let [values, _] = &self.current;
-        if !self.observed {
+        if !(self.observed || reshaped) {
             let period = self.settings.period;
             self.motion.linearise(model, &self.basis, values, period);
         }
@@ -562,7 +571,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         if reading.present != 0 {
             self.accept(reading);
         }
-        let updated = self.fit(model);
+        // A period whose shapes changed takes no observation (nor a factorisation): the
+        // change is its work.
+        let updated = !self.reshaped && self.fit(model);
         if self.settings.motion && self.fitted {
             // The tracks are kept at now, a period at a time: over a frame's interval the
             // faster shapes turn many times under the model's forces.

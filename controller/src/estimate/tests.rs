@@ -543,6 +543,35 @@ fn before_the_first_frame_the_estimate_stays_straight() {
     }
 }
 
+/// A new design changes the shapes of a running estimate: the period it comes in takes no
+/// observation (its frame is fitted from the next period on, the same frame's answer), so that
+/// a board adopting a design in a control step carries the change alone; before the first
+/// fitted frame a design takes nothing from the period.
+#[test]
+fn a_new_design_takes_the_place_of_the_periods_observation() {
+    let (model, w, state) = designed(&ALPHA);
+    let sensors = markers(10);
+    let mut e = moving(&model, &sensors, &w, true);
+    // Before the first frame: the frame in the design's period is observed at once.
+    e.set_design(&model, &w);
+    update(&model, &mut e, &read(&model, &sensors, &state, 0), &ALPHA);
+    assert!(e.observed && e.fitting());
+    settle(&model, &mut e, &ALPHA);
+    assert_eq!(e.counts().frames, 1);
+    // A running estimate: the design's period waits, the next observes.
+    let (_, other, _) = designed(&[0.3, 0.1, 0.0, 0.2, 0.4, 0.0, 0.1, 0.0, 0.0, 0.5, 0.1, 0.2]);
+    e.set_design(&model, &other);
+    let health = update(&model, &mut e, &read(&model, &sensors, &state, 1), &ALPHA);
+    assert_eq!(health, Health::Predicted);
+    assert!(!e.observed && e.fitting());
+    update(&model, &mut e, &Reading::NONE, &ALPHA);
+    assert!(e.observed);
+    let periods = 2 + settle(&model, &mut e, &ALPHA);
+    assert_eq!(e.counts().frames, 2);
+    // The frame's fit took a period more than a frame's at most.
+    assert!(periods <= MOST_PERIODS + 1, "{periods}");
+}
+
 #[test]
 fn missing_frames_are_counted() {
     let (model, w, state) = designed(&ALPHA);

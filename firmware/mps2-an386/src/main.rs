@@ -180,6 +180,12 @@ mod board {
         Some(Eyes {
             estimator,
             init: Estimator::init,
+            // With an anytime re-design a design is adopted in a control step, so its shapes
+            // are compiled for speed (10 KB more flash); otherwise the re-design's count
+            // carries them, compiled for size.
+            #[cfg(feature = "anytime")]
+            set_design: firmware_step::set_design,
+            #[cfg(not(feature = "anytime"))]
             set_design: Estimator::set_design,
             sense: firmware_step::sense,
             actuated: firmware_step::actuated,

@@ -13,7 +13,7 @@
 use controller::estimate::{Estimator, Health, Reading};
 use controller::groups::LONGITUDINAL;
 use controller::law::{Actuation, ArmState, Controller};
-use controller::model::{Activations, Model};
+use controller::model::{Activations, Model, Strains};
 
 /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
 /// [`DEFAULT_ELEMENTS`].
@@ -88,4 +88,16 @@ pub fn actuated(
     couples: &[[f32; LONGITUDINAL]; ELEMENTS],
 ) {
     estimator.actuated(model, activations, couples);
+}
+
+/// A new design among the estimator's shapes ([`Estimator::set_design`]), compiled here for a
+/// firmware with the anytime re-design, which runs it in the step that adopts the design
+/// (measured: 55 k instructions compiled for size, 31 k with the law's target here).
+#[inline(never)]
+pub fn set_design(
+    estimator: &mut Estimator<f32, ELEMENTS>,
+    model: &Model<f32, ELEMENTS>,
+    design: &Strains<f32, ELEMENTS>,
+) {
+    estimator.set_design(model, design);
 }
