@@ -117,10 +117,7 @@ impl<T: Real, const N: usize> Observer<T, N> {
 
     /// The estimate's largest entry, N or N·m.
     pub fn largest(&self) -> T {
-        self.residual
-            .iter()
-            .flatten()
-            .fold(T::zero(), |m, v| m.max(v.abs()))
+        largest(&self.residual)
     }
 
     /// How many times the observer restarted.
@@ -136,26 +133,27 @@ impl<T: Real, const N: usize> Observer<T, N> {
     }
 }
 
-/// What an arm whose stiffness and muscle strength are `scales` times the model's has beyond
-/// the model's forces at the law's last state under activations `u`, into `out` (per segment, N
-/// and N·m): `(a − 1) E + (b − 1) Σ u_i G_i`, `E` the elastic force. Integral action on
-/// sensors (docs/MODEL.md §8.2): the estimator learns the scales
-/// ([`crate::estimate::scales`]), and the law cancels this as it cancels the observer's `r`.
-pub fn scaled_difference<T: Real, const N: usize>(
-    law: &Controller<T, N>,
+/// Makes the law cancel, from its next step on, what an arm whose stiffness and muscle
+/// strength are `scales` times the model's has beyond the model's forces at the law's last
+/// state under activations `u`: `(a − 1) E + (b − 1) Σ u_i G_i`, `E` the elastic force
+/// ([`Controller::weighted_force`]); returns its largest entry, N or N·m. Integral action on
+/// sensors (docs/MODEL.md §8.2): the estimator learns the scales ([`crate::estimate::scales`]),
+/// and the law cancels this as it cancels the observer's `r`.
+pub fn cancel_scaled<T: Real, const N: usize>(
+    law: &mut Controller<T, N>,
     scales: &Scales<T>,
     u: &Activations<T>,
-    out: &mut [Wrench<T>; N],
-) {
-    let mut elastic = [[T::zero(); WRENCH]; N];
-    law.model_force(&[T::zero(); MUSCLES], &mut elastic);
-    law.model_force(u, out);
-    let (a, b) = (scales.stiffness - T::one(), scales.strength - T::one());
-    for (o, e) in out.iter_mut().zip(&elastic) {
-        for (oc, &ec) in o.iter_mut().zip(e) {
-            *oc = a * ec + b * (*oc - ec);
-        }
-    }
+) -> T {
+    let mut r = [[T::zero(); WRENCH]; N];
+    let weights = [scales.stiffness, scales.strength].map(|s| s - T::one());
+    law.weighted_force(weights, u, &mut r);
+    law.set_disturbance(Some(&r));
+    largest(&r)
+}
+
+/// The largest entry of a generalised force, N or N·m.
+fn largest<T: Real, const N: usize>(r: &[Wrench<T>; N]) -> T {
+    r.iter().flatten().fold(T::zero(), |m, v| m.max(v.abs()))
 }
 
 /// The runaway bounds (N, N·m): twice what all the muscles at full activation could put on a

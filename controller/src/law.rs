@@ -503,6 +503,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// damping.
     #[cfg(feature = "integral")]
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
+        self.weighted_force([T::one(); 2], u, out);
+    }
+
+    /// [`Controller::model_force`] with its elastic part times `elastic` and its muscles'
+    /// times `muscles`: `elastic E + muscles Σ u_i G_i` (with the weights `(a − 1, b − 1)`,
+    /// what an arm of stiffness and strength `a` and `b` times the model's has beyond it).
+    #[cfg(feature = "integral")]
+    pub fn weighted_force(
+        &self,
+        [elastic, muscles]: [T; 2],
+        u: &Activations<T>,
+        out: &mut [Wrench<T>; N],
+    ) {
         let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
         strain::elastic_stress(
             &self.model.elements,
@@ -514,15 +527,18 @@ impl<T: Real, const N: usize> Controller<T, N> {
         );
         let ds = self.model.rest_length;
         operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
+        for o in out.iter_mut().flatten() {
+            *o *= elastic;
+        }
         if !self.forces_current {
             return;
         }
         for ((g, &(a, b)), &ui) in self.fields.iter().zip(&self.windows).zip(u) {
             for j in a..b.min(N) {
                 let w = self.force_weights[j];
-                out[j][0] += ui * g[j][0] / w;
-                out[j][1] += ui * g[j][1] / w;
-                out[j][2] += ui * g[j][2] / self.couple_weight;
+                out[j][0] += muscles * (ui * g[j][0] / w);
+                out[j][1] += muscles * (ui * g[j][1] / w);
+                out[j][2] += muscles * (ui * g[j][2] / self.couple_weight);
             }
         }
     }

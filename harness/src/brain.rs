@@ -4,7 +4,7 @@
 
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
-use controller::integral::{Observer, scaled_difference};
+use controller::integral::{Observer, cancel_scaled};
 use controller::law::Controller;
 use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
@@ -33,8 +33,17 @@ pub struct Brain<const N: usize = ELEMENTS> {
     law: Controller<f64, N>,
     phase: Option<usize>,
     eyes: Eyes<N>,
-    /// The integral action's observer, if it is on.
-    observer: Option<Box<Observer<f64, N>>>,
+    integral: Integral<N>,
+}
+
+/// The integral action the brain runs (docs/MODEL.md §8).
+enum Integral<const N: usize> {
+    /// None: the paper's law.
+    Off,
+    /// On the state: the observer on its momentum.
+    Observer(Box<Observer<f64, N>>),
+    /// On sensors: the scales the estimator learns.
+    Scales,
 }
 
 /// How the brain sees the arm ([`Sensing`]).
@@ -79,7 +88,11 @@ impl<const N: usize> Brain<N> {
             law,
             phase: None,
             eyes,
-            observer: controller.integral.map(|s| Box::new(Observer::new(s))),
+            integral: match controller.integral {
+                None => Integral::Off,
+                Some(_) if controller.sensing.reads() => Integral::Scales,
+                Some(s) => Integral::Observer(Box::new(Observer::new(s))),
+            },
         }
     }
 
@@ -134,19 +147,14 @@ impl<const N: usize> Brain<N> {
             }
         };
         let act = self.law.step(state);
-        let integral = match (&mut self.observer, learnt) {
-            (Some(_), Some((scales, resets))) => {
-                let mut r = [[0.0; WRENCH]; N];
-                scaled_difference(&self.law, &scales, &act.activations, &mut r);
-                self.law.set_disturbance(Some(&r));
-                IntegralMsg {
-                    largest: r.iter().flatten().fold(0.0, |m: f64, v| m.max(v.abs())),
-                    resets,
-                    _pad: 0,
-                    scales: [scales.stiffness, scales.strength, scales.damping],
-                }
-            }
-            (Some(observer), _) => {
+        let integral = match (&mut self.integral, learnt) {
+            (Integral::Scales, Some((scales, resets))) => IntegralMsg {
+                largest: cancel_scaled(&mut self.law, &scales, &act.activations),
+                resets,
+                _pad: 0,
+                scales: [scales.stiffness, scales.strength, scales.damping],
+            },
+            (Integral::Observer(observer), _) => {
                 let mut force = [[0.0; WRENCH]; N];
                 self.law.model_force(&act.activations, &mut force);
                 let r = observer.update(self.law.model(), state, &force);
@@ -157,7 +165,7 @@ impl<const N: usize> Brain<N> {
                     ..IntegralMsg::ZERO
                 }
             }
-            (None, _) => IntegralMsg::ZERO,
+            _ => IntegralMsg::ZERO,
         };
         if let Eyes::Sensors(e) = &mut self.eyes {
             e.actuated(

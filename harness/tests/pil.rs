@@ -479,8 +479,8 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 8.4 and 29.5 µm (the reach), 10.8 µm (the grasp); the issue asks 1 mm,
-        // 0.3 mm is 10× the worst.
+        // Measured 6.6 and 28.0 µm (the reach), 39.4 µm (the grasp); the issue asks 1 mm,
+        // 0.3 mm is 7.6× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -491,16 +491,16 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
         // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 (the reach,
-        // 1.2405 against 1.2399) and 4e-4 apart; 6e-3 is 10× the larger.
+        // 1.2403 against 1.2399) and 6e-4 apart (the grasp); 6e-3 is 10× the larger.
         assert!(
             (board - host).abs() < 6e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // Measured 121,385 (the reach) and 120,150 (the grasp), the estimator's part at most
-        // 48,167: over the 84,000 budget (the law, the model's forces twice and the
-        // cancellation's QP take the rest). A golden bound, 2.2 % above.
-        assert!(largest <= 124_000, "{name}: {largest} instructions");
+        // Measured 120,593 (the reach) and 114,217 (the grasp), the estimator's part at most
+        // 45,735: over the 84,000 budget (the law, the model's forces and the cancellation's
+        // QP take the rest). A golden bound, 2.0 % above.
+        assert!(largest <= 123_000, "{name}: {largest} instructions");
         // Measured 33,204 B, over 32 KiB. A golden bound, 2.4 % above.
         assert!(ram <= 34_000, "{name}: {ram} B of RAM");
     }
@@ -512,7 +512,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 123,128 B, against 110,384 B with the estimator alone. A golden bound, 1.9 %
+    // Measured 123,120 B, against 110,384 B with the estimator alone. A golden bound, 1.9 %
     // above.
     assert!(flash <= 125_500, "{flash} B of flash");
 }

@@ -34,7 +34,7 @@ use controller::estimate::{
 };
 use controller::groups::LONGITUDINAL;
 #[cfg(feature = "integral")]
-use controller::integral::{IntegralSettings, Observer, scaled_difference};
+use controller::integral::{IntegralSettings, Observer, cancel_scaled};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
 #[cfg(feature = "integral")]
 use controller::math::WRENCH;
@@ -525,7 +525,7 @@ fn step_on_estimate<const N: usize>(
 }
 
 /// The law's disturbance from the next step on: what the estimator's learnt scales add to the
-/// model's forces under `activations` (`controller::integral::scaled_difference`), reported in
+/// model's forces under `activations` (`controller::integral::cancel_scaled`), reported in
 /// `answer`.
 #[cfg(feature = "integral")]
 fn cancel_scales<const N: usize>(
@@ -535,11 +535,8 @@ fn cancel_scales<const N: usize>(
     answer: &mut Answer,
 ) {
     let scales = estimator.scales();
-    let mut r = [[0.0; WRENCH]; N];
-    scaled_difference(law, &scales, activations, &mut r);
-    law.set_disturbance(Some(&r));
     answer.integral = IntegralMsg {
-        largest: f64::from(r.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()))),
+        largest: f64::from(cancel_scaled(law, &scales, activations)),
         resets: estimator.scale_resets(),
         scales: [scales.stiffness, scales.strength, scales.damping].map(f64::from),
         ..IntegralMsg::ZERO
@@ -936,8 +933,7 @@ mod tests {
     #[cfg(feature = "integral")]
     #[test]
     fn with_markers_and_integral_action_the_board_learns_the_scales_as_the_host() {
-        use controller::integral::scaled_difference;
-        use controller::math::WRENCH;
+        use controller::integral::cancel_scaled;
 
         let mut storage = Boxed::new();
         let mut board = storage.board(true);
@@ -964,9 +960,7 @@ mod tests {
             let (answer, _) = board.handle(&step, &mut ticks, usage);
             estimator.update(host.model(), &step.reading);
             let act = host.step(estimator.estimate());
-            let mut r = [[0.0; WRENCH]; ELEMENTS];
-            scaled_difference(&host, &estimator.scales(), &act.activations, &mut r);
-            host.set_disturbance(Some(&r));
+            cancel_scaled(&mut host, &estimator.scales(), &act.activations);
             estimator.actuated(host.model(), &act.activations, host.muscle_couples());
             let s = estimator.scales();
             let scales = [s.stiffness, s.strength, s.damping].map(f64::from);
