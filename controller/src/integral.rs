@@ -23,7 +23,7 @@ use crate::Real;
 use crate::estimate::scales::Scales;
 use crate::law::Controller;
 use crate::math::{WRENCH, Wrench};
-use crate::model::{Activations, ArmState, MUSCLES, Model};
+use crate::model::{ArmState, MUSCLES, Model};
 
 /// The observer's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,22 +133,15 @@ impl<T: Real, const N: usize> Observer<T, N> {
     }
 }
 
-/// Makes the law cancel, from its next step on, what an arm whose stiffness and muscle
-/// strength are `scales` times the model's has beyond the model's forces at the law's last
-/// state under activations `u`: `(a − 1) E + (b − 1) Σ u_i G_i`, `E` the elastic force
-/// ([`Controller::weighted_force`]); returns its largest entry, N or N·m. Integral action on
-/// sensors (docs/MODEL.md §8.2): the estimator learns the scales ([`crate::estimate::scales`]),
-/// and the law cancels this as it cancels the observer's `r`.
-pub fn cancel_scaled<T: Real, const N: usize>(
-    law: &mut Controller<T, N>,
-    scales: &Scales<T>,
-    u: &Activations<T>,
-) -> T {
-    let mut r = [[T::zero(); WRENCH]; N];
-    let weights = [scales.stiffness, scales.strength].map(|s| s - T::one());
-    law.weighted_force(weights, u, &mut r);
-    law.set_disturbance(Some(&r));
-    largest(&r)
+/// Makes the law shape, from its next step on, the energy of an arm whose stiffness and muscle
+/// strength are `scales` times the model's: its answers taken `a/b` times
+/// ([`Controller::set_answer_scale`]). Integral action on sensors (docs/MODEL.md §8.2): the
+/// estimator learns the scales ([`crate::estimate::scales`]). Returns the largest entry of the
+/// stress this adds at the design, `|a/b − 1| σ^d`, N or N·m.
+pub fn shape_scaled<T: Real, const N: usize>(law: &mut Controller<T, N>, scales: &Scales<T>) -> T {
+    let scale = scales.stiffness / scales.strength;
+    law.set_answer_scale(scale);
+    (scale - T::one()).abs() * law.largest_desired_stress()
 }
 
 /// The largest entry of a generalised force, N or N·m.
@@ -246,6 +239,49 @@ mod tests {
             o.update(&model, &rest, &force);
             assert_eq!(o.resets(), resets, "{scale}");
         }
+    }
+
+    /// On sensors the scales make the law answer `a/b` times its own at the design, and
+    /// [`shape_scaled`] reports `|a/b − 1|` of the design's largest elastic stress, taken here
+    /// from the design's strains.
+    #[test]
+    fn scales_shape_the_law_and_report_the_stress_they_add() {
+        use crate::design::{matching, shooting};
+        use crate::law::{LawSettings, Strains};
+
+        let mut law =
+            Controller::<f64, N>::new(&ArmParams::default(), LawSettings::default()).unwrap();
+        let alpha = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
+        let mut w = Strains::rest();
+        assert!(matching::solve(law.model(), &alpha, &mut w).all_converged());
+        law.set_target(&w).unwrap();
+        let m = law.model();
+        let largest = (0..N)
+            .flat_map(|j| {
+                let (e, v) = (&m.elements[j], &m.voronoi[j]);
+                [
+                    e.axial_stiffness * (w.nu[j][0] - 1.0),
+                    e.shear_stiffness * w.nu[j][1],
+                    v.bend_stiffness * w.kappa[j],
+                ]
+            })
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        let scales = Scales {
+            stiffness: 0.8,
+            strength: 1.1,
+            damping: 1.0,
+        };
+        let added = shape_scaled(&mut law, &scales);
+        let ratio = 0.8 / 1.1;
+        assert!((added - (1.0 - ratio) * largest).abs() <= 1e-12 * largest);
+        let state = shooting::rest_state(law.model(), &w);
+        let u = law.step(&state).activations;
+        let worst = u
+            .iter()
+            .zip(&alpha)
+            .fold(0.0_f64, |m, (u, a)| m.max((u - a * ratio).abs()));
+        // Measured 7.3e-14: the QP's round-off at its design (ten elements); 5e-13 is 7× that.
+        assert!(worst < 5e-13, "{worst:e}");
     }
 
     /// A non-finite force restarts the observer (counted) with no estimate, and it starts again

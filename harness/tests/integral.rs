@@ -15,8 +15,21 @@ fn reach(name: &str, extra: &str, mode: &str) -> (Vec<[f64; 2]>, serde_json::Val
 
 /// [`reach`] with `harness run`'s options `options`.
 fn reach_with(name: &str, extra: &str, options: &[&str]) -> (Vec<[f64; 2]>, serde_json::Value) {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
-    let text = std::fs::read_to_string(file).unwrap();
+    let s = run_with("reach.toml", name, extra, options);
+    let tips = s["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [0, 1].map(|i| p["final_tip"][i].as_f64().unwrap()))
+        .collect();
+    (tips, s["integral"].clone())
+}
+
+/// The summary of `scenarios/<file>` with `extra` (top-level keys and tables) added, run
+/// with `harness run`'s options `options` in the test folder `name`.
+fn run_with(file: &str, name: &str, extra: &str, options: &[&str]) -> serde_json::Value {
+    let path = format!("{}/../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
     let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
     let dir = out_dir(name);
     let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}\n{tables}"));
@@ -26,14 +39,7 @@ fn reach_with(name: &str, extra: &str, options: &[&str]) -> (Vec<[f64; 2]>, serd
     args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     let output = harness(&args);
     assert_ok(&output);
-    let s = summary(&out);
-    let tips = s["phases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| [0, 1].map(|i| p["final_tip"][i].as_f64().unwrap()))
-        .collect();
-    (tips, s["integral"].clone())
+    summary(&out)
 }
 
 fn gap(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -131,10 +137,10 @@ fn a_firmware_without_the_integral_action_refuses_it() {
 const MARKERS: &str = "[sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n";
 
 /// On markers the estimator learns the arm's stiffness and strength scales (docs/MODEL.md
-/// §8.2) and the law cancels what they add to its model: a plant 20 % softer or 20 % weaker
+/// §8.2) and the law scales its answers by their ratio: a plant 20 % softer or 20 % weaker
 /// reaches the first target (the floor on markers is 3 mm; without integral action
-/// 35.9 and 31.6 mm off, measured 0.18 and 0.34 mm with it, so 1.5 mm), and the learnt ratio of
-/// strength to stiffness is the plant's, 1/0.8 and 0.8 (measured 0.33 % and 0.65 % off at the
+/// 35.9 and 31.6 mm off, measured 0.43 and 0.28 mm with it, so 1.5 mm), and the learnt ratio of
+/// strength to stiffness is the plant's, 1/0.8 and 0.8 (measured 0.32 % and 0.76 % off at the
 /// run's end; 2 %).
 #[test]
 fn on_markers_a_softer_or_a_weaker_arm_reaches_the_first_target() {
@@ -157,6 +163,28 @@ fn on_markers_a_softer_or_a_weaker_arm_reaches_the_first_target() {
         assert!((learnt / ratio - 1.0).abs() < 0.02, "{name}: {scales}");
         assert_eq!(integral["resets"], 0, "{name}");
     }
+}
+
+/// On markers the disc's contact force is no scale, yet the scales the approach teaches make
+/// the grasp of a plant 20 % softer end nearer its design (seed 1: the distal arm measured
+/// 3.08 mm from it with integral action, 10.26 mm without; the bound asks at least half of
+/// that gap closed).
+#[test]
+fn on_markers_a_softer_arm_grasps_nearer_its_design() {
+    let plant = "[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n";
+    let distal = |name: &str, integral: &str| {
+        let extra = format!("{MARKERS}{plant}{integral}");
+        let s = run_with("grasp.toml", name, &extra, &["--mode", "in-process"]);
+        s["phases"][0]["distal_to_design_max"].as_f64().unwrap()
+    };
+    let with = distal("grasp-markers-integral", "[integral]\nenabled = true\n");
+    let without = distal("grasp-markers", "");
+    println!(
+        "distal arm to design: {:.2} mm, {:.2} without",
+        with * 1e3,
+        without * 1e3
+    );
+    assert!(with < 0.5 * without, "{with:e} m against {without:e} m");
 }
 
 /// The exact state fitted through the shapes has neither the momentum the observer needs nor

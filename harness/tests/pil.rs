@@ -467,9 +467,10 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
 /// (σ = 0.15 mm, seed 1), with integral action, on the firmware's default grid: the board's
-/// estimator learns the arm's scales (f32) as HIL's does (f64), and the phases end together.
-/// The step, its estimator and cancellation included, does not keep its budget, nor the RAM
-/// and flash: golden bounds, so that they do not grow unseen (docs/PIL.md says what it needs).
+/// estimator learns the arm's scales (f32) as HIL's does (f64), the law scales its answers by
+/// them, and the phases end together. The step, the estimator included, keeps its budget of
+/// 84,000 instructions and the RAM its 32 KiB; the flash does not keep its 64 KiB (a golden
+/// bound, so that it does not grow unseen; docs/PIL.md says what it needs).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
@@ -479,8 +480,8 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 6.6 and 28.0 µm (the reach), 39.4 µm (the grasp); the issue asks 1 mm,
-        // 0.3 mm is 7.6× the worst.
+        // Measured 12.7 and 26.2 µm (the reach), 44.1 µm (the grasp); the issue asks 1 mm,
+        // 0.3 mm is 6.8× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -490,19 +491,20 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 (the reach,
-        // 1.2403 against 1.2399) and 6e-4 apart (the grasp); 6e-3 is 10× the larger.
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 1e-4 (the reach,
+        // 1.2405 against 1.2404) and 4e-4 apart (the grasp, 1.2328 against 1.2324); 4e-3 is
+        // 10× the larger.
         assert!(
-            (board - host).abs() < 6e-3,
+            (board - host).abs() < 4e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // Measured 120,593 (the reach) and 114,217 (the grasp), the estimator's part at most
-        // 45,735: over the 84,000 budget (the law, the model's forces and the cancellation's
-        // QP take the rest). A golden bound, 2.0 % above.
-        assert!(largest <= 123_000, "{name}: {largest} instructions");
-        // Measured 33,204 B, over 32 KiB. A golden bound, 2.4 % above.
-        assert!(ram <= 34_000, "{name}: {ram} B of RAM");
+        // The budget, half the 1 ms period at 168 MHz (measured 83,435 and 77,637: one period
+        // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
+        // active set four times, takes the most).
+        assert!(largest <= 84_000, "{name}: {largest} instructions");
+        // The budget (measured 30,532 B and 30,420 B).
+        assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let features = harness::pil::Features {
         estimator: true,
@@ -512,9 +514,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 123,120 B, against 110,384 B with the estimator alone. A golden bound, 1.9 %
+    // Measured 123,648 B, against 110,576 B with the estimator alone. A golden bound, 1.9 %
     // above.
-    assert!(flash <= 125_500, "{flash} B of flash");
+    assert!(flash <= 126_000, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

@@ -286,10 +286,8 @@ impl<T: Real> Fit<T> {
     /// matrix at `c`.
     fn answer(&self, factor: &[[T; BASIS]; BASIS], n: usize) -> Progress<T> {
         let mut variances = [T::zero(); BASIS];
-        for i in 0..n {
-            let mut unit = [T::zero(); BASIS];
-            unit[i] = T::one();
-            variances[i] = substitute(factor, &unit, n)[i];
+        for (i, v) in variances.iter_mut().enumerate().take(n) {
+            *v = inverse_diagonal(factor, i, n);
         }
         let finite = self.c.iter().all(|v| v.is_finite());
         Progress::Done(finite.then_some((self.c, variances)))
@@ -467,6 +465,29 @@ pub(super) fn factorise<T: Real, const M: usize>(a: &mut [[T; M]; M], n: usize) 
         }
     }
     true
+}
+
+/// Entry `(i, i)` of `(L Lᵀ)⁻¹`, `L` the lower `n × n` triangle of `l`: [`substitute`] of the
+/// unit vector `e_i`, taking only what its entry `i` needs. The forward substitution starts at
+/// row `i` (the rows before it give zero, exactly), and the backward one stops there.
+fn inverse_diagonal<T: Real, const M: usize>(l: &[[T; M]; M], i: usize, n: usize) -> T {
+    let mut x = [T::zero(); M];
+    x[i] = T::one();
+    for r in i..n {
+        let mut v = x[r];
+        for k in i..r {
+            v -= l[r][k] * x[k];
+        }
+        x[r] = v / l[r][r];
+    }
+    for r in (i..n).rev() {
+        let mut v = x[r];
+        for k in r + 1..n {
+            v -= l[k][r] * x[k];
+        }
+        x[r] = v / l[r][r];
+    }
+    x[i]
 }
 
 /// `x` with `L Lᵀ x = r`, `L` the lower triangle of `l`.

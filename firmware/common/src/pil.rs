@@ -34,7 +34,7 @@ use controller::estimate::{
 };
 use controller::groups::LONGITUDINAL;
 #[cfg(feature = "integral")]
-use controller::integral::{IntegralSettings, Observer, cancel_scaled};
+use controller::integral::{IntegralSettings, Observer, shape_scaled};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
 #[cfg(feature = "integral")]
 use controller::math::WRENCH;
@@ -494,8 +494,8 @@ fn task_of(task: &TaskMsg) -> Task<f32> {
     }
 }
 
-/// The estimator's update on `reading`, the law's `step` on its estimate (and, if `scaling`,
-/// the integral action's disturbance from the estimator's scales), the estimator told the
+/// The estimator's update on `reading`, the law's `step` on its estimate (if `scaling`, the law
+/// first shaping the energy of an arm of the estimator's learnt scales), the estimator told the
 /// activations; `None` if the estimate is lost (the answer's activations stay zero, the muscles
 /// relaxed). The estimator's instructions since `start` (the step's count) go into `answer`,
 /// with its counts.
@@ -513,10 +513,10 @@ fn step_on_estimate<const N: usize>(
         answer.estimator_instructions = (sensed - start) as u32;
         return None;
     }
-    let act = step(law, eyes.estimator.estimate());
     if scaling {
-        cancel_scales(law, eyes.estimator, &act.activations, answer);
+        shape_scales(law, eyes.estimator, answer);
     }
+    let act = step(law, eyes.estimator.estimate());
     let stepped = counter.instructions();
     let couples = law.muscle_couples();
     (eyes.actuated)(eyes.estimator, law.model(), &act.activations, couples);
@@ -524,33 +524,26 @@ fn step_on_estimate<const N: usize>(
     Some(act)
 }
 
-/// The law's disturbance from the next step on: what the estimator's learnt scales add to the
-/// model's forces under `activations` (`controller::integral::cancel_scaled`), reported in
-/// `answer`.
+/// The law shapes the energy of an arm of the estimator's learnt scales from this step on
+/// (`controller::integral::shape_scaled`), reported in `answer`.
 #[cfg(feature = "integral")]
-fn cancel_scales<const N: usize>(
+fn shape_scales<const N: usize>(
     law: &mut Controller<f32, N>,
     estimator: &Estimator<f32, N>,
-    activations: &Activations<f32>,
     answer: &mut Answer,
 ) {
     let scales = estimator.scales();
     answer.integral = IntegralMsg {
-        largest: f64::from(cancel_scaled(law, &scales, activations)),
+        largest: f64::from(shape_scaled(law, &scales)),
         resets: estimator.scale_resets(),
         scales: [scales.stiffness, scales.strength, scales.damping].map(f64::from),
         ..IntegralMsg::ZERO
     };
 }
 
-/// Without integral action nothing is cancelled (the set-up refused it).
+/// Without integral action the law keeps the model's energy (the set-up refused it).
 #[cfg(not(feature = "integral"))]
-fn cancel_scales<const N: usize>(
-    _: &mut Controller<f32, N>,
-    _: &Estimator<f32, N>,
-    _: &Activations<f32>,
-    _: &mut Answer,
-) {
+fn shape_scales<const N: usize>(_: &mut Controller<f32, N>, _: &Estimator<f32, N>, _: &mut Answer) {
 }
 
 #[cfg(test)]
@@ -933,7 +926,7 @@ mod tests {
     #[cfg(feature = "integral")]
     #[test]
     fn with_markers_and_integral_action_the_board_learns_the_scales_as_the_host() {
-        use controller::integral::cancel_scaled;
+        use controller::integral::shape_scaled;
 
         let mut storage = Boxed::new();
         let mut board = storage.board(true);
@@ -959,8 +952,8 @@ mod tests {
             }
             let (answer, _) = board.handle(&step, &mut ticks, usage);
             estimator.update(host.model(), &step.reading);
+            shape_scaled(&mut host, &estimator.scales());
             let act = host.step(estimator.estimate());
-            cancel_scaled(&mut host, &estimator.scales(), &act.activations);
             estimator.actuated(host.model(), &act.activations, host.muscle_couples());
             let s = estimator.scales();
             let scales = [s.stiffness, s.strength, s.damping].map(f64::from);
