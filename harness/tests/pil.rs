@@ -377,7 +377,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 81,327 (reach) and 79,648 (grasp), the estimator's part at most 44,540 with
+        // Measured 79,545 (reach) and 78,632 (grasp), the estimator's part at most 42,757 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
         // 27,712 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
@@ -385,9 +385,9 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 110,384 B (95,600 B before the model's
+    // The runs built it; this returns its path. Measured 110,552 B (95,600 B before the model's
     // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
-    // says what it needs). The bound is a golden value, 2.1 % above that figure, so that the
+    // says what it needs). The bound is a golden value, 1.9 % above that figure, so that the
     // estimator's flash does not grow unseen.
     let elf = harness::pil::firmware(
         None,
