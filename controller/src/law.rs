@@ -190,7 +190,7 @@ pub struct Controller<T: Real, const N: usize> {
     /// The largest entry of `σ^d` (N or N·m), set with it.
     #[cfg(feature = "integral")]
     largest_desired: T,
-    /// The activations the last good step answered (the law's, or compensated).
+    /// The activations the last good step answered (the law's, or compensated, or scaled).
     applied: Activations<T>,
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
@@ -501,7 +501,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// The law's QP answer of the last good step (zero before the first), before any
-    /// disturbance's compensation: the next QP's warm start.
+    /// disturbance's compensation or the answers' scale: the next QP's warm start.
     pub fn last_activations(&self) -> Activations<T> {
         self.last.activations
     }
@@ -555,7 +555,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// of the model's (their force is linear in the activation, Hill's law included): the
     /// arm's own elastic energy `a V` is shaped to `a V^d`, whose equilibrium is the design
     /// (docs/MODEL.md §8.2). A muscle the scale would take past 1 saturates there, the others
-    /// keep theirs. A scale that is not finite and positive is ignored.
+    /// keep theirs; the answer's `error_norm` stays the law's, and the law's own answer stays
+    /// the next step's warm start. A scale that is not finite and positive is ignored.
     #[cfg(feature = "integral")]
     pub fn set_answer_scale(&mut self, scale: T) {
         if scale > T::zero() && scale.is_finite() {
