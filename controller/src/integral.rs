@@ -21,7 +21,7 @@
 
 use crate::Real;
 use crate::estimate::scales::Scales;
-use crate::law::Controller;
+use crate::law::{Actuation, Controller};
 use crate::math::{WRENCH, Wrench};
 use crate::model::{ArmState, MUSCLES, Model};
 
@@ -133,14 +133,30 @@ impl<T: Real, const N: usize> Observer<T, N> {
     }
 }
 
-/// Makes the law shape, from its next step on, the energy of an arm whose stiffness and muscle
-/// strength are `scales` times the model's: its answers taken `a/b` times
-/// ([`Controller::set_answer_scale`]). Integral action on sensors (docs/MODEL.md §8.2): the
-/// estimator learns the scales ([`crate::estimate::scales`]). Returns the largest entry of the
-/// stress this adds at the design, `|a/b − 1| σ^d`, N or N·m.
-pub fn shape_scaled<T: Real, const N: usize>(law: &mut Controller<T, N>, scales: &Scales<T>) -> T {
+/// Makes the law's answer `act` shape the energy of an arm whose stiffness and muscle strength
+/// are `scales` times the model's: its activations times `a/b`, each at most 1. Integral action
+/// on sensors (docs/MODEL.md §8.2): the estimator learns the scales
+/// ([`crate::estimate::scales`]). The muscles' force is linear in the activation, Hill's law
+/// included, so that on such an arm they make `a` times the stress the law asked of the
+/// model's, and the arm's own elastic energy `a V` is shaped to `a V^d`, whose equilibrium is
+/// the design. A muscle the scale would take past 1 stays there, the others keep theirs; the
+/// law's own answer, its next step's warm start, and `act`'s `error_norm` are the law's.
+/// Returns the largest entry of the stress the scale adds at the design, `|a/b − 1| σ^d`, N or
+/// N·m (zero, and `act` as it was, for a ratio that is not finite and positive).
+pub fn scale_answer<T: Real, const N: usize>(
+    law: &Controller<T, N>,
+    scales: &Scales<T>,
+    act: &mut Actuation<T>,
+) -> T {
     let scale = scales.stiffness / scales.strength;
-    law.set_answer_scale(scale);
+    if !(scale > T::zero() && scale.is_finite()) {
+        return T::zero();
+    }
+    for u in &mut act.activations {
+        // A comparison, not `min`: on the Cortex-M4F `min` is a call (`fminf`).
+        let v = *u * scale;
+        *u = if v > T::one() { T::one() } else { v };
+    }
     (scale - T::one()).abs() * law.largest_desired_stress()
 }
 
@@ -188,6 +204,7 @@ fn momentum<T: Real, const N: usize>(
 mod tests {
     use super::*;
     use crate::ArmParams;
+    use crate::model::Activations;
 
     const N: usize = 10;
 
@@ -241,20 +258,61 @@ mod tests {
         }
     }
 
-    /// On sensors the scales make the law answer `a/b` times its own at the design, and
-    /// [`shape_scaled`] reports `|a/b − 1|` of the design's largest elastic stress, taken here
-    /// from the design's strains.
+    /// Integral action on sensors ([`scale_answer`], docs/MODEL.md §8.2). On an arm `a` times
+    /// as stiff and `b` times as strong as the model, the model's equilibrium under α is the
+    /// arm's under `(a/b) α`, Hill's law included: the matching condition solved on each, an
+    /// independent check of the claim the scale rests on. The law's answer at the design then
+    /// becomes `(a/b) α`, a muscle the scale takes past 1 held at 1, a ratio that is not finite
+    /// and positive changes nothing, and the stress reported is `|a/b − 1|` of the design's
+    /// largest elastic stress, taken here from the design's strains.
     #[test]
-    fn scales_shape_the_law_and_report_the_stress_they_add() {
+    fn scaled_answers_hold_the_design_on_a_scaled_arm() {
         use crate::design::{matching, shooting};
         use crate::law::{LawSettings, Strains};
 
-        let mut law =
-            Controller::<f64, N>::new(&ArmParams::default(), LawSettings::default()).unwrap();
+        let mut p = ArmParams::default();
+        p.muscles.hill.enabled = true;
+        let mut law = Controller::<f64, N>::new(&p, LawSettings::default()).unwrap();
         let alpha = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
         let mut w = Strains::rest();
         assert!(matching::solve(law.model(), &alpha, &mut w).all_converged());
         law.set_target(&w).unwrap();
+
+        let (a, b) = (0.8, 1.1);
+        let mut arm = p;
+        arm.youngs_modulus *= a;
+        arm.shear_modulus *= a;
+        arm.muscles = arm.muscles.scaled(b);
+        let arm = Model::<f64, N>::new(&arm).unwrap();
+        let scaled = alpha.map(|u| u * a / b);
+        let mut on_arm = Strains::rest();
+        assert!(matching::solve(&arm, &scaled, &mut on_arm).all_converged());
+        let apart = on_arm
+            .kappa
+            .iter()
+            .zip(&w.kappa)
+            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+        println!("curvatures apart {apart:.2e} 1/m");
+        // Measured 3.6e-15 1/m: the two solves' round-off; 4e-14 is 11× that.
+        assert!(apart < 4e-14, "{apart:e}");
+
+        let state = shooting::rest_state(law.model(), &w);
+        let paper = law.step(&state);
+        let deviation = |u: &Activations<f64>, v: &Activations<f64>| {
+            u.iter()
+                .zip(v)
+                .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+        };
+        let scales = |stiffness, strength| Scales {
+            stiffness,
+            strength,
+            damping: 1.0,
+        };
+        let mut act = paper;
+        let added = scale_answer(&law, &scales(a, b), &mut act);
+        // Measured 7.3e-14: the QP's round-off at its design (ten elements); 5e-13 is 7× that.
+        assert!(deviation(&act.activations, &scaled) < 5e-13);
+        assert_eq!(act.error_norm, paper.error_norm);
         let m = law.model();
         let largest = (0..N)
             .flat_map(|j| {
@@ -266,22 +324,19 @@ mod tests {
                 ]
             })
             .fold(0.0_f64, |m, v| m.max(v.abs()));
-        let scales = Scales {
-            stiffness: 0.8,
-            strength: 1.1,
-            damping: 1.0,
-        };
-        let added = shape_scaled(&mut law, &scales);
-        let ratio = 0.8 / 1.1;
-        assert!((added - (1.0 - ratio) * largest).abs() <= 1e-12 * largest);
-        let state = shooting::rest_state(law.model(), &w);
-        let u = law.step(&state).activations;
-        let worst = u
-            .iter()
-            .zip(&alpha)
-            .fold(0.0_f64, |m, (u, a)| m.max((u - a * ratio).abs()));
-        // Measured 7.3e-14: the QP's round-off at its design (ten elements); 5e-13 is 7× that.
-        assert!(worst < 5e-13, "{worst:e}");
+        assert!((added - (1.0 - a / b) * largest).abs() <= 1e-12 * largest);
+
+        let mut doubled = paper;
+        scale_answer(&law, &scales(1.0, 0.5), &mut doubled);
+        let clamped = alpha.map(|u| (2.0 * u).min(1.0));
+        assert!(deviation(&doubled.activations, &clamped) < 1e-12);
+        for ratio in [f64::NAN, f64::INFINITY, 0.0, -1.0] {
+            let mut same = paper;
+            assert_eq!(scale_answer(&law, &scales(ratio, 1.0), &mut same), 0.0);
+            assert_eq!(same, paper);
+        }
+        // The law's own answer is left as it was: its next step is the paper's.
+        assert_eq!(law.last_activations(), paper.activations);
     }
 
     /// A non-finite force restarts the observer (counted) with no estimate, and it starts again

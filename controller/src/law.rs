@@ -182,15 +182,10 @@ pub struct Controller<T: Real, const N: usize> {
     /// The compliance's square roots per segment (`compensation.rs`), from the model.
     #[cfg(feature = "integral")]
     compliance_roots: [[T; 2]; N],
-    /// The answers' scale less one ([`Controller::set_answer_scale`]): zero, the paper's
-    /// law, unless integral action on sensors sets it; an offset, so that
-    /// [`Controller::EMPTY`] stays all zero (a board keeps it in `.bss`).
-    #[cfg(feature = "integral")]
-    answer_scale_offset: T,
     /// The largest entry of `σ^d` (N or N·m), set with it.
     #[cfg(feature = "integral")]
     largest_desired: T,
-    /// The activations the last good step answered (the law's, or compensated, or scaled).
+    /// The activations the last good step answered (the law's, or compensated).
     applied: Activations<T>,
     /// Each step, the weighted `G_i` on their windows; during a re-design, the design's
     /// sensitivities ([`Controller::redesign`]).
@@ -243,8 +238,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
         compensation: [T::ZERO; MUSCLES],
         #[cfg(feature = "integral")]
         compliance_roots: [[T::ZERO; 2]; N],
-        #[cfg(feature = "integral")]
-        answer_scale_offset: T::ZERO,
         #[cfg(feature = "integral")]
         largest_desired: T::ZERO,
         applied: [T::ZERO; MUSCLES],
@@ -312,7 +305,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
             self.disturbed = false;
             self.compensation = [T::zero(); MUSCLES];
             self.compliance_roots = compensation::compliance_roots(&self.model);
-            self.answer_scale_offset = T::zero();
             self.largest_desired = T::zero();
         }
         // The force buffer holds nothing of this model yet.
@@ -435,8 +427,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
         } else {
             solution.x
         };
-        #[cfg(feature = "integral")]
-        let applied = self.scaled(applied);
         #[cfg(not(feature = "integral"))]
         let applied = solution.x;
         probe(StepPart::Qp);
@@ -501,7 +491,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// The law's QP answer of the last good step (zero before the first), before any
-    /// disturbance's compensation or the answers' scale: the next QP's warm start.
+    /// disturbance's compensation: the next QP's warm start.
     pub fn last_activations(&self) -> Activations<T> {
         self.last.activations
     }
@@ -549,37 +539,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
         }
     }
 
-    /// Scales the law's answers by `scale` from the next step on, within [0, 1] (1 is the
-    /// paper's law, bit for bit). On an arm whose stiffness and muscle strength are `a` and `b`
-    /// times the model's, `scale = a/b` has its muscles make `a` times the stress the law asks
-    /// of the model's (their force is linear in the activation, Hill's law included): the
-    /// arm's own elastic energy `a V` is shaped to `a V^d`, whose equilibrium is the design
-    /// (docs/MODEL.md §8.2). A muscle the scale would take past 1 saturates there, the others
-    /// keep theirs; the answer's `error_norm` stays the law's, and the law's own answer stays
-    /// the next step's warm start. A scale that is not finite and positive is ignored.
-    #[cfg(feature = "integral")]
-    pub fn set_answer_scale(&mut self, scale: T) {
-        if scale > T::zero() && scale.is_finite() {
-            self.answer_scale_offset = scale - T::one();
-        }
-    }
-
     /// The largest entry of the desired stress `σ^d` (N or N·m), the stress the law asks of
     /// its muscles at the design.
     #[cfg(feature = "integral")]
     pub fn largest_desired_stress(&self) -> T {
         self.largest_desired
-    }
-
-    /// `u` times the answers' scale ([`Controller::set_answer_scale`]), within [0, 1].
-    #[cfg(feature = "integral")]
-    fn scaled(&self, u: Activations<T>) -> Activations<T> {
-        let scale = T::one() + self.answer_scale_offset;
-        // A comparison, not `min`: on the Cortex-M4F `min` is a call (`fminf`).
-        u.map(|u| {
-            let v = u * scale;
-            if v > T::one() { T::one() } else { v }
-        })
     }
 
     /// The Gram matrix `Ĝ` and linear term `z` of the last step's QP.
@@ -863,61 +827,6 @@ mod tests {
             assert!(worst <= 3e-14, "hill {hill}: |u − α| = {worst}");
             assert!(act.error_norm <= 1e-9 * zero);
         }
-    }
-
-    /// Integral action on sensors ([`Controller::set_answer_scale`], docs/MODEL.md §8.2): on
-    /// an arm `a` times as stiff and `b` times as strong as the model, the model's equilibrium
-    /// under α is the arm's under `(a/b) α`, Hill's law included (the matching condition
-    /// solved on each: an independent check of the claim the scale rests on); the law at the
-    /// design answers `(a/b) α`, holding at 1 a muscle the scale takes past it; scale 1 is the
-    /// paper's law bit for bit, and a scale that is not finite and positive is ignored.
-    #[cfg(feature = "integral")]
-    #[test]
-    fn scaled_answers_hold_the_design_on_a_scaled_arm() {
-        let (mut c, state, alpha) = at_design::<f64>(true);
-        let (a, b) = (0.8, 1.1);
-        let mut p = ArmParams::default();
-        p.muscles.hill.enabled = true;
-        p.youngs_modulus *= a;
-        p.shear_modulus *= a;
-        p.muscles = p.muscles.scaled(b);
-        let arm = Model::<f64, N>::new(&p).unwrap();
-        let scaled = alpha.map(|u| u * a / b);
-        let (mut on_arm, mut on_model) = (Strains::rest(), Strains::rest());
-        assert!(matching::solve(&arm, &scaled, &mut on_arm).all_converged());
-        assert!(matching::solve(c.model(), &alpha, &mut on_model).all_converged());
-        let apart = on_arm
-            .kappa
-            .iter()
-            .zip(&on_model.kappa)
-            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
-        let largest = on_model.kappa.iter().fold(0.0_f64, |m, k| m.max(k.abs()));
-        println!("curvatures apart {apart:.2e} 1/m of {largest:.2e}");
-        // Measured 1.4e-14 1/m of curvatures up to 34 1/m: the two solves' round-off; 1.5e-13
-        // is 11× that.
-        assert!(apart < 1.5e-13, "{apart:e}");
-
-        // The paper's law, stepped alongside: the scale leaves the law's own answer (the next
-        // step's warm start) as it was.
-        let (mut paper, _, _) = at_design::<f64>(true);
-        let mut step = |c: &mut Controller<f64, N>| {
-            paper.step(&state);
-            c.step(&state)
-        };
-        c.set_answer_scale(a / b);
-        let worst = deviation(&step(&mut c).activations, &scaled);
-        // The law's own round-off at e = 0 (3e-14, above) times the scale.
-        assert!(worst <= 3e-14, "|u − (a/b) α| = {worst}");
-        c.set_answer_scale(2.0);
-        let doubled = alpha.map(|u| (2.0 * u).min(1.0));
-        assert!(deviation(&step(&mut c).activations, &doubled) <= 6e-14);
-        for ignored in [f64::NAN, f64::INFINITY, 0.0, -1.0] {
-            c.set_answer_scale(ignored);
-            assert!(deviation(&step(&mut c).activations, &doubled) <= 6e-14);
-        }
-        c.set_answer_scale(1.0);
-        let answer = c.step(&state);
-        assert_eq!(answer, paper.step(&state));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
-use controller::integral::{Observer, shape_scaled};
+use controller::integral::{Observer, scale_answer};
 use controller::law::Controller;
 use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
@@ -146,18 +146,14 @@ impl<const N: usize> Brain<N> {
                 (e.estimate(), counts, Some(learnt))
             }
         };
-        let scaled = match (&self.integral, learnt) {
-            (Integral::Scales, Some((scales, resets))) => Some(IntegralMsg {
-                largest: shape_scaled(&mut self.law, &scales),
+        let mut act = self.law.step(state);
+        let integral = match (&mut self.integral, learnt) {
+            (Integral::Scales, Some((scales, resets))) => IntegralMsg {
+                largest: scale_answer(&self.law, &scales, &mut act),
                 resets,
                 _pad: 0,
                 scales: [scales.stiffness, scales.strength, scales.damping],
-            }),
-            _ => None,
-        };
-        let act = self.law.step(state);
-        let integral = match (&mut self.integral, scaled) {
-            (_, Some(scaled)) => scaled,
+            },
             (Integral::Observer(observer), _) => {
                 let mut force = [[0.0; WRENCH]; N];
                 self.law.model_force(&act.activations, &mut force);

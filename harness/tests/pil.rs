@@ -417,9 +417,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 191 µm (the reach: its second design in effect 0.61 s after the
+        // Measured 0.7 and 184 µm (the reach: its second design in effect 0.61 s after the
         // switch on the board, at once in HIL; its final one not within the phase), 3.4 µm
-        // (the grasp); the issue asks 1 mm, 0.75 mm is 3.9× the worst.
+        // (the grasp); the issue asks 1 mm, 0.75 mm is 4.1× the worst.
         let (pil, _) = pil_beside_hil(&dir, name, extra, 7.5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
@@ -428,10 +428,10 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 76,170 (reach) and 77,268 (grasp) instructions a step, 82,506 a period
+        // Measured 76,182 (reach) and 77,280 (grasp) instructions a step, 82,586 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.612 s, its last
+        // The anytime re-design's second design: measured in effect after 0.613 s, its last
         // start after 1.89 s, the final one not within the phase (the step leaves the re-design 8–18 k instructions a period); the
         // floor is 1 s.
         let latency = &pil["design_latency_s"];
@@ -443,17 +443,17 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 39,696 B (the reach; 33,872 B the grasp, which does not re-design in the
+        // Measured 39,864 B (the reach; 34,040 B the grasp, which does not re-design in the
         // loop; 24,568 B before the anytime re-design's work arrays, 9.3 KB, and its stack
         // under the step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden
-        // value, 2.3 % above, so that it does not grow unseen.
+        // value, 1.8 % above, so that it does not grow unseen.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 40_600, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 72,652 B, against 63,620 B without
+    // The runs built it; this returns its path. Measured 73,460 B, against 63,620 B without
     // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
-    // 1.9 % above that figure, so that it does not grow unseen.
+    // 0.7 % above that figure, so that it does not grow unseen.
     let features = harness::pil::Features {
         estimator: false,
         integral: true,
@@ -480,8 +480,8 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 12.7 and 26.2 µm (the reach), 44.1 µm (the grasp); the issue asks 1 mm,
-        // 0.3 mm is 6.8× the worst.
+        // Measured 12.7 and 26.2 µm (the reach), 15.4 µm (the grasp); the issue asks 1 mm,
+        // 0.3 mm is 11× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -491,19 +491,18 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 1e-4 (the reach,
-        // 1.2405 against 1.2404) and 4e-4 apart (the grasp, 1.2328 against 1.2324); 4e-3 is
-        // 10× the larger.
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 1e-4 apart (the
+        // reach, 1.2405 against 1.2404; the grasp, 1.2325 against 1.2324); 1e-3 is 10× that.
         assert!(
-            (board - host).abs() < 4e-3,
+            (board - host).abs() < 1e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // The budget, half the 1 ms period at 168 MHz (measured 83,435 and 77,637: one period
+        // The budget, half the 1 ms period at 168 MHz (measured 83,420 and 79,215: one period
         // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
         // active set four times, takes the most).
         assert!(largest <= 84_000, "{name}: {largest} instructions");
-        // The budget (measured 30,532 B and 30,420 B).
+        // The budget (measured 30,524 B and 30,412 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let features = harness::pil::Features {
@@ -514,9 +513,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());
     println!("{}: {flash} B of flash", elf.display());
-    // Measured 123,648 B, against 110,576 B with the estimator alone. A golden bound, 1.9 %
+    // Measured 123,264 B, against 110,552 B with the estimator alone. A golden bound, 1.9 %
     // above.
-    assert!(flash <= 126_000, "{flash} B of flash");
+    assert!(flash <= 125_600, "{flash} B of flash");
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

@@ -34,7 +34,7 @@ use controller::estimate::{
 };
 use controller::groups::LONGITUDINAL;
 #[cfg(feature = "integral")]
-use controller::integral::{IntegralSettings, Observer, shape_scaled};
+use controller::integral::{IntegralSettings, Observer, scale_answer};
 use controller::law::{Actuation, ArmState, Controller, LawSettings, Strains};
 #[cfg(feature = "integral")]
 use controller::math::WRENCH;
@@ -494,8 +494,8 @@ fn task_of(task: &TaskMsg) -> Task<f32> {
     }
 }
 
-/// The estimator's update on `reading`, the law's `step` on its estimate (if `scaling`, the law
-/// first shaping the energy of an arm of the estimator's learnt scales), the estimator told the
+/// The estimator's update on `reading`, the law's `step` on its estimate (if `scaling`, its
+/// answer scaled for an arm of the estimator's learnt scales), the estimator told the
 /// activations; `None` if the estimate is lost (the answer's activations stay zero, the muscles
 /// relaxed). The estimator's instructions since `start` (the step's count) go into `answer`,
 /// with its counts.
@@ -513,10 +513,10 @@ fn step_on_estimate<const N: usize>(
         answer.estimator_instructions = (sensed - start) as u32;
         return None;
     }
+    let mut act = step(law, eyes.estimator.estimate());
     if scaling {
-        shape_scales(law, eyes.estimator, answer);
+        scale_for_the_arm(law, eyes.estimator, &mut act, answer);
     }
-    let act = step(law, eyes.estimator.estimate());
     let stepped = counter.instructions();
     let couples = law.muscle_couples();
     (eyes.actuated)(eyes.estimator, law.model(), &act.activations, couples);
@@ -524,26 +524,32 @@ fn step_on_estimate<const N: usize>(
     Some(act)
 }
 
-/// The law shapes the energy of an arm of the estimator's learnt scales from this step on
-/// (`controller::integral::shape_scaled`), reported in `answer`.
+/// The law's answer `act` scaled for an arm of the estimator's learnt scales
+/// (`controller::integral::scale_answer`), reported in `answer`.
 #[cfg(feature = "integral")]
-fn shape_scales<const N: usize>(
-    law: &mut Controller<f32, N>,
+fn scale_for_the_arm<const N: usize>(
+    law: &Controller<f32, N>,
     estimator: &Estimator<f32, N>,
+    act: &mut Actuation<f32>,
     answer: &mut Answer,
 ) {
     let scales = estimator.scales();
     answer.integral = IntegralMsg {
-        largest: f64::from(shape_scaled(law, &scales)),
+        largest: f64::from(scale_answer(law, &scales, act)),
         resets: estimator.scale_resets(),
         scales: [scales.stiffness, scales.strength, scales.damping].map(f64::from),
         ..IntegralMsg::ZERO
     };
 }
 
-/// Without integral action the law keeps the model's energy (the set-up refused it).
+/// Without integral action the law's answer is the model's (the set-up refused it).
 #[cfg(not(feature = "integral"))]
-fn shape_scales<const N: usize>(_: &mut Controller<f32, N>, _: &Estimator<f32, N>, _: &mut Answer) {
+fn scale_for_the_arm<const N: usize>(
+    _: &Controller<f32, N>,
+    _: &Estimator<f32, N>,
+    _: &mut Actuation<f32>,
+    _: &mut Answer,
+) {
 }
 
 #[cfg(test)]
@@ -926,7 +932,7 @@ mod tests {
     #[cfg(feature = "integral")]
     #[test]
     fn with_markers_and_integral_action_the_board_learns_the_scales_as_the_host() {
-        use controller::integral::shape_scaled;
+        use controller::integral::scale_answer;
 
         let mut storage = Boxed::new();
         let mut board = storage.board(true);
@@ -952,8 +958,8 @@ mod tests {
             }
             let (answer, _) = board.handle(&step, &mut ticks, usage);
             estimator.update(host.model(), &step.reading);
-            shape_scaled(&mut host, &estimator.scales());
-            let act = host.step(estimator.estimate());
+            let mut act = host.step(estimator.estimate());
+            scale_answer(&host, &estimator.scales(), &mut act);
             estimator.actuated(host.model(), &act.activations, host.muscle_couples());
             let s = estimator.scales();
             let scales = [s.stiffness, s.strength, s.damping].map(f64::from);
