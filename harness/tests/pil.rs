@@ -385,22 +385,15 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 110,552 B (95,600 B before the model's
-    // motion), against 62,496 B without the estimator: over the 64 KiB budget (docs/SENSING.md
-    // says what it needs). The bound is a golden value, 1.9 % above that figure, so that the
-    // estimator's flash does not grow unseen.
-    let elf = harness::pil::firmware(
-        None,
-        25,
-        harness::pil::Features {
-            estimator: true,
-            integral: false,
-            anytime: false,
-        },
-    )
-    .unwrap();
-    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
-    println!("{}: {flash} B of flash", elf.display());
+    // Measured 110,552 B (95,600 B before the model's motion), against 62,496 B without the
+    // estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is a
+    // golden value, 1.9 % above that figure, so that the estimator's flash does not grow
+    // unseen.
+    let flash = flash_at_the_default_grid(harness::pil::Features {
+        estimator: true,
+        integral: false,
+        anytime: false,
+    });
     assert!(flash <= 112_700, "{flash} B of flash");
 }
 
@@ -451,17 +444,14 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 40_600, "{name}: {ram} B of RAM");
     }
-    // The runs built it; this returns its path. Measured 73,460 B, against 63,620 B without
-    // the integral action: over the 64 KiB budget (docs/PIL.md). The bound is a golden value,
-    // 0.7 % above that figure, so that it does not grow unseen.
-    let features = harness::pil::Features {
+    // Measured 73,460 B, against 63,620 B without the integral action: over the 64 KiB budget
+    // (docs/PIL.md). The bound is a golden value, 0.7 % above that figure, so that it does not
+    // grow unseen.
+    let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
         anytime: true,
-    };
-    let elf = harness::pil::firmware(None, 25, features).unwrap();
-    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
-    println!("{}: {flash} B of flash", elf.display());
+    });
     assert!(flash <= 74_000, "{flash} B of flash");
 }
 
@@ -505,17 +495,23 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         // The budget (measured 30,524 B and 30,412 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    let features = harness::pil::Features {
+    let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: true,
         integral: true,
         anytime: false,
-    };
-    let elf = harness::pil::firmware(None, 25, features).unwrap();
-    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
-    println!("{}: {flash} B of flash", elf.display());
+    });
     // Measured 123,264 B, against 110,552 B with the estimator alone. A golden bound, 1.9 %
     // above.
     assert!(flash <= 125_600, "{flash} B of flash");
+}
+
+/// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:
+/// the runs before built it, so this only returns its path.
+fn flash_at_the_default_grid(features: harness::pil::Features) -> u64 {
+    let elf = harness::pil::firmware(None, 25, features).unwrap();
+    let flash = flash_bytes(&std::fs::read(&elf).unwrap());
+    println!("{}: {flash} B of flash", elf.display());
+    flash
 }
 
 /// Starts a PIL run of the reach in the background (standard error to `dir/stderr`), waits

@@ -15,9 +15,9 @@
 //! `N = |c|² + |f|² + |γ M ċ|²`: an integral of the frames' evidence at the rate `k` (s⁻¹,
 //! [`Adaptation::new`]), which stops where the prediction is the arm's. At rest with a free
 //! tip `c = −(b*/a*) f` and `ċ = 0`: the elastic and muscle regressors are parallel and only
-//! the ratio `b/a` is learnt, all the statics need (the law then asks the muscles for the
-//! model's stress, [`Scales::ratio`]). Bounded: a scale that is not finite or leaves
-//! `[1/4, 4]` starts again at the model's, counted.
+//! the ratio `b/a` is learnt, all the statics need (the law's answers are then scaled by its
+//! inverse, [`crate::integral::scale_answer`]; [`Scales::ratio`]). Bounded: a scale that is
+//! not finite or leaves `[1/4, 4]` starts again at the model's, counted.
 
 use super::basis::CURVATURES;
 use super::motion::Forces;

@@ -19,10 +19,10 @@
 //! set-up that asks for it) the observer follows each step, as in the host's controller: the
 //! model's force under the step's activations, the observer's update, its estimate the law's
 //! disturbance from the next step on; on sensors, the estimator's learnt scales instead
-//! (`controller::estimate::scales`, at the set-up's integral gain), what they add to the model's
-//! forces the law's disturbance. Its cost is in the step's count. Counts come from a
-//! [`Counter`] restarted before each counted region, so that they depend only on the instructions
-//! run, never on how long the board waited for the host.
+//! (`controller::estimate::scales`, at the set-up's integral gain), the law's answer scaled by
+//! their ratio (`controller::integral::scale_answer`). Its cost is in the step's count. Counts come
+//! from a [`Counter`] restarted before each counted region, so that they depend only on the
+//! instructions run, never on how long the board waited for the host.
 //!
 //! [`Mailbox`]: wire::mailbox::Mailbox
 //! [`SensingMsg`]: wire::mailbox::SensingMsg
@@ -926,9 +926,9 @@ mod tests {
     }
 
     /// With markers and integral action the board learns the arm's scales as the host's f32
-    /// estimator does, at the set-up's integral gain, and cancels what they add to the model's
-    /// forces as the host's law does: the answers and the scales bit for bit, the observer not
-    /// needed (nor set up).
+    /// estimator does, at the set-up's integral gain, and scales the law's answer by them as the
+    /// host does: the answers and the scales bit for bit, the observer not needed (nor set
+    /// up).
     #[cfg(feature = "integral")]
     #[test]
     fn with_markers_and_integral_action_the_board_learns_the_scales_as_the_host() {
