@@ -410,10 +410,10 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 184 µm (the reach: its second design in effect 0.61 s after the
-        // switch on the board, at once in HIL; its final one not within the phase), 3.4 µm
-        // (the grasp); the issue asks 1 mm, 0.75 mm is 4.1× the worst.
-        let (pil, _) = pil_beside_hil(&dir, name, extra, 7.5e-4);
+        // Measured 0.7 and 69 µm (the reach: its second design in effect 0.57 s after the
+        // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
+        // 0.5 mm is 7.2× the worst.
+        let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
         println!(
@@ -421,12 +421,12 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 76,182 (reach) and 77,280 (grasp) instructions a step, 82,586 a period
+        // Measured 75,022 (reach) and 76,120 (grasp) instructions a step, 82,586 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.613 s, its last
-        // start after 1.89 s, the final one not within the phase (the step leaves the re-design 8–18 k instructions a period); the
-        // floor is 1 s.
+        // The anytime re-design's second design: measured in effect after 0.571 s, its last
+        // start after 1.764 s, the final one not within the phase (the step leaves the
+        // re-design 9–20 k instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
         assert!(
@@ -436,23 +436,23 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 39,864 B (the reach; 34,040 B the grasp, which does not re-design in the
-        // loop; 24,568 B before the anytime re-design's work arrays, 9.3 KB, and its stack
-        // under the step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden
-        // value, 1.8 % above, so that it does not grow unseen.
+        // Measured 38,760 B (the reach; 32,936 B the grasp, which does not re-design in the
+        // loop; the anytime re-design's work arrays are 9.3 KB, and its stack is under the
+        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 1.9 %
+        // above, so that it does not grow unseen.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        assert!(ram <= 40_600, "{name}: {ram} B of RAM");
+        assert!(ram <= 39_500, "{name}: {ram} B of RAM");
     }
-    // Measured 73,460 B, against 63,620 B without the integral action: over the 64 KiB budget
-    // (docs/PIL.md). The bound is a golden value, 0.7 % above that figure, so that it does not
+    // Measured 72,028 B, against 63,620 B without the integral action: over the 64 KiB budget
+    // (docs/PIL.md). The bound is a golden value, 0.8 % above that figure, so that it does not
     // grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
         anytime: true,
     });
-    assert!(flash <= 74_000, "{flash} B of flash");
+    assert!(flash <= 72_600, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
@@ -500,9 +500,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 123,264 B, against 110,552 B with the estimator alone. A golden bound, 1.9 %
-    // above.
-    assert!(flash <= 125_600, "{flash} B of flash");
+    // Measured 121,832 B, against 110,552 B with the estimator alone (the law's compensation
+    // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
+    assert!(flash <= 124_200, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:

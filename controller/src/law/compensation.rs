@@ -49,14 +49,20 @@ impl<T: Real, const N: usize> Controller<T, N> {
     #[inline(never)]
     pub(super) fn compensated(&mut self, paper: &Activations<T>) -> Activations<T> {
         let (stress, couple) = self.disturbance_stress();
-        let (h, y) = self.compliance_products(&stress, &couple);
+        let (mut h, y) = self.compliance_products(&stress, &couple);
         let largest = (0..MUSCLES).fold(T::zero(), |m, i| m.max(h[(i, i)]));
         if !(largest > T::zero() && largest.is_finite()) {
             return *paper;
         }
         let scale = T::one() / largest;
+        // `(M + r I) scale` in place, without a matrix temporary on the period's stack.
+        let ridge = T::lit(REGULARISATION) * largest;
+        for i in 0..MUSCLES {
+            h[(i, i)] += ridge;
+        }
+        h *= scale;
         let qp = BoxQp {
-            h: (h + SMatrix::identity() * (T::lit(REGULARISATION) * largest)) * scale,
+            h,
             z: y * -scale,
             lo: SVector::from_fn(|i, _| -paper[i]),
             hi: SVector::from_fn(|i, _| T::one() - paper[i]),
