@@ -379,13 +379,13 @@ fn with_markers_pil_tracks_hil() {
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
         // Measured 79,545 (reach) and 78,632 (grasp), the estimator's part at most 42,757 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
-        // 27,712 B (its re-designs made at once: sensors, see `redesign`).
+        // 27,640 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // Measured 110,552 B (95,600 B before the model's motion), against 62,496 B without the
+    // Measured 110,592 B (95,600 B before the model's motion), against 62,608 B without the
     // estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is a
     // golden value, 1.9 % above that figure, so that the estimator's flash does not grow
     // unseen.
@@ -410,9 +410,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 69 µm (the reach: its second design in effect 0.57 s after the
+        // Measured 0.7 and 83 µm (the reach: its second design in effect 0.46 s after the
         // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 7.2× the worst.
+        // 0.5 mm is 6× the worst.
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
@@ -424,9 +424,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
         // Measured 75,022 (reach) and 76,120 (grasp) instructions a step, 82,586 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.571 s, its last
-        // start after 1.764 s, the final one not within the phase (the step leaves the
-        // re-design 9–20 k instructions a period); the floor is 1 s.
+        // The anytime re-design's second design: measured in effect after 0.460 s, its final
+        // one after 1.811 s, within the 2 s phase (the step leaves the re-design 9–20 k
+        // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
         assert!(
@@ -436,15 +436,15 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 38,760 B (the reach; 32,936 B the grasp, which does not re-design in the
+        // Measured 38,688 B (the reach; 32,936 B the grasp, which does not re-design in the
         // loop; the anytime re-design's work arrays are 9.3 KB, and its stack is under the
-        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 1.9 %
+        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 2.1 %
         // above, so that it does not grow unseen.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 39_500, "{name}: {ram} B of RAM");
     }
-    // Measured 72,028 B, against 63,620 B without the integral action: over the 64 KiB budget
+    // Measured 72,044 B, against 63,684 B without the integral action: over the 64 KiB budget
     // (docs/PIL.md). The bound is a golden value, 0.8 % above that figure, so that it does not
     // grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -492,7 +492,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
         // active set four times, takes the most).
         assert!(largest <= 84_000, "{name}: {largest} instructions");
-        // The budget (measured 30,524 B and 30,412 B).
+        // The budget (measured 30,452 B and 30,340 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -500,7 +500,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 121,832 B, against 110,552 B with the estimator alone (the law's compensation
+    // Measured 121,864 B, against 110,592 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
     assert!(flash <= 124_200, "{flash} B of flash");
 }

@@ -40,7 +40,8 @@ pub fn grid_table() -> Result {
 fn measure(out: &Path, nc: usize) -> Result<Grid> {
     let run = |scenario: &str| -> Result<Value> {
         let dir = out.join(format!("{scenario}-nc{nc}"));
-        let path = format!("scenarios/{scenario}.toml");
+        let path = blocking(out, scenario)?;
+        let path = path.to_string_lossy();
         let nc = nc.to_string();
         let dir_text = dir.to_string_lossy();
         let args = [
@@ -51,7 +52,7 @@ fn measure(out: &Path, nc: usize) -> Result<Grid> {
             "harness",
             "--",
             "run",
-            &path,
+            &*path,
             "--mode",
             "pil",
             "--quiet",
@@ -93,6 +94,22 @@ fn measure(out: &Path, nc: usize) -> Result<Grid> {
         grasp,
         flash: flash(&elf)?,
     })
+}
+
+/// `scenarios/<scenario>.toml` with its re-designs made at once (`redesign = "blocking"`), in
+/// `out`: the table compares every grid's plain firmware (`target/pil-nc<NC>`) and its
+/// re-designs' whole cost, where by default the coarse grids re-design anytime on a firmware
+/// of their own (docs/PIL.md has those runs apart).
+fn blocking(out: &Path, scenario: &str) -> Result<PathBuf> {
+    let source = root().join(format!("scenarios/{scenario}.toml"));
+    let text =
+        std::fs::read_to_string(&source).map_err(|e| format!("{}: {e}", source.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let path = out.join(format!("{scenario}.toml"));
+    // A top-level key, so first: the scenario's tables follow.
+    std::fs::write(&path, format!("redesign = \"blocking\"\n{text}"))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
 }
 
 /// The firmware's flash: `.text`, `.rodata` and the vector table (llvm-size's `text`).

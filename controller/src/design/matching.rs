@@ -133,13 +133,14 @@ fn residual<T: Real, const N: usize>(
 /// Solves the tridiagonal system `J x = rhs` in place (Thomas algorithm; `J` diagonally
 /// dominant). Entry `[j][0]` is row `2j`, `[j][1]` row `2j + 1`.
 fn solve_tridiagonal<T: Real, const N: usize>(jac: &[Pair<Band<T>>; N], rhs: &mut [Pair<T>; N]) {
-    let row = |i: usize| jac[i / 2][i % 2];
+    // Row `i` is `jac[i / 2][i % 2]`, indexed in place: a board compiles the re-design for
+    // size, where a closure for it stays a call per row.
     let mut diag: [Pair<T>; N] = [[T::zero(); 2]; N];
     let mut prev_diag = T::one();
     let mut prev_super = T::zero();
     let mut prev_rhs = T::zero();
     for i in 0..2 * N {
-        let [sub, d, sup] = row(i);
+        let [sub, d, sup] = jac[i / 2][i % 2];
         let m = if i == 0 { T::zero() } else { sub / prev_diag };
         let di = d - m * prev_super;
         let ri = rhs[i / 2][i % 2] - m * prev_rhs;
@@ -151,7 +152,7 @@ fn solve_tridiagonal<T: Real, const N: usize>(jac: &[Pair<Band<T>>; N], rhs: &mu
     }
     let mut next = T::zero();
     for i in (0..2 * N).rev() {
-        let sup = row(i)[2];
+        let sup = jac[i / 2][i % 2][2];
         let x = (rhs[i / 2][i % 2] - sup * next) / diag[i / 2][i % 2];
         rhs[i / 2][i % 2] = x;
         next = x;

@@ -17,7 +17,7 @@
 //! kernels compute three factors per point, not twelve.
 
 use super::{geometry, strain};
-use crate::groups::{GROUPS, Group, LONGITUDINAL, MUSCLES, centre_of};
+use crate::groups::{GROUPS, Group, LONGITUDINAL, MUSCLES, PER_GROUP, centre_of};
 use crate::math::{DIM, Vector};
 use crate::{ArmParams, HillParams, Real};
 
@@ -149,11 +149,21 @@ pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
 /// [`profile`] and the activations `u`.
 #[inline]
 pub fn group_weights<T: Real>(profile: &[T; MUSCLES], u: &[T; MUSCLES]) -> [T; GROUPS] {
-    let mut w = [T::zero(); GROUPS];
-    for (i, (&p, &a)) in profile.iter().zip(u).enumerate() {
-        w[Group::index_of(i)] += p * a;
-    }
-    w
+    const {
+        assert!(
+            GROUPS == 3 && PER_GROUP == 4,
+            "the sums below are written out"
+        )
+    };
+    // Written out, each group's muscles summed in their order from zero (the loop's
+    // operations): a board compiles the re-design for size, where a loop's adapters and
+    // index checks stay in it.
+    let (p, a) = (profile, u);
+    [
+        T::zero() + p[0] * a[0] + p[1] * a[1] + p[2] * a[2] + p[3] * a[3],
+        T::zero() + p[4] * a[4] + p[5] * a[5] + p[6] * a[6] + p[7] * a[7],
+        T::zero() + p[8] * a[8] + p[9] * a[9] + p[10] * a[10] + p[11] * a[11],
+    ]
 }
 
 /// Stretches `ν_m` of the three groups at an element, from its strains `ν = (ν1, ν2)`, the
