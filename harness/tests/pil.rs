@@ -410,9 +410,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 83 µm (the reach: its second design in effect 0.46 s after the
+        // Measured 0.7 and 142 µm (the reach: its second design in effect 0.47 s after the
         // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 6× the worst.
+        // 0.5 mm is 3.5× the worst.
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
         let largest = pil["integral"]["largest"].as_f64().unwrap();
@@ -421,11 +421,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 75,022 (reach) and 76,120 (grasp) instructions a step, 82,586 a period
+        // Measured 75,060 (reach) and 76,158 (grasp) instructions a step, 82,663 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.460 s, its final
-        // one after 1.811 s, within the 2 s phase (the step leaves the re-design 9–20 k
+        // The anytime re-design's second design: measured in effect after 0.469 s, its final
+        // one after 1.848 s, within the 2 s phase (the step leaves the re-design 9–20 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -436,23 +436,23 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 38,688 B (the reach; 32,936 B the grasp, which does not re-design in the
+        // Measured 38,096 B (the reach; 32,344 B the grasp, which does not re-design in the
         // loop; the anytime re-design's work arrays are 9.3 KB, and its stack is under the
-        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 2.1 %
+        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 1.8 %
         // above, so that it does not grow unseen.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        assert!(ram <= 39_500, "{name}: {ram} B of RAM");
+        assert!(ram <= 38_800, "{name}: {ram} B of RAM");
     }
-    // Measured 72,044 B, against 63,684 B without the integral action: over the 64 KiB budget
-    // (docs/PIL.md). The bound is a golden value, 0.8 % above that figure, so that it does not
+    // Measured 71,676 B, against 63,684 B without the integral action: over the 64 KiB budget
+    // (docs/PIL.md). The bound is a golden value, 0.7 % above that figure, so that it does not
     // grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
         anytime: true,
     });
-    assert!(flash <= 72_600, "{flash} B of flash");
+    assert!(flash <= 72_200, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
@@ -488,11 +488,11 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // The budget, half the 1 ms period at 168 MHz (measured 83,420 and 79,215: one period
+        // The budget, half the 1 ms period at 168 MHz (measured 83,425 and 79,220: one period
         // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
         // active set four times, takes the most).
         assert!(largest <= 84_000, "{name}: {largest} instructions");
-        // The budget (measured 30,452 B and 30,340 B).
+        // The budget (measured 29,860 B and 29,748 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -500,9 +500,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 121,864 B, against 110,592 B with the estimator alone (the law's compensation
+    // Measured 121,576 B, against 110,592 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
-    assert!(flash <= 124_200, "{flash} B of flash");
+    assert!(flash <= 123_900, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:

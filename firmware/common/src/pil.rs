@@ -353,20 +353,35 @@ impl<'a, const N: usize> Board<'a, N> {
     fn law_step(&mut self, state: &ArmState<f32, N>, answer: &mut Answer) -> Actuation<f32> {
         let act = (self.step)(self.law, state);
         #[cfg(feature = "integral")]
-        if let Some(observer) = self.observer.as_mut().filter(|_| self.integrating) {
-            let mut force = [[0.0; WRENCH]; N];
-            self.law.model_force(&act.activations, &mut force);
-            let r = observer.update(self.law.model(), state, &force);
-            self.law.set_disturbance(Some(r));
-            answer.integral = IntegralMsg {
-                largest: f64::from(observer.largest()),
-                resets: observer.resets(),
-                ..IntegralMsg::ZERO
-            };
-        }
+        self.observe(state, &act.activations, answer);
         #[cfg(not(feature = "integral"))]
         let _ = answer;
         act
+    }
+
+    /// The observer's update after a step that answered `activations` on `state`, if it is
+    /// on. Out of line: its arrays (the model's force, the observer's own) then take the
+    /// period's stack only while it runs, not under the step's.
+    #[cfg(feature = "integral")]
+    #[inline(never)]
+    fn observe(
+        &mut self,
+        state: &ArmState<f32, N>,
+        activations: &Activations<f32>,
+        answer: &mut Answer,
+    ) {
+        let Some(observer) = self.observer.as_mut().filter(|_| self.integrating) else {
+            return;
+        };
+        let mut force = [[0.0; WRENCH]; N];
+        self.law.model_force(activations, &mut force);
+        let r = observer.update(self.law.model(), state, &force);
+        self.law.set_disturbance(Some(r));
+        answer.integral = IntegralMsg {
+            largest: f64::from(observer.largest()),
+            resets: observer.resets(),
+            ..IntegralMsg::ZERO
+        };
     }
 
     fn step(&mut self, request: &Request<N>, counter: &mut impl Counter, answer: &mut Answer) {
