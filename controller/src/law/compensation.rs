@@ -48,28 +48,38 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// [0, 1].
     #[inline(never)]
     pub(super) fn compensated(&mut self, paper: &Activations<T>) -> Activations<T> {
-        let (stress, couple) = self.disturbance_stress();
-        let (mut h, y) = self.compliance_products(&stress, &couple);
-        let largest = (0..MUSCLES).fold(T::zero(), |m, i| m.max(h[(i, i)]));
+        let mut qp = BoxQp {
+            h: SMatrix::zeros(),
+            z: SVector::zeros(),
+            lo: SVector::from_fn(|i, _| -paper[i]),
+            hi: SVector::from_fn(|i, _| T::one() - paper[i]),
+        };
+        self.compliance_system(&mut qp.h, &mut qp.z);
+        let largest = (0..MUSCLES).fold(T::zero(), |m, i| m.max(qp.h[(i, i)]));
         if !(largest > T::zero() && largest.is_finite()) {
             return *paper;
         }
         let scale = T::one() / largest;
-        // `(M + r I) scale` in place, without a matrix temporary on the period's stack.
+        // `(M + r I) scale` and `−y scale`, in place: no matrix temporary on the period's stack.
         let ridge = T::lit(REGULARISATION) * largest;
         for i in 0..MUSCLES {
-            h[(i, i)] += ridge;
+            qp.h[(i, i)] += ridge;
         }
-        h *= scale;
-        let qp = BoxQp {
-            h,
-            z: y * -scale,
-            lo: SVector::from_fn(|i, _| -paper[i]),
-            hi: SVector::from_fn(|i, _| T::one() - paper[i]),
-        };
+        qp.h *= scale;
+        qp.z *= -scale;
         let offset = qp.solve(&self.compensation, &self.settings.qp).x;
         self.compensation = offset;
         core::array::from_fn(|i| (paper[i] + offset[i]).max(T::zero()).min(T::one()))
+    }
+
+    /// `M` and `y` of the disturbance on this step's state, into `h` and `y`, zero on entry
+    /// (see [`Controller::compliance_products`]). Out of line: its fields (the disturbance's stress,
+    /// each muscle's scaled one) take the period's stack only while it runs, not under the QP's
+    /// solve.
+    #[inline(never)]
+    fn compliance_system(&self, h: &mut SMatrix<T, MUSCLES, MUSCLES>, y: &mut SVector<T, MUSCLES>) {
+        let (stress, couple) = self.disturbance_stress();
+        self.compliance_products((&stress, &couple), h, y);
     }
 
     /// The disturbance as a stress field on this step's state: `(δn1, δn2)` per element (N),
@@ -87,15 +97,16 @@ impl<T: Real, const N: usize> Controller<T, N> {
         (stress, couple)
     }
 
-    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps (`M` is zero off them),
-    /// as dot products of each muscle's stress scaled by the compliance's square root
-    /// (`√(Δs/EA) n1`, `√(D/EI) m` per segment, [`compliance_roots`]), as the law forms its
-    /// Gram matrix.
+    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps, into `h` and `y`
+    /// (zero, and left so off them), as dot products of each muscle's stress scaled by the
+    /// compliance's square root (`√(Δs/EA) n1`, `√(D/EI) m` per segment,
+    /// [`compliance_roots`]), as the law forms its Gram matrix.
     fn compliance_products(
         &self,
-        stress: &[Vector<T>; N],
-        couple: &[T; N],
-    ) -> (SMatrix<T, MUSCLES, MUSCLES>, SVector<T, MUSCLES>) {
+        (stress, couple): (&[Vector<T>; N], &[T; N]),
+        h: &mut SMatrix<T, MUSCLES, MUSCLES>,
+        y: &mut SVector<T, MUSCLES>,
+    ) {
         let root = &self.compliance_roots;
         let disturbance: [[T; 2]; N] =
             core::array::from_fn(|j| [root[j][0] * stress[j][0], root[j][1] * couple[j]]);
@@ -107,7 +118,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 field[j] = [root[j][0] * tension, root[j][1] * couple];
             }
         }
-        let (mut h, mut y) = (SMatrix::zeros(), SVector::zeros());
         for o in &self.overlaps[..self.overlap_count] {
             let [i, k, start, end] = [o.i, o.k, o.start, o.end].map(usize::from);
             let end = end.min(N);
@@ -119,7 +129,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
                 y[i] = T::dot(si, disturbance[start..end].as_flattened());
             }
         }
-        (h, y)
     }
 
     /// Muscle `i`'s tension on element `j` (N) and couple at Voronoi point `j` (N·m) at unit
