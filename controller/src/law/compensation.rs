@@ -73,13 +73,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
     }
 
     /// `M` and `y` of the disturbance on this step's state, into `h` and `y`, zero on entry
-    /// (see [`Controller::compliance_products`]). Out of line: its fields (the disturbance's stress,
-    /// each muscle's scaled one) take the period's stack only while it runs, not under the QP's
-    /// solve.
+    /// (see [`Controller::compliance_products`]). Out of line: its fields (the disturbance's
+    /// stress, each muscle's scaled one) take the period's stack only while it runs, not under
+    /// the QP's solve.
     #[inline(never)]
     fn compliance_system(&self, h: &mut SMatrix<T, MUSCLES, MUSCLES>, y: &mut SVector<T, MUSCLES>) {
         let (stress, couple) = self.disturbance_stress();
-        self.compliance_products((&stress, &couple), h, y);
+        self.compliance_products(&stress, &couple, h, y);
     }
 
     /// The disturbance as a stress field on this step's state: `(δn1, δn2)` per element (N),
@@ -103,7 +103,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// [`compliance_roots`]), as the law forms its Gram matrix.
     fn compliance_products(
         &self,
-        (stress, couple): (&[Vector<T>; N], &[T; N]),
+        stress: &[Vector<T>; N],
+        couple: &[T; N],
         h: &mut SMatrix<T, MUSCLES, MUSCLES>,
         y: &mut SVector<T, MUSCLES>,
     ) {
