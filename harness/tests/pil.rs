@@ -410,9 +410,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 66 µm (the reach: its second design in effect 0.44 s after the
+        // Measured 0.7 and 79 µm (the reach: its second design in effect 0.44 s after the
         // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 7.6× the worst (the anytime design's moments move the mouth by tens of
+        // 0.5 mm is 6.4× the worst (the anytime design's moments move the mouth by tens of
         // µm).
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
@@ -422,11 +422,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 74,085 (reach) and 75,183 (grasp) instructions a step, 82,663 a period
+        // Measured 73,968 (reach) and 75,065 (grasp) instructions a step, 82,663 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.443 s, its final
-        // one after 1.745 s, within the 2 s phase (the step leaves the re-design 10–21 k
+        // The anytime re-design's second design: measured in effect after 0.440 s, its final
+        // one after 1.734 s, within the 2 s phase (the step leaves the re-design 10–21 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -437,7 +437,7 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 35,440 B (the reach; 30,600 B the grasp, which does not re-design in the
+        // Measured 35,432 B (the reach; 30,600 B the grasp, which does not re-design in the
         // loop; the anytime re-design's work arrays are 9.3 KB, and its stack is under the
         // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 1.8 %
         // above, so that it does not grow unseen.
@@ -445,15 +445,15 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 36_100, "{name}: {ram} B of RAM");
     }
-    // Measured 71,580 B, against 63,684 B without the integral action: over the 64 KiB budget
-    // (docs/PIL.md). The bound is a golden value, 0.7 % above that figure, so that it does not
+    // Measured 71,540 B, against 63,684 B without the integral action: over the 64 KiB budget
+    // (docs/PIL.md). The bound is a golden value, 0.6 % above that figure, so that it does not
     // grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
         anytime: true,
     });
-    assert!(flash <= 72_100, "{flash} B of flash");
+    assert!(flash <= 72_000, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
@@ -501,13 +501,13 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 121,488 B, against 110,592 B with the estimator alone (the law's compensation
+    // Measured 121,440 B, against 110,592 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
     assert!(flash <= 123_800, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:
-/// the runs before built it, so this only returns its path.
+/// the runs before built it, so this only finds and reads it.
 fn flash_at_the_default_grid(features: harness::pil::Features) -> u64 {
     let elf = harness::pil::firmware(None, 25, features).unwrap();
     let flash = flash_bytes(&std::fs::read(&elf).unwrap());

@@ -54,7 +54,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             lo: SVector::from_fn(|i, _| -paper[i]),
             hi: SVector::from_fn(|i, _| T::one() - paper[i]),
         };
-        self.compliance_system(&mut qp.h, &mut qp.z);
+        self.compliance_products(&mut qp.h, &mut qp.z);
         let largest = (0..MUSCLES).fold(T::zero(), |m, i| m.max(qp.h[(i, i)]));
         if !(largest > T::zero() && largest.is_finite()) {
             return *paper;
@@ -72,16 +72,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
         core::array::from_fn(|i| (paper[i] + offset[i]).max(T::zero()).min(T::one()))
     }
 
-    /// `M` and `y` of the disturbance on this step's state, into `h` and `y`, zero on entry
-    /// (see [`Controller::compliance_products`]). Out of line: its fields (the disturbance's
-    /// stress, each muscle's scaled one) take the period's stack only while it runs, not under
-    /// the QP's solve.
-    #[inline(never)]
-    fn compliance_system(&self, h: &mut SMatrix<T, MUSCLES, MUSCLES>, y: &mut SVector<T, MUSCLES>) {
-        let (stress, couple) = self.disturbance_stress();
-        self.compliance_products(&stress, &couple, h, y);
-    }
-
     /// The disturbance as a stress field on this step's state: `(δn1, δn2)` per element (N),
     /// `δm` per Voronoi point (N·m).
     fn disturbance_stress(&self) -> ([Vector<T>; N], [T; N]) {
@@ -97,17 +87,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
         (stress, couple)
     }
 
-    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` on the muscles' windows' overlaps, into `h` and `y`
-    /// (zero, and left so off them), as dot products of each muscle's stress scaled by the
-    /// compliance's square root (`√(Δs/EA) n1`, `√(D/EI) m` per segment,
-    /// [`compliance_roots`]), as the law forms its Gram matrix.
+    /// `M = Sᵀ C S` and `y = Sᵀ C δσ` of the disturbance on this step's state, on the
+    /// muscles' windows' overlaps, into `h` and `y` (zero on entry, and left so off them), as
+    /// dot products of each muscle's stress scaled by the compliance's square root
+    /// (`√(Δs/EA) n1`, `√(D/EI) m` per segment, [`compliance_roots`]), as the law forms its
+    /// Gram matrix. Out of line: its fields (the disturbance's stress, each muscle's scaled
+    /// one) take the period's stack only while it runs, not under the QP's solve.
+    #[inline(never)]
     fn compliance_products(
         &self,
-        stress: &[Vector<T>; N],
-        couple: &[T; N],
         h: &mut SMatrix<T, MUSCLES, MUSCLES>,
         y: &mut SVector<T, MUSCLES>,
     ) {
+        let (stress, couple) = self.disturbance_stress();
         let root = &self.compliance_roots;
         let disturbance: [[T; 2]; N] =
             core::array::from_fn(|j| [root[j][0] * stress[j][0], root[j][1] * couple[j]]);
