@@ -23,7 +23,7 @@ use crate::Real;
 use crate::estimate::scales::Scales;
 use crate::law::{Actuation, Controller};
 use crate::math::{WRENCH, Wrench};
-use crate::model::{ArmState, MUSCLES, Model};
+use crate::model::{ArmState, MUSCLES, Model, ModelStore};
 
 /// The observer's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,8 +143,8 @@ impl<T: Real, const N: usize> Observer<T, N> {
 /// law's own answer, its next step's warm start, and `act`'s `error_norm` are the law's.
 /// Returns the largest entry of the stress the scale adds at the design, `|a/b − 1| σ^d`, N or
 /// N·m (zero, and `act` as it was, for a ratio that is not finite and positive).
-pub fn scale_answer<T: Real, const N: usize>(
-    law: &Controller<T, N>,
+pub fn scale_answer<T: Real, const N: usize, M: ModelStore<T, N>>(
+    law: &Controller<T, N, M>,
     scales: &Scales<T>,
     act: &mut Actuation<T>,
 ) -> T {

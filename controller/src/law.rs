@@ -25,7 +25,9 @@ use nalgebra::{ArrayStorage, SMatrix, SVector};
 use crate::design::{self, DesignSettings, DesignSummary, DesignWorkspace, TaskCost};
 use crate::groups::{GROUPS, Group, LONGITUDINAL};
 use crate::math::{DIM, Rotation, Vector, WRENCH, Wrench};
-use crate::model::{Activations, MUSCLES, Model, MuscleFields, muscle, operator, strain};
+use crate::model::{
+    Activations, MUSCLES, Model, ModelStore, MuscleFields, muscle, operator, strain,
+};
 pub use crate::model::{ArmState, Strains};
 use crate::qp::{BoxQp, QpSettings, QpStatus};
 use crate::{ArmParams, ParamError, Real};
@@ -38,6 +40,17 @@ pub struct LawSettings<T> {
     /// The QP's settings: by default with caps on its work, so that a step's worst case is
     /// bounded (see [`crate::qp`]).
     pub qp: QpSettings<T>,
+}
+
+impl<T> LawSettings<T> {
+    /// Checks the settings: a positive, finite couple weight.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if self.couple_weight.is_finite() && self.couple_weight > 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::NotPositive("couple_weight"))
+        }
+    }
 }
 
 impl<T: Real> Default for LawSettings<T> {
@@ -140,8 +153,8 @@ impl<T: Real> Actuation<T> {
 /// firmware reports it as `controller_bytes`); [`Controller::EMPTY`] and [`Controller::init`]
 /// keep it out of the stack on a board.
 #[derive(Clone, Debug)]
-pub struct Controller<T: Real, const N: usize> {
-    model: Model<T, N>,
+pub struct Controller<T: Real, const N: usize, M = Model<T, N>> {
+    model: M,
     settings: LawSettings<T>,
     /// Whether [`Controller::init`] has run.
     configured: bool,
@@ -205,54 +218,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// place by [`Controller::init`] (so that a firmware needs no stack for a
     /// `Controller::new` temporary). Until then [`Controller::step`] answers zero activations
     /// with status [`QpStatus::NonFiniteInput`].
-    pub const EMPTY: Self = Self {
-        model: Model::EMPTY,
-        settings: LawSettings {
-            couple_weight: 0.0,
-            qp: QpSettings {
-                max_iterations: 0,
-                tolerance: T::ZERO,
-                polish: false,
-                max_factorizations: 0,
-            },
-        },
-        configured: false,
-        force_weights: [T::ZERO; N],
-        couple_weight: T::ZERO,
-        windows: [(0, 0); MUSCLES],
-        desired_stress: [[T::ZERO; DIM]; N],
-        desired_couple: [T::ZERO; N],
-        directors: [[T::ZERO; DIM]; N],
-        nu: [[T::ZERO; DIM]; N],
-        kappa: [T::ZERO; N],
-        nu_rate: [[T::ZERO; DIM]; N],
-        kappa_rate: [T::ZERO; N],
-        unit_tensions: [[T::ZERO; GROUPS]; N],
-        unit_couples: [[T::ZERO; LONGITUDINAL]; N],
-        offset: [[T::ZERO; WRENCH]; N],
-        #[cfg(feature = "integral")]
-        disturbance: [[T::ZERO; WRENCH]; N],
-        #[cfg(feature = "integral")]
-        disturbed: false,
-        #[cfg(feature = "integral")]
-        compensation: [T::ZERO; MUSCLES],
-        #[cfg(feature = "integral")]
-        compliance_roots: [[T::ZERO; 2]; N],
-        #[cfg(feature = "integral")]
-        largest_desired: T::ZERO,
-        applied: [T::ZERO; MUSCLES],
-        fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
-        forces_current: false,
-        qp: BoxQp {
-            h: SMatrix::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]; MUSCLES])),
-            z: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
-            lo: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
-            hi: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
-        },
-        last: Actuation::NONE,
-        overlaps: [Overlap::NONE; PAIRS],
-        overlap_count: 0,
-    };
+    pub const EMPTY: Self = Self::holding(Model::EMPTY);
 
     /// Builds the controller for validated parameters, with the rest strains as the target.
     pub fn new(params: &ArmParams, settings: LawSettings<T>) -> Result<Self, ParamError> {
@@ -264,11 +230,74 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// Sets the controller up in place for validated parameters, with the rest strains as the
     /// target and zero activations as the last answer. On error it is left unchanged.
     pub fn init(&mut self, params: &ArmParams, settings: LawSettings<T>) -> Result<(), ParamError> {
-        if !(settings.couple_weight.is_finite() && settings.couple_weight > 0.0) {
-            return Err(ParamError::NotPositive("couple_weight"));
-        }
+        settings.validate()?;
         self.model.init(params)?;
-        let model = &self.model;
+        self.init_on_model(settings)
+    }
+}
+
+impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
+    /// An unconfigured controller on the model `model` holds, otherwise all zero (see
+    /// [`Controller::EMPTY`]); set up by [`Controller::init_on_model`] once the model is
+    /// built. A board whose background re-design reads the law's model holds it this way,
+    /// shared.
+    pub const fn holding(model: M) -> Self {
+        Self {
+            model,
+            settings: LawSettings {
+                couple_weight: 0.0,
+                qp: QpSettings {
+                    max_iterations: 0,
+                    tolerance: T::ZERO,
+                    polish: false,
+                    max_factorizations: 0,
+                },
+            },
+            configured: false,
+            force_weights: [T::ZERO; N],
+            couple_weight: T::ZERO,
+            windows: [(0, 0); MUSCLES],
+            desired_stress: [[T::ZERO; DIM]; N],
+            desired_couple: [T::ZERO; N],
+            directors: [[T::ZERO; DIM]; N],
+            nu: [[T::ZERO; DIM]; N],
+            kappa: [T::ZERO; N],
+            nu_rate: [[T::ZERO; DIM]; N],
+            kappa_rate: [T::ZERO; N],
+            unit_tensions: [[T::ZERO; GROUPS]; N],
+            unit_couples: [[T::ZERO; LONGITUDINAL]; N],
+            offset: [[T::ZERO; WRENCH]; N],
+            #[cfg(feature = "integral")]
+            disturbance: [[T::ZERO; WRENCH]; N],
+            #[cfg(feature = "integral")]
+            disturbed: false,
+            #[cfg(feature = "integral")]
+            compensation: [T::ZERO; MUSCLES],
+            #[cfg(feature = "integral")]
+            compliance_roots: [[T::ZERO; 2]; N],
+            #[cfg(feature = "integral")]
+            largest_desired: T::ZERO,
+            applied: [T::ZERO; MUSCLES],
+            fields: [[[T::ZERO; WRENCH]; N]; MUSCLES],
+            forces_current: false,
+            qp: BoxQp {
+                h: SMatrix::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]; MUSCLES])),
+                z: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+                lo: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+                hi: SVector::from_array_storage(ArrayStorage([[T::ZERO; MUSCLES]])),
+            },
+            last: Actuation::NONE,
+            overlaps: [Overlap::NONE; PAIRS],
+            overlap_count: 0,
+        }
+    }
+
+    /// Sets the controller up in place for the model its store holds, built already, with the
+    /// rest strains as the target and zero activations as the last answer
+    /// ([`Controller::init`] builds the model first). On error it is left unchanged.
+    pub fn init_on_model(&mut self, settings: LawSettings<T>) -> Result<(), ParamError> {
+        settings.validate()?;
+        let model = self.model.get();
         for (i, window) in self.windows.iter_mut().enumerate() {
             let nonzero = |j: usize| {
                 model.element_profiles[j][i] != T::zero()
@@ -291,7 +320,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         self.qp.hi = SVector::repeat(T::one());
         // Hill off: the factors stay 1.
         for j in 0..N {
-            let lever = self.model.voronoi[j].muscle_lever;
+            let lever = self.model.get().voronoi[j].muscle_lever;
             (self.unit_tensions[j], self.unit_couples[j]) =
                 unit_stresses(lever, [T::one(); GROUPS], [T::one(); LONGITUDINAL]);
         }
@@ -304,7 +333,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         {
             self.disturbed = false;
             self.compensation = [T::zero(); MUSCLES];
-            self.compliance_roots = compensation::compliance_roots(&self.model);
+            self.compliance_roots = compensation::compliance_roots(self.model.get());
             self.largest_desired = T::zero();
         }
         // The force buffer holds nothing of this model yet.
@@ -346,6 +375,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// The model the law evaluates.
     pub fn model(&self) -> &Model<T, N> {
+        self.model.get()
+    }
+
+    /// Where the law keeps its model ([`Controller::holding`]).
+    pub fn model_store(&self) -> &M {
         &self.model
     }
 
@@ -370,8 +404,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             return Err(QpStatus::NonFiniteInput);
         }
         strain::elastic_stress(
-            &self.model.elements,
-            &self.model.voronoi,
+            &self.model.get().elements,
+            &self.model.get().voronoi,
             &target.nu,
             &target.kappa,
             &mut self.desired_stress,
@@ -485,7 +519,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
         workspace: &mut DesignWorkspace<T, N>,
     ) -> DesignSummary<T> {
         self.forces_current = false;
-        let d = design::design_summary_in(&self.model, task, settings, workspace, &mut self.fields);
+        let d = design::design_summary_in(
+            self.model.get(),
+            task,
+            settings,
+            workspace,
+            &mut self.fields,
+        );
         let _ = self.set_target(workspace.strains());
         d
     }
@@ -517,14 +557,14 @@ impl<T: Real, const N: usize> Controller<T, N> {
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
         let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
         strain::elastic_stress(
-            &self.model.elements,
-            &self.model.voronoi,
+            &self.model.get().elements,
+            &self.model.get().voronoi,
             &self.nu,
             &self.kappa,
             &mut stress,
             &mut couple,
         );
-        let ds = self.model.rest_length;
+        let ds = self.model.get().rest_length;
         operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
         if !self.forces_current {
             return;
@@ -556,11 +596,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
     // Cortex-M4F, from register pressure (docs/PIL.md, "Where a step's time goes").
     #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
-        let ds = self.model.rest_length;
+        let ds = self.model.get().rest_length;
         strain::directors(&state.thetas, &mut self.directors);
         strain::strains(
             ds,
-            &self.model.voronoi,
+            &self.model.get().voronoi,
             &state.positions,
             &self.directors,
             &state.thetas,
@@ -586,14 +626,14 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// then `Fl·Fv` (nothing with Hill off, where the factors stay 1).
     #[inline(never)]
     fn hill_factors(&mut self, state: &ArmState<T, N>) {
-        let hill = self.model.hill;
+        let hill = self.model.get().hill;
         if !hill.enabled {
             return;
         }
-        let ds = self.model.rest_length;
+        let ds = self.model.get().rest_length;
         strain::strain_rates(
             ds,
-            &self.model.voronoi,
+            &self.model.get().voronoi,
             &state.velocities,
             &self.directors,
             &state.omegas,
@@ -609,8 +649,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
         };
         for j in 0..N {
             let levers = (
-                self.model.elements[j].muscle_lever,
-                self.model.voronoi[j].muscle_lever,
+                self.model.get().elements[j].muscle_lever,
+                self.model.get().voronoi[j].muscle_lever,
             );
             let (element, voronoi) = muscle::point_factors(&hill, levers, &field, j);
             (self.unit_tensions[j], self.unit_couples[j]) =
@@ -630,7 +670,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     fn muscle_forces(&mut self) {
         for (i, field) in self.fields.iter_mut().enumerate() {
             let k = MuscleKernel {
-                model: &self.model,
+                model: self.model.get(),
                 force_weights: &self.force_weights,
                 couple_weight: self.couple_weight,
                 directors: &self.directors,

@@ -537,3 +537,110 @@ impl<const N: usize> BoardLink<N> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use controller::law::ArmState;
+    use wire::mailbox::{Command as BoardCommand, IntegralSettingsMsg, Request, SensingMsg};
+    use wire::mailbox::{SettingsMsg, TaskKind, TaskMsg};
+
+    use super::{BoardLink, Features, firmware};
+
+    /// The board's default grid, whose firmware re-designs anytime.
+    const N: usize = 25;
+
+    /// The straight arm at rest, on the board's grid.
+    fn straight() -> ArmState<f32, N> {
+        let mut state = ArmState::ZERO;
+        for (i, p) in state.positions.iter_mut().enumerate() {
+            *p = [0.2 * (i + 1) as f32 / N as f32, 0.0];
+        }
+        state
+    }
+
+    fn configure() -> Box<Request<N>> {
+        let mut request = Box::new(Request::EMPTY);
+        request.command = BoardCommand::Configure.into();
+        request.settings = SettingsMsg {
+            hill: 1,
+            anytime: 1,
+            couple_weight: 1e4,
+            strength: 1.0,
+            integral: IntegralSettingsMsg::OFF,
+            sensing: SensingMsg::STATE,
+        };
+        request
+    }
+
+    /// A set-up that arrives while an anytime re-design runs (on the law's model, which the
+    /// set-up rebuilds) waits for it to end, and the board then serves the new run as a fresh
+    /// one: its first phase designed at once, no hand-over of the old re-design in effect.
+    #[test]
+    #[ignore = "builds the firmware and runs QEMU (cargo xtask test runs it)"]
+    fn a_setup_waits_for_the_running_redesign() {
+        // A board that never answers the set-up would keep `exchange` waiting: the run has a
+        // minute (it takes about a second), then fails.
+        let (done, finished) = std::sync::mpsc::channel();
+        let run = std::thread::spawn(move || {
+            set_up_twice();
+            let _ = done.send(());
+        });
+        let answered = finished.recv_timeout(std::time::Duration::from_secs(60));
+        if answered.is_err() && !run.is_finished() {
+            panic!("the board did not answer within a minute");
+        }
+        run.join().expect("the run's checks hold");
+    }
+
+    /// Two rounds of a set-up, a first phase and a switch to a second, which starts a
+    /// re-design; the second set-up arrives while it runs.
+    fn set_up_twice() {
+        let features = Features {
+            anytime: true,
+            ..Features::NONE
+        };
+        let elf = firmware(None, N, features).expect("the firmware builds");
+        let tag = format!("setup-wait-{}", std::process::id());
+        let mut board = BoardLink::<N>::start(&elf, &tag).expect("the board boots");
+        let mut step = Box::new(Request::EMPTY);
+        step.command = BoardCommand::Step.into();
+        step.state = straight();
+        let reach = |point: [f32; 2]| TaskMsg {
+            kind: TaskKind::Reach.into(),
+            point,
+            radius: 0.0,
+        };
+        let mut seq = 0;
+        let mut exchange = |board: &mut BoardLink<N>, request: &mut Request<N>| {
+            seq += 1;
+            request.seq = seq;
+            board.exchange(request).expect("the board answers")
+        };
+        for round in 0..2 {
+            // Answered (`exchange` fails on a refusal, and on a board that never answers
+            // when QEMU's run ends).
+            exchange(&mut board, &mut configure());
+            // The first phase is designed at once, before its first step.
+            step.phase = 0;
+            step.task = reach([0.1, 0.1]);
+            let first = exchange(&mut board, &mut step);
+            assert_eq!(
+                (first.design.done, first.design.last),
+                (1, 1),
+                "round {round}"
+            );
+            // The second is a re-design in the background: its first step answers on the
+            // last design and gives the rest of its period's budget to the re-design.
+            step.phase = 1;
+            step.task = reach([0.05, 0.15]);
+            let switch = exchange(&mut board, &mut step);
+            assert_eq!(switch.design.done, 0, "round {round}: no design yet");
+            assert!(
+                switch.period_instructions > 80_000,
+                "round {round}: the re-design ran in the period's rest ({} instructions)",
+                switch.period_instructions
+            );
+        }
+        board.stop().expect("the board stops");
+    }
+}

@@ -377,15 +377,15 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 79,545 (reach) and 78,632 (grasp), the estimator's part at most 42,757 with
+        // Measured 79,428 (reach) and 78,513 (grasp), the estimator's part at most 42,755 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
-        // 27,640 B (its re-designs made at once: sensors, see `redesign`).
+        // 27,632 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // Measured 110,592 B (95,600 B before the model's motion), against 62,608 B without the
+    // Measured 110,288 B (95,600 B before the model's motion), against 62,312 B without the
     // estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is a
     // golden value, 1.9 % above that figure, so that the estimator's flash does not grow
     // unseen.
@@ -401,7 +401,8 @@ fn with_markers_pil_tracks_hil() {
 /// on the firmware's default grid (25 elements), the second phase re-designed anytime: the
 /// board's observer and cancellation (f32) end each phase with HIL's (f64), the step, its
 /// observer included, and every period keep their budget, and the new design is in effect
-/// within 1 s of the switch; the RAM and flash do not keep theirs (golden bounds).
+/// within 1 s of the switch, and the RAM keeps its 32 KiB; the flash does not keep its budget
+/// (a golden bound).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
@@ -410,9 +411,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 79 µm (the reach: its second design in effect 0.44 s after the
+        // Measured 0.7 and 66 µm (the reach: its second design in effect 0.44 s after the
         // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 6.4× the worst (the anytime design's moments move the mouth by tens of
+        // 0.5 mm is 7.6× the worst (the anytime design's moments move the mouth by tens of
         // µm).
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
@@ -422,11 +423,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 73,968 (reach) and 75,065 (grasp) instructions a step, 82,663 a period
+        // Measured 74,092 (reach) and 75,188 (grasp) instructions a step, 82,663 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.440 s, its final
-        // one after 1.734 s, within the 2 s phase (the step leaves the re-design 10–21 k
+        // The anytime re-design's second design: measured in effect after 0.443 s, its final
+        // one after 1.73 s, within the 2 s phase (the step leaves the re-design 10–21 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -437,16 +438,15 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 35,432 B (the reach; 30,600 B the grasp, which does not re-design in the
-        // loop; the anytime re-design's work arrays are 9.3 KB, and its stack is under the
-        // step's): over the 32 KiB budget (docs/PIL.md). The bound is a golden value, 1.8 %
-        // above, so that it does not grow unseen.
+        // Measured 31,512 B (the reach; 26,680 B the grasp, which does not re-design in the
+        // loop; the anytime re-design reads the law's model in place, and its work arrays
+        // are 5.3 KB and its stack under the step's): the budget, 4 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        assert!(ram <= 36_100, "{name}: {ram} B of RAM");
+        assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // Measured 71,540 B, against 63,684 B without the integral action: over the 64 KiB budget
-    // (docs/PIL.md). The bound is a golden value, 0.6 % above that figure, so that it does not
+    // Measured 71,380 B, against 63,292 B without the integral action: over the 64 KiB budget
+    // (docs/PIL.md). The bound is a golden value, 0.9 % above that figure, so that it does not
     // grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
@@ -489,11 +489,11 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // The budget, half the 1 ms period at 168 MHz (measured 83,425 and 79,220: one period
+        // The budget, half the 1 ms period at 168 MHz (measured 83,442 and 79,233: one period
         // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
         // active set four times, takes the most).
         assert!(largest <= 84_000, "{name}: {largest} instructions");
-        // The budget (measured 29,860 B and 29,748 B).
+        // The budget (measured 29,852 B and 29,740 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -501,7 +501,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 121,440 B, against 110,592 B with the estimator alone (the law's compensation
+    // Measured 121,240 B, against 110,288 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
     assert!(flash <= 123_800, "{flash} B of flash");
 }

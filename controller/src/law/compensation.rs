@@ -22,7 +22,7 @@ use super::Controller;
 use crate::Real;
 use crate::groups::{GROUPS, Group, LONGITUDINAL};
 use crate::math::Vector;
-use crate::model::{Activations, MUSCLES, Model, operator};
+use crate::model::{Activations, MUSCLES, Model, ModelStore, operator};
 use crate::qp::BoxQp;
 
 /// `M`'s diagonal is raised by this share of its largest entry: a muscle pair with the same
@@ -43,7 +43,7 @@ pub(super) fn compliance_roots<T: Real, const N: usize>(model: &Model<T, N>) -> 
     })
 }
 
-impl<T: Real, const N: usize> Controller<T, N> {
+impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// The law's answer `paper` with the disturbance's offset `ξ` added (see the module), in
     /// [0, 1].
     #[inline(never)]
@@ -77,7 +77,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
     fn disturbance_stress(&self) -> ([Vector<T>; N], [T; N]) {
         let (mut stress, mut couple) = ([[T::zero(); 2]; N], [T::zero(); N]);
         operator::stress_of_force(
-            self.model.rest_length,
+            self.model.get().rest_length,
             &self.directors,
             &self.nu,
             &self.disturbance,
@@ -129,9 +129,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// the operator.
     fn unit_stress(&self, i: usize, j: usize) -> (T, T) {
         let g = Group::index_of(i);
-        let tension = self.model.element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
+        let tension =
+            self.model.get().element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
         let couple = if g < LONGITUDINAL {
-            self.model.voronoi_profiles[j][i] * self.unit_couples[j][g]
+            self.model.get().voronoi_profiles[j][i] * self.unit_couples[j][g]
         } else {
             T::zero()
         };

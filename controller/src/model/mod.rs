@@ -105,6 +105,21 @@ pub struct FieldsMut<'a, T> {
     pub voronoi_profiles: &'a mut [[T; MUSCLES]],
 }
 
+/// Where a controller keeps its [`Model`]: in place (the model itself, the default), or in
+/// storage it shares with another reader, such as a board's background re-design, which then
+/// needs no copy of it. The model is written only when the controller is set up.
+pub trait ModelStore<T, const N: usize> {
+    /// The model held.
+    fn get(&self) -> &Model<T, N>;
+}
+
+impl<T, const N: usize> ModelStore<T, N> for Model<T, N> {
+    #[inline(always)]
+    fn get(&self) -> &Self {
+        self
+    }
+}
+
 /// Fills the per-point fields of a rod of `fields.nodes.len()` elements from validated
 /// parameters: the one definition of the discrete arm, for the controller's model and the
 /// plant alike.

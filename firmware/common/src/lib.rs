@@ -4,8 +4,9 @@
 //! ([`sequence`]); the recorded states ([`reach_states`]); whole-line output for a
 //! semihosting console ([`lines`]); and, on bare-metal targets, what every Cortex-M board
 //! shares ([`cortex`]: the instruction counter, RAM use, exit); the board's side of PIL runs
-//! ([`pil`]) and its anytime re-design ([`redesign`]). A board crate
-//! (`firmware/<board>/`) adds its clock, its memory map and its main loop.
+//! ([`pil`]), its anytime re-design ([`redesign`]), and the model the law and that re-design
+//! share ([`shared_model`]). A board crate (`firmware/<board>/`) adds its clock, its memory
+//! map and its main loop.
 #![no_std]
 
 #[cfg(target_os = "none")]
@@ -16,3 +17,4 @@ pub mod pil;
 pub mod reach_states;
 pub mod redesign;
 pub mod sequence;
+pub mod shared_model;

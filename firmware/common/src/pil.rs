@@ -48,13 +48,14 @@ use wire::{SENSING_LOST, design_status_code, status_code};
 
 use crate::redesign::{Handoff, Job};
 use crate::sequence::Counter;
+use crate::shared_model::{BoardModel, SharedModel};
 
 /// The controller on a grid of `N` elements, its re-design's work arrays, its estimator if the
 /// firmware has one, and what it has been told.
-pub struct Board<'a, const N: usize> {
-    law: &'a mut Controller<f32, N>,
+pub struct Board<'a, const N: usize, M = &'static SharedModel<f32, N>> {
+    law: &'a mut BoardLaw<N, M>,
     workspace: &'a mut DesignWorkspace<f32, N>,
-    step: Step<N>,
+    step: Step<N, M>,
     eyes: Option<Eyes<'a, N>>,
     /// Whether the controller is set up ([`Command::Configure`] succeeded).
     configured: bool,
@@ -89,8 +90,12 @@ pub struct Board<'a, const N: usize> {
     scaling: bool,
 }
 
+/// A board's law: `f32`, holding its model in storage of its own (`M`, a [`BoardModel`]), which
+/// an anytime re-design reads too.
+pub type BoardLaw<const N: usize, M = &'static SharedModel<f32, N>> = Controller<f32, N, M>;
+
 /// The law's control step a board runs.
-pub type Step<const N: usize> = fn(&mut Controller<f32, N>, &ArmState<f32, N>) -> Actuation<f32>;
+pub type Step<const N: usize, M> = fn(&mut BoardLaw<N, M>, &ArmState<f32, N>) -> Actuation<f32>;
 
 /// The estimator's set-up ([`Estimator::init`]).
 pub type Init<const N: usize> = fn(
@@ -137,14 +142,14 @@ pub enum Next {
     Fault,
 }
 
-impl<'a, const N: usize> Board<'a, N> {
+impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
     /// A board on the controller and work arrays of static storage, running `step` (compiled
     /// where the firmware chooses, so that nothing else instantiates it), with `eyes` if the
     /// firmware has an estimator (without one it refuses a set-up with sensors).
     pub fn new(
-        law: &'a mut Controller<f32, N>,
+        law: &'a mut BoardLaw<N, M>,
         workspace: &'a mut DesignWorkspace<f32, N>,
-        step: Step<N>,
+        step: Step<N, M>,
         eyes: Option<Eyes<'a, N>>,
     ) -> Self {
         Self {
@@ -185,15 +190,17 @@ impl<'a, const N: usize> Board<'a, N> {
     ///
     /// # Safety
     /// [`Board::handle`] runs in a context that preempts the one running the jobs
-    /// ([`crate::redesign::run`] on `handoff`), never the other way round.
+    /// ([`crate::redesign::run`] on `handoff`), never the other way round; and it is handed
+    /// a set-up ([`Command::Configure`]) only while no job runs, for a job reads the law's
+    /// model ([`Board::model`]) in place, which a set-up rebuilds.
     #[allow(unsafe_code)]
     pub unsafe fn with_anytime(mut self, handoff: &'a Handoff<N>) -> Self {
         self.handoff = Some(handoff);
         self
     }
 
-    /// The re-design to start, if a step asked for one since the last call: it runs on a copy
-    /// of [`Board::model`], and its designs take effect as they arrive.
+    /// The re-design to start, if a step asked for one since the last call: it runs on
+    /// [`Board::model`], and its designs take effect as they arrive.
     pub fn take_job(&mut self) -> Option<Job> {
         let job = self.job.take()?;
         self.running_job = job.number;
@@ -269,7 +276,17 @@ impl<'a, const N: usize> Board<'a, N> {
         let Ok(mut sensing) = s.sensing.sensors() else {
             return Code::InvalidSettings;
         };
-        if self.law.init(&arm, settings).is_err() {
+        if settings.validate().is_err() {
+            return Code::InvalidSettings;
+        }
+        // SAFETY: no re-design runs on the model (with an anytime one, `Board::with_anytime`'s
+        // contract), and the law does not step while its board handles a request.
+        #[allow(unsafe_code)]
+        let built = unsafe { self.law.model_store().init(&arm) };
+        if built
+            .and_then(|()| self.law.init_on_model(settings))
+            .is_err()
+        {
             return Code::InvalidSettings;
         }
         let integral = s.integral.gain != 0.0;
@@ -514,8 +531,8 @@ fn task_of(task: &TaskMsg) -> Task<f32> {
 /// activations; `None` if the estimate is lost (the answer's activations stay zero, the muscles
 /// relaxed). The estimator's instructions since `start` (the step's count) go into `answer`,
 /// with its counts.
-fn step_on_estimate<const N: usize>(
-    (law, step, scaling): (&mut Controller<f32, N>, Step<N>, bool),
+fn step_on_estimate<const N: usize, M: BoardModel<N>>(
+    (law, step, scaling): (&mut BoardLaw<N, M>, Step<N, M>, bool),
     eyes: &mut Eyes<'_, N>,
     reading: &Reading<f32>,
     (counter, start): (&mut impl Counter, u64),
@@ -542,8 +559,8 @@ fn step_on_estimate<const N: usize>(
 /// The law's answer `act` scaled for an arm of the estimator's learnt scales
 /// (`controller::integral::scale_answer`), reported in `answer`.
 #[cfg(feature = "integral")]
-fn scale_for_the_arm<const N: usize>(
-    law: &Controller<f32, N>,
+fn scale_for_the_arm<const N: usize, M: BoardModel<N>>(
+    law: &BoardLaw<N, M>,
     estimator: &Estimator<f32, N>,
     act: &mut Actuation<f32>,
     answer: &mut Answer,
@@ -559,8 +576,8 @@ fn scale_for_the_arm<const N: usize>(
 
 /// Without integral action the law's answer is the model's (the set-up refused it).
 #[cfg(not(feature = "integral"))]
-fn scale_for_the_arm<const N: usize>(
-    _: &Controller<f32, N>,
+fn scale_for_the_arm<const N: usize, M: BoardModel<N>>(
+    _: &BoardLaw<N, M>,
     _: &Estimator<f32, N>,
     _: &mut Actuation<f32>,
     _: &mut Answer,
@@ -585,10 +602,11 @@ mod tests {
     use controller::math::WRENCH;
     use controller::model::MUSCLES;
 
-    use super::{Board, Eyes, Next};
+    use super::{Board, BoardLaw, Eyes, Next};
     use crate::reach_states::STATES;
     use crate::redesign::{Handoff, run};
     use crate::sequence::{Counter, ELEMENTS, Law, Workspace, init};
+    use crate::shared_model::SharedModel;
     use wire::SENSING_LOST;
     use wire::mailbox::Request;
 
@@ -617,15 +635,17 @@ mod tests {
 
     /// A board in storage of its own (boxed: too large for a test's stack).
     struct Boxed {
-        law: Box<Law>,
+        law: Box<BoardLaw<ELEMENTS>>,
         estimator: Box<Estimator<f32, ELEMENTS>>,
         workspace: Box<Workspace>,
     }
 
     impl Boxed {
         fn new() -> Self {
+            // The model leaks: a board's is static.
+            let model = Box::leak(Box::new(SharedModel::new()));
             Self {
-                law: Box::new(Law::EMPTY),
+                law: Box::new(Controller::holding(&*model)),
                 estimator: Box::new(Estimator::EMPTY),
                 workspace: Box::new(Workspace::EMPTY),
             }

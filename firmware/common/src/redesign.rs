@@ -1,7 +1,8 @@
 //! The anytime re-design: a phase's design made in the time the control periods leave, while
 //! the law keeps running on the last design.
 //!
-//! A board runs [`run`] in its background context (thread mode), on a copy of the law's model,
+//! A board runs [`run`] in its background context (thread mode), on the law's own model (which
+//! only a set-up writes, and a set-up waits while a re-design runs: `crate::shared_model`),
 //! and its control step in a context that preempts it (the period's interrupt). Each start of
 //! the multi-start that beats the best so far is a design in its own right (the matching
 //! condition holds at any α), so [`run`] hands it over at once through a [`Handoff`], which
@@ -121,7 +122,7 @@ pub struct Job {
     pub task: Task<f32>,
 }
 
-/// Runs `job` on `model` (the law's, copied) with the default design settings, handing each
+/// Runs `job` on `model` (the law's) with the default design settings, handing each
 /// better start to `handoff` as it is found and the final result last; the work arrays are
 /// the re-design's own, never the law's. Once `stale` says the job is no longer wanted (a phase
 /// switch or a set-up since), it ends before its next start and hands nothing more over, so

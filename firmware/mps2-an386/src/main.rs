@@ -54,7 +54,8 @@ mod board {
     use controller::law::Controller;
     use firmware_common::cortex::{self, SysTickCounter, exit};
     use firmware_common::pil::{Board, Eyes, Next};
-    use wire::mailbox::{Answer, Code, Fault, Mailbox, Request, UsageMsg};
+    use firmware_step::{Law, StaticModel};
+    use wire::mailbox::{Answer, Code, Command, Fault, Mailbox, Request, UsageMsg};
 
     /// The controller's elements (`CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time).
     const ELEMENTS: usize = firmware_step::ELEMENTS;
@@ -81,8 +82,11 @@ mod board {
         }
     }
 
-    /// The controller and the re-design's work arrays, in `.bss`, never stack temporaries.
-    static mut LAW: Controller<f32, ELEMENTS> = Controller::EMPTY;
+    /// The controller (its model in `firmware_step`'s static) and the re-design's work
+    /// arrays, in `.bss`, never stack temporaries.
+    static mut LAW: Law = Controller::holding(StaticModel);
+    /// The board on this firmware's law.
+    type TheBoard = Board<'static, ELEMENTS, StaticModel>;
     static mut WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
     /// A period's instruction budget, the re-design's slice included: half the 1 ms period
     /// at 168 MHz.
@@ -256,11 +260,11 @@ mod board {
 
         use controller::design::DesignWorkspace;
         use controller::math::WRENCH;
-        use controller::model::{MUSCLES, Model, MuscleFields};
-        use firmware_common::pil::Board;
+        use controller::model::{MUSCLES, ModelStore, MuscleFields};
         use firmware_common::redesign::{self, Handoff, Job};
+        use firmware_step::StaticModel;
 
-        use super::{ELEMENTS, Period};
+        use super::{ELEMENTS, Period, TheBoard};
 
         /// The re-design's hand-overs to the step.
         static HANDOFF: Handoff<ELEMENTS> = Handoff::new();
@@ -272,10 +276,10 @@ mod board {
         const IDLE: u8 = 0;
         const POSTED: u8 = 1;
         const RUNNING: u8 = 2;
-        /// The posted re-design and its copy of the law's model (the interrupt writes them only
-        /// while idle), and its own work arrays.
+        /// The posted re-design (the interrupt writes it only while idle), and its own work
+        /// arrays; it reads the law's model in place ([`StaticModel`], which only a set-up
+        /// writes, and a set-up waits while a re-design runs).
         static mut JOB: Option<Job> = None;
-        static mut JOB_MODEL: Model<f32, ELEMENTS> = Model::EMPTY;
         static mut JOB_WORKSPACE: DesignWorkspace<f32, ELEMENTS> = DesignWorkspace::EMPTY;
         static mut JOB_FIELDS: MuscleFields<f32, ELEMENTS> = [[[0.0; WRENCH]; ELEMENTS]; MUSCLES];
 
@@ -287,8 +291,8 @@ mod board {
                     return None;
                 }
                 JOB_STATE.store(RUNNING, Ordering::Relaxed);
-                // SAFETY: posted: the interrupt wrote the job and the model and leaves them
-                // alone until the state is idle again; interrupts are masked here.
+                // SAFETY: posted: the interrupt wrote the job and leaves it alone until the
+                // state is idle again; interrupts are masked here.
                 #[allow(unsafe_code)]
                 unsafe {
                     JOB
@@ -297,17 +301,17 @@ mod board {
             let Some(job) = job else {
                 return false;
             };
-            // SAFETY: running: nothing else touches the re-design's statics (the interrupt
-            // copies the model only while idle), and the interrupt, which takes the hand-overs,
-            // preempts this loop.
+            // SAFETY: running: nothing else touches the re-design's statics, the interrupt
+            // rebuilds the model only while idle (a set-up waits, `defer_setup`), and it takes
+            // the hand-overs, preempting this loop.
             #[allow(unsafe_code, clippy::deref_addrof)]
             unsafe {
                 let arrays = (&mut *(&raw mut JOB_WORKSPACE), &mut *(&raw mut JOB_FIELDS));
                 let stale = || CURRENT.load(Ordering::Acquire) != job.number;
-                redesign::run(&*(&raw const JOB_MODEL), job, arrays, &HANDOFF, &stale);
+                redesign::run(StaticModel.get(), job, arrays, &HANDOFF, &stale);
             }
-            // Release: the job's reads of its statics stay before it (`post` overwrites them
-            // once it sees idle).
+            // Release: the job's reads of its statics and of the model stay before it (`post`
+            // and a set-up overwrite them once they see idle).
             JOB_STATE.store(IDLE, Ordering::Release);
             NVIC::pend(Period);
             true
@@ -318,8 +322,21 @@ mod board {
             JOB_STATE.load(Ordering::Relaxed) != IDLE
         }
 
+        /// Whether a set-up must wait: a re-design is posted or running on the model it
+        /// rebuilds. If so, the re-design is told to end before its next start (a number no
+        /// job has yet: the board's next is `current_job + 1`, and the set-up takes that one
+        /// past), and it has the interrupt look at the request again when it ends.
+        pub fn defer_setup(board: &TheBoard) -> bool {
+            // Acquire: once idle, the job's reads of the model are over.
+            if JOB_STATE.load(Ordering::Acquire) == IDLE {
+                return false;
+            }
+            CURRENT.store(board.current_job().wrapping_add(1), Ordering::Release);
+            true
+        }
+
         /// The board with the anytime re-design.
-        pub fn attach(board: Board<'static, ELEMENTS>) -> Board<'static, ELEMENTS> {
+        pub fn attach(board: TheBoard) -> TheBoard {
             // SAFETY: the board handles requests only in the period's interrupt, which preempts
             // the background loop that runs the re-designs on `HANDOFF`, never the other way
             // round.
@@ -331,7 +348,7 @@ mod board {
 
         /// Posts the re-design the board asks for, if the background is idle (else it waits
         /// with the board until the running one ends).
-        pub fn post(board: &mut Board<'static, ELEMENTS>) {
+        pub fn post(board: &mut TheBoard) {
             CURRENT.store(board.current_job(), Ordering::Release);
             if JOB_STATE.load(Ordering::Acquire) != IDLE {
                 return;
@@ -339,13 +356,10 @@ mod board {
             let Some(job) = board.take_job() else {
                 return;
             };
-            // SAFETY: idle: the background reads neither static until the state says posted,
-            // and it does not run while this interrupt does. The model is numbers only (no
-            // pointers, nothing to drop), so a bitwise copy is its clone, made in place rather
-            // than through a temporary the size of the model on this interrupt's stack.
+            // SAFETY: idle: the background does not read the static until the state says
+            // posted, and it does not run while this interrupt does.
             #[allow(unsafe_code)]
             unsafe {
-                core::ptr::copy_nonoverlapping(board.model(), &raw mut JOB_MODEL, 1);
                 JOB = Some(job);
             }
             JOB_STATE.store(POSTED, Ordering::Release);
@@ -355,9 +369,7 @@ mod board {
     /// No anytime re-design: every design is made at once.
     #[cfg(not(feature = "anytime"))]
     mod jobs {
-        use firmware_common::pil::Board;
-
-        use super::ELEMENTS;
+        use super::TheBoard;
 
         pub fn run_posted() -> bool {
             false
@@ -367,17 +379,21 @@ mod board {
             false
         }
 
-        pub fn attach(board: Board<'static, ELEMENTS>) -> Board<'static, ELEMENTS> {
+        pub fn defer_setup(_: &TheBoard) -> bool {
+            false
+        }
+
+        pub fn attach(board: TheBoard) -> TheBoard {
             board
         }
 
-        pub fn post(_: &mut Board<'static, ELEMENTS>) {}
+        pub fn post(_: &mut TheBoard) {}
     }
 
     /// What the period's interrupt keeps: the board, the counter, the last request seen and
     /// the period whose answer waits for the end of its slice.
     struct Serving {
-        board: Board<'static, ELEMENTS>,
+        board: TheBoard,
         counter: SysTickCounter<SYSCLK_HZ, ICOUNT_SHIFT>,
         seen: u32,
         /// The answer of a step whose period's slice a re-design is using.
@@ -416,11 +432,18 @@ mod board {
         }
         loop {
             let handled = mailbox.request.read_new(s.seen, |request| {
-                s.board.handle(request, &mut s.counter, usage)
+                let setup = request.command == u32::from(Command::Configure);
+                if setup && jobs::defer_setup(&s.board) {
+                    return None;
+                }
+                Some(s.board.handle(request, &mut s.counter, usage))
             });
             let (answer, next) = match handled {
                 Ok(None) => continue,
-                Ok(Some((seq, reply))) => {
+                // A set-up waits for the re-design on its model to end, which pends this
+                // interrupt again; the request stays unseen until then.
+                Ok(Some((_, None))) => return,
+                Ok(Some((seq, Some(reply)))) => {
                     s.seen = seq;
                     reply
                 }

@@ -13,7 +13,9 @@
 use controller::estimate::{Estimator, Health, Reading};
 use controller::groups::LONGITUDINAL;
 use controller::law::{Actuation, ArmState, Controller};
-use controller::model::{Activations, Model, Strains};
+use controller::model::{Activations, Model, ModelStore, Strains};
+use controller::{ArmParams, ParamError};
+use firmware_common::shared_model::{BoardModel, SharedModel};
 
 /// The controller's elements: `CYBEROCTOPUS_CONTROLLER_ELEMENTS` at build time, or
 /// [`DEFAULT_ELEMENTS`].
@@ -58,12 +60,36 @@ const fn parse(text: &str) -> usize {
     n
 }
 
-/// One control step of the grid's controller ([`Controller::step`]), compiled here.
+/// The board law's model, which an anytime re-design reads in place.
+static MODEL: SharedModel<f32, ELEMENTS> = SharedModel::new();
+
+/// The board law's model store: [`MODEL`], named by its type, so that the law in static
+/// storage starts all zero (in `.bss`, not an image in flash) and reads the model at a fixed
+/// address.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StaticModel;
+
+impl ModelStore<f32, ELEMENTS> for StaticModel {
+    #[inline(always)]
+    fn get(&self) -> &Model<f32, ELEMENTS> {
+        MODEL.read()
+    }
+}
+
+impl BoardModel<ELEMENTS> for StaticModel {
+    #[allow(unsafe_code)]
+    unsafe fn init(&self, params: &ArmParams) -> Result<(), ParamError> {
+        // SAFETY: the caller's contract is `SharedModel::init`'s.
+        unsafe { MODEL.init(params) }
+    }
+}
+
+/// The board's law, in `f32` on [`StaticModel`].
+pub type Law = Controller<f32, ELEMENTS, StaticModel>;
+
+/// One control step of the grid's controller (`Controller::step`), compiled here.
 #[inline(never)]
-pub fn step(
-    law: &mut Controller<f32, ELEMENTS>,
-    state: &ArmState<f32, ELEMENTS>,
-) -> Actuation<f32> {
+pub fn step(law: &mut Law, state: &ArmState<f32, ELEMENTS>) -> Actuation<f32> {
     law.step(state)
 }
 
