@@ -6,6 +6,7 @@
 
 use core::fmt;
 
+use crate::Real;
 use crate::groups::PER_GROUP;
 
 /// The default [`MuscleParams::profile_cutoff`], the model's, in the plant and the host's
@@ -198,8 +199,14 @@ impl ArmParams {
     /// `strength` ([`MuscleParams::scaled`]) and Hill's law on or off: the controller's model
     /// of a scenario, on the host and on a board alike.
     pub fn nominal(strength: f64, hill: bool) -> Self {
+        Self::nominal_in::<f64>(strength, hill)
+    }
+
+    /// [`ArmParams::nominal`] with the strength applied in precision `T`
+    /// ([`MuscleParams::scaled_in`]): a board's, whose FPU is single precision.
+    pub fn nominal_in<T: Real>(strength: f64, hill: bool) -> Self {
         let mut arm = Self::default();
-        arm.muscles = arm.muscles.scaled(strength);
+        arm.muscles = arm.muscles.scaled_in::<T>(strength);
         arm.muscles.hill.enabled = hill;
         arm
     }
@@ -212,9 +219,11 @@ impl ArmParams {
         self
     }
 
-    /// Radius `φ(s) = φ_base + (φ_tip − φ_base)·s/L0` at rest arclength `s` (m), in m.
-    pub fn radius_at(&self, s: f64) -> f64 {
-        self.base_radius + (self.tip_radius - self.base_radius) * s / self.rest_length
+    /// Radius `φ(s) = φ_base + (φ_tip − φ_base)·s/L0` at rest arclength `s` (m), in m, in the
+    /// precision of `s`.
+    pub fn radius_at<T: Real>(&self, s: T) -> T {
+        let (base, tip) = (T::lit(self.base_radius), T::lit(self.tip_radius));
+        base + (tip - base) * s / T::lit(self.rest_length)
     }
 }
 
@@ -222,9 +231,17 @@ impl MuscleParams {
     /// These muscles with both groups' maximum stresses `n_max` scaled by `strength` (1: as
     /// they are).
     pub fn scaled(self, strength: f64) -> Self {
+        self.scaled_in::<f64>(strength)
+    }
+
+    /// [`MuscleParams::scaled`] with the product taken in precision `T`: in `f32` each
+    /// stress is its `f32` value times the strength's, rounded once more (a board's model
+    /// holds them in `f32` in any case), without `f64` arithmetic.
+    pub fn scaled_in<T: Real>(self, strength: f64) -> Self {
+        let scale = |stress: f64| (T::lit(stress) * T::lit(strength)).to_f64();
         Self {
-            longitudinal_max_stress: self.longitudinal_max_stress * strength,
-            transverse_max_stress: self.transverse_max_stress * strength,
+            longitudinal_max_stress: scale(self.longitudinal_max_stress),
+            transverse_max_stress: scale(self.transverse_max_stress),
             ..self
         }
     }

@@ -367,6 +367,7 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     }
 
     /// Solves from `start` (a warm start; projected onto the box first).
+    #[inline(never)]
     pub fn solve(&self, start: &[T; M], settings: &QpSettings<T>) -> QpSolution<T, M> {
         let x0 = self.projected_start(start);
         if !self.finite() {

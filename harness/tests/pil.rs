@@ -264,7 +264,7 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
     );
     println!("designs in effect after {first:?} s, the last after {last:?} s");
     // The first phase's is made before the loop starts; the second's first start measured
-    // in effect after 0.195 s, its last after 0.742 s (the floor is 1 s, the aim 0.2 s).
+    // in effect after 0.146 s, its last after 0.56 s (the floor is 1 s, the aim 0.2 s).
     assert_eq!((first[0], last[0]), (0.0, 0.0));
     assert!(first[1] > 0.0 && first[1] < last[1] && last[1] <= 1.0);
     assert_eq!(pil["designs_finished"], serde_json::json!([true, true]));
@@ -289,8 +289,9 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
 
 /// A phase switch while the last phase's re-design runs ends that one after its start under
 /// way (its phase keeps its best start, reported unfinished), and the new phase's starts at
-/// once. Measured: the third phase's first and final designs in effect after 0.151 and
-/// 0.486 s; with the stale re-design run to its end, 0.51 and 0.845 s. The bounds sit between.
+/// once. Measured: the third phase's first and final designs in effect after 0.184 and
+/// 0.447 s; with the stale re-design run to its end (measured with the model built in `f64`),
+/// 0.51 and 0.845 s. The bounds sit between.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_phase_switch_ends_the_running_redesign() {
@@ -377,32 +378,30 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 79,428 (reach) and 78,513 (grasp), the estimator's part at most 42,755 with
+        // Measured 79,353 (reach) and 78,438 (grasp), the estimator's part at most 42,755 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays); RAM
-        // 27,632 B (its re-designs made at once: sensors, see `redesign`).
+        // 28,312 B (its re-designs made at once: sensors, see `redesign`).
         assert_step_floor(&pil, name);
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // Measured 110,288 B (95,600 B before the model's motion), against 62,312 B without the
-    // estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is a
-    // golden value, 1.9 % above that figure, so that the estimator's flash does not grow
-    // unseen.
+    // Measured 103,288 B, against 55,320 B without the estimator: over the 64 KiB budget
+    // (docs/SENSING.md says what it needs). The bound is a golden value, 1.8 % above that
+    // figure, so that the estimator's flash does not grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: true,
         integral: false,
         anytime: false,
     });
-    assert!(flash <= 112_700, "{flash} B of flash");
+    assert!(flash <= 105_200, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action,
 /// on the firmware's default grid (25 elements), the second phase re-designed anytime: the
 /// board's observer and cancellation (f32) end each phase with HIL's (f64), the step, its
 /// observer included, and every period keep their budget, and the new design is in effect
-/// within 1 s of the switch, and the RAM keeps its 32 KiB; the flash does not keep its budget
-/// (a golden bound).
+/// within 1 s of the switch, within 32 KiB of RAM and 64 KiB of flash.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
@@ -411,9 +410,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.7 and 66 µm (the reach: its second design in effect 0.44 s after the
-        // switch on the board, at once in HIL), 3.4 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 7.6× the worst (the anytime design's moments move the mouth by tens of
+        // Measured 0.4 and 62 µm (the reach: its second design in effect 0.40 s after the
+        // switch on the board, at once in HIL), 3.1 µm (the grasp); the issue asks 1 mm,
+        // 0.5 mm is 8× the worst (the anytime design's moments move the mouth by tens of
         // µm).
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
@@ -423,11 +422,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 74,092 (reach) and 75,188 (grasp) instructions a step, 82,663 a period
+        // Measured 73,705 (reach) and 75,263 (grasp) instructions a step, 82,663 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.443 s, its final
-        // one after 1.73 s, within the 2 s phase (the step leaves the re-design 10–21 k
+        // The anytime re-design's second design: measured in effect after 0.401 s, its final
+        // one after 1.62 s, within the 2 s phase (the step leaves the re-design 10–21 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -438,22 +437,21 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 31,512 B (the reach; 26,680 B the grasp, which does not re-design in the
+        // Measured 32,304 B (the reach; 26,712 B the grasp, which does not re-design in the
         // loop; the anytime re-design reads the law's model in place, and its work arrays
-        // are 5.3 KB and its stack under the step's): the budget, 4 % above.
+        // are 5.3 KB and its stack under the step's): the budget, 1.4 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // Measured 71,380 B, against 63,292 B without the integral action: over the 64 KiB budget
-    // (docs/PIL.md). The bound is a golden value, 0.9 % above that figure, so that it does not
-    // grow unseen.
+    // The budget: measured 64,208 B, against 56,312 B without the integral action (the
+    // set-up in single precision and the QP's solve out of line; 71,380 B before).
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
         anytime: true,
     });
-    assert!(flash <= 72_000, "{flash} B of flash");
+    assert!(flash <= 64 * 1024, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
@@ -471,8 +469,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 12.7 and 26.2 µm (the reach), 15.4 µm (the grasp); the issue asks 1 mm,
-        // 0.3 mm is 11× the worst.
+        // Measured 8.1 and 25.6 µm (the reach), 79.2 µm (the grasp); the issue asks 1 mm,
+        // 0.3 mm is 3.8× the worst (single-precision rounding of the model moves the grasp
+        // by tens of µm: 15.4 µm with the model built in `f64`).
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -482,18 +481,19 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 1e-4 apart (the
-        // reach, 1.2405 against 1.2404; the grasp, 1.2325 against 1.2324); 1e-3 is 10× that.
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 9e-4 apart at most
+        // (the reach, 1.2407 against 1.2404; the grasp, 1.2333 against 1.2324); 2e-3 is 2.2×
+        // that.
         assert!(
-            (board - host).abs() < 1e-3,
+            (board - host).abs() < 2e-3,
             "{name}: {board} against {host}"
         );
         let largest = steps["max"].as_u64().unwrap();
-        // The budget, half the 1 ms period at 168 MHz (measured 83,442 and 79,233: one period
+        // The budget, half the 1 ms period at 168 MHz (measured 79,585 and 77,680; one period
         // of the reach's mouth phase, a frame's fit finishing while the law's QP changes its
-        // active set four times, takes the most).
+        // active set four times, took 83,442 with the model built in `f64`).
         assert!(largest <= 84_000, "{name}: {largest} instructions");
-        // The budget (measured 29,852 B and 29,740 B).
+        // The budget (measured 30,532 B and 29,828 B).
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -501,9 +501,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: false,
     });
-    // Measured 121,240 B, against 110,288 B with the estimator alone (the law's compensation
+    // Measured 114,040 B, against 103,288 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
-    assert!(flash <= 123_800, "{flash} B of flash");
+    assert!(flash <= 116_200, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:

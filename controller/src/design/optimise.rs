@@ -389,12 +389,12 @@ fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
     (x, f, max_iterations, DesignStatus::IterationCap)
 }
 
-/// xorshift64*: the multi-start's deterministic pseudo-random points.
-fn next_unit(state: &mut u64) -> f64 {
+/// xorshift64*: the multi-start's deterministic pseudo-random points, in [0, 1).
+fn next_unit<T: Real>(state: &mut u64) -> T {
     *state ^= *state >> 12;
     *state ^= *state << 25;
     *state ^= *state >> 27;
-    (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    T::of_53_bits(state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11)
 }
 
 /// Designs α for `task` on `model` (docs/MODEL.md §4), with its work arrays on the stack (see
@@ -530,7 +530,7 @@ pub fn design_anytime_in<T: Real, K: TaskCost<T>, const N: usize>(
         let x0 = match start {
             0 => SVector::<T, MUSCLES>::repeat(T::lit(0.25)),
             1 => SVector::zeros(),
-            _ => SVector::from_fn(|_, _| T::lit(next_unit(&mut seed))),
+            _ => SVector::from_fn(|_, _| next_unit(&mut seed)),
         };
         p.ws.multipliers = [T::zero(); N];
         p.penalty = T::lit(1e6);

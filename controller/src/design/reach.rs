@@ -24,7 +24,8 @@ impl<T: Real> TaskCost<T> for Reach<T> {
         let d = [self.target[0] - tip[0], self.target[1] - tip[1]];
         let d2 = d[0] * d[0] + d[1] * d[1];
         Evaluation {
-            cost: energy + T::lit(0.5 * weights.tip) * d2,
+            // Halved in `T`, exactly: the same bits as halving in `f64` first.
+            cost: energy + T::lit(0.5) * T::lit(weights.tip) * d2,
             energy,
             tip,
             tip_distance: d2.fast_sqrt(),

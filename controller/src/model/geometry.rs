@@ -95,36 +95,41 @@ pub fn check_elements(n: usize) -> Result<(), ParamError> {
     }
 }
 
+// Every quantity is computed in the working precision `T` from the parameters, each rounded
+// once: a board's FPU is single precision, and `f64` arithmetic there is soft-float code. In
+// `f64` the operations are those the parameters' own precision had, in the same order, so the
+// host's model is the same to the bit.
+
 /// Element rest length `Δs = L0 / n`, m.
-pub fn rest_length(p: &ArmParams, n: usize) -> f64 {
-    p.rest_length / n as f64
+pub fn rest_length<T: Real>(p: &ArmParams, n: usize) -> T {
+    T::lit(p.rest_length) / T::count(n)
 }
 
 /// Rest arclength of element `j`'s centre, m.
-pub fn element_s(p: &ArmParams, n: usize, j: usize) -> f64 {
-    (j as f64 + 0.5) * rest_length(p, n)
+pub fn element_s<T: Real>(p: &ArmParams, n: usize, j: usize) -> T {
+    (T::count(j) + T::lit(0.5)) * rest_length(p, n)
 }
 
 /// Rest arclength of Voronoi point `k`, m.
-pub fn voronoi_s(p: &ArmParams, n: usize, k: usize) -> f64 {
-    k as f64 * rest_length(p, n)
+pub fn voronoi_s<T: Real>(p: &ArmParams, n: usize, k: usize) -> T {
+    T::count(k) * rest_length(p, n)
 }
 
 /// Rest arclength of free node `i` (node `i + 1`), m.
-pub fn node_s(p: &ArmParams, n: usize, i: usize) -> f64 {
-    (i + 1) as f64 * rest_length(p, n)
+pub fn node_s<T: Real>(p: &ArmParams, n: usize, i: usize) -> T {
+    T::count(i + 1) * rest_length(p, n)
 }
 
 /// Cross-section area `A = πφ²` at rest arclength `s` (m), m².
-pub fn area_at(p: &ArmParams, s: f64) -> f64 {
+pub fn area_at<T: Real>(p: &ArmParams, s: T) -> T {
     let r = p.radius_at(s);
-    PI * r * r
+    T::lit(PI) * r * r
 }
 
 /// Second moment `I = πφ⁴/4` at `s`, m⁴.
-fn second_moment_at(p: &ArmParams, s: f64) -> f64 {
+fn second_moment_at<T: Real>(p: &ArmParams, s: T) -> T {
     let r = p.radius_at(s);
-    PI * r * r * r * r / 4.0
+    T::lit(PI) * r * r * r * r / T::lit(4.0)
 }
 
 /// Properties of element `j` of an `n`-element rod.
@@ -132,45 +137,46 @@ pub fn element_props<T: Real>(p: &ArmParams, n: usize, j: usize) -> ElementProps
     let s = element_s(p, n, j);
     let area = area_at(p, s);
     ElementProps {
-        s: T::lit(s),
-        radius: T::lit(p.radius_at(s)),
-        axial_stiffness: T::lit(p.youngs_modulus * area),
-        shear_stiffness: T::lit(p.shear_modulus * area),
-        inertia: T::lit(p.density * second_moment_at(p, s) * rest_length(p, n)),
-        muscle_lever: T::lit(p.muscles.lever_ratio * p.radius_at(s)),
+        s,
+        radius: p.radius_at(s),
+        axial_stiffness: T::lit(p.youngs_modulus) * area,
+        shear_stiffness: T::lit(p.shear_modulus) * area,
+        inertia: T::lit(p.density) * second_moment_at(p, s) * rest_length(p, n),
+        muscle_lever: T::lit(p.muscles.lever_ratio) * p.radius_at(s),
     }
 }
 
 /// Properties of Voronoi point `k` of an `n`-element rod.
 pub fn voronoi_props<T: Real>(p: &ArmParams, n: usize, k: usize) -> VoronoiProps<T> {
     let s = voronoi_s(p, n, k);
-    let ds = rest_length(p, n);
-    let length = if k == 0 { 0.5 * ds } else { ds };
+    let ds: T = rest_length(p, n);
+    let length = if k == 0 { T::lit(0.5) * ds } else { ds };
     VoronoiProps {
-        s: T::lit(s),
-        length: T::lit(length),
-        inv_length: T::lit(1.0 / length),
-        bend_stiffness: T::lit(p.youngs_modulus * second_moment_at(p, s)),
-        muscle_lever: T::lit(p.muscles.lever_ratio * p.radius_at(s)),
+        s,
+        length,
+        inv_length: T::one() / length,
+        bend_stiffness: T::lit(p.youngs_modulus) * second_moment_at(p, s),
+        muscle_lever: T::lit(p.muscles.lever_ratio) * p.radius_at(s),
     }
 }
 
 /// Properties of free node `i` of an `n`-element rod.
 pub fn node_props<T: Real>(p: &ArmParams, n: usize, i: usize) -> NodeProps<T> {
-    let ds = rest_length(p, n);
+    let ds: T = rest_length(p, n);
     let s = node_s(p, n, i);
+    let (half, density) = (T::lit(0.5), T::lit(p.density));
     // Node i + 1 touches element i and, unless it is the tip, element i + 1.
-    let mut mass = 0.5 * p.density * area_at(p, element_s(p, n, i)) * ds;
-    let mut length = 0.5 * ds;
+    let mut mass = half * density * area_at(p, element_s(p, n, i)) * ds;
+    let mut length = half * ds;
     if i + 1 < n {
-        mass += 0.5 * p.density * area_at(p, element_s(p, n, i + 1)) * ds;
-        length += 0.5 * ds;
+        mass += half * density * area_at(p, element_s(p, n, i + 1)) * ds;
+        length += half * ds;
     }
     NodeProps {
-        s: T::lit(s),
-        radius: T::lit(p.radius_at(s)),
-        mass: T::lit(mass),
-        length: T::lit(length),
+        s,
+        radius: p.radius_at(s),
+        mass,
+        length,
     }
 }
 
@@ -183,10 +189,11 @@ mod tests {
         let p = ArmParams::default();
         let n = 100;
         let total: f64 = (0..n).map(|i| node_props::<f64>(&p, n, i).mass).sum();
+        let ds: f64 = rest_length(&p, n);
         let elements: f64 = (0..n)
-            .map(|j| p.density * area_at(&p, element_s(&p, n, j)) * rest_length(&p, n))
+            .map(|j| p.density * area_at(&p, element_s::<f64>(&p, n, j)) * ds)
             .sum();
-        let clamped = 0.5 * p.density * area_at(&p, element_s(&p, n, 0)) * rest_length(&p, n);
+        let clamped = 0.5 * p.density * area_at(&p, element_s::<f64>(&p, n, 0)) * ds;
         assert!((total - (elements - clamped)).abs() < 1e-15);
     }
 
@@ -195,7 +202,8 @@ mod tests {
         let p = ArmParams::default();
         let n = 50;
         let cover: f64 = (0..n).map(|k| voronoi_props::<f64>(&p, n, k).length).sum();
-        assert!((cover - (p.rest_length - 0.5 * rest_length(&p, n))).abs() < 1e-15);
+        let ds: f64 = rest_length(&p, n);
+        assert!((cover - (p.rest_length - 0.5 * ds)).abs() < 1e-15);
     }
 
     #[test]

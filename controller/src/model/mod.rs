@@ -74,7 +74,7 @@ impl<T: Real, const N: usize> Model<T, N> {
     pub fn init(&mut self, params: &ArmParams) -> Result<(), ParamError> {
         const { assert!(N >= 2, "a rod needs at least 2 elements") };
         params.validate()?;
-        self.rest_length = T::lit(geometry::rest_length(params, N));
+        self.rest_length = geometry::rest_length(params, N);
         fill_fields(
             params,
             FieldsMut {
@@ -131,5 +131,98 @@ pub fn fill_fields<T: Real>(params: &ArmParams, fields: FieldsMut<'_, T>) {
         fields.voronoi[j] = geometry::voronoi_props(params, n, j);
         fields.element_profiles[j] = muscle::profile(params, geometry::element_s(params, n, j));
         fields.voronoi_profiles[j] = muscle::profile(params, geometry::voronoi_s(params, n, j));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The relative difference of a single-precision value from a non-zero double one.
+    fn relative(x: f32, y: f64) -> f64 {
+        ((f64::from(x) - y) / y).abs()
+    }
+
+    /// A board's model, built in single precision, is the host's `f64` model rounded to a few
+    /// ulp: an independent check of the `f32` set-up against the `f64` one.
+    #[test]
+    fn the_single_precision_model_is_the_double_one_to_a_few_ulp() {
+        for strength in [1.0, 1.5] {
+            let p = ArmParams::nominal_in::<f32>(strength, true).for_board();
+            let single = Model::<f32, 25>::new(&p).unwrap();
+            let double = Model::<f64, 25>::new(&p).unwrap();
+            let mut worst = relative(single.rest_length, double.rest_length);
+            for j in 0..25 {
+                let (e, f) = (single.elements[j], double.elements[j]);
+                let (v, w) = (single.voronoi[j], double.voronoi[j]);
+                let (n, m) = (single.nodes[j], double.nodes[j]);
+                let pairs = [
+                    (e.s, f.s),
+                    (e.radius, f.radius),
+                    (e.axial_stiffness, f.axial_stiffness),
+                    (e.shear_stiffness, f.shear_stiffness),
+                    (e.inertia, f.inertia),
+                    (e.muscle_lever, f.muscle_lever),
+                    (v.s, w.s),
+                    (v.length, w.length),
+                    (v.inv_length, w.inv_length),
+                    (v.bend_stiffness, w.bend_stiffness),
+                    (v.muscle_lever, w.muscle_lever),
+                    (n.s, m.s),
+                    (n.radius, m.radius),
+                    (n.mass, m.mass),
+                    (n.length, m.length),
+                ];
+                for (x, y) in pairs.into_iter().filter(|&(_, y)| y != 0.0) {
+                    worst = worst.max(relative(x, y));
+                }
+            }
+            // Each operation rounds once in f32 (2⁻²⁴ = 6e-8), but the radius near the tip is a
+            // difference of numbers ten times larger (3 bits lost), and the stiffnesses and
+            // inertias take its square and fourth power: measured 1.7e-6.
+            std::println!("strength {strength}: the geometry {worst:e} apart");
+            assert!(
+                worst < 1e-5,
+                "strength {strength}: the geometry {worst:e} apart"
+            );
+            let (mut worst, mut flips) = (0.0f64, 0);
+            for i in 0..MUSCLES {
+                let points = |m: &Model<f32, 25>| {
+                    let (e, v) = (&m.element_profiles, &m.voronoi_profiles);
+                    e.iter()
+                        .chain(v)
+                        .map(move |g| g[i])
+                        .collect::<std::vec::Vec<_>>()
+                };
+                let values = |m: &Model<f64, 25>| {
+                    let (e, v) = (&m.element_profiles, &m.voronoi_profiles);
+                    e.iter()
+                        .chain(v)
+                        .map(move |g| g[i])
+                        .collect::<std::vec::Vec<_>>()
+                };
+                let (x, y) = (points(&single), values(&double));
+                let peak = y.iter().fold(0.0f64, |a, &b| a.max(b));
+                for (&x, &y) in x.iter().zip(&y) {
+                    if (x == 0.0) != (y == 0.0) {
+                        // A point on the edge of the support, 4 widths out, where the two
+                        // precisions round the distance to either side: e^{−8} ≈ 3.4e-4 of
+                        // the peak, times the taper's area there (at most 1.5× the peak's).
+                        flips += 1;
+                        assert!(f64::from(x).max(y) < 1e-3 * peak, "muscle {i}: {x}, {y}");
+                    } else if y != 0.0 {
+                        worst = worst.max(relative(x, y));
+                    }
+                }
+            }
+            // The Gaussian's exponent amplifies the distance's rounding by z² (up to 16 at the
+            // edge), the area carries the radius's, and the board's `exp` is within 3 ulp:
+            // measured 6.4e-6, with 17 points on the supports' edges.
+            std::println!("strength {strength}: profiles {worst:e} apart, {flips} edge points");
+            assert!(
+                worst < 2e-5,
+                "strength {strength}: the profiles {worst:e} apart"
+            );
+        }
     }
 }

@@ -51,8 +51,8 @@ impl<T: Real> Hill<T> {
         Self {
             enabled: p.enabled,
             rest_stretch: T::lit(p.rest_stretch),
-            inv_width: T::lit(1.0 / p.width),
-            inv_max_rate: T::lit(1.0 / p.max_rate),
+            inv_width: T::one() / T::lit(p.width),
+            inv_max_rate: T::one() / T::lit(p.max_rate),
         }
     }
 
@@ -128,19 +128,20 @@ impl<T: Real> Hill<T> {
 /// [`MuscleParams::profile_cutoff`](crate::MuscleParams::profile_cutoff) widths from the
 /// muscle's centre, so that each muscle has a compact support that the control law skips
 /// outside of.
-pub fn profile<T: Real>(p: &ArmParams, s: f64) -> [T; MUSCLES] {
+pub fn profile<T: Real>(p: &ArmParams, s: T) -> [T; MUSCLES] {
     let m = &p.muscles;
-    let area = m.area_fraction * geometry::area_at(p, s);
+    let area = T::lit(m.area_fraction) * geometry::area_at(p, s);
+    let (along, cutoff) = (s / T::lit(p.rest_length), T::lit(m.profile_cutoff));
     core::array::from_fn(|i| {
         let (max_stress, width) = match Group::of(i) {
             Group::Top | Group::Bottom => (m.longitudinal_max_stress, m.longitudinal_width),
             Group::Transverse => (m.transverse_max_stress, m.transverse_width),
         };
-        let z = (s / p.rest_length - m.centres[centre_of(i)]) / width;
-        if z.abs() > m.profile_cutoff {
+        let z = (along - T::lit(m.centres[centre_of(i)])) / T::lit(width);
+        if z.abs() > cutoff {
             T::zero()
         } else {
-            T::lit(area * max_stress * libm::exp(-0.5 * z * z))
+            area * T::lit(max_stress) * (T::lit(-0.5) * z * z).model_exp()
         }
     })
 }

@@ -27,6 +27,14 @@ pub trait Real: RealField + Copy {
     fn lit(x: f64) -> Self;
     /// Widens to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
+    /// A count or an index `n` as a number (exact below 2²⁴ in `f32`).
+    fn count(n: usize) -> Self;
+    /// `m · 2⁻⁵³` for `m < 2⁵³`, a number in [0, 1), rounded to nearest once (in `f32` the
+    /// same bits as the exact `f64` rounded, without `f64` arithmetic).
+    fn of_53_bits(m: u64) -> Self;
+    /// `e^x` where the model is built, once: `libm`'s for `f64` (the host's model), the hot
+    /// path's [`fast::exp`] for `f32` (a board's, which then links no double-precision `exp`).
+    fn model_exp(self) -> Self;
     /// `e^x` for the hot path (see [`fast::exp`] for the `f32` error bound).
     fn fast_exp(self) -> Self;
     /// `tanh x` for the hot path (see [`fast::tanh`]).
@@ -106,6 +114,19 @@ impl Real for f32 {
         f64::from(self)
     }
     #[inline(always)]
+    fn count(n: usize) -> Self {
+        n as f32
+    }
+    #[inline(always)]
+    fn of_53_bits(m: u64) -> Self {
+        // `m as f32` rounds once; the power of two scales it exactly.
+        m as f32 * (1.0 / (1u64 << 53) as f32)
+    }
+    #[inline(always)]
+    fn model_exp(self) -> Self {
+        fast::exp(self)
+    }
+    #[inline(always)]
     fn fast_exp(self) -> Self {
         fast::exp(self)
     }
@@ -155,6 +176,19 @@ impl Real for f64 {
         self
     }
     #[inline(always)]
+    fn count(n: usize) -> Self {
+        n as f64
+    }
+    #[inline(always)]
+    fn of_53_bits(m: u64) -> Self {
+        // Exact: `m < 2⁵³`, and a power of two.
+        m as f64 / (1u64 << 53) as f64
+    }
+    #[inline(always)]
+    fn model_exp(self) -> Self {
+        libm::exp(self)
+    }
+    #[inline(always)]
     fn fast_exp(self) -> Self {
         fast::exp_f64(self)
     }
@@ -185,5 +219,50 @@ impl Real for f64 {
     #[inline(always)]
     fn all_finite(values: &[Self]) -> bool {
         all_finite(values)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::Real;
+
+    /// The exact `m·2⁻⁵³`, rounded to `f32` through `f64` (exact there: `m < 2⁵³`).
+    fn through_f64(m: u64) -> f32 {
+        (m as f64 / (1u64 << 53) as f64) as f32
+    }
+
+    #[test]
+    fn the_53_bit_units_round_like_f64_at_their_ties_and_ends() {
+        // Ties between two f32s (an odd bit just past the 24 kept), one either side of them,
+        // and the ends of the range.
+        let top = (1u64 << 53) - 1;
+        for m in [
+            0,
+            1,
+            2,
+            top,
+            top - 1,
+            1 << 52,
+            (1 << 29) | (1 << 28),
+            3 << 28,
+        ] {
+            for m in [m, m.saturating_sub(1), (m + 1).min(top)] {
+                assert_eq!(
+                    f32::of_53_bits(m).to_bits(),
+                    through_f64(m).to_bits(),
+                    "{m}"
+                );
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_53_bit_units_are_the_exact_value_rounded(m in 0u64..(1u64 << 53)) {
+            prop_assert_eq!(f32::of_53_bits(m).to_bits(), through_f64(m).to_bits());
+            prop_assert!((0.0..1.0).contains(&f64::of_53_bits(m)));
+        }
     }
 }

@@ -267,7 +267,7 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
     #[inline(never)]
     fn configure(&mut self, request: &Request<N>) -> Code {
         let s = &request.settings;
-        let arm = ArmParams::nominal(s.strength, s.hill != 0).for_board();
+        let arm = ArmParams::nominal_in::<f32>(s.strength, s.hill != 0).for_board();
         let settings = LawSettings {
             couple_weight: request.settings.couple_weight,
             ..LawSettings::default()
