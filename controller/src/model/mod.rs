@@ -143,6 +143,12 @@ mod tests {
         ((f64::from(x) - y) / y).abs()
     }
 
+    /// Muscle `i`'s profile at the element centres, then at the Voronoi points.
+    fn profile_of<T: Real>(m: &Model<T, 25>, i: usize) -> std::vec::Vec<T> {
+        let (e, v) = (&m.element_profiles, &m.voronoi_profiles);
+        e.iter().chain(v).map(|g| g[i]).collect()
+    }
+
     /// A board's model, built in single precision, is the host's `f64` model rounded to a few
     /// ulp: an independent check of the `f32` set-up against the `f64` one.
     #[test]
@@ -187,21 +193,7 @@ mod tests {
             );
             let (mut worst, mut flips) = (0.0f64, 0);
             for i in 0..MUSCLES {
-                let points = |m: &Model<f32, 25>| {
-                    let (e, v) = (&m.element_profiles, &m.voronoi_profiles);
-                    e.iter()
-                        .chain(v)
-                        .map(move |g| g[i])
-                        .collect::<std::vec::Vec<_>>()
-                };
-                let values = |m: &Model<f64, 25>| {
-                    let (e, v) = (&m.element_profiles, &m.voronoi_profiles);
-                    e.iter()
-                        .chain(v)
-                        .map(move |g| g[i])
-                        .collect::<std::vec::Vec<_>>()
-                };
-                let (x, y) = (points(&single), values(&double));
+                let (x, y) = (profile_of(&single, i), profile_of(&double, i));
                 let peak = y.iter().fold(0.0f64, |a, &b| a.max(b));
                 for (&x, &y) in x.iter().zip(&y) {
                     if (x == 0.0) != (y == 0.0) {
