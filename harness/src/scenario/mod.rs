@@ -150,8 +150,8 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "IntegralSpec::is_default")]
     pub integral: IntegralSpec,
     /// PIL: how the board re-designs at a phase switch after the first (see [`Redesign`]);
-    /// by default anytime on a grid of at most [`ANYTIME_GRID`] elements without sensors,
-    /// blocking otherwise (see [`Scenario::anytime_redesign`]).
+    /// by default anytime on a grid of at most [`ANYTIME_GRID`] elements, blocking otherwise
+    /// (see [`Scenario::anytime_redesign`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub redesign: Option<Redesign>,
     /// The phases, in order of `start`; the first starts at 0.
@@ -179,15 +179,13 @@ pub const ANYTIME_GRID: usize = 25;
 
 impl Scenario {
     /// Whether a board re-designs anytime ([`Scenario::redesign`], resolved): by default
-    /// where it keeps the period's budget. Not above [`ANYTIME_GRID`] elements, and not with
-    /// sensors, whose estimator takes a new design among its shapes at the hand-over, in the
-    /// step that adopts it (docs/PIL.md).
+    /// where it keeps the period's budget, at most [`ANYTIME_GRID`] elements, with sensors or
+    /// without (their estimator takes a new design among its shapes in the step that adopts
+    /// it, within the budget; docs/PIL.md).
     pub fn anytime_redesign(&self) -> bool {
         match self.redesign {
             Some(r) => r == Redesign::Anytime,
-            None => {
-                self.controller_elements <= ANYTIME_GRID && self.sensing.model == SensingModel::Full
-            }
+            None => self.controller_elements <= ANYTIME_GRID,
         }
     }
 }
