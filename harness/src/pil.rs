@@ -617,9 +617,20 @@ mod tests {
             board.exchange(request).expect("the board answers")
         };
         for round in 0..2 {
-            // Answered (`exchange` fails on a refusal, and on a board that never answers
-            // when QEMU's run ends).
-            exchange(&mut board, &mut configure());
+            // Answered (`exchange` fails on a refusal); the second set-up arrives while the
+            // first round's re-design runs and waits for it to end its start under way (the
+            // answer's count of the instructions waited: measured 4.64 M; the bound is 10×
+            // below).
+            let waited = exchange(&mut board, &mut configure()).period_instructions;
+            println!("round {round}: the set-up waited {waited} instructions");
+            if round == 0 {
+                assert_eq!(waited, 0);
+            } else {
+                assert!(
+                    waited > 100_000,
+                    "round {round}: the set-up waited {waited}"
+                );
+            }
             // The first phase is designed at once, before its first step.
             step.phase = 0;
             step.task = reach([0.1, 0.1]);

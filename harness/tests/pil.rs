@@ -371,8 +371,8 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 17.6 µm and 116 µm (the reach, its mouth re-designed anytime on the board
-        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.3 mm 2.6× the
+        // Measured 17.6 µm and 46 µm (the reach, its mouth re-designed anytime on the board
+        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.3 mm 6.5× the
         // worst.
         let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
         // Both estimators took every frame (4 s and 3 s at 120 Hz).
@@ -381,19 +381,19 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 80,455 (reach) and 78,443 (grasp), the estimator's part at most 42,761 with
+        // Measured 78,953 (reach) and 78,445 (grasp), the estimator's part at most 42,761 with
         // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays), every
-        // period at most 82,665 with the re-design's slices.
+        // period at most 82,663 with the re-design's slices.
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 36,900 B (the reach; 33,004 B the grasp, which re-designs at its set-up
+        // Measured 36,908 B (the reach; 33,004 B the grasp, which re-designs at its set-up
         // only): over 32 KiB, the anytime re-design's arrays and stack beside the estimator's
         // (28,312 B with re-designs made at once). A golden bound, 1.9 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 37_600, "{name}: {ram} B of RAM");
     }
-    // Measured 114,504 B (103,288 B with re-designs made at once), against 56,312 B without
+    // Measured 114,536 B (103,392 B with re-designs made at once), against 56,344 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
     // a golden value, 1.9 % above that figure, so that the estimator's flash does not grow
     // unseen.
@@ -458,14 +458,14 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 32,304 B (the reach; 26,712 B the grasp, which does not re-design in the
+        // Measured 32,304 B (the reach; 26,720 B the grasp, which does not re-design in the
         // loop; the anytime re-design reads the law's model in place, and its work arrays
         // are 5.3 KB and its stack under the step's): the budget, 1.4 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The budget: measured 64,208 B, against 56,312 B without the integral action (the
+    // The budget: measured 64,264 B, against 56,344 B without the integral action (the
     // set-up in single precision and the QP's solve out of line; 71,380 B before).
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
@@ -511,12 +511,12 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
             "{name}: {board} against {host}"
         );
         // The budget, half the 1 ms period at 168 MHz, for every step and period (measured
-        // 80,790 and 77,710; one period of the reach's mouth phase, a frame's fit finishing
+        // 80,788 and 77,708; one period of the reach's mouth phase, a frame's fit finishing
         // while the law's QP changes its active set four times, took 83,442 with the model
         // built in `f64`).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 39,192 B and 35,240 B: over 32 KiB with the anytime re-design (30,532 B
+        // Measured 39,200 B and 35,248 B: over 32 KiB with the anytime re-design (30,532 B
         // and 29,828 B with re-designs made at once). A golden bound, 2.1 % above.
         assert!(ram <= 40_000, "{name}: {ram} B of RAM");
     }
@@ -525,7 +525,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         integral: true,
         anytime: true,
     });
-    // Measured 125,288 B, against 114,504 B with the estimator alone (the law's compensation
+    // Measured 125,360 B, against 114,536 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.9 % above.
     assert!(flash <= 127_700, "{flash} B of flash");
 }

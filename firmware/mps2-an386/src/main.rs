@@ -226,6 +226,7 @@ mod board {
             seen: mailbox.request.seq(),
             open: None,
             resumed: 0,
+            waiting: None,
         };
         // `main` never returns, so the state outlives every interrupt; from here on only the
         // interrupt touches it.
@@ -400,6 +401,8 @@ mod board {
         open: Option<Answer>,
         /// The count at which that slice began.
         resumed: u64,
+        /// The count at which a set-up began to wait for a running re-design, if one waits.
+        waiting: Option<u64>,
     }
 
     /// The period's interrupt's state, in `main`'s frame (which never returns): null until
@@ -434,9 +437,16 @@ mod board {
             let handled = mailbox.request.read_new(s.seen, |request| {
                 let setup = request.command == u32::from(Command::Configure);
                 if setup && jobs::defer_setup(&s.board) {
+                    s.waiting.get_or_insert(s.counter.instructions());
                     return None;
                 }
-                Some(s.board.handle(request, &mut s.counter, usage))
+                let waited = s.waiting.take().map(|from| s.counter.instructions() - from);
+                let (mut answer, next) = s.board.handle(request, &mut s.counter, usage);
+                if setup {
+                    answer.period_instructions =
+                        waited.unwrap_or(0).min(u64::from(u32::MAX)) as u32;
+                }
+                Some((answer, next))
             });
             let (answer, next) = match handled {
                 Ok(None) => continue,

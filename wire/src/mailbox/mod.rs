@@ -347,7 +347,8 @@ pub struct Answer {
     pub usage: UsageMsg,
     /// A step's whole control period's instructions: the step's, then those of the anytime
     /// re-design running in the time the step leaves, up to the answer (the step's count
-    /// when no re-design runs).
+    /// when no re-design runs). A set-up's: the instructions it waited for a running
+    /// re-design to end, which reads the model the set-up rebuilds (0 if none ran).
     pub period_instructions: u32,
     /// The integral action's state after this step (all zero without one).
     pub integral: IntegralMsg,
