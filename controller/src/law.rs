@@ -403,9 +403,10 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
         if !finite {
             return Err(QpStatus::NonFiniteInput);
         }
+        let model = self.model.get();
         strain::elastic_stress(
-            &self.model.get().elements,
-            &self.model.get().voronoi,
+            &model.elements,
+            &model.voronoi,
             &target.nu,
             &target.kappa,
             &mut self.desired_stress,
@@ -556,15 +557,16 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     #[cfg(feature = "integral")]
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
         let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
+        let model = self.model.get();
         strain::elastic_stress(
-            &self.model.get().elements,
-            &self.model.get().voronoi,
+            &model.elements,
+            &model.voronoi,
             &self.nu,
             &self.kappa,
             &mut stress,
             &mut couple,
         );
-        let ds = self.model.get().rest_length;
+        let ds = model.rest_length;
         operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
         if !self.forces_current {
             return;
@@ -596,11 +598,12 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     // Cortex-M4F, from register pressure (docs/PIL.md, "Where a step's time goes").
     #[inline(never)]
     fn measure(&mut self, state: &ArmState<T, N>) {
-        let ds = self.model.get().rest_length;
+        let model = self.model.get();
+        let ds = model.rest_length;
         strain::directors(&state.thetas, &mut self.directors);
         strain::strains(
             ds,
-            &self.model.get().voronoi,
+            &model.voronoi,
             &state.positions,
             &self.directors,
             &state.thetas,
@@ -626,14 +629,14 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// then `Fl·Fv` (nothing with Hill off, where the factors stay 1).
     #[inline(never)]
     fn hill_factors(&mut self, state: &ArmState<T, N>) {
-        let hill = self.model.get().hill;
+        let model = self.model.get();
+        let hill = model.hill;
         if !hill.enabled {
             return;
         }
-        let ds = self.model.get().rest_length;
         strain::strain_rates(
-            ds,
-            &self.model.get().voronoi,
+            model.rest_length,
+            &model.voronoi,
             &state.velocities,
             &self.directors,
             &state.omegas,
@@ -649,8 +652,8 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
         };
         for j in 0..N {
             let levers = (
-                self.model.get().elements[j].muscle_lever,
-                self.model.get().voronoi[j].muscle_lever,
+                model.elements[j].muscle_lever,
+                model.voronoi[j].muscle_lever,
             );
             let (element, voronoi) = muscle::point_factors(&hill, levers, &field, j);
             (self.unit_tensions[j], self.unit_couples[j]) =

@@ -367,6 +367,8 @@ impl<T: Real, const M: usize> BoxQp<T, M> {
     }
 
     /// Solves from `start` (a warm start; projected onto the box first).
+    // Out of line: on a board one copy serves the law's step, the compensation and the
+    // re-design (3 KB of flash less than inlined copies, its frame then under its callers').
     #[inline(never)]
     pub fn solve(&self, start: &[T; M], settings: &QpSettings<T>) -> QpSolution<T, M> {
         let x0 = self.projected_start(start);

@@ -128,11 +128,10 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// activation, with this step's Hill factors: what [`super::MuscleKernel`] puts through
     /// the operator.
     fn unit_stress(&self, i: usize, j: usize) -> (T, T) {
-        let g = Group::index_of(i);
-        let tension =
-            self.model.get().element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
+        let (g, model) = (Group::index_of(i), self.model.get());
+        let tension = model.element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
         let couple = if g < LONGITUDINAL {
-            self.model.get().voronoi_profiles[j][i] * self.unit_couples[j][g]
+            model.voronoi_profiles[j][i] * self.unit_couples[j][g]
         } else {
             T::zero()
         };

@@ -25,6 +25,17 @@ impl<T: Real, const N: usize> SharedModel<T, N> {
         Self(UnsafeCell::new(Model::EMPTY))
     }
 
+    /// The model, to read.
+    #[inline(always)]
+    pub fn read(&self) -> &Model<T, N> {
+        // SAFETY: a write (`SharedModel::init`) happens only while no reference from here is
+        // alive (its callers' contract).
+        #[allow(unsafe_code)]
+        unsafe {
+            &*self.0.get()
+        }
+    }
+
     /// Builds the model in place for validated parameters ([`Model::init`]); on error it is
     /// left unchanged.
     ///
@@ -63,20 +74,7 @@ impl<const N: usize> BoardModel<N> for &SharedModel<f32, N> {
     }
 }
 
-impl<T, const N: usize> SharedModel<T, N> {
-    /// The model, to read.
-    #[inline(always)]
-    pub fn read(&self) -> &Model<T, N> {
-        // SAFETY: a write (`SharedModel::init`) happens only while no reference from here is
-        // alive (its callers' contract).
-        #[allow(unsafe_code)]
-        unsafe {
-            &*self.0.get()
-        }
-    }
-}
-
-impl<T, const N: usize> ModelStore<T, N> for &SharedModel<T, N> {
+impl<T: Real, const N: usize> ModelStore<T, N> for &SharedModel<T, N> {
     #[inline(always)]
     fn get(&self) -> &Model<T, N> {
         self.read()
