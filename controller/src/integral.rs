@@ -267,16 +267,15 @@ mod tests {
     /// largest elastic stress, taken here from the design's strains.
     #[test]
     fn scaled_answers_hold_the_design_on_a_scaled_arm() {
-        use crate::design::{matching, shooting};
-        use crate::law::{LawSettings, Strains};
+        use crate::design::matching;
+        use crate::law::Strains;
+        use crate::law::test_support::at_design;
 
+        let (mut law, state, alpha) = at_design::<f64, N>(true);
         let mut p = ArmParams::default();
         p.muscles.hill.enabled = true;
-        let mut law = Controller::<f64, N>::new(&p, LawSettings::default()).unwrap();
-        let alpha = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
         let mut w = Strains::rest();
-        assert!(matching::solve(law.model(), &alpha, &mut w).all_converged());
-        law.set_target(&w).unwrap();
+        matching::solve(law.model(), &alpha, &mut w);
 
         let (a, b) = (0.8, 1.1);
         let mut arm = p;
@@ -296,7 +295,6 @@ mod tests {
         // Measured 3.6e-15 1/m: the two solves' round-off; 4e-14 is 11× that.
         assert!(apart < 4e-14, "{apart:e}");
 
-        let state = shooting::rest_state(law.model(), &w);
         let paper = law.step(&state);
         let deviation = |u: &Activations<f64>, v: &Activations<f64>| {
             u.iter()

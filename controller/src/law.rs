@@ -19,6 +19,8 @@
 
 #[cfg(feature = "integral")]
 mod compensation;
+#[cfg(feature = "integral")]
+mod rest;
 
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
@@ -556,16 +558,8 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// damping.
     #[cfg(feature = "integral")]
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
-        let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
+        let (stress, couple) = self.elastic_stress();
         let model = self.model.get();
-        strain::elastic_stress(
-            &model.elements,
-            &model.voronoi,
-            &self.nu,
-            &self.kappa,
-            &mut stress,
-            &mut couple,
-        );
         let ds = model.rest_length;
         operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
         if !self.forces_current {
@@ -579,6 +573,52 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
                 out[j][2] += ui * g[j][2] / self.couple_weight;
             }
         }
+    }
+
+    /// One control period of the tip's trim `trim` ([`crate::trim`]), after a step, with the
+    /// tip measured at `tip` (m) moving at `velocity` (m/s), the period `period` s long: where
+    /// a move is due, the last move's design becomes the target and the trim moves again from
+    /// this step's state and forces. The trim's sensitivities use the muscle-force buffer, as
+    /// [`Controller::redesign`] does.
+    #[cfg(feature = "integral")]
+    pub fn trim(
+        &mut self,
+        trim: &mut crate::trim::TipTrim<T, N>,
+        tip: Vector<T>,
+        velocity: Vector<T>,
+        period: T,
+    ) {
+        if !trim.due() {
+            return;
+        }
+        if let Some(w) = trim.take() {
+            // A design's strains are finite.
+            let _ = self.set_target(w);
+        }
+        let mut rest = Strains::ZERO;
+        if !self.rest_strains(&mut rest) {
+            return;
+        }
+        self.forces_current = false;
+        let dt = period * T::lit(f64::from(crate::trim::PERIODS));
+        trim.update(self.model.get(), tip, velocity, &rest, dt, &mut self.fields);
+    }
+
+    /// The model's elastic stress at the last step's strains: `(n1, n2)` per element (N), `m`
+    /// per Voronoi point (N·m).
+    #[cfg(feature = "integral")]
+    fn elastic_stress(&self) -> ([Vector<T>; N], [T; N]) {
+        let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
+        let model = self.model.get();
+        strain::elastic_stress(
+            &model.elements,
+            &model.voronoi,
+            &self.nu,
+            &self.kappa,
+            &mut stress,
+            &mut couple,
+        );
+        (stress, couple)
     }
 
     /// The largest entry of the desired stress `σ^d` (N or N·m), the stress the law asks of
@@ -822,23 +862,21 @@ fn unit_stresses<T: Real>(
     )
 }
 
+/// What the law's tests and its neighbours' share.
 #[cfg(test)]
-mod tests {
+pub(crate) mod test_support {
     use super::*;
     use crate::design::{matching, shooting};
 
-    const N: usize = 100;
+    /// A design's activations, some muscles off.
+    pub const ALPHA: Activations<f64> =
+        [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
 
-    /// `max_i |u_i − α_i|`.
-    fn deviation<T: Real>(u: &Activations<T>, alpha: &Activations<T>) -> T {
-        u.iter()
-            .zip(alpha)
-            .fold(T::zero(), |m, (&u, &a)| m.max((u - a).abs()))
-    }
-
-    const ALPHA: Activations<f64> = [0.1, 0.7, 0.2, 0.0, 0.0, 0.3, 0.0, 0.4, 0.5, 0.0, 0.2, 0.6];
-
-    fn at_design<T: Real>(hill: bool) -> (Controller<T, N>, ArmState<T, N>, Activations<T>) {
+    /// The law on the default arm (Hill's law `hill`) with the design of [`ALPHA`] as its
+    /// target, that design's shape at rest, and α.
+    pub fn at_design<T: Real, const N: usize>(
+        hill: bool,
+    ) -> (Controller<T, N>, ArmState<T, N>, Activations<T>) {
         let mut p = ArmParams::default();
         p.muscles.hill.enabled = hill;
         let mut c = Controller::<T, N>::new(&p, LawSettings::default()).unwrap();
@@ -849,6 +887,23 @@ mod tests {
         let state = shooting::rest_state(c.model(), &w);
         (c, state, alpha)
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::matching;
+
+    const N: usize = 100;
+
+    /// `max_i |u_i − α_i|`.
+    fn deviation<T: Real>(u: &Activations<T>, alpha: &Activations<T>) -> T {
+        u.iter()
+            .zip(alpha)
+            .fold(T::zero(), |m, (&u, &a)| m.max((u - a).abs()))
+    }
+
+    use super::test_support::{ALPHA, at_design};
 
     /// Proposition 4.2: at the designed equilibrium the law returns α (and e = 0). With Hill
     /// off this holds at any state; at rest it holds with Hill on too, since the design solved
@@ -856,7 +911,7 @@ mod tests {
     #[test]
     fn law_at_the_designed_equilibrium_returns_alpha() {
         for hill in [false, true] {
-            let (mut c, state, alpha) = at_design::<f64>(hill);
+            let (mut c, state, alpha) = at_design::<f64, N>(hill);
             let act = c.step(&state);
             assert_eq!(act.status, QpStatus::Converged);
             let worst = deviation(&act.activations, &alpha);
@@ -874,7 +929,7 @@ mod tests {
 
     #[test]
     fn law_in_f32_returns_alpha_to_single_precision() {
-        let (mut c, state, alpha) = at_design::<f32>(true);
+        let (mut c, state, alpha) = at_design::<f32, N>(true);
         let act = c.step(&state);
         let worst = deviation(&act.activations, &alpha);
         println!("f32: max |u − α| = {worst:.2e}, status {:?}", act.status);
@@ -885,7 +940,7 @@ mod tests {
 
     #[test]
     fn non_finite_state_returns_the_last_good_activations() {
-        let (mut c, mut state, _) = at_design::<f64>(true);
+        let (mut c, mut state, _) = at_design::<f64, N>(true);
         let good = c.step(&state);
         state.omegas[17] = f64::NAN;
         let bad = c.step(&state);
@@ -900,7 +955,7 @@ mod tests {
     /// With Hill off, e(α) ≡ 0 at every state (the muscles' stress does not depend on q).
     #[test]
     fn hill_off_law_returns_alpha_away_from_the_design() {
-        let (mut c, mut state, alpha) = at_design::<f64>(false);
+        let (mut c, mut state, alpha) = at_design::<f64, N>(false);
         for j in 0..N {
             state.positions[j][1] += 0.01 * (j as f64 / N as f64).powi(2);
             state.thetas[j] += 0.1 * j as f64 / N as f64;
@@ -916,7 +971,7 @@ mod tests {
     /// `new` does, bit for bit.
     #[test]
     fn init_in_place_matches_new() {
-        let (mut built, state, _) = at_design::<f32>(true);
+        let (mut built, state, _) = at_design::<f32, N>(true);
         let mut placed = std::boxed::Box::new(Controller::<f32, N>::EMPTY);
         let idle = placed.step(&state);
         assert_eq!(idle.activations, [0.0; MUSCLES]);
@@ -1006,7 +1061,7 @@ mod tests {
         /// can make it (Hill off, at the design, where the law answers α).
         #[test]
         fn a_disturbance_the_muscles_can_make_is_cancelled() {
-            let (mut c, state, alpha) = at_design::<f64>(false);
+            let (mut c, state, alpha) = at_design::<f64, N>(false);
             // Within the box around α: raise the idle muscles, lower the others.
             let v: Activations<f64> = core::array::from_fn(|i| {
                 if alpha[i] == 0.0 {
@@ -1036,7 +1091,7 @@ mod tests {
         /// every muscle at full activation (measured 5.4e-3 J against 1.39e-2 and 7.6e-3).
         #[test]
         fn a_disturbance_past_the_muscles_range_saturates_them() {
-            let (mut c, state, alpha) = at_design::<f64>(false);
+            let (mut c, state, alpha) = at_design::<f64, N>(false);
             let disturbance = muscle_stress(c.model(), &[-3.0; MUSCLES]);
             c.set_disturbance(Some(&force_of(&c, &state, &disturbance)));
             let u = c.step(&state).activations;

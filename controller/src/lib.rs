@@ -49,6 +49,8 @@ pub mod model;
 pub mod params;
 pub mod qp;
 pub mod real;
+#[cfg(feature = "integral")]
+pub mod trim;
 
 pub use params::{
     ArmParams, BOARD_PROFILE_CUTOFF, HillParams, MuscleParams, PROFILE_CUTOFF, ParamError,

@@ -2,12 +2,14 @@
 //! static designs of the scenario's phases (re-planned on board), and the law that answers
 //! each state with activations.
 
+use controller::design::Task;
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
 use controller::integral::{Observer, scale_answer};
 use controller::law::Controller;
 use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
+use controller::trim::TipTrim;
 
 use crate::ELEMENTS;
 use crate::setup::{ControllerSetup, Schedule, Sensing};
@@ -34,6 +36,10 @@ pub struct Brain<const N: usize = ELEMENTS> {
     phase: Option<usize>,
     eyes: Eyes<N>,
     integral: Integral<N>,
+    /// The tip's trim, and whether the phase under way runs it (reach phases do).
+    trim: Option<(Box<TipTrim<f64, N>>, bool)>,
+    /// The control period, s.
+    period: f64,
 }
 
 /// The integral action the brain runs (docs/MODEL.md §8).
@@ -93,6 +99,10 @@ impl<const N: usize> Brain<N> {
                 Some(_) if controller.sensing.reads() => Integral::Scales,
                 Some(s) => Integral::Observer(Box::new(Observer::new(s))),
             },
+            trim: controller
+                .tip_gain
+                .map(|k| (Box::new(TipTrim::new(k)), false)),
+            period: controller.integral.map_or(0.0, |s| s.period),
         }
     }
 
@@ -114,6 +124,15 @@ impl<const N: usize> Brain<N> {
             let _ = self.law.set_target(design);
             if let Eyes::Shapes(e) | Eyes::Sensors(e) = &mut self.eyes {
                 e.set_design(self.law.model(), design);
+            }
+            if let Some((trim, on)) = &mut self.trim {
+                *on = match self.schedule.task(phase) {
+                    Task::Reach(r) => {
+                        trim.start(self.law.model(), &self.designs[phase].alpha, r.target);
+                        true
+                    }
+                    Task::Grasp(_) => false,
+                };
             }
             self.phase = Some(phase);
         }
@@ -151,8 +170,8 @@ impl<const N: usize> Brain<N> {
             (Integral::Scales, Some((scales, resets))) => IntegralMsg {
                 largest: scale_answer(&self.law, &scales, &mut act),
                 resets,
-                _pad: 0,
                 scales: [scales.stiffness, scales.strength, scales.damping],
+                ..IntegralMsg::ZERO
             },
             (Integral::Observer(observer), _) => {
                 let mut force = [[0.0; WRENCH]; N];
@@ -167,6 +186,12 @@ impl<const N: usize> Brain<N> {
             }
             _ => IntegralMsg::ZERO,
         };
+        let mut trimmed = 0.0;
+        if let Some((trim, true)) = &mut self.trim {
+            let tip = (state.positions[N - 1], state.velocities[N - 1]);
+            self.law.trim(trim, tip.0, tip.1, self.period);
+            trimmed = trim.largest();
+        }
         if let Eyes::Sensors(e) = &mut self.eyes {
             e.actuated(
                 self.law.model(),
@@ -174,6 +199,10 @@ impl<const N: usize> Brain<N> {
                 self.law.muscle_couples(),
             );
         }
+        let integral = IntegralMsg {
+            trim: trimmed,
+            ..integral
+        };
         ActuationMsg {
             seq: msg.seq,
             activations: act.activations,

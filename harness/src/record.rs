@@ -176,6 +176,7 @@ impl Recorder {
         self.sensing = act.sensing;
         self.integral = IntegralMsg {
             largest: self.integral.largest.max(act.integral.largest),
+            trim: self.integral.trim.max(act.integral.trim),
             ..act.integral
         };
         if let Some(csv) = &mut self.csv {
@@ -252,6 +253,7 @@ impl Recorder {
             integral: setup.controller.integral.map(|_| IntegralSummary {
                 largest: self.integral.largest,
                 resets: self.integral.resets.into(),
+                trim: setup.controller.tip_gain.map(|_| self.integral.trim),
                 scales: setup.controller.sensing.reads().then(|| {
                     let [stiffness, strength, damping] = self.integral.scales;
                     ScalesSummary {

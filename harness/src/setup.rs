@@ -57,6 +57,8 @@ pub struct ControllerSetup {
     pub sensing: Sensing,
     /// The integral action's settings, if it is on (`[integral]`).
     pub integral: Option<IntegralSettings<f64>>,
+    /// The tip's trim's gain, s⁻¹, if it is on (`[integral] tip_gain`).
+    pub tip_gain: Option<f64>,
     /// PIL: whether the board re-designs anytime (`redesign`, resolved).
     pub anytime: bool,
 }
@@ -139,6 +141,8 @@ impl ControllerSetup {
             },
             grid: scenario.controller_elements,
             anytime: scenario.anytime_redesign(),
+            tip_gain: (scenario.integral.enabled && scenario.integral.tip_gain > 0.0)
+                .then_some(scenario.integral.tip_gain),
             integral: scenario.integral.enabled.then_some(IntegralSettings {
                 gain: scenario.integral.gain,
                 period: scenario.control_period,

@@ -73,6 +73,10 @@ pub struct IntegralSummary {
     pub largest: f64,
     /// Its restarts on a non-finite estimate.
     pub resets: u64,
+    /// The tip's trim's largest change of an activation from its phase's design over the run
+    /// (absent without the trim; bounded by 1, the activations' box).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trim: Option<f64>,
     /// On sensors, the arm's scales the estimator learnt, at the run's end (absent on the
     /// state, where the observer runs).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -212,3 +212,69 @@ fn the_integral_action_without_a_state_or_the_models_motion_is_refused() {
         assert!(stderr.contains(says), "{stderr}");
     }
 }
+
+/// The tip's trim (docs/MODEL.md §8.3) on the model's own arm ends no phase farther from its
+/// target than the paper's law does (measured 0.06 against 0.13 mm at the first target, and
+/// the mouth, out of reach at the table's strength, 30.72 mm for both; 0.02 mm allowed), the
+/// mouth within its design's 30.69 mm plus the 1 mm.
+#[test]
+fn on_the_models_arm_the_trim_ends_no_farther_than_the_paper_law() {
+    let targets = [[0.10, 0.12], [0.0, 0.04]];
+    let (off, _) = reach("trim-off", "", "in-process");
+    let trimmed = "[integral]\nenabled = true\ntip_gain = 12.0";
+    let (on, integral) = reach("trim-on", trimmed, "in-process");
+    for (p, ((a, b), t)) in off.iter().zip(&on).zip(targets).enumerate() {
+        let (paper, trim) = (gap(*a, t), gap(*b, t));
+        println!(
+            "phase {}: {:.3} mm, the paper's law {:.3} mm",
+            p + 1,
+            trim * 1e3,
+            paper * 1e3
+        );
+        assert!(
+            trim < paper + 2e-5,
+            "phase {}: {trim:e} against {paper:e} m",
+            p + 1
+        );
+    }
+    let mouth = gap(on[1], targets[1]);
+    assert!(mouth < 0.03069 + 1e-3, "{mouth:e} m");
+    let trim = integral["trim"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&trim), "{integral}");
+}
+
+/// A plant whose Hill's law is 20 % wider than the model's cannot take the mouth's designed
+/// shape at reach-paper.toml's strength, yet a design for its own width reaches the mouth: the
+/// observer alone ends it 5.44 mm off at 25 elements, the trim 0.17 mm (bound 1.7 mm, 10×),
+/// the first target 0.04 mm (bound 0.4 mm).
+#[test]
+fn the_trim_brings_a_wider_hill_laws_tip_to_the_mouth() {
+    let extra = "[plant]\nhill_width = 1.2\n[integral]\nenabled = true\ntip_gain = 12.0";
+    let options = ["--mode", "in-process", "--controller-elements", "25"];
+    let s = run_with("reach-paper.toml", "trim-hill", extra, &options);
+    let tip = |p: usize| [0, 1].map(|i| s["phases"][p]["final_tip"][i].as_f64().unwrap());
+    let (first, mouth) = (gap(tip(0), [0.10, 0.12]), gap(tip(1), [0.0, 0.04]));
+    println!("first {:.3} mm, mouth {:.3} mm", first * 1e3, mouth * 1e3);
+    assert!(first < 4e-4, "{first:e} m");
+    assert!(mouth < 1.7e-3, "{mouth:e} m");
+    let trim = s["integral"]["trim"].as_f64().unwrap();
+    assert!(trim > 0.0 && trim <= 1.0, "{}", s["integral"]);
+}
+
+/// The trim runs on the arm's state in process and over HIL: sensors and the board refuse it,
+/// up front, saying so.
+#[test]
+fn the_trim_on_sensors_or_on_the_board_is_refused() {
+    let phases = "[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
+    let integral = "[integral]\nenabled = true\ntip_gain = 12.0\n";
+    let markers =
+        format!("name = \"t\"\nduration = 0.1\n[sensing]\nmodel = \"markers\"\n{integral}{phases}");
+    let stderr = refused("trim-refused-markers", &markers, &["--mode", "in-process"]);
+    assert!(
+        stderr.contains("the tip's trim runs on the arm's state"),
+        "{stderr}"
+    );
+    let state = format!("name = \"t\"\nduration = 0.1\n{integral}{phases}");
+    let stderr = refused("trim-refused-pil", &state, &["--mode", "pil"]);
+    assert!(stderr.contains("does not run the tip's trim"), "{stderr}");
+}

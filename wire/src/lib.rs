@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 7;
+pub const LAYOUT_VERSION: u32 = 8;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -127,6 +127,9 @@ pub struct IntegralMsg {
     /// On sensors, the arm's stiffness, strength and damping as multiples of the model's, as
     /// the estimator has learnt them (`controller::estimate::scales`); zero otherwise.
     pub scales: [f64; 3],
+    /// The tip's trim's largest change of an activation from its phase's design now
+    /// (`controller::trim`); zero without the trim.
+    pub trim: f64,
 }
 
 impl IntegralMsg {
@@ -136,6 +139,7 @@ impl IntegralMsg {
         resets: 0,
         _pad: 0,
         scales: [0.0; 3],
+        trim: 0.0,
     };
 }
 
@@ -190,7 +194,7 @@ pub struct ActuationMsg {
 impl ActuationMsg {
     /// Bytes of the message.
     pub const SIZE: usize = {
-        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 8 + 24 + 40;
+        let size = 8 + 8 * MUSCLES + 8 + 8 + 8 + 8 + 8 + 24 + 48;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -407,7 +411,7 @@ mod tests {
     #[test]
     fn the_layout_is_fixed() {
         assert_eq!(StateMsg::<100>::SIZE, 4824 + 400);
-        assert_eq!(ActuationMsg::SIZE, 208);
+        assert_eq!(ActuationMsg::SIZE, 216);
         let m = StateMsg::<100>::ZERO;
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;

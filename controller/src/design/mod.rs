@@ -18,7 +18,7 @@ pub use cost::{Evaluation, NodeGradient, TaskCost, TaskWeights};
 pub use grasp::Grasp;
 pub use optimise::{
     Anytime, Design, DesignSettings, DesignStatus, DesignSummary, DesignWorkspace, MAX_STARTS,
-    design, design_anytime_in, design_at, design_in, design_summary_in,
+    design, design_anytime_in, design_at, design_in, design_step, design_summary_in,
 };
 pub use reach::Reach;
 pub use task::Task;

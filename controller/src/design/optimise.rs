@@ -165,6 +165,12 @@ impl<T: Real, const N: usize> DesignWorkspace<T, N> {
         &self.state
     }
 
+    /// Sets the workspace to the design at `alpha`: its strains, solved from rest, and its
+    /// shape. Returns whether the matching condition converged.
+    pub fn set_design(&mut self, model: &Model<T, N>, alpha: &Activations<T>) -> bool {
+        final_design(model, alpha, self)
+    }
+
     /// All zero.
     pub const EMPTY: Self = Self {
         w: Strains::ZERO,
@@ -325,6 +331,9 @@ fn project<T: Real>(x: &mut SVector<T, MUSCLES>) {
     }
 }
 
+/// The Levenberg–Marquardt damping a solve starts from (a share of the Hessian's diagonal).
+const LM_DAMPING: f64 = 1e-3;
+
 /// Box-constrained Levenberg–Marquardt from `x`; returns the point, its value, the iterations
 /// and how it ended (see [`DesignStatus`]).
 fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
@@ -335,7 +344,7 @@ fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
     project(&mut x);
     let mut f = p.value(&x.into());
     let (mut g, mut h) = p.derivatives(&x.into());
-    let mut lambda = T::lit(1e-3);
+    let mut lambda = T::lit(LM_DAMPING);
     let qp_settings = QpSettings::for_precision();
     // In f32 a predicted decrease below a few ε·J is round-off: stop there, not at FTOL.
     let ftol = {
@@ -344,17 +353,7 @@ fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
         if f > floor { f } else { floor }
     };
     for it in 0..max_iterations {
-        let mut model = BoxQp {
-            h,
-            z: -g,
-            lo: -x,
-            hi: SVector::repeat(T::one()) - x,
-        };
-        let floor = (h.diagonal().amax() + T::one()) * T::default_epsilon();
-        for i in 0..MUSCLES {
-            model.h[(i, i)] += lambda * h[(i, i)] + floor;
-        }
-        let d = SVector::from(model.solve(&[T::zero(); MUSCLES], &qp_settings).x);
+        let d = damped_step(&g, &h, &x, lambda, &qp_settings);
         let predicted = -(g.dot(&d) + T::lit(0.5) * d.dot(&(h * d)));
         if !(predicted.is_finite() && f.is_finite()) {
             return (x, f, it, DesignStatus::NonFinite);
@@ -387,6 +386,67 @@ fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
         }
     }
     (x, f, max_iterations, DesignStatus::IterationCap)
+}
+
+/// The Levenberg–Marquardt step from `x` in the box: `d` minimising `gᵀd + ½ dᵀ(H + λ diag H)d`
+/// with `0 ≤ x + d ≤ 1`, the diagonal raised by a round-off floor.
+fn damped_step<T: Real>(
+    g: &SVector<T, MUSCLES>,
+    h: &SMatrix<T, MUSCLES, MUSCLES>,
+    x: &SVector<T, MUSCLES>,
+    lambda: T,
+    settings: &QpSettings<T>,
+) -> SVector<T, MUSCLES> {
+    let mut model = BoxQp {
+        h: *h,
+        z: -g,
+        lo: -x,
+        hi: SVector::repeat(T::one()) - x,
+    };
+    let floor = (h.diagonal().amax() + T::one()) * T::default_epsilon();
+    for i in 0..MUSCLES {
+        model.h[(i, i)] += lambda * h[(i, i)] + floor;
+    }
+    SVector::from(model.solve(&[T::zero(); MUSCLES], settings).x)
+}
+
+/// One Gauss–Newton step of the design's cost for `task` from `alpha`, linearised at the
+/// strains `at` (the design's `w^d(α)`, or an arm's shape near it), of which the share `rate`
+/// (0 to 1) is taken, in the box: the tip's trim's move ([`crate::trim`]), a design continued
+/// a little each period. A converged design, linearised at its own strains, is its fixed
+/// point. The workspace is left at the new activations' design (its strains solved from
+/// `at`). Unconstrained tasks only (the trim's is a reach).
+#[allow(clippy::too_many_arguments)]
+pub fn design_step<T: Real, K: TaskCost<T>, const N: usize>(
+    model: &Model<T, N>,
+    task: K,
+    weights: &TaskWeights,
+    alpha: &Activations<T>,
+    at: &Strains<T, N>,
+    rate: T,
+    workspace: &mut DesignWorkspace<T, N>,
+    fields: &mut MuscleFields<T, N>,
+) -> Activations<T> {
+    let mut p = Problem {
+        model,
+        task,
+        weights: *weights,
+        penalty: T::lit(1e6),
+        evaluations: 0,
+        ws: workspace,
+        fields,
+    };
+    let x = SVector::from(*alpha);
+    p.ws.w = at.clone();
+    let state = &mut p.ws.state;
+    shooting::shoot(model, at, &mut state.positions, &mut state.thetas);
+    let (g, h) = p.derivatives(alpha);
+    let d = damped_step(&g, &h, &x, T::lit(LM_DAMPING), &QpSettings::for_precision());
+    let mut next = x + d * rate;
+    project(&mut next);
+    let next = next.into();
+    p.shape(&next);
+    next
 }
 
 /// xorshift64*: the multi-start's deterministic pseudo-random points, in [0, 1).

@@ -5,7 +5,8 @@
 //! ```toml
 //! [integral]
 //! enabled = true
-//! gain = 20.0    # s⁻¹
+//! gain = 20.0      # s⁻¹
+//! tip_gain = 6.0   # s⁻¹: the tip's trim (on the state; 0, the default, leaves it off)
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -23,6 +24,9 @@ pub struct IntegralSpec {
     /// `K` (`controller::integral::IntegralSettings::gain`), on sensors the scales' `k`
     /// (`controller::estimate::EstimatorSettings::adaptation`). Default 20.
     pub gain: f64,
+    /// The tip's trim's gain `k`, s⁻¹ (`controller::trim`): the rate at which the design's
+    /// activations follow the tip's error in reach phases. 0 (the default) leaves it off.
+    pub tip_gain: f64,
 }
 
 impl IntegralSpec {
@@ -62,6 +66,21 @@ impl IntegralSpec {
                 Self::MAX_GAIN
             ));
         }
+        if self.enabled && self.tip_gain > 0.0 && sensing.reads() {
+            return invalid(
+                "`integral.tip_gain`: the tip's trim runs on the arm's state, not yet on \
+                 sensors (there the integral action is the estimator's scales, docs/MODEL.md \
+                 §8.2); set it to 0"
+                    .into(),
+            );
+        }
+        if !(self.tip_gain.is_finite() && self.tip_gain >= 0.0 && self.tip_gain <= Self::MAX_GAIN) {
+            return invalid(format!(
+                "`integral.tip_gain` = {} s⁻¹ must be at least 0 and at most {}",
+                self.tip_gain,
+                Self::MAX_GAIN
+            ));
+        }
         Ok(())
     }
 }
@@ -71,6 +90,7 @@ impl Default for IntegralSpec {
         Self {
             enabled: false,
             gain: 20.0,
+            tip_gain: 0.0,
         }
     }
 }

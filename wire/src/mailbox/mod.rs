@@ -36,7 +36,7 @@ pub use slot::Slot;
 use crate::{CountsMsg, IntegralMsg};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 8;
+pub const MAILBOX_VERSION: u32 = 9;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -357,7 +357,7 @@ pub struct Answer {
 impl Answer {
     /// Bytes of the answer, the same on the board and on the host (checked at compile time).
     pub const SIZE: usize = {
-        let size = 232;
+        let size = 240;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -525,8 +525,8 @@ mod tests {
         );
         // seq, code, status, 12 activations, error norm, iterations, the two instruction
         // counts, the sensing counts (24), the design (76), the usage (8), the period's
-        // instructions, the integral action's (40).
-        assert_eq!(core::mem::size_of::<Answer>(), 232);
+        // instructions, the integral action's (48).
+        assert_eq!(core::mem::size_of::<Answer>(), 240);
         let m = Mailbox::<100>::new();
         let base = core::ptr::addr_of!(m) as usize;
         let at = |p: *const u8| p as usize - base;
@@ -534,10 +534,10 @@ mod tests {
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
         let request = 16 + 8 + 2816;
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
-        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 232);
+        assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 240);
         assert_eq!(
             core::mem::size_of::<Mailbox<100>>(),
-            request + 8 + 232 + 8 + 20 + 4
+            request + 8 + 240 + 8 + 20 + 4
         );
     }
 }
