@@ -278,3 +278,46 @@ fn the_trim_on_sensors_or_on_the_board_is_refused() {
     let stderr = refused("trim-refused-pil", &state, &["--mode", "pil"]);
     assert!(stderr.contains("does not run the tip's trim"), "{stderr}");
 }
+
+/// The trim runs in the controller's brain, the same in process and in the controller node:
+/// over HIL the reach with it writes the in-process run's time series, bit for bit, and the
+/// same `integral` summary.
+#[test]
+fn the_trim_over_hil_equals_in_process() {
+    let path = format!(
+        "{}/../scenarios/reach-paper.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+    let extra = "controller_elements = 25\n[plant]\nhill_width = 1.2\n\
+                 [integral]\nenabled = true\ntip_gain = 12.0\n";
+    let dir = out_dir("trim-modes");
+    let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}{tables}"));
+    let run = |mode: &str| {
+        let out = dir.join(mode);
+        let output = harness(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--mode",
+            mode,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_ok(&output);
+        (
+            std::fs::read(out.join("timeseries.csv")).unwrap(),
+            summary(&out),
+        )
+    };
+    let (a, sa) = run("in-process");
+    let (b, sb) = run("hil");
+    assert!(a == b, "the time series differ");
+    assert_eq!(sa["integral"], sb["integral"]);
+    assert!(
+        sa["integral"]["trim"].as_f64().unwrap() > 0.0,
+        "{}",
+        sa["integral"]
+    );
+}
