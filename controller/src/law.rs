@@ -576,7 +576,7 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     }
 
     /// One control period of the tip's trim `trim` ([`crate::trim`]), after a step, with the
-    /// tip measured at `tip` (m) moving at `velocity` (m/s), the period `period` s long: where
+    /// tip measured at `tip` (m) moving at `velocity` (m/s): where
     /// a move is due, the last move's design becomes the target and the trim moves again from
     /// this step's state and forces. The trim's sensitivities use the muscle-force buffer, as
     /// [`Controller::redesign`] does.
@@ -586,7 +586,6 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
         trim: &mut crate::trim::TipTrim<T, N>,
         tip: Vector<T>,
         velocity: Vector<T>,
-        period: T,
     ) {
         if !trim.due() {
             return;
@@ -600,8 +599,7 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
             return;
         }
         self.forces_current = false;
-        let dt = period * T::lit(f64::from(crate::trim::PERIODS));
-        trim.update(self.model.get(), tip, velocity, &rest, dt, &mut self.fields);
+        trim.update(self.model.get(), tip, velocity, &rest, &mut self.fields);
     }
 
     /// The model's elastic stress at the last step's strains: `(n1, n2)` per element (N), `m`

@@ -51,9 +51,9 @@ const PREDICTED_SPEED: f64 = 0.12;
 const PREDICTED_STEP: f64 = 3e-2;
 
 /// The control periods between two moves of the trim: a move is made from the state of every
-/// tenth period, over that period's time, and its design put in effect at the next move (so
-/// that a board may make it in the time ten periods leave; measured on the host, moves every
-/// period end every case of the mismatch table within 0.1 mm of moves every tenth).
+/// tenth period, over that period's time, and its design put in effect at the next move, so
+/// that a board may make it in the time ten periods leave (docs/MODEL.md §8.3 compares
+/// other cadences).
 pub const PERIODS: u32 = 10;
 
 /// The trim (see the module).
@@ -61,6 +61,8 @@ pub const PERIODS: u32 = 10;
 pub struct TipTrim<T, const N: usize> {
     /// The gain `k`, s⁻¹.
     gain: T,
+    /// The control period, s (a move spans [`PERIODS`] of them).
+    period: T,
     /// The target `r*`, m.
     target: Vector<T>,
     /// The trimmed activations.
@@ -76,10 +78,12 @@ pub struct TipTrim<T, const N: usize> {
 }
 
 impl<T: Real, const N: usize> TipTrim<T, N> {
-    /// A trim of gain `gain` (s⁻¹) with no phase yet; `const`, for static storage.
-    pub const fn new(gain: T) -> Self {
+    /// A trim of gain `gain` (s⁻¹) for a loop of control period `period` (s), with no phase
+    /// yet; `const`, for static storage.
+    pub const fn new(gain: T, period: T) -> Self {
         Self {
             gain,
+            period,
             target: [T::ZERO; DIM],
             alpha: [T::ZERO; MUSCLES],
             designed: [T::ZERO; MUSCLES],
@@ -114,8 +118,8 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
         pending.then(|| self.workspace.strains())
     }
 
-    /// One period of `dt` seconds with the tip measured at `tip` (m) moving at `velocity`
-    /// (m/s), the law's forces taking the arm to rest at the strains `rest`
+    /// One move, over [`PERIODS`] control periods, with the tip measured at `tip` (m) moving at
+    /// `velocity` (m/s), the law's forces taking the arm to rest at the strains `rest`
     /// ([`crate::law::Controller::rest_strains`]): moves `α`, its design to be taken
     /// ([`TipTrim::take`]), unless a gate is closed or a reading is not finite.
     /// `fields` is work space for the sensitivities (the law's muscle forces, on a board).
@@ -125,7 +129,6 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
         tip: Vector<T>,
         velocity: Vector<T>,
         rest: &Strains<T, N>,
-        dt: T,
         fields: &mut MuscleFields<T, N>,
     ) {
         let mut shape = ArmState::ZERO;
@@ -135,6 +138,7 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
         let settled = gate(velocity, SETTLED_SPEED) * gate(miss, SETTLED_MISS);
         let trusted =
             gate(velocity, PREDICTED_SPEED) * gate(difference(rest_tip, tip), PREDICTED_STEP);
+        let dt = self.period * T::lit(f64::from(PERIODS));
         let rate = self.gain * dt * if settled > trusted { settled } else { trusted };
         // The arm's tip: the measured one where settled, else the rest's.
         let arm = [
@@ -165,11 +169,6 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
             fields,
         );
         self.pending = true;
-    }
-
-    /// The trimmed activations.
-    pub fn activations(&self) -> &Activations<T> {
-        &self.alpha
     }
 
     /// The trim's largest change of an activation from the phase's design.
@@ -204,8 +203,8 @@ mod tests {
 
     const N: usize = 20;
     const TARGET: Vector<f64> = [0.10, 0.12];
-    /// A move's time: ten periods of 1 ms.
-    const DT: f64 = 1e-2;
+    /// The control period, s.
+    const PERIOD: f64 = 1e-3;
 
     fn arm(strength: f64) -> Model<f64, N> {
         Model::new(&ArmParams::nominal(strength, true)).unwrap()
@@ -227,7 +226,7 @@ mod tests {
     /// The phase's design for `target` on `model`, and a trim of gain 5 s⁻¹ started on it.
     fn started(model: &Model<f64, N>, target: Vector<f64>) -> TipTrim<f64, N> {
         let d = design::design(model, Task::reach(target), &DesignSettings::default());
-        let mut trim = TipTrim::new(5.0);
+        let mut trim = TipTrim::new(5.0, PERIOD);
         trim.start(model, &d.alpha, target);
         trim
     }
@@ -242,7 +241,7 @@ mod tests {
         let mut fields = [[[0.0; 3]; N]; MUSCLES];
         for _ in 0..moves {
             let (w, tip) = rest_at(arm, &trim.alpha);
-            trim.update(model, tip, [0.0; DIM], &w, DT, &mut fields);
+            trim.update(model, tip, [0.0; DIM], &w, &mut fields);
             assert!(trim.alpha.iter().all(|a| (0.0..=1.0).contains(a)));
         }
     }
@@ -293,18 +292,11 @@ mod tests {
         let mut fields = [[[0.0; 3]; N]; MUSCLES];
         let (w, _) = rest_at(&model, &trim.alpha);
         let off = [TARGET[0] + 5e-3, TARGET[1]];
-        trim.update(&model, [f64::NAN, 0.0], [0.0; DIM], &w, DT, &mut fields);
-        trim.update(
-            &model,
-            off,
-            [2.0 * PREDICTED_SPEED, 0.0],
-            &w,
-            DT,
-            &mut fields,
-        );
+        trim.update(&model, [f64::NAN, 0.0], [0.0; DIM], &w, &mut fields);
+        trim.update(&model, off, [2.0 * PREDICTED_SPEED, 0.0], &w, &mut fields);
         assert!(trim.take().is_none());
         assert_eq!(trim.largest(), 0.0);
-        trim.update(&model, off, [0.0; DIM], &w, DT, &mut fields);
+        trim.update(&model, off, [0.0; DIM], &w, &mut fields);
         assert!(trim.largest() > 0.0);
         assert!(trim.take().is_some() && trim.take().is_none());
         let due: std::vec::Vec<bool> = (0..2 * PERIODS).map(|_| trim.due()).collect();

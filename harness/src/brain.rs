@@ -36,10 +36,8 @@ pub struct Brain<const N: usize = ELEMENTS> {
     phase: Option<usize>,
     eyes: Eyes<N>,
     integral: Integral<N>,
-    /// The tip's trim, and whether the phase under way runs it (reach phases do).
-    trim: Option<(Box<TipTrim<f64, N>>, bool)>,
-    /// The control period, s.
-    period: f64,
+    /// The tip's trim, which reach phases run.
+    trim: Option<Box<TipTrim<f64, N>>>,
 }
 
 /// The integral action the brain runs (docs/MODEL.md §8).
@@ -99,10 +97,8 @@ impl<const N: usize> Brain<N> {
                 Some(_) if controller.sensing.reads() => Integral::Scales,
                 Some(s) => Integral::Observer(Box::new(Observer::new(s))),
             },
-            trim: controller
-                .tip_gain
-                .map(|k| (Box::new(TipTrim::new(k)), false)),
-            period: controller.integral.map_or(0.0, |s| s.period),
+            trim: (controller.tip_gain.zip(controller.integral))
+                .map(|(k, s)| Box::new(TipTrim::new(k, s.period))),
         }
     }
 
@@ -125,14 +121,8 @@ impl<const N: usize> Brain<N> {
             if let Eyes::Shapes(e) | Eyes::Sensors(e) = &mut self.eyes {
                 e.set_design(self.law.model(), design);
             }
-            if let Some((trim, on)) = &mut self.trim {
-                *on = match self.schedule.task(phase) {
-                    Task::Reach(r) => {
-                        trim.start(self.law.model(), &self.designs[phase].alpha, r.target);
-                        true
-                    }
-                    Task::Grasp(_) => false,
-                };
+            if let (Some(trim), Task::Reach(r)) = (&mut self.trim, self.schedule.task(phase)) {
+                trim.start(self.law.model(), &self.designs[phase].alpha, r.target);
             }
             self.phase = Some(phase);
         }
@@ -187,9 +177,9 @@ impl<const N: usize> Brain<N> {
             _ => IntegralMsg::ZERO,
         };
         let mut trimmed = 0.0;
-        if let Some((trim, true)) = &mut self.trim {
+        if let (Some(trim), Task::Reach(_)) = (&mut self.trim, self.schedule.task(phase)) {
             let tip = (state.positions[N - 1], state.velocities[N - 1]);
-            self.law.trim(trim, tip.0, tip.1, self.period);
+            self.law.trim(trim, tip.0, tip.1);
             trimmed = trim.largest();
         }
         if let Eyes::Sensors(e) = &mut self.eyes {

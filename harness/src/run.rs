@@ -46,7 +46,7 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
                 .into(),
         ));
     }
-    if opts.mode == Mode::Pil && scenario.integral.enabled && scenario.integral.tip_gain > 0.0 {
+    if opts.mode == Mode::Pil && scenario.integral.trims() {
         return Err(RunError::Setup(
             "`--mode pil`: the board does not run the tip's trim (`[integral] tip_gain`) yet; \
              it runs in process or over HIL"

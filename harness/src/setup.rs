@@ -141,7 +141,9 @@ impl ControllerSetup {
             },
             grid: scenario.controller_elements,
             anytime: scenario.anytime_redesign(),
-            tip_gain: (scenario.integral.enabled && scenario.integral.tip_gain > 0.0)
+            tip_gain: scenario
+                .integral
+                .trims()
                 .then_some(scenario.integral.tip_gain),
             integral: scenario.integral.enabled.then_some(IntegralSettings {
                 gain: scenario.integral.gain,

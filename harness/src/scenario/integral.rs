@@ -33,6 +33,11 @@ impl IntegralSpec {
     /// The largest gain, s⁻¹.
     pub const MAX_GAIN: f64 = 1e4;
 
+    /// Whether the tip's trim runs: the integral action on, with a positive `tip_gain`.
+    pub fn trims(&self) -> bool {
+        self.enabled && self.tip_gain > 0.0
+    }
+
     /// Whether the table is as if absent (nothing written back).
     pub fn is_default(&self) -> bool {
         *self == Self::default()
@@ -66,7 +71,7 @@ impl IntegralSpec {
                 Self::MAX_GAIN
             ));
         }
-        if self.enabled && self.tip_gain > 0.0 && sensing.reads() {
+        if self.trims() && sensing.reads() {
             return invalid(
                 "`integral.tip_gain`: the tip's trim runs on the arm's state, not yet on \
                  sensors (there the integral action is the estimator's scales, docs/MODEL.md \
