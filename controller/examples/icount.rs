@@ -10,7 +10,9 @@
 //! set-up, identical in both runs, cancels). `scripts/icount.sh` does this for every case.
 //! Cases: `step-f64`, `step-f32` (N = 100, Hill on, warm start), `qp-cold`, `qp-warm`,
 //! `design` (one reach design, f64, 4 starts), `redesign-f32` (the firmware's on-board
-//! re-design: f32, one start, the mouth target).
+//! re-design: f32, one start, the mouth target); with `--features integral`, `trim-f32` (one
+//! move of the tip's trim on the board's arm at 25 elements, a 20 % weaker arm's rest) and
+//! `rest-f32` (the rest strains the trim's prediction starts from, same arm, after a step).
 
 use std::hint::black_box;
 
@@ -73,9 +75,96 @@ fn main() {
                 black_box(design::design(&model, Task::reach([0.0, 0.04]), &settings));
             }
         }
+        #[cfg(feature = "integral")]
+        "trim-f32" => board::trim_moves(count),
+        #[cfg(feature = "integral")]
+        "rest-f32" => board::rests(count),
+        #[cfg(feature = "integral")]
+        "mouth-f32" => board::mouths(count),
         other => {
             eprintln!("unknown case {other}");
             std::process::exit(2);
+        }
+    }
+}
+
+/// The board's cases: its arm, in `f32`, at its default grid.
+#[cfg(feature = "integral")]
+mod board {
+    use std::hint::black_box;
+
+    use controller::ArmParams;
+    use controller::design::{self, DesignSettings, DesignWorkspace, Task, matching, shooting};
+    use controller::law::{ArmState, Controller, LawSettings, Strains};
+    use controller::model::{MUSCLES, Model};
+    use controller::trim::{PERIODS, TipTrim};
+
+    /// The board's default grid.
+    const N: usize = 25;
+    const TARGET: [f32; 2] = [0.10, 0.12];
+
+    fn arm(strength: f64) -> ArmParams {
+        ArmParams::nominal_in::<f32>(strength, true).for_board()
+    }
+
+    /// The model's reach design, and the strains of an arm 20 % weaker at rest under it.
+    fn designed() -> (Model<f32, N>, [f32; MUSCLES], Strains<f32, N>) {
+        let model = Model::<f32, N>::new(&arm(1.0)).unwrap();
+        let weaker = Model::<f32, N>::new(&arm(0.8)).unwrap();
+        let d = design::design(&model, Task::reach(TARGET), &DesignSettings::default());
+        let mut w = Strains::rest();
+        let _ = matching::solve(&weaker, &d.alpha, &mut w);
+        (model, d.alpha, w)
+    }
+
+    pub fn trim_moves(count: usize) {
+        let (model, alpha, w) = designed();
+        let tip = shooting::rest_state(&model, &w).positions[N - 1];
+        let mut fields = Box::new([[[0.0; 3]; N]; MUSCLES]);
+        let mut ws = Box::new(DesignWorkspace::EMPTY);
+        let mut trim = TipTrim::new(12.0, 1e-3);
+        trim.start(&alpha, TARGET);
+        for _ in 0..count {
+            ws.strains_mut().clone_from(black_box(&w));
+            trim.update(
+                &model,
+                black_box(tip),
+                [0.0; 2],
+                PERIODS,
+                &mut ws,
+                &mut fields,
+            );
+        }
+        black_box(trim.largest());
+    }
+
+    pub fn mouths(count: usize) {
+        let model = Model::<f32, N>::new(&arm(1.0)).unwrap();
+        for _ in 0..count {
+            black_box(design::design(
+                &model,
+                Task::reach([0.0, 0.04]),
+                &DesignSettings::default(),
+            ));
+        }
+    }
+
+    pub fn rests(count: usize) {
+        let (model, _, w) = designed();
+        let s = shooting::rest_state(&model, &w);
+        let mut law = Controller::<f32, N>::new(&arm(1.0), LawSettings::default()).unwrap();
+        let d = design::design(&model, Task::reach(TARGET), &DesignSettings::default());
+        law.set_target(&d.strains).unwrap();
+        let state = ArmState {
+            positions: s.positions,
+            velocities: [[0.0; 2]; N],
+            thetas: s.thetas,
+            omegas: [0.0; N],
+        };
+        law.step(&state);
+        let mut rest = Strains::ZERO;
+        for _ in 0..count {
+            black_box(law.rest_strains(black_box(&mut rest)));
         }
     }
 }

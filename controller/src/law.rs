@@ -576,30 +576,32 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     }
 
     /// One control period of the tip's trim `trim` ([`crate::trim`]), after a step, with the
-    /// tip measured at `tip` (m) moving at `velocity` (m/s): where
-    /// a move is due, the last move's design becomes the target and the trim moves again from
-    /// this step's state and forces. The trim's sensitivities use the muscle-force buffer, as
-    /// [`Controller::redesign`] does.
+    /// tip measured at `tip` (m) moving at `velocity` (m/s), the trim's design in `workspace`:
+    /// where a move is due, the last move's design becomes the target and the trim moves again
+    /// from this step's state and forces. The trim's sensitivities use the muscle-force buffer,
+    /// as [`Controller::redesign`] does. Returns whether a move's design took effect.
     #[cfg(feature = "integral")]
     pub fn trim(
         &mut self,
-        trim: &mut crate::trim::TipTrim<T, N>,
+        (trim, workspace): (&mut crate::trim::TipTrim<T>, &mut DesignWorkspace<T, N>),
         tip: Vector<T>,
         velocity: Vector<T>,
-    ) {
+    ) -> bool {
         if !trim.due() {
-            return;
+            return false;
         }
-        if let Some(w) = trim.take() {
+        let taken = trim.take();
+        if taken {
             // A design's strains are finite.
-            let _ = self.set_target(w);
+            let _ = self.set_target(workspace.strains());
         }
-        let mut rest = Strains::ZERO;
-        if !self.rest_strains(&mut rest) {
-            return;
+        if !self.rest_strains(workspace.strains_mut()) {
+            return taken;
         }
         self.forces_current = false;
-        trim.update(self.model.get(), tip, velocity, &rest, &mut self.fields);
+        let (model, periods) = (self.model.get(), crate::trim::PERIODS);
+        trim.update(model, tip, velocity, periods, workspace, &mut self.fields);
+        taken
     }
 
     /// The model's elastic stress at the last step's strains: `(n1, n2)` per element (N), `m`

@@ -33,9 +33,9 @@
 //!   there winds it up.
 
 use crate::Real;
-use crate::design::{DesignWorkspace, Reach, TaskWeights, design_step, shooting};
+use crate::design::{DesignWorkspace, Reach, Task, design_step};
 use crate::math::{DIM, Vector};
-use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains};
+use crate::model::{Activations, MUSCLES, Model, MuscleFields};
 
 /// `V`, m/s: the tip's speed below which the measured tip counts, as settled.
 const SETTLED_SPEED: f64 = 5e-3;
@@ -53,15 +53,19 @@ const PREDICTED_STEP: f64 = 3e-2;
 /// The control periods between two moves of the trim: a move is made from the state of every
 /// tenth period, over that period's time, and its design put in effect at the next move, so
 /// that a board may make it in the time ten periods leave (docs/MODEL.md §8.3 compares
-/// other cadences).
+/// other cadences; a board whose periods leave less moves less often, each move over the
+/// periods since its last).
 pub const PERIODS: u32 = 10;
 
-/// The trim (see the module).
-#[derive(Clone, Debug)]
-pub struct TipTrim<T, const N: usize> {
+/// The trim's state (see the module): its gain, the phase's target and design, and the
+/// trimmed activations. The design at those, `w^d(α)`, is its caller's, in a
+/// [`DesignWorkspace`] that [`TipTrim::update`] leaves it in (`Copy`: a board hands the state to
+/// the context that makes the move).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipTrim<T> {
     /// The gain `k`, s⁻¹.
     gain: T,
-    /// The control period, s (a move spans [`PERIODS`] of them).
+    /// The control period, s.
     period: T,
     /// The target `r*`, m.
     target: Vector<T>,
@@ -69,15 +73,13 @@ pub struct TipTrim<T, const N: usize> {
     alpha: Activations<T>,
     /// The design's own, where the phase started.
     designed: Activations<T>,
-    /// The design at `alpha`: `w^d(α)`, the law's target, and its shape.
-    workspace: DesignWorkspace<T, N>,
     /// Periods since the phase's start, modulo [`PERIODS`].
     count: u32,
     /// Whether a move's design awaits its turn.
     pending: bool,
 }
 
-impl<T: Real, const N: usize> TipTrim<T, N> {
+impl<T: Real> TipTrim<T> {
     /// A trim of gain `gain` (s⁻¹) for a loop of control period `period` (s), with no phase
     /// yet; `const`, for static storage.
     pub const fn new(gain: T, period: T) -> Self {
@@ -87,7 +89,6 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
             target: [T::ZERO; DIM],
             alpha: [T::ZERO; MUSCLES],
             designed: [T::ZERO; MUSCLES],
-            workspace: DesignWorkspace::EMPTY,
             count: 0,
             pending: false,
         }
@@ -95,11 +96,10 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
 
     /// Starts a phase from its design's activations `alpha`, for the tip's target `target`
     /// (m).
-    pub fn start(&mut self, model: &Model<T, N>, alpha: &Activations<T>, target: Vector<T>) {
+    pub fn start(&mut self, alpha: &Activations<T>, target: Vector<T>) {
         self.target = target;
         self.alpha = *alpha;
         self.designed = *alpha;
-        self.workspace.set_design(model, alpha);
         self.count = 0;
         self.pending = false;
     }
@@ -112,33 +112,33 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
         due
     }
 
-    /// The last move's design, `w^d(α)`, once: the law's target from now on.
-    pub fn take(&mut self) -> Option<&Strains<T, N>> {
-        let pending = core::mem::replace(&mut self.pending, false);
-        pending.then(|| self.workspace.strains())
+    /// Whether the last move changed the design, once: its workspace's strains are then the
+    /// law's target from now on.
+    pub fn take(&mut self) -> bool {
+        core::mem::replace(&mut self.pending, false)
     }
 
-    /// One move, over [`PERIODS`] control periods, with the tip measured at `tip` (m) moving at
-    /// `velocity` (m/s), the law's forces taking the arm to rest at the strains `rest`
-    /// ([`crate::law::Controller::rest_strains`]): moves `α`, its design to be taken
-    /// ([`TipTrim::take`]), unless a gate is closed or a reading is not finite.
-    /// `fields` is work space for the sensitivities (the law's muscle forces, on a board).
-    pub fn update(
+    /// One move, over `periods` control periods, with the tip measured at `tip` (m) moving at
+    /// `velocity` (m/s), the law's forces taking the arm to rest at the strains `workspace`
+    /// holds ([`DesignWorkspace::strains_mut`], [`crate::law::Controller::rest_strains`]):
+    /// moves `α` and leaves its design `w^d(α)` in `workspace`, unless a gate is closed or a
+    /// reading is not finite (then false, and `workspace` holds the rest, not a design).
+    /// `fields` is work space for the sensitivities.
+    pub fn update<const N: usize>(
         &mut self,
         model: &Model<T, N>,
         tip: Vector<T>,
         velocity: Vector<T>,
-        rest: &Strains<T, N>,
+        periods: u32,
+        workspace: &mut DesignWorkspace<T, N>,
         fields: &mut MuscleFields<T, N>,
-    ) {
-        let mut shape = ArmState::ZERO;
-        shooting::shoot(model, rest, &mut shape.positions, &mut shape.thetas);
-        let rest_tip = shape.positions[N - 1];
+    ) -> bool {
+        let rest_tip = workspace.shoot(model);
         let miss = difference(self.target, tip);
         let settled = gate(velocity, SETTLED_SPEED) * gate(miss, SETTLED_MISS);
         let trusted =
             gate(velocity, PREDICTED_SPEED) * gate(difference(rest_tip, tip), PREDICTED_STEP);
-        let dt = self.period * T::lit(f64::from(PERIODS));
+        let dt = self.period * T::lit(f64::from(periods));
         let rate = self.gain * dt * if settled > trusted { settled } else { trusted };
         // The arm's tip: the measured one where settled, else the rest's.
         let arm = [
@@ -146,29 +146,32 @@ impl<T: Real, const N: usize> TipTrim<T, N> {
             rest_tip[1] + settled * (tip[1] - rest_tip[1]),
         ];
         if !(rate > T::zero() && arm[0].is_finite() && arm[1].is_finite()) {
-            return;
+            return false;
         }
         let rate = if rate < T::one() { rate } else { T::one() };
         // The design's cost on the rest's shape, its tip the arm's: the target shifted by what
         // the measured tip adds to the rest's.
-        let shifted = Reach {
+        // As a `Task`, the re-design's instantiation: a board's flash holds its kernels once.
+        let shifted = Task::Reach(Reach {
             target: [
                 self.target[0] + rest_tip[0] - arm[0],
                 self.target[1] + rest_tip[1] - arm[1],
             ],
-        };
-        let (weights, ws) = (TaskWeights::default(), &mut self.workspace);
-        self.alpha = design_step(
-            model,
-            shifted,
-            &weights,
-            &self.alpha,
-            rest,
-            rate,
-            ws,
-            fields,
-        );
+        });
+        self.alpha = design_step(model, shifted, &self.alpha, rate, workspace, fields);
         self.pending = true;
+        true
+    }
+
+    /// The trimmed activations.
+    pub fn alpha(&self) -> &Activations<T> {
+        &self.alpha
+    }
+
+    /// Sets the trimmed activations to a move's made on a copy of this trim (a board's, in its
+    /// background).
+    pub fn set_alpha(&mut self, alpha: &Activations<T>) {
+        self.alpha = *alpha;
     }
 
     /// The trim's largest change of an activation from the phase's design.
@@ -199,7 +202,8 @@ fn gate<T: Real>(v: Vector<T>, limit: f64) -> T {
 mod tests {
     use super::*;
     use crate::ArmParams;
-    use crate::design::{self, DesignSettings, Task, matching};
+    use crate::design::{self, DesignSettings, matching, shooting};
+    use crate::model::Strains;
 
     const N: usize = 20;
     const TARGET: Vector<f64> = [0.10, 0.12];
@@ -224,24 +228,31 @@ mod tests {
     }
 
     /// The phase's design for `target` on `model`, and a trim of gain 5 s⁻¹ started on it.
-    fn started(model: &Model<f64, N>, target: Vector<f64>) -> TipTrim<f64, N> {
+    fn started(model: &Model<f64, N>, target: Vector<f64>) -> TipTrim<f64> {
         let d = design::design(model, Task::reach(target), &DesignSettings::default());
         let mut trim = TipTrim::new(5.0, PERIOD);
-        trim.start(model, &d.alpha, target);
+        trim.start(&d.alpha, target);
         trim
     }
 
-    /// `moves` moves of `trim` on `arm` held at rest at each move's equilibrium.
-    fn settle(
-        trim: &mut TipTrim<f64, N>,
+    /// One move of `trim` from the rest `w`, with the tip at `tip` moving at `velocity`.
+    fn update(
+        trim: &mut TipTrim<f64>,
         model: &Model<f64, N>,
-        arm: &Model<f64, N>,
-        moves: usize,
-    ) {
+        (tip, velocity): (Vector<f64>, Vector<f64>),
+        w: &Strains<f64, N>,
+    ) -> bool {
+        let mut ws = DesignWorkspace::EMPTY;
         let mut fields = [[[0.0; 3]; N]; MUSCLES];
+        ws.strains_mut().clone_from(w);
+        trim.update(model, tip, velocity, PERIODS, &mut ws, &mut fields)
+    }
+
+    /// `moves` moves of `trim` on `arm` held at rest at each move's equilibrium.
+    fn settle(trim: &mut TipTrim<f64>, model: &Model<f64, N>, arm: &Model<f64, N>, moves: usize) {
         for _ in 0..moves {
             let (w, tip) = rest_at(arm, &trim.alpha);
-            trim.update(model, tip, [0.0; DIM], &w, &mut fields);
+            update(trim, model, (tip, [0.0; DIM]), &w);
             assert!(trim.alpha.iter().all(|a| (0.0..=1.0).contains(a)));
         }
     }
@@ -289,16 +300,21 @@ mod tests {
     fn bad_tips_are_ignored_and_moves_come_on_schedule() {
         let model = arm(1.0);
         let mut trim = started(&model, TARGET);
-        let mut fields = [[[0.0; 3]; N]; MUSCLES];
         let (w, _) = rest_at(&model, &trim.alpha);
         let off = [TARGET[0] + 5e-3, TARGET[1]];
-        trim.update(&model, [f64::NAN, 0.0], [0.0; DIM], &w, &mut fields);
-        trim.update(&model, off, [2.0 * PREDICTED_SPEED, 0.0], &w, &mut fields);
-        assert!(trim.take().is_none());
+        assert!(!update(
+            &mut trim,
+            &model,
+            ([f64::NAN, 0.0], [0.0; DIM]),
+            &w
+        ));
+        let fast = [2.0 * PREDICTED_SPEED, 0.0];
+        assert!(!update(&mut trim, &model, (off, fast), &w));
+        assert!(!trim.take());
         assert_eq!(trim.largest(), 0.0);
-        trim.update(&model, off, [0.0; DIM], &w, &mut fields);
+        assert!(update(&mut trim, &model, (off, [0.0; DIM]), &w));
         assert!(trim.largest() > 0.0);
-        assert!(trim.take().is_some() && trim.take().is_none());
+        assert!(trim.take() && !trim.take());
         let due: std::vec::Vec<bool> = (0..2 * PERIODS).map(|_| trim.due()).collect();
         let expected = |k: u32| k % PERIODS == 0;
         assert!(

@@ -2,6 +2,7 @@
 //! static designs of the scenario's phases (re-planned on board), and the law that answers
 //! each state with activations.
 
+use controller::design::DesignWorkspace;
 use controller::design::Task;
 use controller::design::{self, Design, DesignSettings};
 use controller::estimate::{Estimator, Health};
@@ -9,7 +10,7 @@ use controller::integral::{Observer, scale_answer};
 use controller::law::Controller;
 use controller::math::WRENCH;
 use controller::model::{MUSCLES, Model};
-use controller::trim::TipTrim;
+use controller::trim::{PERIODS, TipTrim};
 
 use crate::ELEMENTS;
 use crate::setup::{ControllerSetup, Schedule, Sensing};
@@ -37,7 +38,16 @@ pub struct Brain<const N: usize = ELEMENTS> {
     eyes: Eyes<N>,
     integral: Integral<N>,
     /// The tip's trim, which reach phases run.
-    trim: Option<Box<TipTrim<f64, N>>>,
+    trim: Option<Box<Trimming<N>>>,
+}
+
+/// The tip's trim, the design at its activations, and its moves' latency.
+struct Trimming<const N: usize> {
+    trim: TipTrim<f64>,
+    workspace: DesignWorkspace<f64, N>,
+    /// Control periods from a move's state to its design's effect (0 before one in the
+    /// phase).
+    latency: u32,
 }
 
 /// The integral action the brain runs (docs/MODEL.md §8).
@@ -97,8 +107,13 @@ impl<const N: usize> Brain<N> {
                 Some(_) if controller.sensing.reads() => Integral::Scales,
                 Some(s) => Integral::Observer(Box::new(Observer::new(s))),
             },
-            trim: (controller.tip_gain.zip(controller.integral))
-                .map(|(k, s)| Box::new(TipTrim::new(k, s.period))),
+            trim: (controller.tip_gain.zip(controller.integral)).map(|(k, s)| {
+                Box::new(Trimming {
+                    trim: TipTrim::new(k, s.period),
+                    workspace: DesignWorkspace::EMPTY,
+                    latency: 0,
+                })
+            }),
         }
     }
 
@@ -122,7 +137,8 @@ impl<const N: usize> Brain<N> {
                 e.set_design(self.law.model(), design);
             }
             if let (Some(trim), Task::Reach(r)) = (&mut self.trim, self.schedule.task(phase)) {
-                trim.start(self.law.model(), &self.designs[phase].alpha, r.target);
+                trim.trim.start(&self.designs[phase].alpha, r.target);
+                trim.latency = 0;
             }
             self.phase = Some(phase);
         }
@@ -176,11 +192,13 @@ impl<const N: usize> Brain<N> {
             }
             _ => IntegralMsg::ZERO,
         };
-        let mut trimmed = 0.0;
-        if let (Some(trim), Task::Reach(_)) = (&mut self.trim, self.schedule.task(phase)) {
+        let (mut trimmed, mut trim_latency) = (0.0, 0);
+        if let (Some(t), Task::Reach(_)) = (&mut self.trim, self.schedule.task(phase)) {
             let tip = (state.positions[N - 1], state.velocities[N - 1]);
-            self.law.trim(trim, tip.0, tip.1);
-            trimmed = trim.largest();
+            if self.law.trim((&mut t.trim, &mut t.workspace), tip.0, tip.1) {
+                t.latency = PERIODS;
+            }
+            (trimmed, trim_latency) = (t.trim.largest(), t.latency);
         }
         if let Eyes::Sensors(e) = &mut self.eyes {
             e.actuated(
@@ -191,6 +209,7 @@ impl<const N: usize> Brain<N> {
         }
         let integral = IntegralMsg {
             trim: trimmed,
+            trim_latency,
             ..integral
         };
         ActuationMsg {

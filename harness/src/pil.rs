@@ -78,6 +78,8 @@ pub struct Features {
     pub integral: bool,
     /// The anytime re-design (`anytime`).
     pub anytime: bool,
+    /// The tip's trim (`trim`, which brings in `integral` and `anytime`).
+    pub trim: bool,
 }
 
 impl Features {
@@ -86,6 +88,7 @@ impl Features {
         estimator: false,
         integral: false,
         anytime: false,
+        trim: false,
     };
 
     /// What `controller` needs of the board.
@@ -94,6 +97,7 @@ impl Features {
             estimator: controller.sensing.reads(),
             integral: controller.integral.is_some(),
             anytime: controller.anytime,
+            trim: controller.integral.is_some() && controller.tip_gain.is_some(),
         }
     }
 
@@ -103,6 +107,7 @@ impl Features {
             ("anytime", self.anytime),
             ("estimator", self.estimator),
             ("integral", self.integral),
+            ("trim", self.trim),
         ]
         .into_iter()
         .filter_map(|(name, on)| on.then_some(name))
@@ -112,8 +117,8 @@ impl Features {
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
 /// controller of `elements` elements, with `features` (`firmware-mps2-an386` for
 /// `thumbv7em-none-eabihf` with the workspace's `firmware` profile, in `target/pil` for the
-/// plant's grid and `target/pil-nc<elements>` for another, `-anytime`, `-estimator` and
-/// `-integral` appended with those features: folders of their own, so that the build never waits for an
+/// plant's grid and `target/pil-nc<elements>` for another, `-anytime`, `-estimator`,
+/// `-integral` and `-trim` appended with those features: folders of their own, so that the build never waits for an
 /// outer cargo's lock). A no-op build when up to date.
 pub fn firmware(
     firmware: Option<&Path>,
@@ -469,7 +474,8 @@ impl<const N: usize> BoardLink<N> {
     }
 
     /// Sets the controller up as `controller`: Hill's law, the couple weight, the muscle
-    /// strength and the sensors its estimator reads, if any.
+    /// strength, the integral action and its trim, and the sensors its estimator reads, if
+    /// any.
     fn configure(&mut self, controller: &ControllerSetup) -> Result<(), LinkError> {
         let mut request = Box::new(Request::EMPTY);
         request.command = BoardCommand::Configure.into();
@@ -483,6 +489,7 @@ impl<const N: usize> BoardLink<N> {
                     gain: s.gain,
                     period: s.period,
                     damping: s.damping,
+                    tip_gain: controller.tip_gain.unwrap_or(0.0),
                 }
             }),
             sensing: match &controller.sensing {

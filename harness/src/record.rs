@@ -50,6 +50,10 @@ pub(crate) struct Recorder {
     /// The integral action's largest estimate so far and its last count of restarts.
     integral: IntegralMsg,
     phase_ends: Vec<PhaseEnd>,
+    /// Per phase, the largest `IntegralMsg::trim_latency` answered in it, control periods.
+    trim_latencies: Vec<u32>,
+    /// The control period, s.
+    period: f64,
     phase: usize,
     /// `‖e‖` of the phase's first step, N/√m (NaN before it).
     e0: f64,
@@ -123,6 +127,8 @@ impl Recorder {
             sensing: CountsMsg::default(),
             integral: IntegralMsg::ZERO,
             phase_ends: Vec::new(),
+            trim_latencies: Vec::new(),
+            period: clock.control_period,
             phase: 0,
             e0: f64::NAN,
             ratio: 0.0,
@@ -174,6 +180,11 @@ impl Recorder {
         }
         self.qp_failures += u64::from(act.status != status_code(QpStatus::Converged));
         self.sensing = act.sensing;
+        if self.trim_latencies.len() <= self.phase {
+            self.trim_latencies.resize(self.phase + 1, 0);
+        }
+        let latency = &mut self.trim_latencies[self.phase];
+        *latency = (*latency).max(act.integral.trim_latency);
         self.integral = IntegralMsg {
             largest: self.integral.largest.max(act.integral.largest),
             trim: self.integral.trim.max(act.integral.trim),
@@ -254,6 +265,14 @@ impl Recorder {
                 largest: self.integral.largest,
                 resets: self.integral.resets.into(),
                 trim: setup.controller.tip_gain.map(|_| self.integral.trim),
+                trim_latency_s: setup.controller.tip_gain.map(|_| {
+                    let mut periods = self.trim_latencies.clone();
+                    periods.resize(designs.len(), 0);
+                    periods
+                        .iter()
+                        .map(|&k| f64::from(k) * self.period)
+                        .collect()
+                }),
                 scales: setup.controller.sensing.reads().then(|| {
                     let [stiffness, strength, damping] = self.integral.scales;
                     ScalesSummary {

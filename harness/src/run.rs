@@ -46,10 +46,11 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
                 .into(),
         ));
     }
-    if opts.mode == Mode::Pil && scenario.integral.trims() {
+    if opts.mode == Mode::Pil && scenario.integral.trims() && !scenario.anytime_redesign() {
         return Err(RunError::Setup(
-            "`--mode pil`: the board does not run the tip's trim (`[integral] tip_gain`) yet; \
-             it runs in process or over HIL"
+            "`--mode pil`: the board makes the tip's trim's moves (`[integral] tip_gain`) in the \
+             anytime re-design's background; `redesign = \"blocking\"` has none (set \
+             `redesign = \"anytime\"`)"
                 .into(),
         ));
     }

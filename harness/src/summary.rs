@@ -77,6 +77,12 @@ pub struct IntegralSummary {
     /// (absent without the trim; bounded by 1, the activations' box).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trim: Option<f64>,
+    /// Per phase, the tip's trim's largest latency, s: from the state a move was made from to
+    /// the step that put its design in effect (`controller::trim::PERIODS` periods on the host;
+    /// on the board the periods its instructions took in the time the steps leave); 0 in a
+    /// phase without a move (absent without the trim).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trim_latency_s: Option<Vec<f64>>,
     /// On sensors, the arm's scales the estimator learnt, at the run's end (absent on the
     /// state, where the observer runs).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -110,8 +110,8 @@ fn refused(name: &str, text: &str, options: &[&str]) -> String {
     stderr
 }
 
-/// A firmware built without the integral action refuses a set-up that asks for it, and the
-/// run ends with the board's reason.
+/// A firmware built without the integral action refuses a set-up that asks for it, one without
+/// the trim a set-up with the tip's trim, and the run ends with the board's reason.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn a_firmware_without_the_integral_action_refuses_it() {
@@ -129,6 +129,24 @@ fn a_firmware_without_the_integral_action_refuses_it() {
     let (stderr, _) = failing("integral-pil-plain", text, &options);
     assert!(
         stderr.contains("integral action asked of a firmware without it"),
+        "{stderr}"
+    );
+    // The `integral` firmware without the `trim` feature refuses the tip's trim.
+    let features = harness::pil::Features {
+        integral: true,
+        anytime: true,
+        ..harness::pil::Features::NONE
+    };
+    let integral = harness::pil::firmware(None, 25, features).unwrap();
+    let trim = text.replace("enabled = true\n", "enabled = true\ntip_gain = 12.0\n");
+    let options = [
+        &options[..2],
+        &["--firmware", integral.to_str().unwrap(), "--quiet"],
+    ]
+    .concat();
+    let (stderr, _) = failing("trim-pil-integral", &trim, &options);
+    assert!(
+        stderr.contains("the tip's trim asked of a firmware without it"),
         "{stderr}"
     );
 }
@@ -261,10 +279,10 @@ fn the_trim_brings_a_wider_hill_laws_tip_to_the_mouth() {
     assert!(trim > 0.0 && trim <= 1.0, "{}", s["integral"]);
 }
 
-/// The trim runs on the arm's state in process and over HIL: sensors and the board refuse it,
-/// up front, saying so.
+/// The trim runs on the arm's state: sensors refuse it, and so does a board that re-designs at
+/// once (its moves run in the anytime re-design's background), up front, saying so.
 #[test]
-fn the_trim_on_sensors_or_on_the_board_is_refused() {
+fn the_trim_on_sensors_or_on_a_blocking_board_is_refused() {
     let phases = "[[phases]]\nstart = 0.0\nreach = [0.10, 0.12]\n";
     let integral = "[integral]\nenabled = true\ntip_gain = 12.0\n";
     let markers =
@@ -274,9 +292,13 @@ fn the_trim_on_sensors_or_on_the_board_is_refused() {
         stderr.contains("the tip's trim runs on the arm's state"),
         "{stderr}"
     );
+    // The plant's grid re-designs at once by default.
     let state = format!("name = \"t\"\nduration = 0.1\n{integral}{phases}");
     let stderr = refused("trim-refused-pil", &state, &["--mode", "pil"]);
-    assert!(stderr.contains("does not run the tip's trim"), "{stderr}");
+    assert!(
+        stderr.contains("`redesign = \"blocking\"` has none"),
+        "{stderr}"
+    );
 }
 
 /// The trim runs in the controller's brain, the same in process and in the controller node:

@@ -401,6 +401,7 @@ fn with_markers_pil_tracks_hil() {
         estimator: true,
         integral: false,
         anytime: true,
+        trim: false,
     });
     assert!(flash <= 116_700, "{flash} B of flash");
 }
@@ -471,8 +472,59 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
         estimator: false,
         integral: true,
         anytime: true,
+        trim: false,
     });
     assert!(flash <= 64 * 1024, "{flash} B of flash");
+}
+
+/// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action
+/// and the tip's trim, on the firmware's default grid: the board makes the trim's moves in the
+/// time its steps leave (its `trim` firmware), and the phases end with HIL's, whose moves take
+/// effect `trim::PERIODS` periods after their state. The step, every period, the RAM and the
+/// design's latency keep their budgets; the flash does not (a golden bound).
+#[test]
+#[ignore = "slow: QEMU (cargo xtask test runs it)"]
+fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir("pil-trim");
+    let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
+                 [integral]\nenabled = true\ntip_gain = 12.0\n";
+    for name in ["reach.toml", "grasp.toml"] {
+        // Measured 4.5 µm and 151 µm (the reach: the board's moves every 15–16 periods, HIL's
+        // every 10, and its mouth re-designed anytime), 3.4 µm (the grasp, which does not
+        // trim); the issue asks 1 mm, 0.5 mm is 3.3× the worst.
+        let (pil, hil) = pil_beside_hil(&dir, name, extra, 5e-4);
+        assert_step_floor(&pil, name);
+        assert_designs_in_time(&pil, name);
+        let latency = &pil["integral"]["trim_latency_s"];
+        println!(
+            "{name}: steps {}, trim latency {latency} s (HIL {})",
+            pil["instructions"], hil["integral"]["trim_latency_s"]
+        );
+        let ram = pil["ram_used_bytes"].as_u64().unwrap();
+        println!("{name}: {ram} B of RAM");
+        // Measured 32,152 B (the reach): the budget, 1.9 % above.
+        assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
+        if name == "reach.toml" {
+            // Measured 0.015 and 0.016 s: a move takes the 10–21 k instructions a step leaves
+            // over 15 periods. 0.05 s is about 3× that, and half a settling time.
+            let latency: Vec<f64> = serde_json::from_value(latency.clone()).unwrap();
+            assert!(latency.iter().all(|&l| l > 0.0 && l <= 0.05), "{latency:?}");
+            // The first target: measured 0.173 mm on the board, against 1.26 mm with the
+            // observer alone; 0.5 mm (the issue's aim) shows the trim acted.
+            let first = pil["phases"][0]["final_tip_distance"].as_f64().unwrap();
+            assert!(first < 5e-4, "{first:e} m");
+        }
+    }
+    // Measured 67,652 B: the `integral` firmware's 64,368 B and the trim's moves (its rest
+    // strains, a Levenberg–Marquardt step, the board's schedule). A golden bound, 1.6 % above.
+    let flash = flash_at_the_default_grid(harness::pil::Features {
+        integral: true,
+        anytime: true,
+        trim: true,
+        ..harness::pil::Features::NONE
+    });
+    assert!(flash <= 68_700, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
@@ -527,6 +579,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         estimator: true,
         integral: true,
         anytime: true,
+        trim: false,
     });
     // Measured 125,456 B, against 114,536 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.8 % above.

@@ -23,7 +23,7 @@ use controller::qp::QpStatus;
 use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// The version of these messages' layout: a peer that reads another version must refuse it.
-pub const LAYOUT_VERSION: u32 = 8;
+pub const LAYOUT_VERSION: u32 = 9;
 
 /// Plant → controller: what the controller is given of the plant at `time`, for an arm of `N`
 /// elements: its state (full sensing), or a sensors' reading with the state left zero.
@@ -122,8 +122,10 @@ pub struct IntegralMsg {
     /// Restarts of the observer or of the scales on a non-finite or runaway estimate, over the
     /// run.
     pub resets: u32,
-    /// Padding, 0.
-    pub _pad: u32,
+    /// The periods from the state the tip's trim's last move was made from to the step that
+    /// put its design in effect ([`crate::mailbox`]'s board: the move's instructions in the
+    /// time the steps leave; the host: `controller::trim::PERIODS`); 0 before a move.
+    pub trim_latency: u32,
     /// On sensors, the arm's stiffness, strength and damping as multiples of the model's, as
     /// the estimator has learnt them (`controller::estimate::scales`); zero otherwise.
     pub scales: [f64; 3],
@@ -137,7 +139,7 @@ impl IntegralMsg {
     pub const ZERO: Self = Self {
         largest: 0.0,
         resets: 0,
-        _pad: 0,
+        trim_latency: 0,
         scales: [0.0; 3],
         trim: 0.0,
     };

@@ -193,10 +193,10 @@ fn test() -> Result {
     let cargo = cargo();
     let cargo = cargo.as_str();
     lint(cargo)?;
-    // The firmware as the workspace builds it, then with the integral action and the anytime
-    // re-design it leaves off.
+    // The firmware as the workspace builds it, then with the integral action, the anytime
+    // re-design and the tip's trim it leaves off.
     let firmware = ["-p", "firmware-stm32f405", "-p", "firmware-mps2-an386"];
-    let all = "firmware-mps2-an386/integral,firmware-mps2-an386/anytime";
+    let all = "firmware-mps2-an386/trim";
     for features in [&[][..], &["--features", all]] {
         let lints = ["--target", THUMB, "--", "-D", "warnings"];
         run(
@@ -212,11 +212,13 @@ fn test() -> Result {
         ],
     )?;
     run(cargo, &["test", "--workspace", "--", "--include-ignored"])?;
-    // The board's integral action, a feature no workspace member turns on.
-    run(
-        cargo,
-        &["test", "-p", "firmware-common", "--features", "integral"],
-    )?;
+    // The board's integral action and its trim, features no workspace member turns on.
+    for feature in ["integral", "trim"] {
+        run(
+            cargo,
+            &["test", "-p", "firmware-common", "--features", feature],
+        )?;
+    }
     // In the folder the firmware's QEMU test built it in, so that it is not built twice.
     run(
         cargo,

@@ -130,6 +130,19 @@ fn residual<T: Real, const N: usize>(
     merit
 }
 
+/// The residuals at `w` under `alpha`, scaled to strains, into `scaled`: `[φ R_k/EI_k,
+/// R_j/EA_j]` per point, Voronoi point then element, with `ν2` read as zero (the muscles make
+/// no shear). Returns their sum of squares.
+#[cfg(feature = "integral")]
+pub(crate) fn scaled_residual<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    alpha: &Activations<T>,
+    w: &Strains<T, N>,
+    scaled: &mut [Pair<T>; N],
+) -> T {
+    residual(model, alpha, w, scaled, None)
+}
+
 /// Solves the tridiagonal system `J x = rhs` in place (Thomas algorithm; `J` diagonally
 /// dominant). Entry `[j][0]` is row `2j`, `[j][1]` row `2j + 1`.
 fn solve_tridiagonal<T: Real, const N: usize>(jac: &[Pair<Band<T>>; N], rhs: &mut [Pair<T>; N]) {

@@ -24,7 +24,7 @@ use super::cost::{Evaluation, TaskCost, TaskWeights};
 use super::matching;
 use super::shooting;
 use crate::Real;
-use crate::math::{DIM, Rotation, WRENCH};
+use crate::math::{DIM, Rotation, Vector, WRENCH};
 use crate::model::{Activations, ArmState, MUSCLES, Model, MuscleFields, Strains, strain};
 use crate::qp::{BoxQp, QpSettings};
 
@@ -163,6 +163,19 @@ impl<T: Real, const N: usize> DesignWorkspace<T, N> {
     /// The shape `q^d` of the last design, at rest.
     pub fn shape(&self) -> &ArmState<T, N> {
         &self.state
+    }
+
+    /// The strains to set before [`DesignWorkspace::shoot`]: the point [`design_step`]
+    /// linearises at.
+    pub fn strains_mut(&mut self) -> &mut Strains<T, N> {
+        &mut self.w
+    }
+
+    /// Shoots the shape of the workspace's strains, and returns its tip, m.
+    pub fn shoot(&mut self, model: &Model<T, N>) -> Vector<T> {
+        let state = &mut self.state;
+        shooting::shoot(model, &self.w, &mut state.positions, &mut state.thetas);
+        state.positions[N - 1]
     }
 
     /// Sets the workspace to the design at `alpha`: its strains, solved from rest, and its
@@ -389,7 +402,10 @@ fn minimise<T: Real, K: TaskCost<T>, const N: usize>(
 }
 
 /// The Levenberg–Marquardt step from `x` in the box: `d` minimising `gᵀd + ½ dᵀ(H + λ diag H)d`
-/// with `0 ≤ x + d ≤ 1`, the diagonal raised by a round-off floor.
+/// with `0 ≤ x + d ≤ 1`, the diagonal raised by a round-off floor. Inlined into its two
+/// callers: a frame of its own would hold its QP's 0.7 KB beneath the solve's on a board's
+/// re-design, where inlined it shares the optimiser's.
+#[inline(always)]
 fn damped_step<T: Real>(
     g: &SVector<T, MUSCLES>,
     h: &SMatrix<T, MUSCLES, MUSCLES>,
@@ -411,18 +427,16 @@ fn damped_step<T: Real>(
 }
 
 /// One Gauss–Newton step of the design's cost for `task` from `alpha`, linearised at the
-/// strains `at` (the design's `w^d(α)`, or an arm's shape near it), of which the share `rate`
-/// (0 to 1) is taken, in the box: the tip's trim's move ([`crate::trim`]), a design continued
-/// a little each period. A converged design, linearised at its own strains, is its fixed
-/// point. The workspace is left at the new activations' design (its strains solved from
-/// `at`). Unconstrained tasks only (the trim's is a reach).
-#[allow(clippy::too_many_arguments)]
+/// workspace's strains and shape (the design's `w^d(α)`, or an arm's shape near it, set with
+/// [`DesignWorkspace::strains_mut`] and [`DesignWorkspace::shoot`]), of which the share `rate` (0 to 1) is taken, in the box:
+/// the tip's trim's move ([`crate::trim`]), a design continued a little each period. A
+/// converged design, linearised at its own strains, is its fixed point. The workspace is left
+/// at the new activations' design (its strains solved from the linearisation's). Unconstrained
+/// tasks only (the trim's is a reach).
 pub fn design_step<T: Real, K: TaskCost<T>, const N: usize>(
     model: &Model<T, N>,
     task: K,
-    weights: &TaskWeights,
     alpha: &Activations<T>,
-    at: &Strains<T, N>,
     rate: T,
     workspace: &mut DesignWorkspace<T, N>,
     fields: &mut MuscleFields<T, N>,
@@ -430,16 +444,13 @@ pub fn design_step<T: Real, K: TaskCost<T>, const N: usize>(
     let mut p = Problem {
         model,
         task,
-        weights: *weights,
+        weights: TaskWeights::default(),
         penalty: T::lit(1e6),
         evaluations: 0,
         ws: workspace,
         fields,
     };
     let x = SVector::from(*alpha);
-    p.ws.w = at.clone();
-    let state = &mut p.ws.state;
-    shooting::shoot(model, at, &mut state.positions, &mut state.thetas);
     let (g, h) = p.derivatives(alpha);
     let d = damped_step(&g, &h, &x, T::lit(LM_DAMPING), &QpSettings::for_precision());
     let mut next = x + d * rate;

@@ -11,65 +11,42 @@
 //! measured strains, `w − K⁻¹ σ` (local: `n1/EA`, `n2/GA`, `m/EI`), is then the rest the
 //! forces are taking the arm to, and its shape's tip the predicted one.
 
-use super::compensation::unit_stress;
-use super::{Controller, unit_stresses};
+use super::Controller;
 use crate::Real;
-use crate::groups::{GROUPS, LONGITUDINAL};
-use crate::math::Vector as Pair;
-use crate::model::{Model, ModelStore, Strains, muscle};
+use crate::design::matching;
+use crate::model::{ModelStore, Strains};
 
 impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// The strains of the rest the last step's forces take the arm to (see the module), into
-    /// `rest`; false (and `rest` untouched) before the first step.
+    /// `rest`; false (and `rest` untouched) before the first step. The model's stress but the
+    /// shear and the estimate is the matching condition's residual under the applied
+    /// activations (`design::matching`), so that a board holds its kernel once. Out of line:
+    /// a board runs it in its period's interrupt, whose frame it then leaves alone.
+    #[inline(never)]
     pub fn rest_strains(&self, rest: &mut Strains<T, N>) -> bool {
         if !self.configured || !self.forces_current {
             return false;
         }
         let model = self.model.get();
-        let (mut stress, mut couple) = self.elastic_stress();
-        if self.disturbed {
-            let (ds, dm) = self.disturbance_stress();
-            for j in 0..N {
-                stress[j][0] += ds[j][0];
-                stress[j][1] += ds[j][1];
-                couple[j] += dm[j];
-            }
-        }
+        rest.nu = self.nu;
+        rest.kappa = self.kappa;
+        // Per point: `[φ R_k/EI_k, R_j/EA_j]`, the bending and the axial residual in strain.
+        let mut scaled = [[T::zero(); 2]; N];
+        matching::scaled_residual(model, &self.applied, rest, &mut scaled);
+        let (ds, dm) = if self.disturbed {
+            self.disturbance_stress()
+        } else {
+            ([[T::zero(); 2]; N], [T::zero(); N])
+        };
         for j in 0..N {
-            let (mut tension, mut torque) = (stress[j][0], couple[j]);
-            let unit = static_unit_stresses(model, &self.nu, &self.kappa, j);
-            for (i, &u) in self.applied.iter().enumerate() {
-                let (t, c) = unit_stress(model, i, j, (&unit.0, &unit.1));
-                tension += u * t;
-                torque += u * c;
-            }
-            let e = &model.elements[j];
-            rest.nu[j] = [
-                self.nu[j][0] - tension / e.axial_stiffness,
-                self.nu[j][1] - stress[j][1] / e.shear_stiffness,
-            ];
-            rest.kappa[j] = self.kappa[j] - torque / model.voronoi[j].bend_stiffness;
+            let (e, v) = (&model.elements[j], &model.voronoi[j]);
+            rest.nu[j][0] -= scaled[j][1] + ds[j][0] / e.axial_stiffness;
+            // The shear's stress is `GA ν2` and the estimate's: the muscles make none.
+            rest.nu[j][1] = -ds[j][1] / e.shear_stiffness;
+            rest.kappa[j] -= scaled[j][0] / v.muscle_lever + dm[j] / v.bend_stiffness;
         }
         true
     }
-}
-
-/// The unit stresses per group at point `j` at rest (Hill's static factors, `Fv = 1`), as
-/// the law's `unit_tensions` and `unit_couples` hold them; with Hill's law off, 1 and `∓φ`.
-fn static_unit_stresses<T: Real, const N: usize>(
-    model: &Model<T, N>,
-    nu: &[Pair<T>; N],
-    kappa: &[T; N],
-    j: usize,
-) -> ([T; GROUPS], [T; LONGITUDINAL]) {
-    let hill = &model.hill;
-    let lever = model.voronoi[j].muscle_lever;
-    if !hill.enabled {
-        return unit_stresses(lever, [T::one(); GROUPS], [T::one(); LONGITUDINAL]);
-    }
-    let (_, element) = muscle::element_static(hill, model.elements[j].muscle_lever, nu, kappa, j);
-    let (_, voronoi) = muscle::voronoi_static(hill, lever, nu, kappa, j);
-    unit_stresses(lever, element, voronoi)
 }
 
 #[cfg(test)]

@@ -4,8 +4,8 @@
 //! ([`sequence`]); the recorded states ([`reach_states`]); whole-line output for a
 //! semihosting console ([`lines`]); and, on bare-metal targets, what every Cortex-M board
 //! shares ([`cortex`]: the instruction counter, RAM use, exit); the board's side of PIL runs
-//! ([`pil`]), its anytime re-design ([`redesign`]), and the model the law and that re-design
-//! share ([`shared_model`]). A board crate (`firmware/<board>/`) adds its clock, its memory
+//! ([`pil`]), its anytime re-design ([`redesign`]) and tip's trim ([`trim`], with the
+//! `trim` feature), and the model the law and that re-design share ([`shared_model`]). A board crate (`firmware/<board>/`) adds its clock, its memory
 //! map and its main loop.
 #![no_std]
 
@@ -18,3 +18,5 @@ pub mod reach_states;
 pub mod redesign;
 pub mod sequence;
 pub mod shared_model;
+#[cfg(feature = "trim")]
+pub mod trim;

@@ -46,9 +46,11 @@ use wire::mailbox::{
 };
 use wire::{SENSING_LOST, design_status_code, status_code};
 
-use crate::redesign::{Handoff, Job};
+use crate::redesign::{Handoff, Job, Kind, Work};
 use crate::sequence::Counter;
 use crate::shared_model::{BoardModel, SharedModel};
+#[cfg(feature = "trim")]
+use crate::trim::BoardTrim;
 
 /// The controller on a grid of `N` elements, its re-design's work arrays, its estimator if the
 /// firmware has one, and what it has been told.
@@ -88,6 +90,9 @@ pub struct Board<'a, const N: usize, M = &'static SharedModel<f32, N>> {
     /// Whether it asked for integral action on sensors (the estimator's scales).
     #[cfg(feature = "integral")]
     scaling: bool,
+    /// The tip's trim, if the set-up asked for it.
+    #[cfg(feature = "trim")]
+    trim: Option<BoardTrim>,
 }
 
 /// A board's law: `f32`, holding its model in storage of its own (`M`, a [`BoardModel`]), which
@@ -173,6 +178,8 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
             integrating: false,
             #[cfg(feature = "integral")]
             scaling: false,
+            #[cfg(feature = "trim")]
+            trim: None,
         }
     }
 
@@ -199,12 +206,25 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
         self
     }
 
-    /// The re-design to start, if a step asked for one since the last call: it runs on
-    /// [`Board::model`], and its designs take effect as they arrive.
-    pub fn take_job(&mut self) -> Option<Job> {
-        let job = self.job.take()?;
-        self.running_job = job.number;
-        Some(job)
+    /// The job to start, if any: a re-design a step asked for since the last call, or else a
+    /// move of the tip's trim that is due, if the period leaves `room` for the rest strains it
+    /// starts from, which go into `workspace` (the background's, idle). A job runs on
+    /// [`Board::model`], and its results take effect as they arrive.
+    pub fn take_job(&mut self, workspace: &mut DesignWorkspace<f32, N>, room: bool) -> Option<Job> {
+        if let Some(job) = self.job.take() {
+            self.running_job = job.number;
+            return Some(job);
+        }
+        #[cfg(feature = "trim")]
+        if let Some(trim) = &mut self.trim {
+            let work = trim.take_move(self.law, workspace, room)?;
+            return Some(Job {
+                number: self.current_job,
+                work,
+            });
+        }
+        let _ = (workspace, room);
+        None
     }
 
     /// The number of the re-design now wanted: one running with another number is stale (a
@@ -307,6 +327,19 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
                 return Code::InvalidSettings;
             }
         }
+        // The trim runs on the state, its moves in the anytime background.
+        if s.integral.tip_gain != 0.0 {
+            if !cfg!(feature = "trim") {
+                return Code::NoTrim;
+            }
+            if sensing.is_some() || !(s.integral.tip_gain.is_finite() && s.integral.tip_gain > 0.0)
+            {
+                return Code::InvalidSettings;
+            }
+            if s.anytime == 0 || self.handoff.is_none() {
+                return Code::NoAnytime;
+            }
+        }
         // The observer reads the state: on sensors it is not set up.
         let code = if sensing.is_some() {
             self.set_integral(&IntegralSettingsMsg::OFF)
@@ -337,6 +370,10 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
     #[cfg(feature = "integral")]
     fn set_integral(&mut self, msg: &IntegralSettingsMsg) -> Code {
         self.integrating = false;
+        #[cfg(feature = "trim")]
+        {
+            self.trim = None;
+        }
         if msg.gain == 0.0 {
             return Code::Ok;
         }
@@ -353,6 +390,11 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
             damping: msg.damping as f32,
         });
         self.integrating = true;
+        #[cfg(feature = "trim")]
+        {
+            self.trim = (msg.tip_gain > 0.0)
+                .then(|| BoardTrim::new(msg.tip_gain as f32, msg.period as f32));
+        }
         Code::Ok
     }
 
@@ -371,6 +413,12 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
         let act = (self.step)(self.law, state);
         #[cfg(feature = "integral")]
         self.observe(state, &act.activations, answer);
+        #[cfg(feature = "trim")]
+        if let Some(trim) = &mut self.trim {
+            trim.stepped(state.positions[N - 1], state.velocities[N - 1]);
+            answer.integral.trim = f64::from(trim.largest());
+            answer.integral.trim_latency = trim.latency();
+        }
         #[cfg(not(feature = "integral"))]
         let _ = answer;
         act
@@ -409,15 +457,26 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
             self.phase = Some(request.phase);
             self.periods = 0;
             let task = task_of(&request.task);
+            #[cfg(feature = "trim")]
+            if let Some(trim) = &mut self.trim {
+                trim.switch(&task);
+            }
             if self.anytime && !first {
                 self.current_job = self.current_job.wrapping_add(1);
                 self.job = Some(Job {
                     number: self.current_job,
-                    task,
+                    work: Work::Design {
+                        task,
+                        starts: self.starts(&task),
+                    },
                 });
                 self.job_instructions = 0;
             } else {
                 answer.design = self.redesign(task, counter);
+                #[cfg(feature = "trim")]
+                if let Some(trim) = &mut self.trim {
+                    trim.start(&answer.design.alpha);
+                }
             }
         }
         counter.restart();
@@ -446,6 +505,19 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
         answer.iterations = act.iterations;
     }
 
+    /// The starts of an anytime re-design for `task`: with the tip's trim, a reach's first
+    /// start only (from α = 0.25, the host's first), which the trim then continues on the arm
+    /// in the background the other starts would take (at the table's strength they do not
+    /// end within the 2 s phase); otherwise the default design settings'.
+    fn starts(&self, task: &Task<f32>) -> usize {
+        #[cfg(feature = "trim")]
+        if self.trim.is_some() && matches!(task, Task::Reach(_)) {
+            return 1;
+        }
+        let _ = task;
+        DesignSettings::default().starts
+    }
+
     /// Puts in effect the running re-design's design handed over since the last step, if
     /// any, and reports it in `answer`.
     fn adopt(&mut self, answer: &mut Answer) {
@@ -454,16 +526,26 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
         };
         let (law, eyes, job) = (&mut *self.law, &mut self.eyes, self.current_job);
         let estimating = self.estimating;
+        #[cfg(feature = "trim")]
+        let trim = &mut self.trim;
         // SAFETY: steps run in the context that preempts the re-design's
         // (`Board::with_anytime`'s contract).
         #[allow(unsafe_code)]
         let taken = unsafe {
             handoff.take(|staged| {
-                if staged.job != job {
+                if staged.job != job || staged.kind != Kind::Design {
+                    #[cfg(feature = "trim")]
+                    if staged.job == job {
+                        trim.as_mut().map(|t| t.adopt(staged, law));
+                    }
                     return None;
                 }
                 let _ = law.set_target(&staged.strains);
                 show_design(eyes, estimating, law.model(), &staged.strains);
+                #[cfg(feature = "trim")]
+                if let Some(t) = trim.as_mut().filter(|_| staged.last) {
+                    t.start(&staged.alpha);
+                }
                 Some(DesignMsg {
                     done: 1,
                     status: design_status_code(staged.status),
@@ -604,7 +686,7 @@ mod tests {
 
     use super::{Board, BoardLaw, Eyes, Next};
     use crate::reach_states::STATES;
-    use crate::redesign::{Handoff, run};
+    use crate::redesign::{Handoff, Work, run};
     use crate::sequence::{Counter, ELEMENTS, Law, Workspace, init};
     use crate::shared_model::SharedModel;
     use wire::SENSING_LOST;
@@ -816,16 +898,25 @@ mod tests {
         };
         let a = step(&mut board, 0, 0);
         assert_eq!((a.design.done, a.design.latency, a.design.last), (1, 0, 1));
-        assert!(board.take_job().is_none());
+        // The background's workspace, which only a trim's move would write.
+        let mut spare = Box::new(Workspace::EMPTY);
+        assert!(board.take_job(&mut spare, true).is_none());
         // The switch: the law answers on the first design, and a job is asked for.
         for k in 1..3 {
             let a = step(&mut board, k, 1);
             assert_eq!(a.design.done, 0);
             assert_eq!(a.activations, host.step(&STATES[k as usize]).activations);
         }
-        let job = board.take_job().unwrap();
-        assert_eq!(job.task, mouth);
-        assert!(board.take_job().is_none());
+        let job = board.take_job(&mut spare, true).unwrap();
+        let starts = DesignSettings::default().starts;
+        assert_eq!(
+            job.work,
+            Work::Design {
+                task: mouth,
+                starts
+            }
+        );
+        assert!(board.take_job(&mut spare, true).is_none());
         // A hand-over from another job is not this phase's design.
         // SAFETY: as above.
         #[allow(unsafe_code)]
@@ -840,7 +931,7 @@ mod tests {
         // SAFETY: as above.
         #[allow(unsafe_code)]
         unsafe {
-            run(&model, job, (&mut ws, &mut fields), &handoff, &|| false)
+            run(&model, &job, (&mut ws, &mut fields), &handoff, &|| false)
         };
         board.ran_job(1234);
         let d = host.redesign(mouth, &settings, &mut host_ws);
@@ -857,7 +948,7 @@ mod tests {
         assert_eq!(reset.0.code, ok);
         step(&mut board, 6, 0);
         step(&mut board, 7, 1);
-        let next = board.take_job().unwrap();
+        let next = board.take_job(&mut spare, true).unwrap();
         assert!(next.number > job.number);
         // SAFETY: as above.
         #[allow(unsafe_code)]
@@ -869,7 +960,7 @@ mod tests {
         // in its instructions.
         step(&mut board, 9, 0);
         board.ran_job(500);
-        let last = board.take_job().unwrap();
+        let last = board.take_job(&mut spare, true).unwrap();
         board.ran_job(77);
         // SAFETY: as above.
         #[allow(unsafe_code)]
@@ -978,6 +1069,7 @@ mod tests {
             gain: 20.0,
             period: 1e-3,
             damping: 8.0,
+            tip_gain: 0.0,
         };
         let ok = u32::from(Code::Ok);
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
@@ -1018,6 +1110,7 @@ mod tests {
             gain: 20.0,
             period: 1e-3,
             damping: 8.0,
+            tip_gain: 0.0,
         };
         let mut storage = Boxed::new();
         let mut configure = request(Command::Configure, 0, 0);
@@ -1064,5 +1157,134 @@ mod tests {
         }
         // From the second state on the observer estimates, and the law cancels it.
         assert!(host_observer.largest() > 0.0);
+    }
+
+    /// With the tip's trim the board makes a move as a background job, from the rest strains
+    /// of the step's law, only where the period leaves room for them, one at a time and none
+    /// sooner than `trim::PERIODS` periods after the last's state; its design takes effect at
+    /// the next step, the move the host's f32 trim makes bit for bit. A move from before a
+    /// phase switch takes no effect, and a set-up without the anytime background is refused.
+    #[cfg(feature = "trim")]
+    #[test]
+    fn with_the_trim_the_board_moves_as_the_host_trim() {
+        use controller::design::shooting;
+        use controller::integral::{IntegralSettings, Observer};
+        use controller::trim::{PERIODS, TipTrim};
+
+        let settings = IntegralSettings {
+            gain: 20.0,
+            period: 1e-3,
+            damping: 8.0,
+        };
+        let mut configure = request(Command::Configure, 0, 0);
+        configure.settings.integral = IntegralSettingsMsg {
+            gain: 20.0,
+            period: 1e-3,
+            damping: 8.0,
+            tip_gain: 12.0,
+        };
+        let (mut storage, handoff) = (Boxed::new(), Handoff::new());
+        let mut observer = Box::new(Observer::new(settings));
+        let (mut ticks, ok) = (Ticks(0), u32::from(Code::Ok));
+        let mut board = storage.board(false).with_integral(&mut observer);
+        let refused = board.handle(&configure, &mut ticks, usage).0.code;
+        assert_eq!(refused, u32::from(Code::NoAnytime));
+        configure.settings.anytime = 1;
+        // SAFETY: one thread: the jobs below run between the board's steps.
+        #[allow(unsafe_code)]
+        let mut board = unsafe { board.with_anytime(&handoff) };
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
+
+        // The host: the f32 law, its observer, and the trim with its own work arrays.
+        let (mut host, mut host_ws) = (Box::new(Law::EMPTY), Box::new(Workspace::EMPTY));
+        assert!(init(&mut host));
+        let first = Task::reach([0.10, 0.12]);
+        let d = host.redesign(first, &DesignSettings::default(), &mut host_ws);
+        let mut host_observer = Observer::<f32, ELEMENTS>::new(settings);
+        let mut host_trim = TipTrim::new(12.0, 1e-3);
+        host_trim.start(&d.alpha, [0.10, 0.12]);
+        // The arm held still, bent 5 % less than the design: its tip settled centimetres off.
+        let mut bent = host_ws.strains().clone();
+        bent.kappa.iter_mut().for_each(|k| *k *= 0.95);
+        let held = shooting::rest_state(host.model(), &bent);
+        let mut fields = Box::new([[[0.0; WRENCH]; ELEMENTS]; MUSCLES]);
+        let (mut spare, mut board_fields) = (Box::new(Workspace::EMPTY), fields.clone());
+        let mut step = |board: &mut Board<'_, ELEMENTS>, k: usize, phase: u32| {
+            let mut r = request(Command::Step, k as u64, phase);
+            r.state = held.clone();
+            board.handle(&r, &mut ticks, usage).0
+        };
+        let mut host_step = |host: &mut Law, _: usize| {
+            let act = host.step(&held);
+            let mut force = [[0.0; WRENCH]; ELEMENTS];
+            host.model_force(&act.activations, &mut force);
+            let r = host_observer.update(host.model(), &held, &force);
+            host.set_disturbance(Some(r));
+            act.activations
+        };
+        let (r, v) = (held.positions[ELEMENTS - 1], held.velocities[ELEMENTS - 1]);
+
+        assert_eq!(step(&mut board, 0, 0).activations, host_step(&mut host, 0));
+        assert!(board.take_job(&mut spare, false).is_none(), "no room");
+        let job = board.take_job(&mut spare, true).unwrap();
+        assert!(matches!(job.work, Work::Trim(m) if m.periods == PERIODS));
+        assert!(host.rest_strains(host_ws.strains_mut()));
+        assert!(host_trim.update(host.model(), r, v, PERIODS, &mut host_ws, &mut fields));
+        // One move at a time.
+        assert_eq!(step(&mut board, 1, 0).activations, host_step(&mut host, 1));
+        assert!(board.take_job(&mut spare, true).is_none());
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            run(
+                board.model(),
+                &job,
+                (&mut spare, &mut board_fields),
+                &handoff,
+                &|| false,
+            )
+        };
+        let _ = host.set_target(host_ws.strains());
+        let a = step(&mut board, 2, 0);
+        assert_eq!(a.activations, host_step(&mut host, 2));
+        assert_eq!(a.integral.trim_latency, 2);
+        assert_eq!(a.integral.trim, f64::from(host_trim.largest()));
+        assert!(a.integral.trim > 0.0);
+        // The next move: from the state `PERIODS` after the last's.
+        for k in 3..usize::try_from(PERIODS).unwrap() {
+            assert_eq!(step(&mut board, k, 0).activations, host_step(&mut host, k));
+            assert!(board.take_job(&mut spare, true).is_none(), "state {k}");
+        }
+        let k = usize::try_from(PERIODS).unwrap();
+        step(&mut board, k, 0);
+        let stale = board.take_job(&mut spare, true).unwrap();
+        assert!(matches!(stale.work, Work::Trim(m) if m.periods == PERIODS));
+        // A phase switch while it runs: the new phase's design is the next job, and the move
+        // from before takes no effect.
+        step(&mut board, k + 1, 1);
+        let next = board.take_job(&mut spare, true).unwrap();
+        // With the trim, a reach's re-design makes its first start only (the test's second
+        // phase has the first's target).
+        let starts = 1;
+        assert_eq!(
+            next.work,
+            Work::Design {
+                task: first,
+                starts
+            }
+        );
+        // SAFETY: as above.
+        #[allow(unsafe_code)]
+        unsafe {
+            run(
+                board.model(),
+                &stale,
+                (&mut spare, &mut board_fields),
+                &handoff,
+                &|| false,
+            )
+        };
+        let a = step(&mut board, k + 2, 1);
+        assert_eq!((a.integral.trim_latency, a.design.done), (0, 0));
     }
 }

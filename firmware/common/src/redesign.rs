@@ -14,6 +14,11 @@
 //! producer's and never the other way round, so a take never sees a half-written slot and a
 //! put is never interrupted by another put; a design overwritten before a step took it is
 //! skipped, as a newer and better one replaces it.
+//!
+//! **The tip's trim** (a firmware with the `trim` feature) uses the same background, slot
+//! and work arrays once a phase's design is final: a [`Work::Trim`] is one move
+//! (`controller::trim`), from the rest strains the step's period left in the job's workspace,
+//! handed over like a design ([`Kind::Move`], or [`Kind::Held`] when its gates held it back).
 
 use core::cell::UnsafeCell;
 use core::sync::atomic::{AtomicBool, Ordering, compiler_fence};
@@ -22,6 +27,20 @@ use controller::design::{Anytime, DesignSettings, DesignStatus, DesignSummary, D
 use controller::design::{Task, design_anytime_in, matching};
 use controller::law::Strains;
 use controller::model::{Activations, Model, MuscleFields};
+#[cfg(feature = "trim")]
+use controller::{math::Vector, trim::TipTrim};
+
+/// What a hand-over holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A re-design's design (its status, iterations and `last` say how far it got).
+    Design,
+    /// A trim move's design: its activations and their `w^d(α)`.
+    Move,
+    /// A trim move its gates held back: the activations as they were, and no strains (the
+    /// slot's are not a design).
+    Held,
+}
 
 /// A design handed from the re-design to the step.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,6 +59,8 @@ pub struct Staged<const N: usize> {
     pub iterations: u32,
     /// Whether this is the re-design's final result.
     pub last: bool,
+    /// What it holds.
+    pub kind: Kind,
 }
 
 /// One slot from the re-design (producer) to the control step (consumer), for a producer that
@@ -68,6 +89,7 @@ impl<const N: usize> Handoff<N> {
                 status: DesignStatus::Converged,
                 iterations: 0,
                 last: false,
+                kind: Kind::Design,
             }),
         }
     }
@@ -113,48 +135,129 @@ impl<const N: usize> Default for Handoff<N> {
     }
 }
 
-/// A re-design to run: its number and its task.
+/// A job for the background: its number and its work.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Job {
     /// Its number, which its hand-overs carry.
     pub number: u32,
-    /// The phase's task.
-    pub task: Task<f32>,
+    /// What it computes.
+    pub work: Work,
 }
 
-/// Runs `job` on `model` (the law's) with the default design settings, handing each
-/// better start to `handoff` as it is found and the final result last; the work arrays are
-/// the re-design's own, never the law's. Once `stale` says the job is no longer wanted (a phase
-/// switch or a set-up since), it ends before its next start and hands nothing more over, so
-/// that the next job starts.
+/// What a [`Job`] computes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Work {
+    /// A phase's re-design, for its task, with the default design settings but `starts`
+    /// starts (`DesignSettings::starts`).
+    Design {
+        /// The phase's task.
+        task: Task<f32>,
+        /// The multi-start's starts.
+        starts: usize,
+    },
+    /// One move of the tip's trim.
+    #[cfg(feature = "trim")]
+    Trim(TrimMove),
+}
+
+/// One move of the tip's trim ([`TipTrim::update`]): the trim's state, and the tip and its
+/// velocity (m, m/s) of the period whose rest strains the job's workspace holds.
+#[cfg(feature = "trim")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrimMove {
+    /// The trim, as it was at that period.
+    pub trim: TipTrim<f32>,
+    /// The measured tip, m.
+    pub tip: Vector<f32>,
+    /// Its velocity, m/s.
+    pub velocity: Vector<f32>,
+    /// The control periods since the last move's state: the time this move spans.
+    pub periods: u32,
+}
+
+/// Runs `job` on `model` (the law's) with the work arrays of the background, never the law's.
+/// A re-design runs with the default design settings but its starts, handing each better start to `handoff`
+/// as it is found and the final result last; once `stale` says the job is no longer wanted (a
+/// phase switch or a set-up since), it ends before its next start and hands nothing more over,
+/// so that the next job starts. A trim move hands its result over once.
 ///
 /// # Safety
 /// As [`Handoff::put`]: the caller's context is the one the consumer preempts.
 #[allow(unsafe_code)]
 pub unsafe fn run<const N: usize>(
     model: &Model<f32, N>,
-    job: Job,
+    job: &Job,
+    arrays: (&mut DesignWorkspace<f32, N>, &mut MuscleFields<f32, N>),
+    handoff: &Handoff<N>,
+    stale: &dyn Fn() -> bool,
+) {
+    match job.work {
+        // SAFETY: the caller's contract.
+        Work::Design { task, starts } => unsafe {
+            let settings = DesignSettings {
+                starts,
+                ..DesignSettings::default()
+            };
+            design(model, (job.number, task, &settings), arrays, handoff, stale)
+        },
+        #[cfg(feature = "trim")]
+        // SAFETY: the caller's contract.
+        Work::Trim(ref m) => unsafe { trim_move(model, (job.number, m), arrays, handoff) },
+    }
+}
+
+/// [`run`]'s re-design.
+#[allow(unsafe_code)]
+unsafe fn design<const N: usize>(
+    model: &Model<f32, N>,
+    (number, task, settings): (u32, Task<f32>, &DesignSettings),
     (workspace, fields): (&mut DesignWorkspace<f32, N>, &mut MuscleFields<f32, N>),
     handoff: &Handoff<N>,
     stale: &dyn Fn() -> bool,
 ) {
     let mut progress = Progress {
         model,
-        job,
+        number,
         handoff,
         stale,
     };
-    let settings = DesignSettings::default();
-    let done = design_anytime_in(model, job.task, &settings, workspace, fields, &mut progress);
+    let done = design_anytime_in(model, task, settings, workspace, fields, &mut progress);
     if !stale() {
         progress.hand(&done, Some(workspace.strains()));
+    }
+}
+
+/// [`run`]'s trim move: the move from the rest strains `workspace` holds, handed over. Out of
+/// line: its frame is on the background's stack only while it runs, not under a re-design's.
+#[cfg(feature = "trim")]
+#[inline(never)]
+#[allow(unsafe_code)]
+unsafe fn trim_move<const N: usize>(
+    model: &Model<f32, N>,
+    (number, m): (u32, &TrimMove),
+    (workspace, fields): (&mut DesignWorkspace<f32, N>, &mut MuscleFields<f32, N>),
+    handoff: &Handoff<N>,
+) {
+    let mut trim = m.trim;
+    let moved = trim.update(model, m.tip, m.velocity, m.periods, workspace, fields);
+    // SAFETY: the caller's contract.
+    unsafe {
+        handoff.put(|staged| {
+            staged.job = number;
+            staged.alpha = *trim.alpha();
+            if moved {
+                staged.strains.clone_from(workspace.strains());
+            }
+            staged.kind = if moved { Kind::Move } else { Kind::Held };
+            staged.last = true;
+        });
     }
 }
 
 /// A job's hand-overs, and its cancellation.
 struct Progress<'a, const N: usize> {
     model: &'a Model<f32, N>,
-    job: Job,
+    number: u32,
     handoff: &'a Handoff<N>,
     stale: &'a dyn Fn() -> bool,
 }
@@ -167,7 +270,7 @@ impl<const N: usize> Progress<'_, N> {
         #[allow(unsafe_code)]
         unsafe {
             self.handoff.put(|staged| {
-                staged.job = self.job.number;
+                staged.job = self.number;
                 staged.alpha = s.alpha;
                 match solved {
                     Some(strains) => staged.strains.clone_from(strains),
@@ -180,6 +283,7 @@ impl<const N: usize> Progress<'_, N> {
                 staged.status = s.status;
                 staged.iterations = s.iterations;
                 staged.last = solved.is_some();
+                staged.kind = Kind::Design;
             });
         }
     }
@@ -218,20 +322,23 @@ mod tests {
         let model = Model::<f32, N>::new(&ArmParams::nominal(1.0, true).for_board()).unwrap();
         let job = Job {
             number: 3,
-            task: Task::reach([0.10, 0.12]),
+            work: Work::Design {
+                task: Task::reach([0.10, 0.12]),
+                starts: DesignSettings::default().starts,
+            },
         };
         let mut ws = Box::new(DesignWorkspace::EMPTY);
         let mut fields = Box::new([[[0.0; WRENCH]; N]; MUSCLES]);
         let handoff = Handoff::<N>::new();
         // SAFETY (here and below): one thread, no consumer running.
-        unsafe { run(&model, job, (&mut ws, &mut fields), &handoff, &|| true) };
+        unsafe { run(&model, &job, (&mut ws, &mut fields), &handoff, &|| true) };
         assert_eq!(unsafe { handoff.take(|_| ()) }, None);
         let asked = Cell::new(0);
         let stale = || {
             asked.set(asked.get() + 1);
             asked.get() > 1
         };
-        unsafe { run(&model, job, (&mut ws, &mut fields), &handoff, &stale) };
+        unsafe { run(&model, &job, (&mut ws, &mut fields), &handoff, &stale) };
         assert_eq!(
             unsafe { handoff.take(|s| (s.job, s.last)) },
             Some((3, false))

@@ -265,7 +265,11 @@ mod board {
         use firmware_common::redesign::{self, Handoff, Job};
         use firmware_step::StaticModel;
 
-        use super::{ELEMENTS, Period, TheBoard};
+        use super::{BUDGET, CLOSING, ELEMENTS, Period, TheBoard};
+
+        /// Instructions a period keeps for a trim move's rest strains, which its step's
+        /// context takes (`firmware_common::trim`), besides [`CLOSING`].
+        const REST_ROOM: u64 = 16_000;
 
         /// The re-design's hand-overs to the step.
         static HANDOFF: Handoff<ELEMENTS> = Handoff::new();
@@ -287,19 +291,20 @@ mod board {
         /// Runs the re-design the period's interrupt posted, if any, in the time its periods
         /// leave, then has the interrupt answer the open period at once; whether one ran.
         pub fn run_posted() -> bool {
-            let job = cortex_m::interrupt::free(|_| {
-                if JOB_STATE.load(Ordering::Acquire) != POSTED {
-                    return None;
+            let posted = cortex_m::interrupt::free(|_| {
+                let posted = JOB_STATE.load(Ordering::Acquire) == POSTED;
+                if posted {
+                    JOB_STATE.store(RUNNING, Ordering::Relaxed);
                 }
-                JOB_STATE.store(RUNNING, Ordering::Relaxed);
-                // SAFETY: posted: the interrupt wrote the job and leaves it alone until the
-                // state is idle again; interrupts are masked here.
-                #[allow(unsafe_code)]
-                unsafe {
-                    JOB
-                }
+                posted
             });
-            let Some(job) = job else {
+            // SAFETY: posted, now running: the interrupt wrote the job and leaves it alone until
+            // the state is idle again (read in place, not copied onto this stack).
+            #[allow(unsafe_code, clippy::deref_addrof)]
+            let Some(job) = posted
+                .then(|| unsafe { (*(&raw const JOB)).as_ref() })
+                .flatten()
+            else {
                 return false;
             };
             // SAFETY: running: nothing else touches the re-design's statics, the interrupt
@@ -347,20 +352,22 @@ mod board {
             }
         }
 
-        /// Posts the re-design the board asks for, if the background is idle (else it waits
-        /// with the board until the running one ends).
-        pub fn post(board: &mut TheBoard) {
+        /// Posts the job the board asks for, if the background is idle (else it waits with
+        /// the board until the running one ends), `used` instructions into the period: a
+        /// trim's move only if the period leaves [`REST_ROOM`] for its rest strains.
+        pub fn post(board: &mut TheBoard, used: u64) {
             CURRENT.store(board.current_job(), Ordering::Release);
             if JOB_STATE.load(Ordering::Acquire) != IDLE {
                 return;
             }
-            let Some(job) = board.take_job() else {
-                return;
-            };
-            // SAFETY: idle: the background does not read the static until the state says
+            let room = used + REST_ROOM + CLOSING <= BUDGET;
+            // SAFETY: idle: the background does not touch its statics until the state says
             // posted, and it does not run while this interrupt does.
-            #[allow(unsafe_code)]
+            #[allow(unsafe_code, clippy::deref_addrof)]
             unsafe {
+                let Some(job) = board.take_job(&mut *(&raw mut JOB_WORKSPACE), room) else {
+                    return;
+                };
                 JOB = Some(job);
             }
             JOB_STATE.store(POSTED, Ordering::Release);
@@ -388,7 +395,7 @@ mod board {
             board
         }
 
-        pub fn post(_: &mut TheBoard) {}
+        pub fn post(_: &mut TheBoard, _: u64) {}
     }
 
     /// What the period's interrupt keeps: the board, the counter, the last request seen and
@@ -477,7 +484,7 @@ mod board {
                     cortex_m::asm::udf()
                 }
             }
-            jobs::post(&mut s.board);
+            jobs::post(&mut s.board, s.counter.instructions());
             // A step (the only answer with a period count) leaves the rest of its period's
             // budget to a running re-design.
             let used = s.counter.instructions();

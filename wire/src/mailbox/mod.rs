@@ -36,7 +36,7 @@ pub use slot::Slot;
 use crate::{CountsMsg, IntegralMsg};
 
 /// The version of this layout: a bridge that finds another one refuses the board.
-pub const MAILBOX_VERSION: u32 = 9;
+pub const MAILBOX_VERSION: u32 = 10;
 
 /// What a running board writes into [`Mailbox::ready`] (ASCII "OCTO").
 pub const BOARD_READY: u32 = 0x4f43_544f;
@@ -110,6 +110,8 @@ u32_enum! {
         NoIntegral = 5,
         /// The set-up asks for anytime re-designs, and the firmware has none.
         NoAnytime = 6,
+        /// The set-up asks for the tip's trim, and the firmware has none.
+        NoTrim = 7,
     }
 }
 
@@ -124,6 +126,7 @@ impl Code {
             Self::NoEstimator => "sensors asked of a firmware without the estimator",
             Self::NoIntegral => "integral action asked of a firmware without it",
             Self::NoAnytime => "anytime re-designs asked of a firmware without them",
+            Self::NoTrim => "the tip's trim asked of a firmware without it",
         }
     }
 }
@@ -192,6 +195,8 @@ pub struct IntegralSettingsMsg {
     pub period: f64,
     /// The damping rate the model assumes, s⁻¹.
     pub damping: f64,
+    /// The tip's trim's gain, s⁻¹ (0: no trim; `controller::trim`).
+    pub tip_gain: f64,
 }
 
 impl IntegralSettingsMsg {
@@ -200,6 +205,7 @@ impl IntegralSettingsMsg {
         gain: 0.0,
         period: 0.0,
         damping: 0.0,
+        tip_gain: 0.0,
     };
 }
 
@@ -229,12 +235,12 @@ pub struct Request<const N: usize> {
 }
 
 impl<const N: usize> Request<N> {
-    /// Bytes of the request: 208 of header (with the settings' 24 of integral action and 128
+    /// Bytes of the request: 216 of header (with the settings' 32 of integral action and 128
     /// of sensing), the state's 6 numbers per element, then the reading's 204 and 4 of padding,
     /// no padding elsewhere (checked at compile time for each `N` used, on the board as on the
     /// host).
     pub const SIZE: usize = {
-        let size = 208 + 6 * 4 * N + 208;
+        let size = 216 + 6 * 4 * N + 208;
         assert!(core::mem::size_of::<Self>() == size);
         size
     };
@@ -498,13 +504,14 @@ mod tests {
             Code::NoEstimator,
             Code::NoIntegral,
             Code::NoAnytime,
+            Code::NoTrim,
         ] {
             assert_eq!(Code::try_from(u32::from(c)), Ok(c));
         }
         for k in [TaskKind::None, TaskKind::Reach, TaskKind::Grasp] {
             assert_eq!(TaskKind::try_from(u32::from(k)), Ok(k));
         }
-        for bad in [7, 0x4f43_544f, u32::MAX] {
+        for bad in [8, 0x4f43_544f, u32::MAX] {
             assert_eq!(Command::try_from(bad), Err(bad));
             assert_eq!(Code::try_from(bad), Err(bad));
             assert_eq!(TaskKind::try_from(bad), Err(bad));
@@ -514,14 +521,14 @@ mod tests {
 
     #[test]
     fn the_layout_is_fixed() {
-        // seq, command, phase, task (16), settings (24, the integral action's 24 and the
+        // seq, command, phase, task (16), settings (24, the integral action's 32 and the
         // sensing's 128), the state's 6 numbers per element, the reading (204) and 4 of
         // padding.
         assert_eq!(core::mem::size_of::<SensingMsg>(), 128);
-        assert_eq!(core::mem::size_of::<IntegralSettingsMsg>(), 24);
+        assert_eq!(core::mem::size_of::<IntegralSettingsMsg>(), 32);
         assert_eq!(
             core::mem::size_of::<Request<100>>(),
-            208 + 6 * 4 * 100 + 208
+            216 + 6 * 4 * 100 + 208
         );
         // seq, code, status, 12 activations, error norm, iterations, the two instruction
         // counts, the sensing counts (24), the design (76), the usage (8), the period's
@@ -532,7 +539,7 @@ mod tests {
         let at = |p: *const u8| p as usize - base;
         assert_eq!(at(core::ptr::addr_of!(m.elements).cast()), 8);
         assert_eq!(at(core::ptr::addr_of!(m.request).cast()), 16);
-        let request = 16 + 8 + 2816;
+        let request = 16 + 8 + 2824;
         assert_eq!(at(core::ptr::addr_of!(m.answer).cast()), request);
         assert_eq!(at(core::ptr::addr_of!(m.fault).cast()), request + 8 + 240);
         assert_eq!(
