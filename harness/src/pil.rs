@@ -626,7 +626,7 @@ mod tests {
         for round in 0..2 {
             // Answered (`exchange` fails on a refusal); the second set-up arrives while the
             // first round's re-design runs and waits for it to end its start under way (the
-            // answer's count of the instructions waited: measured 4,638,490; the bound,
+            // answer's count of the instructions waited: measured 4,638,488; the bound,
             // 464,000, is 10× below).
             let waited = exchange(&mut board, &mut configure()).period_instructions;
             println!("round {round}: the set-up waited {waited} instructions");

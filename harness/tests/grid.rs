@@ -150,9 +150,9 @@ fn a_coarse_controller_runs_on_the_board() {
 
 /// The firmware's default grid keeps the budgets over full PIL runs: at most 84,000
 /// instructions a step and a period, the anytime re-design's slices included (half a 1 ms
-/// period at 168 MHz), 32 KiB of RAM and 64 KiB of flash. Measured (reach / grasp) 38,930 /
-/// 38,180 instructions a step, 82,673 a period; 27,652 B of RAM (the reach); 56,304 B of
-/// flash (55,392 B without the anytime re-design).
+/// period at 168 MHz), 32 KiB of RAM and 64 KiB of flash. Measured (reach / grasp) 38,928 /
+/// 38,178 instructions a step, 82,676 a period; 27,860 B of RAM (the reach); 56,580 B of
+/// flash (55,496 B without the anytime re-design).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_default_grid_keeps_the_budgets() {
