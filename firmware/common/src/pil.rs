@@ -535,8 +535,8 @@ impl<'a, const N: usize, M: BoardModel<N>> Board<'a, N, M> {
             handoff.take(|staged| {
                 if staged.job != job || staged.kind != Kind::Design {
                     #[cfg(feature = "trim")]
-                    if staged.job == job {
-                        trim.as_mut().map(|t| t.adopt(staged, law));
+                    if let Some(t) = trim.as_mut().filter(|_| staged.job == job) {
+                        t.adopt(staged, law);
                     }
                     return None;
                 }

@@ -16,7 +16,8 @@
 //! room for them ([`BoardTrim::take_move`]'s `room`) waits for the next.
 //!
 //! A phase runs the trim once its design is final: the first at once, a later one once its
-//! anytime re-design has handed over its final design.
+//! anytime re-design, a reach's first start only (`pil::Board`), has handed over its final
+//! design.
 
 use controller::design::{DesignWorkspace, Task};
 use controller::math::Vector;
@@ -118,15 +119,15 @@ impl BoardTrim {
         }))
     }
 
-    /// A move handed over, `staged`: its design becomes `law`'s target. Not a move (a design),
-    /// or none with the background (a stale one): false, and nothing changes.
+    /// A move handed over, `staged`: its design becomes `law`'s target. Nothing changes if
+    /// it is not a move (a design) or no move is with the background (a stale one).
     pub fn adopt<const N: usize, M: BoardModel<N>>(
         &mut self,
         staged: &Staged<N>,
         law: &mut BoardLaw<N, M>,
-    ) -> bool {
+    ) {
         if staged.kind == Kind::Design || !self.moving {
-            return false;
+            return;
         }
         self.moving = false;
         if staged.kind == Kind::Move {
@@ -136,7 +137,6 @@ impl BoardTrim {
             // The move's state was `waited` steps before this one's.
             self.latency = self.waited + 1;
         }
-        true
     }
 
     /// The trim's largest change of an activation from the phase's design.

@@ -268,7 +268,8 @@ mod board {
         use super::{BUDGET, CLOSING, ELEMENTS, Period, TheBoard};
 
         /// Instructions a period keeps for a trim move's rest strains, which its step's
-        /// context takes (`firmware_common::trim`), besides [`CLOSING`].
+        /// context takes (`firmware_common::trim`), besides [`CLOSING`]: they took 12,950 at
+        /// most at 25 elements (docs/PIL.md), 1.24× that.
         const REST_ROOM: u64 = 16_000;
 
         /// The re-design's hand-overs to the step.
