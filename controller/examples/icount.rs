@@ -79,8 +79,6 @@ fn main() {
         "trim-f32" => board::trim_moves(count),
         #[cfg(feature = "integral")]
         "rest-f32" => board::rests(count),
-        #[cfg(feature = "integral")]
-        "mouth-f32" => board::mouths(count),
         other => {
             eprintln!("unknown case {other}");
             std::process::exit(2);
@@ -94,8 +92,9 @@ mod board {
     use std::hint::black_box;
 
     use controller::ArmParams;
-    use controller::design::{self, DesignSettings, DesignWorkspace, Task, matching, shooting};
-    use controller::law::{ArmState, Controller, LawSettings, Strains};
+    use controller::design::{self, Design, DesignSettings, DesignWorkspace, Task};
+    use controller::design::{matching, shooting};
+    use controller::law::{Controller, LawSettings, Strains};
     use controller::model::{MUSCLES, Model};
     use controller::trim::{PERIODS, TipTrim};
 
@@ -108,22 +107,22 @@ mod board {
     }
 
     /// The model's reach design, and the strains of an arm 20 % weaker at rest under it.
-    fn designed() -> (Model<f32, N>, [f32; MUSCLES], Strains<f32, N>) {
+    fn designed() -> (Model<f32, N>, Design<f32, N>, Strains<f32, N>) {
         let model = Model::<f32, N>::new(&arm(1.0)).unwrap();
         let weaker = Model::<f32, N>::new(&arm(0.8)).unwrap();
         let d = design::design(&model, Task::reach(TARGET), &DesignSettings::default());
         let mut w = Strains::rest();
         let _ = matching::solve(&weaker, &d.alpha, &mut w);
-        (model, d.alpha, w)
+        (model, d, w)
     }
 
     pub fn trim_moves(count: usize) {
-        let (model, alpha, w) = designed();
+        let (model, d, w) = designed();
         let tip = shooting::rest_state(&model, &w).positions[N - 1];
         let mut fields = Box::new([[[0.0; 3]; N]; MUSCLES]);
         let mut ws = Box::new(DesignWorkspace::EMPTY);
         let mut trim = TipTrim::new(12.0, 1e-3);
-        trim.start(&alpha, TARGET);
+        trim.start(&d.alpha, TARGET);
         for _ in 0..count {
             ws.strains_mut().clone_from(black_box(&w));
             trim.update(
@@ -138,30 +137,11 @@ mod board {
         black_box(trim.largest());
     }
 
-    pub fn mouths(count: usize) {
-        let model = Model::<f32, N>::new(&arm(1.0)).unwrap();
-        for _ in 0..count {
-            black_box(design::design(
-                &model,
-                Task::reach([0.0, 0.04]),
-                &DesignSettings::default(),
-            ));
-        }
-    }
-
     pub fn rests(count: usize) {
-        let (model, _, w) = designed();
-        let s = shooting::rest_state(&model, &w);
+        let (model, d, w) = designed();
         let mut law = Controller::<f32, N>::new(&arm(1.0), LawSettings::default()).unwrap();
-        let d = design::design(&model, Task::reach(TARGET), &DesignSettings::default());
         law.set_target(&d.strains).unwrap();
-        let state = ArmState {
-            positions: s.positions,
-            velocities: [[0.0; 2]; N],
-            thetas: s.thetas,
-            omegas: [0.0; N],
-        };
-        law.step(&state);
+        law.step(&shooting::rest_state(&model, &w));
         let mut rest = Strains::ZERO;
         for _ in 0..count {
             black_box(law.rest_strains(black_box(&mut rest)));

@@ -269,7 +269,7 @@ mod tests {
     fn scaled_answers_hold_the_design_on_a_scaled_arm() {
         use crate::design::matching;
         use crate::law::Strains;
-        use crate::law::test_support::at_design;
+        use crate::law::test_support::{at_design, largest_gap};
 
         let (mut law, state, alpha) = at_design::<f64, N>(true);
         let mut p = ArmParams::default();
@@ -286,11 +286,7 @@ mod tests {
         let scaled = alpha.map(|u| u * a / b);
         let mut on_arm = Strains::rest();
         assert!(matching::solve(&arm, &scaled, &mut on_arm).all_converged());
-        let apart = on_arm
-            .kappa
-            .iter()
-            .zip(&w.kappa)
-            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+        let apart = largest_gap(&on_arm.kappa, &w.kappa);
         println!("curvatures apart {apart:.2e} 1/m");
         // Measured 3.6e-15 1/m: the two solves' round-off; 4e-14 is 11× that.
         assert!(apart < 4e-14, "{apart:e}");

@@ -558,8 +558,16 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// damping.
     #[cfg(feature = "integral")]
     pub fn model_force(&self, u: &Activations<T>, out: &mut [Wrench<T>; N]) {
-        let (stress, couple) = self.elastic_stress();
+        let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
         let model = self.model.get();
+        strain::elastic_stress(
+            &model.elements,
+            &model.voronoi,
+            &self.nu,
+            &self.kappa,
+            &mut stress,
+            &mut couple,
+        );
         let ds = model.rest_length;
         operator::generalised_force(ds, &self.directors, &self.nu, &stress, &couple, out);
         if !self.forces_current {
@@ -602,23 +610,6 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
         let (model, periods) = (self.model.get(), crate::trim::PERIODS);
         trim.update(model, tip, velocity, periods, workspace, &mut self.fields);
         taken
-    }
-
-    /// The model's elastic stress at the last step's strains: `(n1, n2)` per element (N), `m`
-    /// per Voronoi point (N·m).
-    #[cfg(feature = "integral")]
-    fn elastic_stress(&self) -> ([Vector<T>; N], [T; N]) {
-        let (mut stress, mut couple) = ([[T::zero(); DIM]; N], [T::zero(); N]);
-        let model = self.model.get();
-        strain::elastic_stress(
-            &model.elements,
-            &model.voronoi,
-            &self.nu,
-            &self.kappa,
-            &mut stress,
-            &mut couple,
-        );
-        (stress, couple)
     }
 
     /// The largest entry of the desired stress `σ^d` (N or N·m), the stress the law asks of
@@ -886,6 +877,21 @@ pub(crate) mod test_support {
         c.set_target(&w).unwrap();
         let state = shooting::rest_state(c.model(), &w);
         (c, state, alpha)
+    }
+
+    /// The largest `|a_k − b_k|` of two sequences, pairwise.
+    pub fn largest_gap<'a>(
+        a: impl IntoIterator<Item = &'a f64>,
+        b: impl IntoIterator<Item = &'a f64>,
+    ) -> f64 {
+        a.into_iter()
+            .zip(b)
+            .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+    }
+
+    /// A strain field's entries: `(ν1, ν2)` per element, then `κ` per Voronoi point.
+    pub fn entries<const N: usize>(s: &Strains<f64, N>) -> impl Iterator<Item = &f64> {
+        s.nu.as_flattened().iter().chain(&s.kappa)
     }
 }
 

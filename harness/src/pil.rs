@@ -97,7 +97,7 @@ impl Features {
             estimator: controller.sensing.reads(),
             integral: controller.integral.is_some(),
             anytime: controller.anytime,
-            trim: controller.integral.is_some() && controller.tip_gain.is_some(),
+            trim: controller.tip_gain.is_some(),
         }
     }
 

@@ -432,9 +432,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.4 and 67 µm (the reach: its second design in effect 0.42 s after the
+        // Measured 0.4 and 59 µm (the reach: its second design in effect 0.40 s after the
         // switch on the board, at once in HIL), 3.1 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 7.5× the worst (the anytime design's moments move the mouth by tens of
+        // 0.5 mm is 8.4× the worst (the anytime design's moments move the mouth by tens of
         // µm).
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
@@ -444,11 +444,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 74,423 (reach) and 75,982 (grasp) instructions a step, 82,676 a period
+        // Measured 73,707 (reach) and 75,265 (grasp) instructions a step, 82,676 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.419 s, its final
-        // one after 1.69 s, within the 2 s phase (the step leaves the re-design 10–21 k
+        // The anytime re-design's second design: measured in effect after 0.402 s, its final
+        // one after 1.63 s, within the 2 s phase (the step leaves the re-design 10–21 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -459,14 +459,14 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 31,688 B (the reach; 26,256 B the grasp, which does not re-design in the
+        // Measured 31,680 B (the reach; 26,256 B the grasp, which does not re-design in the
         // loop; the anytime re-design reads the law's model in place, and its work arrays
         // are 5.3 KB and its stack under the step's): the budget, 3.2 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The budget: measured 64,460 B, against 56,580 B without the integral action (the
+    // The budget: measured 64,412 B, against 56,580 B without the integral action (the
     // set-up in single precision and the QP's solve out of line; 71,380 B before).
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
@@ -490,9 +490,9 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\ntip_gain = 12.0\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 7.9 µm and 38.7 µm (the reach: the board's moves every 16–17 periods, HIL's
-        // every 10, and its mouth re-designed anytime), 3.1 µm (the grasp, which does not
-        // trim); the issue asks 1 mm, 0.3 mm is 7.8× the worst.
+        // Measured 13.2 µm and 72.0 µm (the reach: the board's moves every 15–16 periods,
+        // HIL's every 10, and its mouth re-designed anytime), 3.1 µm (the grasp, which does
+        // not trim); the issue asks 1 mm, 0.3 mm is 4.2× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
@@ -503,21 +503,21 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
         );
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        // Measured 32,128 B (the reach; the grasp 26,592 B): the budget, 2.0 % above.
+        // Measured 32,120 B (the reach; the grasp 26,592 B): the budget, 2.0 % above.
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
         if name == "reach.toml" {
-            // Measured 0.016 and 0.017 s: a move takes the 10–21 k instructions a step leaves
-            // over 16 periods. 0.05 s is about 3× that, and a twentieth of a settling time.
+            // Measured 0.015 and 0.016 s: a move takes the 10–21 k instructions a step leaves
+            // over 15 periods. 0.05 s is about 3× that, and a twentieth of a settling time.
             let latency: Vec<f64> = serde_json::from_value(latency.clone()).unwrap();
             assert!(latency.iter().all(|&l| l > 0.0 && l <= 0.05), "{latency:?}");
-            // The first target: measured 0.17 mm on the board, against 1.26 mm with the
+            // The first target: measured 0.16 mm on the board, against 1.26 mm with the
             // observer alone; 0.5 mm (the issue's aim) shows the trim acted.
             let first = pil["phases"][0]["final_tip_distance"].as_f64().unwrap();
             assert!(first < 5e-4, "{first:e} m");
         }
     }
-    // Measured 67,676 B: the `integral` firmware's 64,460 B and the trim's moves (its rest
-    // strains, a Levenberg–Marquardt step, the board's schedule). A golden bound, 1.5 % above.
+    // Measured 67,620 B: the `integral` firmware's 64,412 B and the trim's moves (its rest
+    // strains, a Levenberg–Marquardt step, the board's schedule). A golden bound, 1.6 % above.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         integral: true,
         anytime: true,
@@ -577,7 +577,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         // built in `f64`).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 38,576 B and 34,680 B: over 32 KiB with the anytime re-design (the reach
+        // Measured 38,568 B and 34,680 B: over 32 KiB with the anytime re-design (the reach
         // 29,988 B with re-designs made at once). A golden bound, 3.7 % above.
         assert!(ram <= 40_000, "{name}: {ram} B of RAM");
     }
@@ -587,7 +587,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         anytime: true,
         trim: false,
     });
-    // Measured 125,540 B, against 114,796 B with the estimator alone (the law's compensation
+    // Measured 125,500 B, against 114,772 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.8 % above.
     assert!(flash <= 127_700, "{flash} B of flash");
 }

@@ -178,12 +178,6 @@ impl<T: Real, const N: usize> DesignWorkspace<T, N> {
         state.positions[N - 1]
     }
 
-    /// Sets the workspace to the design at `alpha`: its strains, solved from rest, and its
-    /// shape. Returns whether the matching condition converged.
-    pub fn set_design(&mut self, model: &Model<T, N>, alpha: &Activations<T>) -> bool {
-        final_design(model, alpha, self)
-    }
-
     /// All zero.
     pub const EMPTY: Self = Self {
         w: Strains::ZERO,

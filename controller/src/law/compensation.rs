@@ -128,26 +128,13 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
     /// activation, with this step's Hill factors: what [`super::MuscleKernel`] puts through
     /// the operator.
     fn unit_stress(&self, i: usize, j: usize) -> (T, T) {
-        let unit = (&self.unit_tensions[j], &self.unit_couples[j]);
-        unit_stress(self.model.get(), i, j, unit)
+        let (g, model) = (Group::index_of(i), self.model.get());
+        let tension = model.element_profiles[j][i] * self.unit_tensions[j][g.min(GROUPS - 1)];
+        let couple = if g < LONGITUDINAL {
+            model.voronoi_profiles[j][i] * self.unit_couples[j][g]
+        } else {
+            T::zero()
+        };
+        (tension, couple)
     }
-}
-
-/// Muscle `i`'s tension on element `j` (N) and couple at Voronoi point `j` (N·m) at unit
-/// activation, from the point's unit stresses per group (`Controller::unit_tensions`' and
-/// `unit_couples`' entries).
-pub(super) fn unit_stress<T: Real, const N: usize>(
-    model: &Model<T, N>,
-    i: usize,
-    j: usize,
-    (tensions, couples): (&[T; GROUPS], &[T; LONGITUDINAL]),
-) -> (T, T) {
-    let g = Group::index_of(i);
-    let tension = model.element_profiles[j][i] * tensions[g.min(GROUPS - 1)];
-    let couple = if g < LONGITUDINAL {
-        model.voronoi_profiles[j][i] * couples[g]
-    } else {
-        T::zero()
-    };
-    (tension, couple)
 }

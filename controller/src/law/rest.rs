@@ -53,7 +53,7 @@ impl<T: Real, const N: usize, M: ModelStore<T, N>> Controller<T, N, M> {
 mod tests {
     use crate::ArmParams;
     use crate::design::{matching, shooting};
-    use crate::law::test_support::{ALPHA, at_design};
+    use crate::law::test_support::{ALPHA, at_design, entries, largest_gap};
     use crate::law::{Controller, LawSettings, Strains};
 
     const N: usize = 20;
@@ -68,19 +68,8 @@ mod tests {
         let act = law.step(&state);
         let mut rest = Strains::ZERO;
         assert!(law.rest_strains(&mut rest));
-        let flat = |s: &Strains<f64, N>| {
-            let (nu, kappa) = (s.nu.as_flattened().to_vec(), s.kappa.to_vec());
-            [nu, kappa].concat()
-        };
-        let apart = flat(&rest)
-            .iter()
-            .zip(flat(&w))
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-        let answered = act
-            .activations
-            .iter()
-            .zip(&alpha)
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        let apart = largest_gap(entries(&rest), entries(&w));
+        let answered = largest_gap(&act.activations, &alpha);
         println!("rest {apart:.2e} from the strains; the law answered α within {answered:.1e}");
         // Measured 3.2e-12 (the law's answer within 7e-14 of α, through the stiffnesses'
         // inverse); 3e-11 is about 10× that.
@@ -108,22 +97,8 @@ mod tests {
         matching::solve(law.model(), &u, &mut expected);
         let mut rest = Strains::ZERO;
         assert!(law.rest_strains(&mut rest));
-        let apart = rest
-            .kappa
-            .iter()
-            .zip(&expected.kappa)
-            .chain(
-                rest.nu
-                    .as_flattened()
-                    .iter()
-                    .zip(expected.nu.as_flattened()),
-            )
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-        let moved = here
-            .kappa
-            .iter()
-            .zip(&expected.kappa)
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        let apart = largest_gap(entries(&rest), entries(&expected));
+        let moved = largest_gap(&here.kappa, &expected.kappa);
         println!("rest {apart:.2e} from the answer's equilibrium, {moved:.2e} 1/m from here");
         // Measured 3.6e-15: round-off of one linear solve; 4e-14 is about 10× that. The
         // equilibrium is far from where the arm is (curvatures tens of 1/m apart).

@@ -38,10 +38,9 @@ pub struct BoardTrim {
     active: bool,
     /// Whether a move is with the background.
     moving: bool,
-    /// Control periods since the last move's state.
+    /// Control periods since the last move's state (that of the move with the background,
+    /// while one is).
     since: u32,
-    /// Control periods since the state of the move with the background.
-    waited: u32,
     /// The last step's tip and its velocity, m and m/s.
     tip: (Vector<f32>, Vector<f32>),
     /// Control periods from the last move in effect's state to its effect (0 before one in the
@@ -58,7 +57,6 @@ impl BoardTrim {
             active: false,
             moving: false,
             since: 0,
-            waited: 0,
             tip: ([0.0; 2], [0.0; 2]),
             latency: 0,
         }
@@ -90,7 +88,6 @@ impl BoardTrim {
     pub fn stepped(&mut self, tip: Vector<f32>, velocity: Vector<f32>) {
         self.tip = (tip, velocity);
         self.since = self.since.saturating_add(1);
-        self.waited = self.waited.saturating_add(1);
     }
 
     /// The move due now, if one is and the period leaves `room` for its rest strains: those
@@ -109,7 +106,6 @@ impl BoardTrim {
         }
         let periods = core::mem::replace(&mut self.since, 0);
         self.moving = true;
-        self.waited = 0;
         let (tip, velocity) = self.tip;
         Some(Work::Trim(TrimMove {
             trim: self.trim,
@@ -134,8 +130,8 @@ impl BoardTrim {
             // A design's strains are finite.
             let _ = law.set_target(&staged.strains);
             self.trim.set_alpha(&staged.alpha);
-            // The move's state was `waited` steps before this one's.
-            self.latency = self.waited + 1;
+            // The move's state was `since` steps before this one's.
+            self.latency = self.since + 1;
         }
     }
 
