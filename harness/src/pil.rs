@@ -116,10 +116,10 @@ impl Features {
 
 /// The firmware's ELF: `firmware` if given, else built from this source tree with cargo for a
 /// controller of `elements` elements, with `features` (`firmware-mps2-an386` for
-/// `thumbv7em-none-eabihf` with the workspace's `firmware` profile, in `target/pil` for the
-/// plant's grid and `target/pil-nc<elements>` for another, `-anytime`, `-estimator`,
-/// `-integral` and `-trim` appended with those features: folders of their own, so that the build never waits for an
-/// outer cargo's lock). A no-op build when up to date.
+/// `thumbv7em-none-eabihf` with the workspace's `firmware` profile and [`lto`], in
+/// `target/pil` for the plant's grid and `target/pil-nc<elements>` for another, `-anytime`,
+/// `-estimator`, `-integral` and `-trim` appended with those features: folders of their own,
+/// so that the build never waits for an outer cargo's lock). A no-op build when up to date.
 pub fn firmware(
     firmware: Option<&Path>,
     elements: usize,
@@ -151,6 +151,7 @@ pub fn firmware(
     let status = Command::new(cargo)
         .current_dir(root)
         .env(GRID_VARIABLE, elements.to_string())
+        .env(LTO_VARIABLE, lto(elements))
         .args([
             "build",
             "--profile",
@@ -177,6 +178,18 @@ pub fn firmware(
 
 /// The firmware's build-time setting of its controller's grid.
 const GRID_VARIABLE: &str = "CYBEROCTOPUS_CONTROLLER_ELEMENTS";
+
+/// Cargo's override of the `firmware` profile's link-time optimisation.
+const LTO_VARIABLE: &str = "CARGO_PROFILE_FIRMWARE_LTO";
+
+/// The `firmware` profile's LTO for a controller of `elements` elements: the profile's fat LTO
+/// but at the plant's grid, whose firmware links without it. LTO's passes run the step's code
+/// at the profile's `opt-level = "z"` too: at 25 elements the step costs within 2 % of what
+/// it does without, at 100 6 % more, over the step's floor (docs/PIL.md, "The firmware's
+/// build").
+fn lto(elements: usize) -> &'static str {
+    if elements == ELEMENTS { "false" } else { "fat" }
+}
 
 /// The bridge: starts the board, sets it up for `scenario` and serves the plant under
 /// `prefix` until its last state; returns the number of states answered.

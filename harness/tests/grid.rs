@@ -150,9 +150,9 @@ fn a_coarse_controller_runs_on_the_board() {
 
 /// The firmware's default grid keeps the budgets over full PIL runs: at most 84,000
 /// instructions a step and a period, the anytime re-design's slices included (half a 1 ms
-/// period at 168 MHz), 32 KiB of RAM and 64 KiB of flash. Measured (reach / grasp) 38,928 /
-/// 38,178 instructions a step, 82,676 a period; 27,860 B of RAM (the reach); 56,580 B of
-/// flash (55,496 B without the anytime re-design).
+/// period at 168 MHz), 32 KiB of RAM and 64 KiB of flash. Measured (reach / grasp) 39,738 /
+/// 39,035 instructions a step, 82,673 a period; 27,824 B of RAM (the reach); 45,680 B of
+/// flash (44,728 B without the anytime re-design).
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn the_default_grid_keeps_the_budgets() {
@@ -183,7 +183,7 @@ fn the_default_grid_keeps_the_budgets() {
         let ram = s["ram_used_bytes"].as_u64().unwrap();
         assert!(ram <= 32 * 1024, "{scenario}: {ram} B of RAM");
         // The reach's second design is made anytime: in effect within 1 s of the switch
-        // (measured 0.138 s, and its last, the final one, 0.554 s).
+        // (measured 0.132 s, and its last, the final one, 0.528 s).
         let finished = s["designs_finished"].as_array().unwrap();
         assert!(
             finished.iter().all(|f| f == true),

@@ -264,7 +264,7 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
     );
     println!("designs in effect after {first:?} s, the last after {last:?} s");
     // The first phase's is made before the loop starts; the second's first start measured
-    // in effect after 0.146 s, its last after 0.56 s (the floor is 1 s, the aim 0.2 s).
+    // in effect after 0.139 s, its last after 0.534 s (the floor is 1 s, the aim 0.2 s).
     assert_eq!((first[0], last[0]), (0.0, 0.0));
     assert!(first[1] > 0.0 && first[1] < last[1] && last[1] <= 1.0);
     assert_eq!(pil["designs_finished"], serde_json::json!([true, true]));
@@ -289,8 +289,8 @@ fn an_anytime_redesign_keeps_the_loop_running_deterministically() {
 
 /// A phase switch while the last phase's re-design runs ends that one after its start under
 /// way (its phase keeps its best start, reported unfinished), and the new phase's starts at
-/// once. Measured: the third phase's first and final designs in effect after 0.184 and
-/// 0.447 s; with the stale re-design run to its end (measured with the model built in `f64`),
+/// once. Measured: the third phase's first and final designs in effect after 0.160 and
+/// 0.409 s; with the stale re-design run to its end (measured with the model built in `f64`),
 /// 0.51 and 0.845 s. The bounds sit between.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
@@ -371,29 +371,46 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 17.6 µm and 46 µm (the reach, its mouth re-designed anytime on the board
-        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.3 mm 6.5× the
+        // Measured 17.6 µm and 33.6 µm (the reach, its mouth re-designed anytime on the board
+        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.3 mm 8.9× the
         // worst.
         let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
-        // Both estimators took every frame (4 s and 3 s at 120 Hz).
-        assert_eq!(pil["sensing"], hil["sensing"], "{name}");
+        // Both estimators took every frame (4 s and 3 s at 120 Hz), but the board may end with
+        // the last one's fit still under way: a re-design's adoption restarts the fit it
+        // interrupts (`Estimator::set_design`), and the board adopts its anytime design some
+        // periods after HIL's, which may shift the fits after it by one frame.
+        let (board, host) = (&pil["sensing"], &hil["sensing"]);
+        for key in [
+            "model",
+            "missed_frames",
+            "rejected_frames",
+            "rejected_values",
+        ] {
+            assert_eq!(board[key], host[key], "{name}: {key}");
+        }
+        assert_eq!(host["skipped_frames"], 0, "{name}");
+        assert_eq!(board["skipped_frames"], 0, "{name}");
+        let fitted = [&board["frames"], &host["frames"]].map(|v| v.as_i64().unwrap());
+        assert!(
+            (0..=1).contains(&(fitted[1] - fitted[0])),
+            "{name}: {fitted:?}"
+        );
         let (steps, estimator) = (&pil["instructions"], &pil["estimator_instructions"]);
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 81,450 (reach) and 78,447 (grasp), the estimator's part at most 42,762 with
-        // the model's motion (74,243 and 71,730, 37,429, with a rate that only decays), every
-        // period at most 82,676 with the re-design's slices.
+        // Measured 80,583 (reach) and 78,912 (grasp), the estimator's part at most 46,897,
+        // every period at most 82,673 with the re-design's slices.
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 36,284 B (the reach; 32,436 B the grasp, which re-designs at its set-up
+        // Measured 36,256 B (the reach; 32,416 B the grasp, which re-designs at its set-up
         // only): over 32 KiB, the anytime re-design's arrays and stack beside the estimator's
-        // (27,752 B with re-designs made at once). A golden bound, 3.6 % above.
+        // (27,752 B with re-designs made at once). A golden bound, 3.7 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 37_600, "{name}: {ram} B of RAM");
     }
-    // Measured 114,772 B (103,448 B with re-designs made at once), against 56,580 B without
+    // Measured 93,396 B (82,652 B with re-designs made at once), against 45,680 B without
     // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
     // a golden value, 1.9 % above that figure, so that the estimator's flash does not grow
     // unseen.
@@ -403,7 +420,7 @@ fn with_markers_pil_tracks_hil() {
         anytime: true,
         trim: false,
     });
-    assert!(flash <= 116_700, "{flash} B of flash");
+    assert!(flash <= 95_200, "{flash} B of flash");
 }
 
 /// The new phases' designs (all but the first, made before the loop) in effect within 1 s of
@@ -432,9 +449,9 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 0.4 and 59 µm (the reach: its second design in effect 0.40 s after the
+        // Measured 0.4 and 84.5 µm (the reach: its second design in effect 0.38 s after the
         // switch on the board, at once in HIL), 3.1 µm (the grasp); the issue asks 1 mm,
-        // 0.5 mm is 8.4× the worst (the anytime design's moments move the mouth by tens of
+        // 0.5 mm is 5.9× the worst (the anytime design's moments move the mouth by tens of
         // µm).
         let (pil, _) = pil_beside_hil(&dir, name, extra, 5e-4);
         assert_eq!(pil["integral"]["resets"], 0, "{name}");
@@ -444,11 +461,11 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 73,707 (reach) and 75,265 (grasp) instructions a step, 82,676 a period
+        // Measured 73,942 (reach) and 75,617 (grasp) instructions a step, 82,678 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
-        // The anytime re-design's second design: measured in effect after 0.402 s, its final
-        // one after 1.63 s, within the 2 s phase (the step leaves the re-design 10–21 k
+        // The anytime re-design's second design: measured in effect after 0.378 s, its final
+        // one after 1.52 s, within the 2 s phase (the step leaves the re-design 10–21 k
         // instructions a period); the floor is 1 s.
         let latency = &pil["design_latency_s"];
         println!("{name}: designs in effect after {latency} s");
@@ -459,15 +476,16 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
                 .iter()
                 .all(|l| l.as_f64().unwrap() <= 1.0)
         );
-        // Measured 31,680 B (the reach; 26,256 B the grasp, which does not re-design in the
+        // Measured 31,564 B (the reach; 26,148 B the grasp, which does not re-design in the
         // loop; the anytime re-design reads the law's model in place, and its work arrays
-        // are 5.3 KB and its stack under the step's): the budget, 3.2 % above.
+        // are 5.3 KB and its stack under the step's): the budget, 3.8 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
     }
-    // The budget: measured 64,412 B, against 56,580 B without the integral action (the
-    // set-up in single precision and the QP's solve out of line; 71,380 B before).
+    // The budget: measured 51,472 B, against 45,680 B without the integral action (64,412 B
+    // before the firmware was linked with LTO, 71,380 B before the set-up in single
+    // precision and the QP's solve out of line).
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: false,
         integral: true,
@@ -480,8 +498,8 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
 /// The paper's reach and the grasp on a plant 20 % softer than the model, with integral action
 /// and the tip's trim, on the firmware's default grid: the board makes the trim's moves in the
 /// time its steps leave (its `trim` firmware), and the phases end with HIL's, whose moves take
-/// effect `trim::PERIODS` periods after their state. The step, every period, the RAM and the
-/// design's latency keep their budgets; the flash does not (a golden bound).
+/// effect `trim::PERIODS` periods after their state. The step, every period, the RAM, the
+/// flash and the design's latency keep their budgets.
 #[test]
 #[ignore = "slow: QEMU (cargo xtask test runs it)"]
 fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
@@ -490,9 +508,9 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\ntip_gain = 12.0\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 13.2 µm and 72.0 µm (the reach: the board's moves every 15–16 periods,
+        // Measured 12.3 µm and 43.2 µm (the reach: the board's moves every 14 periods,
         // HIL's every 10, and its mouth re-designed anytime), 3.1 µm (the grasp, which does
-        // not trim); the issue asks 1 mm, 0.3 mm is 4.2× the worst.
+        // not trim); the issue asks 1 mm, 0.3 mm is 6.9× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
@@ -503,35 +521,35 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
         );
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        // Measured 32,120 B (the reach; the grasp 26,592 B): the budget, 2.0 % above.
+        // Measured 31,996 B (the reach; the grasp 26,580 B): the budget, 2.4 % above.
         assert!(ram <= 32 * 1024, "{name}: {ram} B of RAM");
         if name == "reach.toml" {
-            // Measured 0.015 and 0.016 s: a move takes the 10–21 k instructions a step leaves
-            // over 15 periods. 0.05 s is about 3× that, and a twentieth of a settling time.
+            // Measured 0.014 and 0.014 s: a move takes the 10–21 k instructions a step leaves
+            // over 14 periods. 0.05 s is about 3× that, and a twentieth of a settling time.
             let latency: Vec<f64> = serde_json::from_value(latency.clone()).unwrap();
             assert!(latency.iter().all(|&l| l > 0.0 && l <= 0.05), "{latency:?}");
-            // The first target: measured 0.16 mm on the board, against 1.26 mm with the
+            // The first target: measured 0.19 mm on the board, against 1.26 mm with the
             // observer alone; 0.5 mm (the issue's aim) shows the trim acted.
             let first = pil["phases"][0]["final_tip_distance"].as_f64().unwrap();
             assert!(first < 5e-4, "{first:e} m");
         }
     }
-    // Measured 67,620 B: the `integral` firmware's 64,412 B and the trim's moves (its rest
-    // strains, a Levenberg–Marquardt step, the board's schedule). A golden bound, 1.6 % above.
+    // The budget: measured 54,436 B, the `integral` firmware's 51,472 B and the trim's moves
+    // (its rest strains, a Levenberg–Marquardt step, the board's schedule; 67,620 B before
+    // the firmware was linked with LTO).
     let flash = flash_at_the_default_grid(harness::pil::Features {
         integral: true,
         anytime: true,
         trim: true,
         ..harness::pil::Features::NONE
     });
-    assert!(flash <= 68_700, "{flash} B of flash");
+    assert!(flash <= 64 * 1024, "{flash} B of flash");
 }
 
 /// The paper's reach and the grasp on a plant 20 % softer than the model, through markers
 /// (σ = 0.15 mm, seed 1), with integral action, on the firmware's default grid: the board's
 /// estimator learns the arm's scales (f32) as HIL's does (f64), the law scales its answers by
-/// them, and the phases end together (the mouth within a golden bound, not the issue's 1 mm:
-/// its anytime design's timing). The step, the estimator included, and every period, the
+/// them, and the phases end together. The step, the estimator included, and every period, the
 /// anytime re-design's slices included, keep their budget of 84,000 instructions, and the new
 /// design is in effect within 1 s; the RAM and flash do not keep their 32 and 64 KiB (golden
 /// bounds, so that they do not grow unseen; docs/PIL.md says what they need).
@@ -544,14 +562,13 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 8.1 and 1,117 µm (the reach: its mouth re-designed anytime on the board, at
-        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). The mouth does
-        // not keep the issue's 1 mm: over seeds 1–5 it ends 0.68–1.19 mm from HIL (0.51–1.10
-        // before the board's trim, this seed 0.60), and 26 µm with `redesign = "blocking"`.
-        // Its best start takes effect 1.78 s into the phase, and a hand-over one period later
-        // (the board's slices a few instructions shorter) moves its end by up to 0.5 mm. A
-        // golden bound, 1.3× the worst seed (docs/PIL.md).
-        let (pil, hil) = pil_beside_hil(&dir, name, extra, 1.5e-3);
+        // Measured 8.1 and 596 µm (the reach: its mouth re-designed anytime on the board, at
+        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). Over seeds 1–5
+        // the mouth ends 0.41–0.73 mm from HIL, and 26 µm with `redesign = "blocking"`: its
+        // best start takes effect 1.75 s into the phase, and a hand-over one period earlier
+        // or later moves its end by up to 0.5 mm (docs/PIL.md). The bound is the issue's
+        // 1 mm, 1.4× the worst seed.
+        let (pil, hil) = pil_beside_hil(&dir, name, extra, 1e-3);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
             scales["strength"].as_f64().unwrap() / scales["stiffness"].as_f64().unwrap()
@@ -560,8 +577,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 2.0e-2 apart at
-        // most (the reach, 1.2605 against 1.2404; the grasp, 1.2333 against 1.2324). The
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 6.2e-3 apart at
+        // most (the reach, 1.2466 against 1.2404; the grasp, 1.2333 against 1.2324; the reach
+        // 2.0e-2 apart before the firmware was linked with LTO). The
         // scales are learnt along the way, and the way depends on when the board's anytime
         // design of the mouth takes effect (at once in HIL): with the design's step factored
         // out for the tip's trim its re-design took 57k fewer instructions, its final design
@@ -572,12 +590,12 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
             "{name}: {board} against {host}"
         );
         // The budget, half the 1 ms period at 168 MHz, for every step and period (measured
-        // 79,887 and 77,713; one period of the reach's mouth phase, a frame's fit finishing
+        // 82,258 and 78,198; one period of the reach's mouth phase, a frame's fit finishing
         // while the law's QP changes its active set four times, took 83,442 with the model
         // built in `f64`).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 38,568 B and 34,680 B: over 32 KiB with the anytime re-design (the reach
+        // Measured 38,556 B and 34,676 B: over 32 KiB with the anytime re-design (the reach
         // 29,988 B with re-designs made at once). A golden bound, 3.7 % above.
         assert!(ram <= 40_000, "{name}: {ram} B of RAM");
     }
@@ -587,9 +605,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         anytime: true,
         trim: false,
     });
-    // Measured 125,500 B, against 114,772 B with the estimator alone (the law's compensation
+    // Measured 101,736 B, against 93,396 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 1.8 % above.
-    assert!(flash <= 127_700, "{flash} B of flash");
+    assert!(flash <= 103_600, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:

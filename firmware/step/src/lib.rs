@@ -1,10 +1,10 @@
 //! The PIL firmware's control step (the law's, and the estimator's that feeds it), in a crate
-//! of its own so that it is compiled for speed
-//! (the workspace's `opt-level = 3`) while the rest of the firmware (the re-design, the set-up,
-//! the mailbox) is compiled for size (`opt-level = "s"` for `firmware-common` and the board
-//! crates, in the workspace's `Cargo.toml`). Generic code is compiled in the crate that
-//! names its types, so the step is instantiated here, at the build's grid: a board calls
-//! [`step`] through `firmware_common::pil::Board`, never `Controller::step` itself.
+//! of its own so that it is compiled for speed (`opt-level = 3`) while the rest of the
+//! firmware (the re-design, the set-up, the mailbox) is compiled for size (the `firmware`
+//! profile's `opt-level = "z"`, in the workspace's `Cargo.toml`). Generic code is compiled in
+//! the crate that names its types, so the step is instantiated here, at the build's grid: a
+//! board calls [`step`] through `firmware_common::pil::Board`, never `Controller::step`
+//! itself.
 //!
 //! The grid is the build's environment variable `CYBEROCTOPUS_CONTROLLER_ELEMENTS` (one of
 //! `controller::GRIDS`; default [`DEFAULT_ELEMENTS`]).
