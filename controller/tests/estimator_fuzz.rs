@@ -7,7 +7,7 @@
 
 use controller::ArmParams;
 use controller::estimate::{
-    Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors,
+    Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors, basis,
 };
 use controller::law::{Controller, LawSettings};
 use controller::model::{Model, Strains};
@@ -92,6 +92,8 @@ proptest! {
     ) {
         let model = Model::<f32, N>::new(&ArmParams::default().for_board()).unwrap();
         let kind = if strain { SensorKind::Strain } else { SensorKind::Marker };
+        // Strain sensors that read the stretch need the stretch shapes (the host's build).
+        let second = second && (basis::STRETCHES > 0 || !strain);
         let mut e = Box::new(Estimator::<f32, N>::EMPTY);
         let mut law = Box::new(Controller::<f32, N>::new(
             &ArmParams::default().for_board(),

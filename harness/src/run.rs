@@ -29,7 +29,7 @@ use crate::options::{MissPolicy, Mode, RunOptions};
 use crate::perturb::{Actuator, Sensor};
 use crate::pil;
 use crate::record::{Recorder, Series};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, SensingModel};
 use crate::sensing::SensorModel;
 use crate::setup::Setup;
 use crate::summary::{self, Summary};
@@ -43,6 +43,17 @@ pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Summary, RunError> 
             "`--mode pil` runs the board on the plant's state or on a sensors' reading; the \
              fit of the exact state onto the estimator's shapes (`[sensing] estimate = true` \
              with `model = \"full\"`) runs in process or over HIL"
+                .into(),
+        ));
+    }
+    if opts.mode == Mode::Pil
+        && scenario.sensing.model == SensingModel::Strain
+        && scenario.sensing.stretch
+    {
+        return Err(RunError::Setup(
+            "`--mode pil`: the board's estimator fits the curvature alone (its firmware is built \
+             without the stretch shapes, for its step and RAM); strain sensors that read the \
+             stretch (`[sensing] stretch = true`) run in process or over HIL"
                 .into(),
         ));
     }

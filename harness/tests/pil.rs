@@ -371,10 +371,10 @@ fn with_markers_pil_tracks_hil() {
     let sensing = "controller_elements = 25\n[sensing]\nmodel = \"markers\"\n\
                    position_noise = 1.5e-4\nseed = 1\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 17.6 µm and 33.6 µm (the reach, its mouth re-designed anytime on the board
-        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.3 mm 8.9× the
+        // Measured 17.6 µm and 13.7 µm (the reach, its mouth re-designed anytime on the board
+        // and at once in HIL), 3.8 µm (the grasp): 1 mm is the requirement, 0.15 mm 8.5× the
         // worst.
-        let (pil, hil) = pil_beside_hil(&dir, name, sensing, 3e-4);
+        let (pil, hil) = pil_beside_hil(&dir, name, sensing, 1.5e-4);
         // Both estimators took every frame (4 s and 3 s at 120 Hz), but the board may end with
         // the last one's fit still under way: a re-design's adoption restarts the fit it
         // interrupts (`Estimator::set_design`), and the board adopts its anytime design some
@@ -399,28 +399,27 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 80,583 (reach) and 78,912 (grasp), the estimator's part at most 46,897,
-        // every period at most 82,673 with the re-design's slices.
+        // Measured 80,008 (reach) and 73,532 (grasp), the estimator's part at most 45,917
+        // (the firmware's basis has the curvature's 7 shapes alone).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 36,256 B (the reach; 32,416 B the grasp, which re-designs at its set-up
-        // only): over 32 KiB, the anytime re-design's arrays and stack beside the estimator's
-        // (27,752 B with re-designs made at once). A golden bound, 3.7 % above.
+        // Measured 33,044 B (the reach; 29,212 B the grasp, which re-designs at its set-up
+        // only): 276 B over 32 KiB, the anytime re-design's arrays and stack beside the
+        // estimator's. A golden bound, 3.8 % above.
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: {ram} B of RAM");
-        assert!(ram <= 37_600, "{name}: {ram} B of RAM");
+        assert!(ram <= 34_300, "{name}: {ram} B of RAM");
     }
-    // Measured 93,396 B (82,652 B with re-designs made at once), against 45,680 B without
-    // the estimator: over the 64 KiB budget (docs/SENSING.md says what it needs). The bound is
-    // a golden value, 1.9 % above that figure, so that the estimator's flash does not grow
-    // unseen.
+    // Measured 82,708 B, against 45,680 B without the estimator: over the 64 KiB budget
+    // (docs/SENSING.md says what it needs). The bound is a golden value, 1.9 % above that
+    // figure, so that the estimator's flash does not grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: true,
         integral: false,
         anytime: true,
         trim: false,
     });
-    assert!(flash <= 95_200, "{flash} B of flash");
+    assert!(flash <= 84_300, "{flash} B of flash");
 }
 
 /// The new phases' designs (all but the first, made before the loop) in effect within 1 s of
@@ -461,7 +460,7 @@ fn with_integral_action_pil_tracks_hil_on_a_softer_arm() {
             pil["instructions"]
         );
         assert!(largest > 0.0, "{name}: the board's observer ran");
-        // Measured 73,942 (reach) and 75,617 (grasp) instructions a step, 82,678 a period
+        // Measured 73,943 (reach) and 75,618 (grasp) instructions a step, 82,678 a period
         // with the re-design's slice.
         assert_step_floor(&pil, name);
         // The anytime re-design's second design: measured in effect after 0.378 s, its final
@@ -508,9 +507,9 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
     let extra = "controller_elements = 25\n[plant]\nyoungs_modulus = 0.8\nshear_modulus = 0.8\n\
                  [integral]\nenabled = true\ntip_gain = 12.0\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 12.3 µm and 43.2 µm (the reach: the board's moves every 14 periods,
+        // Measured 6.5 µm and 47.0 µm (the reach: the board's moves every 14 periods,
         // HIL's every 10, and its mouth re-designed anytime), 3.1 µm (the grasp, which does
-        // not trim); the issue asks 1 mm, 0.3 mm is 6.9× the worst.
+        // not trim); the issue asks 1 mm, 0.3 mm is 6.4× the worst.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 3e-4);
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
@@ -534,7 +533,7 @@ fn with_the_trim_pil_tracks_hil_on_a_softer_arm() {
             assert!(first < 5e-4, "{first:e} m");
         }
     }
-    // The budget: measured 54,436 B, the `integral` firmware's 51,472 B and the trim's moves
+    // The budget: measured 54,520 B, the `integral` firmware's 51,472 B and the trim's moves
     // (its rest strains, a Levenberg–Marquardt step, the board's schedule; 67,620 B before
     // the firmware was linked with LTO).
     let flash = flash_at_the_default_grid(harness::pil::Features {
@@ -562,12 +561,12 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 8.1 and 596 µm (the reach: its mouth re-designed anytime on the board, at
-        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). Over seeds 1–5
-        // the mouth ends 0.41–0.73 mm from HIL, and 26 µm with `redesign = "blocking"`: its
-        // best start takes effect 1.75 s into the phase, and a hand-over one period earlier
-        // or later moves its end by up to 0.5 mm (docs/PIL.md). The bound is the issue's
-        // 1 mm, 1.4× the worst seed.
+        // Measured 8.1 and 904 µm (the reach: its mouth re-designed anytime on the board, at
+        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). With the
+        // firmware's basis of 16 shapes the mouth ended 0.41–0.73 mm from HIL over seeds 1–5
+        // (seed 1 596 µm), and 26 µm with `redesign = "blocking"`: its best start takes effect
+        // 1.75 s into the phase, and a hand-over one period earlier or later moves its end by
+        // up to 0.5 mm (docs/PIL.md). The bound is the issue's 1 mm, 1.1× the measured.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 1e-3);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -577,8 +576,8 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 6.2e-3 apart at
-        // most (the reach, 1.2466 against 1.2404; the grasp, 1.2333 against 1.2324; the reach
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 9.1e-3 apart at
+        // most (the reach, 1.2495 against 1.2404; the grasp, 1.2333 against 1.2324; the reach
         // 2.0e-2 apart before the firmware was linked with LTO). The
         // scales are learnt along the way, and the way depends on when the board's anytime
         // design of the mouth takes effect (at once in HIL): with the design's step factored
@@ -590,14 +589,14 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
             "{name}: {board} against {host}"
         );
         // The budget, half the 1 ms period at 168 MHz, for every step and period (measured
-        // 82,258 and 78,198; one period of the reach's mouth phase, a frame's fit finishing
+        // 80,463 and 76,208; one period of the reach's mouth phase, a frame's fit finishing
         // while the law's QP changes its active set four times, took 83,442 with the model
         // built in `f64`).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 38,556 B and 34,676 B: over 32 KiB with the anytime re-design (the reach
-        // 29,988 B with re-designs made at once). A golden bound, 3.7 % above.
-        assert!(ram <= 40_000, "{name}: {ram} B of RAM");
+        // Measured 35,352 B and 31,472 B: over 32 KiB with the anytime re-design. A golden
+        // bound, 3.8 % above.
+        assert!(ram <= 36_700, "{name}: {ram} B of RAM");
     }
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: true,
@@ -605,9 +604,9 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         anytime: true,
         trim: false,
     });
-    // Measured 101,736 B, against 93,396 B with the estimator alone (the law's compensation
-    // is built in with the feature, unused on sensors). A golden bound, 1.8 % above.
-    assert!(flash <= 103_600, "{flash} B of flash");
+    // Measured 91,220 B, against 82,708 B with the estimator alone (the law's compensation
+    // is built in with the feature, unused on sensors). A golden bound, 2.0 % above.
+    assert!(flash <= 93_000, "{flash} B of flash");
 }
 
 /// The flash of the PIL firmware with `features` at the default grid (25 elements), bytes:

@@ -261,18 +261,31 @@ fn pil_refuses_the_shapes_fit_of_an_exact_state() {
     assert!(!out.exists());
 }
 
+/// Strain sensors that read the stretch are refused in PIL before the board is started: its
+/// firmware has no stretch shapes to fit them onto.
+#[test]
+fn pil_refuses_strain_sensors_that_read_the_stretch() {
+    let sensing = "model = \"strain\"\nstretch = true\nstretch_noise = 1e-3";
+    let (out, output) = run("pil-stretch", &first_phase(0.1, sensing), "pil");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("stretch shapes"), "{stderr}");
+    assert!(!out.exists());
+}
+
 /// The exact state fitted onto the estimator's shapes (`full` with `estimate`) leaves the
 /// paper's reach where the state itself does, at each phase's end: what the shapes alone cost
 /// (docs/SENSING.md's table). On the plant's grid within 0.05 mm (measured 0.001 and 0.006 mm;
-/// 8× the larger); on the board's 25 elements the first phase within the 0.2 mm
-/// (measured 0.14 mm), the mouth phase's 0.25 mm reported there, not held here.
+/// 8× the larger); on the board's 25 elements within the 0.2 mm (measured 0.106 and
+/// 0.141 mm, 1.4× the larger: the mouth's saturated design at that grid moves 0.6–2.3 mm for
+/// a few tenths of a per cent of stretch, docs/SENSING.md).
 #[test]
 fn the_shapes_fit_of_an_exact_state_keeps_the_reach() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
     let reach = std::fs::read_to_string(file).unwrap();
     let (head, tables) = reach.split_at(reach.find("\n[").unwrap() + 1);
-    let cases: [(usize, &[f64]); 2] = [(100, &[5e-5, 5e-5]), (25, &[2e-4])];
+    let cases: [(usize, &[f64]); 2] = [(100, &[5e-5, 5e-5]), (25, &[2e-4, 2e-4])];
     for (elements, bounds) in cases {
         let tips = |estimate: bool| {
             let text = format!(

@@ -14,13 +14,16 @@
 //!    or a force at the tip (powers 0, 1) would bend the thin tip far more than any marker
 //!    sees, and more such shapes take more of the sensors' noise into the law;
 //! 5. the design's stretch `ν1d − 1`;
-//! 6. per muscle, the stretch of its axial force alone with Hill off, `P(s)/EA` (a
-//!    longitudinal muscle's profile and a transverse one's are of different widths): with a
-//!    free tip and no load every static stretch with Hill off is a combination of these, as
-//!    item 3 is of the curvature.
+//! 6. per muscle, the stretch of its axial force alone, `P(s) Fl/EA` with Hill's static factor
+//!    `Fl` at the design's strains (the top and the bottom longitudinal muscles apart, whose
+//!    factors differ; with Hill off they are one): with a free tip and no load every static
+//!    stretch at the design's strains is a combination of these, as item 3 is of the
+//!    curvature with Hill off, and near them nearly.
 //!
 //! Where the sensors do not see the stretch, 5 and 6 are left out and every combination
-//! carries the stretch the muscles hold instead ([`Basis::held`]). A shape is of curvature
+//! carries the stretch the muscles hold instead ([`Basis::held`]). Items 5 and 6 are built only
+//! with the crate's `stretch-shapes` feature; without it (a board's firmware) there are none,
+//! and the estimator refuses what would fit them ([`super::EstimatorError::NoStretchShapes`]). A shape is of curvature
 //! alone or of stretch alone, so the two kinds are kept apart: shape `i` of the coefficients
 //! is curvature shape `i` below [`Basis::first_stretch`] and stretch shape
 //! `i − first_stretch` from it.
@@ -28,15 +31,19 @@
 use super::shape;
 use super::{BASIS, Track};
 use crate::Real;
-use crate::groups::{GROUPS, LONGITUDINAL, PER_GROUP};
-use crate::model::{ArmState, Model, Strains};
+use crate::groups::PER_GROUP;
+use crate::model::{ArmState, Model, Strains, muscle};
 
 /// The most shapes of curvature: items 1–4 of the module's candidates.
 pub const CURVATURES: usize = 3 + PER_GROUP;
 
-/// The most shapes of stretch: items 5 and 6, the design's and one per muscle profile (the
-/// longitudinal groups share theirs).
-pub const STRETCHES: usize = 1 + (GROUPS - LONGITUDINAL + 1) * PER_GROUP;
+/// The most shapes of stretch: items 5 and 6, the design's and one per muscle.
+#[cfg(feature = "stretch-shapes")]
+pub const STRETCHES: usize = 1 + crate::groups::MUSCLES;
+
+/// The most shapes of stretch: none, without the `stretch-shapes` feature.
+#[cfg(not(feature = "stretch-shapes"))]
+pub const STRETCHES: usize = 0;
 
 /// The shapes, per point of the controller's grid.
 #[derive(Clone, Debug)]
@@ -103,10 +110,10 @@ impl<T: Real, const N: usize> Basis<T, N> {
         let mut stretches = 0;
         let stretch_candidates = if with_stretch { STRETCHES } else { 0 };
         for candidate in 0..stretch_candidates {
-            for (k, (e, value)) in model.elements.iter().zip(&mut shape).enumerate() {
+            for (k, value) in shape.iter_mut().enumerate() {
                 *value = match candidate {
                     0 => design.nu[k][0] - T::one(),
-                    c => model.element_profiles[k][stretch_profile(c - 1)] / e.axial_stiffness,
+                    c => muscle_stretch(model, design, k, c - 1),
                 };
             }
             stretches += add(
@@ -300,12 +307,17 @@ fn add<T: Real, const N: usize, const M: usize>(
     1
 }
 
-/// The muscle whose profile stretch candidate `c` (from 0) takes: a longitudinal centre's
-/// (the top group's, which the bottom shares), then a transverse one's.
-fn stretch_profile(c: usize) -> usize {
-    if c < PER_GROUP {
-        c
-    } else {
-        (GROUPS - 1) * PER_GROUP + c - PER_GROUP
-    }
+/// Muscle `i`'s stretch candidate at element `k`: its axial force at unit activation over the
+/// element's axial stiffness, `P_i Fl/EA`, with Hill's static factor of its group at the
+/// design's strains (docs/MODEL.md §7.2).
+fn muscle_stretch<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    design: &Strains<T, N>,
+    k: usize,
+    i: usize,
+) -> T {
+    let e = &model.elements[k];
+    let (_, factors) =
+        muscle::element_static(&model.hill, e.muscle_lever, &design.nu, &design.kappa, k);
+    model.element_profiles[k][i] * factors[i / PER_GROUP] / e.axial_stiffness
 }

@@ -193,6 +193,9 @@ pub enum EstimatorError {
     Place,
     /// A noise or a setting that is not positive and finite.
     Setting,
+    /// Sensors that read the stretch, or an exact state to fit onto the shapes, on a build
+    /// without the stretch shapes (the crate's `stretch-shapes` feature; a board's firmware).
+    NoStretchShapes,
 }
 
 /// How the estimate stands after an update.
@@ -412,6 +415,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         check_settings(&settings)?;
         if let Some(sensors) = sensors {
             check_sensors(model, sensors)?;
+        }
+        if basis::STRETCHES == 0 && sensors.is_none_or(Sensors::sees_stretch) {
+            return Err(EstimatorError::NoStretchShapes);
         }
         self.sensors = sensors.copied().unwrap_or(Self::EMPTY.sensors);
         self.settings = settings;

@@ -229,6 +229,7 @@ fn exact_markers_of_a_design_give_its_shape() {
 /// read the stretch, which the estimator then fits: a held stretch follows the estimate
 /// each period, so that it would differ in the periods between.)
 #[test]
+#[cfg(feature = "stretch-shapes")]
 fn a_frames_answer_does_not_depend_on_when_its_fit_ends() {
     let (model, w, state) = designed(&ALPHA);
     let sensors = Sensors {
@@ -297,6 +298,7 @@ fn the_design_activations_hold_the_design_stretch() {
 /// activations (an independent computation) projects onto them to round-off; and the shapes
 /// are orthonormal in the energy.
 #[test]
+#[cfg(feature = "stretch-shapes")]
 fn with_hill_off_every_static_shape_is_in_the_shapes() {
     let mut params = ArmParams::default();
     params.muscles.hill.enabled = false;

@@ -674,7 +674,7 @@ mod tests {
 
     use controller::design::{DesignSettings, Task};
     use controller::estimate::{
-        Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors,
+        Estimator, EstimatorSettings, MAX_SENSORS, Reading, SensorKind, Sensors, basis,
     };
     use controller::law::{ArmState, Controller, LawSettings};
     use wire::mailbox::{
@@ -1012,8 +1012,25 @@ mod tests {
         };
         let refused = u32::from(Code::InvalidSettings);
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, refused);
-        configure.settings.sensing = markers();
         let ok = u32::from(Code::Ok);
+        // Strain sensors that read the stretch: refused where the controller is built without
+        // the stretch shapes, as the firmware is (`cargo test -p firmware-common`), taken
+        // where it has them (the workspace's build, with the harness's features).
+        let mut places = [0.0; MAX_SENSORS];
+        for (k, p) in places.iter_mut().enumerate().take(10) {
+            *p = 0.02 * (k + 1) as f64;
+        }
+        let strain = Sensors {
+            kind: SensorKind::Strain,
+            count: 10,
+            places,
+            second: true,
+            noise: [0.5, 1e-3],
+        };
+        configure.settings.sensing = SensingMsg::of(&strain, &EstimatorSettings::new(1e-3));
+        let stretch = if basis::STRETCHES == 0 { refused } else { ok };
+        assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, stretch);
+        configure.settings.sensing = markers();
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, ok);
 
         let (mut host, mut estimator) = host_on_markers(0.0);
