@@ -23,10 +23,10 @@
 //! Where the sensors do not see the stretch, 5 and 6 are left out and every combination
 //! carries the stretch the muscles hold instead ([`Basis::held`]). Items 5 and 6 are built only
 //! with the crate's `stretch-shapes` feature; without it (a board's firmware) there are none,
-//! and the estimator refuses what would fit them ([`super::EstimatorError::NoStretchShapes`]). A shape is of curvature
-//! alone or of stretch alone, so the two kinds are kept apart: shape `i` of the coefficients
-//! is curvature shape `i` below [`Basis::first_stretch`] and stretch shape
-//! `i − first_stretch` from it.
+//! and the estimator refuses what would fit them
+//! ([`super::EstimatorError::NoStretchShapes`]). A shape is of curvature alone or of stretch
+//! alone, so the two kinds are kept apart: shape `i` of the coefficients is curvature shape
+//! `i` below [`Basis::first_stretch`] and stretch shape `i − first_stretch` from it.
 
 use super::shape;
 use super::{BASIS, Track};

@@ -748,16 +748,22 @@ mod tests {
 
     /// Ten markers on the recorded arm's nodes 10, 20, …, 100, positions only.
     fn markers() -> SensingMsg {
+        ten_sensors(SensorKind::Marker, false, [1.5e-4, 0.0])
+    }
+
+    /// Ten sensors of `kind` at the recorded arm's nodes 10, 20, …, 100 (a strain sensor's
+    /// span ends there), reading the second quantity if `second`, with `noise`.
+    fn ten_sensors(kind: SensorKind, second: bool, noise: [f64; 2]) -> SensingMsg {
         let mut places = [0.0; MAX_SENSORS];
         for (k, p) in places.iter_mut().enumerate().take(10) {
             *p = 0.02 * (k + 1) as f64;
         }
         let sensors = Sensors {
-            kind: SensorKind::Marker,
+            kind,
             count: 10,
             places,
-            second: false,
-            noise: [1.5e-4, 0.0],
+            second,
+            noise,
         };
         SensingMsg::of(&sensors, &EstimatorSettings::new(1e-3))
     }
@@ -1016,18 +1022,7 @@ mod tests {
         // Strain sensors that read the stretch: refused where the controller is built without
         // the stretch shapes, as the firmware is (`cargo test -p firmware-common`), taken
         // where it has them (the workspace's build, with the harness's features).
-        let mut places = [0.0; MAX_SENSORS];
-        for (k, p) in places.iter_mut().enumerate().take(10) {
-            *p = 0.02 * (k + 1) as f64;
-        }
-        let strain = Sensors {
-            kind: SensorKind::Strain,
-            count: 10,
-            places,
-            second: true,
-            noise: [0.5, 1e-3],
-        };
-        configure.settings.sensing = SensingMsg::of(&strain, &EstimatorSettings::new(1e-3));
+        configure.settings.sensing = ten_sensors(SensorKind::Strain, true, [0.5, 1e-3]);
         let stretch = if basis::STRETCHES == 0 { refused } else { ok };
         assert_eq!(board.handle(&configure, &mut ticks, usage).0.code, stretch);
         configure.settings.sensing = markers();
