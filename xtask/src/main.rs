@@ -234,7 +234,7 @@ fn test() -> Result {
         ],
     )?;
     firmware_size()?;
-    python::test(cargo)
+    python::test(&root().join("target/debug"))
 }
 
 /// Prints the replay firmware's flash and RAM sections (llvm-size from rustup's llvm-tools);

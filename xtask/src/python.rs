@@ -22,9 +22,10 @@ pub(crate) fn ready() -> bool {
             .is_ok_and(|o| o.status.success())
 }
 
-/// Makes the environment, installs the package into it, builds the commands the tests compare
-/// with, and runs pytest.
-pub(crate) fn test(cargo: &str) -> Result {
+/// Makes the environment, installs the package into it, and runs pytest against the commands
+/// in `bin`: the ones `cargo test --workspace` built and tested (its profile optimises as
+/// release does, and no float operation differs), so that they are not built a second time.
+pub(crate) fn test(bin: &Path) -> Result {
     let venv = root().join(VENV);
     let python = venv.join("bin/python");
     if !python.is_file() {
@@ -32,11 +33,7 @@ pub(crate) fn test(cargo: &str) -> Result {
     }
     let python = python.to_string_lossy().into_owned();
     run(&python, &["-m", "pip", "install", "-q", "./python[test]"])?;
-    run(
-        cargo,
-        &["build", "--release", "-q", "-p", "harness", "-p", "plant"],
-    )?;
-    pytest(&python, &root().join("target/release"))
+    pytest(&python, bin)
 }
 
 /// pytest on `python/tests`, with the Rust commands from `bin`.
