@@ -399,7 +399,7 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: steps {steps}, the estimator's part {estimator}");
         let part = estimator["max"].as_u64().unwrap();
         assert!(part > 0 && part < steps["max"].as_u64().unwrap(), "{name}");
-        // Measured 80,008 (reach) and 73,532 (grasp), the estimator's part at most 45,917
+        // Measured 80,008 (reach) and 73,532 (grasp), the estimator's part at most 45,183
         // (the firmware's basis has the curvature's 7 shapes alone).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
@@ -410,8 +410,8 @@ fn with_markers_pil_tracks_hil() {
         println!("{name}: {ram} B of RAM");
         assert!(ram <= 34_300, "{name}: {ram} B of RAM");
     }
-    // Measured 82,708 B, against 45,680 B without the estimator: over the 64 KiB budget
-    // (docs/SENSING.md says what it needs). The bound is a golden value, 1.9 % above that
+    // Measured 82,676 B, against 45,680 B without the estimator: over the 64 KiB budget
+    // (docs/SENSING.md says what it needs). The bound is a golden value, 2.0 % above that
     // figure, so that the estimator's flash does not grow unseen.
     let flash = flash_at_the_default_grid(harness::pil::Features {
         estimator: true,
@@ -561,12 +561,13 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
                  [sensing]\nmodel = \"markers\"\nposition_noise = 1.5e-4\nseed = 1\n\
                  [integral]\nenabled = true\n";
     for name in ["reach.toml", "grasp.toml"] {
-        // Measured 8.1 and 904 µm (the reach: its mouth re-designed anytime on the board, at
-        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). With the
-        // firmware's basis of 16 shapes the mouth ended 0.41–0.73 mm from HIL over seeds 1–5
-        // (seed 1 596 µm), and 26 µm with `redesign = "blocking"`: its best start takes effect
-        // 1.75 s into the phase, and a hand-over one period earlier or later moves its end by
-        // up to 0.5 mm (docs/PIL.md). The bound is the issue's 1 mm, 1.1× the measured.
+        // Measured 8.1 and 953 µm (the reach: its mouth re-designed anytime on the board, at
+        // once in HIL, and the scales learnt on the way), 79.2 µm (the grasp). Over seeds 1–5
+        // the mouth ends 0.73–1.27 mm from HIL (seed 4 over the 1 mm; with the firmware's
+        // basis of 16 shapes 0.41–0.73 mm), and 26 µm with `redesign = "blocking"`: its best
+        // start takes effect 1.75 s into the phase, and a hand-over one period earlier or later
+        // moves its end by up to 0.5 mm (docs/PIL.md). The bound is the issue's 1 mm, 1.05×
+        // the measured.
         let (pil, hil) = pil_beside_hil(&dir, name, extra, 1e-3);
         let ratio = |s: &serde_json::Value| {
             let scales = &s["integral"]["scales"];
@@ -576,8 +577,8 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         let steps = &pil["instructions"];
         let ram = pil["ram_used_bytes"].as_u64().unwrap();
         println!("{name}: ratio {board:.4} (HIL {host:.4}), steps {steps}, {ram} B of RAM");
-        // The board learnt what HIL learnt (the plant's is 1.25): measured 9.1e-3 apart at
-        // most (the reach, 1.2495 against 1.2404; the grasp, 1.2333 against 1.2324; the reach
+        // The board learnt what HIL learnt (the plant's is 1.25): measured 1.1e-2 apart at
+        // most (the reach, 1.2513 against 1.2404; the grasp, 1.2333 against 1.2324; the reach
         // 2.0e-2 apart before the firmware was linked with LTO). The
         // scales are learnt along the way, and the way depends on when the board's anytime
         // design of the mouth takes effect (at once in HIL): with the design's step factored
@@ -594,7 +595,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         // built in `f64`).
         assert_step_floor(&pil, name);
         assert_designs_in_time(&pil, name);
-        // Measured 35,352 B and 31,472 B: over 32 KiB with the anytime re-design. A golden
+        // Measured 35,344 B and 31,472 B: over 32 KiB with the anytime re-design. A golden
         // bound, 3.8 % above.
         assert!(ram <= 36_700, "{name}: {ram} B of RAM");
     }
@@ -604,7 +605,7 @@ fn with_markers_and_integral_action_pil_tracks_hil_on_a_softer_arm() {
         anytime: true,
         trim: false,
     });
-    // Measured 91,220 B, against 82,708 B with the estimator alone (the law's compensation
+    // Measured 91,188 B, against 82,676 B with the estimator alone (the law's compensation
     // is built in with the feature, unused on sensors). A golden bound, 2.0 % above.
     assert!(flash <= 93_000, "{flash} B of flash");
 }

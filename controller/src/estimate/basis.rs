@@ -65,6 +65,17 @@ pub struct Basis<T, const N: usize> {
     pub held: [T; N],
 }
 
+/// A basis's shapes alone, without their angles and the held stretch (which a build derives
+/// anew): what [`Basis::carry_over`] reads of the basis a build replaces, so that a new
+/// design's step holds half a basis on its stack, not a whole one.
+#[derive(Clone, Debug)]
+pub struct Shapes<T, const N: usize> {
+    count: usize,
+    first_stretch: usize,
+    kappa: [[T; N]; CURVATURES],
+    stretch: [[T; N]; STRETCHES],
+}
+
 impl<T: Real, const N: usize> Basis<T, N> {
     /// No shapes.
     pub const EMPTY: Self = Self {
@@ -135,6 +146,16 @@ impl<T: Real, const N: usize> Basis<T, N> {
         }
     }
 
+    /// A copy of the shapes, for [`Basis::carry_over`] once a build has replaced them.
+    pub fn shapes(&self) -> Shapes<T, N> {
+        Shapes {
+            count: self.count,
+            first_stretch: self.first_stretch,
+            kappa: self.kappa,
+            stretch: self.stretch,
+        }
+    }
+
     /// The curvature shapes in use.
     fn curvatures(&self) -> &[[T; N]] {
         &self.kappa[..self.first_stretch]
@@ -160,16 +181,22 @@ impl<T: Real, const N: usize> Basis<T, N> {
         row
     }
 
-    /// Moves `tracks`, kept in `old`'s shapes, into these: each strain field (the values, the
+    /// Moves `tracks`, kept in the `old` shapes, into these: each strain field (the values, the
     /// rates) projected onto the new shapes, each variance carried by the squares of the
     /// projection.
-    pub fn carry_over(&self, model: &Model<T, N>, old: &Self, tracks: &mut [Track<T>; BASIS]) {
+    pub fn carry_over(
+        &self,
+        model: &Model<T, N>,
+        old: &Shapes<T, N>,
+        tracks: &mut [Track<T>; BASIS],
+    ) {
         let mut moved = [Track::ZERO; BASIS];
         let (bent, stretched) = moved.split_at_mut(self.first_stretch);
         let (was_bent, was_stretched) = tracks.split_at(old.first_stretch);
-        let curvatures = (self.curvatures(), old.curvatures());
+        let curvatures = (self.curvatures(), &old.kappa[..old.first_stretch]);
         carry(model, curvature_weight, curvatures, was_bent, bent);
-        let stretches = (self.stretches(), old.stretches());
+        let old_stretches = &old.stretch[..old.count - old.first_stretch];
+        let stretches = (self.stretches(), old_stretches);
         carry(model, stretch_weight, stretches, was_stretched, stretched);
         *tracks = moved;
     }

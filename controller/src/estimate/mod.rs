@@ -463,10 +463,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                 self.waiting.put(pending.frame);
             }
         }
-        let old = self.basis.clone();
+        let old = self.basis.shapes();
         let values: [T; BASIS] = core::array::from_fn(|i| self.tracks[i].value);
         let (mut kappa, mut stretch) = ([T::zero(); N], [T::zero(); N]);
-        old.strains(&values, &mut kappa, &mut stretch);
+        self.basis.strains(&values, &mut kappa, &mut stretch);
         self.basis.build(model, design, &kappa, self.fits_stretch());
         self.basis.carry_over(model, &old, &mut self.tracks);
         self.still();
