@@ -208,6 +208,40 @@ fn noisy_strain_sensors_reach_the_first_target() {
     assert!(ends.iter().all(|&d| d < 1e-3), "{ends:?}");
 }
 
+/// The paper's grasp on ten markers at 120 Hz (σ = 0.15 mm, seed 1) holds the disc on both
+/// grids: its arm touches the disc without sinking into it, and the distal arm ends near its
+/// design. Measured: penetrations 2.59 µm (the plant's grid) and 14.5 µm (25 elements), the
+/// distal arm 0.32 and 0.40 mm from its design; the bounds are 3–4× the penetrations and
+/// 2.5–3× the distances.
+#[test]
+fn the_grasp_on_markers_holds_the_disc() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/grasp.toml");
+    let grasp = std::fs::read_to_string(file).unwrap();
+    let (head, tables) = grasp.split_at(grasp.find("\n[").unwrap() + 1);
+    for (elements, deepest) in [(100, 1e-5), (25, 5e-5)] {
+        let text = format!(
+            "{head}controller_elements = {elements}\n[sensing]\nmodel = \"markers\"\n\
+             position_noise = 1.5e-4\nseed = 1\n{tables}"
+        );
+        let (out, output) = run(&format!("grasp-{elements}"), &text, "in-process");
+        assert_ok(&output);
+        let s = summary(&out);
+        let penetration = s["max_penetration"].as_f64().unwrap();
+        let distal = s["distal_to_design_max"].as_f64().unwrap();
+        println!(
+            "{elements} elements: penetration {:.2} µm, distal arm {:.3} mm from its design",
+            penetration * 1e6,
+            distal * 1e3
+        );
+        assert!(
+            penetration > 0.0 && penetration < deepest,
+            "{elements}: {penetration:e} m"
+        );
+        assert!(distal < 1e-3, "{elements}: {distal:e} m");
+    }
+}
+
 /// The readings are drawn on the plant's side: a HIL run sees the stream an in-process run
 /// does, and writes the same trajectory, bit for bit.
 #[test]
