@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 mod support;
 
-use support::{assert_ok, harness, out_dir, scenario_file, summary};
+use support::{assert_ok, bundled_with, harness, out_dir, scenario_file, summary};
 
 /// The paper's reach with `extra` (top-level keys and tables) before its phases; the tips at
 /// the phases' ends (m) and the summary's `integral`.
@@ -28,11 +28,9 @@ fn reach_with(name: &str, extra: &str, options: &[&str]) -> (Vec<[f64; 2]>, serd
 /// The summary of `scenarios/<file>` with `extra` (top-level keys and tables) added, run
 /// with `harness run`'s options `options` in the test folder `name`.
 fn run_with(file: &str, name: &str, extra: &str, options: &[&str]) -> serde_json::Value {
-    let path = format!("{}/../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(path).unwrap();
-    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
     let dir = out_dir(name);
-    let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}\n{tables}"));
+    let text = bundled_with(file, &format!("{extra}\n"));
+    let scenario = scenario_file(&dir, "scenario.toml", &text);
     let out: PathBuf = dir.join("out");
     let mut args = vec!["run", scenario.to_str().unwrap(), "--quiet"];
     args.extend_from_slice(options);
@@ -306,16 +304,14 @@ fn the_trim_on_sensors_or_on_a_blocking_board_is_refused() {
 /// same `integral` summary.
 #[test]
 fn the_trim_over_hil_equals_in_process() {
-    let path = format!(
-        "{}/../scenarios/reach-paper.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
     let extra = "controller_elements = 25\n[plant]\nhill_width = 1.2\n\
                  [integral]\nenabled = true\ntip_gain = 12.0\n";
     let dir = out_dir("trim-modes");
-    let scenario = scenario_file(&dir, "scenario.toml", &format!("{head}{extra}{tables}"));
+    let scenario = scenario_file(
+        &dir,
+        "scenario.toml",
+        &bundled_with("reach-paper.toml", extra),
+    );
     let run = |mode: &str| {
         let out = dir.join(mode);
         let output = harness(&[

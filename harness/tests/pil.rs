@@ -18,8 +18,8 @@ use harness::figures::PERIOD_CYCLES_168MHZ as PERIOD_CYCLES;
 use serde_json::Value;
 
 use support::{
-    Load, alive, assert_ok, flash_bytes, harness, out_dir, rows, run_in, scenario_file, signal,
-    spawn_run, summary, wait_for,
+    Load, alive, assert_ok, bundled_with, flash_bytes, harness, out_dir, rows, run_in,
+    scenario_file, signal, spawn_run, summary, wait_for,
 };
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -334,10 +334,7 @@ fn failing_pil(scenario: &Path, out: &Path, options: &[&str]) -> String {
 /// `dir`: both summaries, after checking each phase's end tip of PIL within `bound` (m) of
 /// HIL's.
 fn pil_beside_hil(dir: &Path, name: &str, extra: &str, bound: f64) -> (Value, Value) {
-    let text = std::fs::read_to_string(bundled(name)).unwrap();
-    // The top-level keys, then `extra`, then the scenario's tables.
-    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
-    let scenario = scenario_file(dir, name, &format!("{head}{extra}{tables}"));
+    let scenario = scenario_file(dir, name, &bundled_with(name, extra));
     let pil = run_in("pil", &scenario, &dir.join(format!("pil-{name}")));
     let hil = run_in("hil", &scenario, &dir.join(format!("hil-{name}")));
     for (p, (to_hil, to_design)) in tip_gaps(&pil, &hil).into_iter().enumerate() {

@@ -21,7 +21,7 @@ use std::sync::Mutex;
 
 mod support;
 
-use support::{assert_ok, harness, out_dir, rows, scenario_file, summary};
+use support::{assert_ok, bundled_with, harness, out_dir, rows, scenario_file, summary};
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -216,14 +216,12 @@ fn noisy_strain_sensors_reach_the_first_target() {
 #[test]
 fn the_grasp_on_markers_holds_the_disc() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/grasp.toml");
-    let grasp = std::fs::read_to_string(file).unwrap();
-    let (head, tables) = grasp.split_at(grasp.find("\n[").unwrap() + 1);
     for (elements, deepest) in [(100, 1e-5), (25, 5e-5)] {
-        let text = format!(
-            "{head}controller_elements = {elements}\n[sensing]\nmodel = \"markers\"\n\
-             position_noise = 1.5e-4\nseed = 1\n{tables}"
+        let keys = format!(
+            "controller_elements = {elements}\n[sensing]\nmodel = \"markers\"\n\
+             position_noise = 1.5e-4\nseed = 1\n"
         );
+        let text = bundled_with("grasp.toml", &keys);
         let (out, output) = run(&format!("grasp-{elements}"), &text, "in-process");
         assert_ok(&output);
         let s = summary(&out);
@@ -316,15 +314,12 @@ fn pil_refuses_strain_sensors_that_read_the_stretch() {
 #[test]
 fn the_shapes_fit_of_an_exact_state_keeps_the_reach() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/reach.toml");
-    let reach = std::fs::read_to_string(file).unwrap();
-    let (head, tables) = reach.split_at(reach.find("\n[").unwrap() + 1);
     let cases: [(usize, &[f64]); 2] = [(100, &[5e-5, 5e-5]), (25, &[2e-4, 2e-4])];
     for (elements, bounds) in cases {
         let tips = |estimate: bool| {
-            let text = format!(
-                "{head}controller_elements = {elements}\n[sensing]\nestimate = {estimate}\n{tables}"
-            );
+            let keys =
+                format!("controller_elements = {elements}\n[sensing]\nestimate = {estimate}\n");
+            let text = bundled_with("reach.toml", &keys);
             let (out, output) = run(
                 &format!("shapes-{elements}-{estimate}"),
                 &text,

@@ -48,6 +48,17 @@ pub fn scenario_file(dir: &Path, file: &str, text: &str) -> PathBuf {
     path
 }
 
+/// The bundled scenario `scenarios/<file>` with `keys` (top-level keys, then any tables) put
+/// before its own tables.
+pub fn bundled_with(file: &str, keys: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(file);
+    let text = std::fs::read_to_string(path).unwrap();
+    let (head, tables) = text.split_at(text.find("\n[").unwrap() + 1);
+    format!("{head}{keys}{tables}")
+}
+
 /// Fails with the command's standard error unless it succeeded.
 pub fn assert_ok(out: &Output) {
     assert!(
